@@ -1,0 +1,130 @@
+"""The ``pepper-mj`` command.
+
+User mistakes (an unknown policy, a bad number, a missing file) end with one
+line on stderr and exit status 2; set ``PEPPER_MJ_DEBUG=1`` to see tracebacks.
+Outputs are written only after the work succeeded, each file atomically.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+DESCRIPTION = """\
+pepper_mj: a Pepper robot that looks for people who want to interact.
+
+A Double DQN policy reads a 6-D state (face and body position in the camera
+view, sound direction, sonar distance) and picks one of nine actions (wait,
+turn body, turn head, look up/down, reset, interact), after Tseng & Lin,
+"Active Perception Interaction System for the Pepper Robot Using Deep
+Reinforcement Learning". Policies are named by SPEC: a checkpoint path or
+builtin:NAME (builtin:scripted, builtin:random).
+"""
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer seed, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer seed, got {text!r}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from pepper_mj.worlds import WORLDS
+
+    parser = argparse.ArgumentParser(
+        prog="pepper-mj", description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    demo = sub.add_parser(
+        "demo",
+        help="the main job: evaluate the built-in policies and write a report",
+        description="Evaluate builtin:scripted in the panorama world over the paper's five scenarios "
+        "and write DIR/report.md with a Table V-style table, the evaluation JSON and a picture of one episode.",
+    )
+    demo.add_argument("--out", type=Path, default=Path("out/demo"), help="report folder (default: out/demo)")
+    demo.add_argument("--episodes-per-scenario", type=_positive_int, default=200, metavar="N", help="default 200")
+    demo.add_argument("--seed", type=_seed, default=0, help="evaluation seed (default 0)")
+    demo.add_argument("--no-progress", action="store_true", help="hide progress bars")
+    demo.set_defaults(func=_demo)
+
+    ev = sub.add_parser(
+        "evaluate",
+        help="run the paper's test protocol for one policy in one world",
+        description="Run SPEC over the paper's five scenarios, N episodes each (Section IV.B.3), "
+        "print a Table V-style table and optionally write the evaluation JSON.",
+    )
+    ev.add_argument("--policy", required=True, metavar="SPEC", help="checkpoint path or builtin:NAME")
+    ev.add_argument("--world", choices=WORLDS, default="panorama", help="default panorama")
+    ev.add_argument("--episodes-per-scenario", type=_positive_int, default=200, metavar="N", help="default 200")
+    ev.add_argument("--seed", type=_seed, default=0, help="evaluation seed (default 0)")
+    ev.add_argument("--json", type=Path, metavar="FILE", help="write the evaluation JSON here")
+    ev.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    ev.set_defaults(func=_evaluate)
+    return parser
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    from pepper_mj.evaluation import evaluate
+    from pepper_mj.files import atomic_write_text
+    from pepper_mj.policy import load
+    from pepper_mj.report import table_v
+    from pepper_mj.worlds import make_world
+
+    policy = load(args.policy)
+    result = evaluate(
+        policy,
+        lambda: make_world(args.world),
+        args.world,
+        episodes_per_scenario=args.episodes_per_scenario,
+        seed=args.seed,
+        progress=not args.no_progress,
+    )
+    print(table_v(result))
+    if args.json is not None:
+        atomic_write_text(args.json, json.dumps(result.to_json(), indent=2) + "\n")
+        print(f"wrote {args.json}")
+    return 0
+
+
+def _demo(args: argparse.Namespace) -> int:
+    from pepper_mj.demo import run_demo
+
+    run_demo(args.out, episodes_per_scenario=args.episodes_per_scenario, seed=args.seed, progress=not args.no_progress)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except KeyboardInterrupt:
+        print("pepper-mj: interrupted", file=sys.stderr)
+        return 130
+    except (ValueError, OSError) as exc:
+        if os.environ.get("PEPPER_MJ_DEBUG"):
+            raise
+        print(f"pepper-mj: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

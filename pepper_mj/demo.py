@@ -1,0 +1,65 @@
+"""``pepper-mj demo``: the main job, end to end, on what ships with the package."""
+
+from __future__ import annotations
+
+import json
+import platform
+import time
+from pathlib import Path
+
+from pepper_mj import __version__
+from pepper_mj.evaluation import evaluate
+from pepper_mj.files import atomic_write_bytes
+from pepper_mj.policy import load
+from pepper_mj.report import comparison_markdown, demo_episode_png, table_v
+from pepper_mj.worlds.panorama import PanoramaEnv
+
+DEMO_POLICIES = ("builtin:scripted",)
+DEMO_EPISODE_SCENARIO = 1
+
+
+def run_demo(out: Path, episodes_per_scenario: int = 200, seed: int = 0, progress: bool = True) -> Path:
+    """Evaluate the demo policies in the panorama and write ``out/report.md``; returns its path."""
+    started = time.perf_counter()
+    evaluations = []
+    for spec in DEMO_POLICIES:
+        evaluation = evaluate(load(spec), PanoramaEnv, "panorama", episodes_per_scenario, seed, progress=progress)
+        print(table_v(evaluation), end="\n\n")
+        evaluations.append(evaluation)
+    episode_png = demo_episode_png(PanoramaEnv, load(DEMO_POLICIES[0]), DEMO_EPISODE_SCENARIO, seed)
+    elapsed = time.perf_counter() - started
+
+    files: dict[str, bytes] = {"episode.png": episode_png}
+    for evaluation in evaluations:
+        name = evaluation.policy.removeprefix("builtin:").replace("/", "_")
+        files[f"evaluation-{name}.json"] = (json.dumps(evaluation.to_json(), indent=2) + "\n").encode()
+    report = "\n".join(
+        [
+            "# pepper_mj demo report",
+            "",
+            f"pepper_mj {__version__}, Python {platform.python_version()}, seed {seed}, "
+            f"{episodes_per_scenario} episodes per scenario, {elapsed:.1f} s.",
+            "",
+            "## Success per scenario (the paper's test protocol, Section IV.B.3)",
+            "",
+            comparison_markdown(evaluations),
+            "",
+            "The paper's Table V column is its best DQN (200-100 neurons, sigmoid, 10 000 episodes).",
+            "`builtin:scripted` is the hand-written oracle that follows the paper's rules.",
+            "",
+            f"## One episode: scenario {DEMO_EPISODE_SCENARIO}, `{DEMO_POLICIES[0]}`",
+            "",
+            "The panorama in the robot's body frame (the paper's Fig. 2): the blue rectangle is the camera view, "
+            "dashed lines the head limits, grey dots faces, green dots bodies, the yellow line the sound's bearing.",
+            "",
+            "![one episode](episode.png)",
+            "",
+        ]
+    )
+    files["report.md"] = report.encode()
+    for name, data in files.items():
+        atomic_write_bytes(out / name, data)
+    path = out / "report.md"
+    print(f"wrote {path}")
+    return path
+

@@ -1,0 +1,180 @@
+"""The paper's test protocol (Section IV.B.3) over any world and any policy.
+
+Five scenarios x N episodes (200 in the paper). Episode ``i`` of scenario ``k``
+is reset with a seed derived from (seed, k, i), so every policy meets the same
+scenes. Reported per scenario: success count and rate, mean steps; overall:
+the total success rate and the positive reward rate, the share of all steps
+whose reward was positive (our reading of the paper's metric).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from pepper_mj.policy import Policy
+from pepper_mj.scenarios import SCENARIOS
+
+EnvFactory = Callable[[], gym.Env]
+LOCKSTEP_BATCH = 200
+
+
+@dataclass
+class ScenarioStats:
+    """Tallies over one scenario's episodes."""
+
+    episodes: int = 0
+    successes: int = 0
+    steps: int = 0
+    positive_steps: int = 0
+    outcomes: Counter = field(default_factory=Counter)
+
+    def add(self, steps: int, positive_steps: int, outcome: str, success: bool) -> None:
+        self.episodes += 1
+        self.successes += int(success)
+        self.steps += steps
+        self.positive_steps += positive_steps
+        self.outcomes[outcome] += 1
+
+    @property
+    def success_rate(self) -> float:
+        return self.successes / self.episodes if self.episodes else 0.0
+
+    @property
+    def mean_steps(self) -> float:
+        return self.steps / self.episodes if self.episodes else 0.0
+
+
+@dataclass
+class Evaluation:
+    """Results of one evaluation; ``to_json`` gives the contract of DESIGN.md section 5."""
+
+    world: str
+    policy: str
+    seed: int
+    episodes_per_scenario: int
+    scenarios: dict[int, ScenarioStats]
+
+    @property
+    def episodes(self) -> int:
+        return sum(s.episodes for s in self.scenarios.values())
+
+    @property
+    def successes(self) -> int:
+        return sum(s.successes for s in self.scenarios.values())
+
+    @property
+    def success_rate(self) -> float:
+        return self.successes / self.episodes if self.episodes else 0.0
+
+    @property
+    def positive_reward_rate(self) -> float:
+        steps = sum(s.steps for s in self.scenarios.values())
+        return sum(s.positive_steps for s in self.scenarios.values()) / steps if steps else 0.0
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "world": self.world,
+            "policy": self.policy,
+            "seed": self.seed,
+            "episodes_per_scenario": self.episodes_per_scenario,
+            "scenarios": {
+                str(k): {
+                    "episodes": s.episodes,
+                    "successes": s.successes,
+                    "success_rate": s.success_rate,
+                    "mean_steps": s.mean_steps,
+                }
+                for k, s in sorted(self.scenarios.items())
+            },
+            "total": {"episodes": self.episodes, "successes": self.successes, "success_rate": self.success_rate},
+            "positive_reward_rate": self.positive_reward_rate,
+        }
+
+
+def episode_seed(seed: int, scenario: int, index: int) -> int:
+    """Reset seed of episode ``index`` of ``scenario`` in an evaluation seeded ``seed``."""
+    return int(np.random.SeedSequence([seed, scenario, index]).generate_state(1)[0])
+
+
+def evaluate(
+    policy: Policy,
+    env_factory: EnvFactory,
+    world: str,
+    episodes_per_scenario: int = 200,
+    seed: int = 0,
+    scenarios: Sequence[int] = SCENARIOS,
+    progress: bool = True,
+) -> Evaluation:
+    """Run the test protocol; ``env_factory`` makes one (unwrapped) world instance."""
+    if episodes_per_scenario < 1:
+        raise ValueError(f"episodes per scenario must be at least 1, got {episodes_per_scenario}")
+    from tqdm.auto import tqdm
+
+    stats = {k: ScenarioStats() for k in scenarios}
+    bar = tqdm(
+        total=episodes_per_scenario * len(scenarios),
+        desc=f"evaluate {policy.name} in {world}",
+        unit="ep",
+        disable=not progress,
+        leave=False,
+    )
+    envs = [env_factory() for _ in range(min(episodes_per_scenario, LOCKSTEP_BATCH) if policy.batched else 1)]
+    try:
+        for k in scenarios:
+            seeds = [episode_seed(seed, k, i) for i in range(episodes_per_scenario)]
+            if policy.batched:
+                for start in range(0, len(seeds), len(envs)):
+                    block = seeds[start : start + len(envs)]
+                    for record in _run_lockstep(envs[: len(block)], policy, k, block):
+                        stats[k].add(*record)
+                        bar.update()
+            else:
+                for s in seeds:
+                    stats[k].add(*_run_episode(envs[0], policy, k, s))
+                    bar.update()
+    finally:
+        bar.close()
+        for env in envs:
+            env.close()
+    return Evaluation(world, policy.name, seed, episodes_per_scenario, stats)
+
+
+def _run_episode(env: gym.Env, policy: Policy, scenario: int, seed: int) -> tuple[int, int, str, bool]:
+    obs, _ = env.reset(seed=seed, options={"scenario": scenario})
+    policy.reset(seed)
+    steps = positive = 0
+    while True:
+        obs, reward, terminated, truncated, info = env.step(policy.act(obs))
+        steps += 1
+        positive += reward > 0
+        if terminated or truncated:
+            return steps, positive, info["outcome"], bool(info["is_success"])
+
+
+def _run_lockstep(envs: list[gym.Env], policy: Policy, scenario: int, seeds: list[int]) -> list[tuple[int, int, str, bool]]:
+    """Run one episode per env side by side, asking the policy for a batch of actions each step."""
+    obs = np.stack([env.reset(seed=s, options={"scenario": scenario})[0] for env, s in zip(envs, seeds)])
+    records: list[tuple[int, int, str, bool] | None] = [None] * len(envs)
+    steps = np.zeros(len(envs), dtype=np.int64)
+    positive = np.zeros(len(envs), dtype=np.int64)
+    active = list(range(len(envs)))
+    while active:
+        actions = policy.act_batch(obs[active])
+        still = []
+        for i, action in zip(active, actions):
+            o, reward, terminated, truncated, info = envs[i].step(int(action))
+            steps[i] += 1
+            positive[i] += reward > 0
+            if terminated or truncated:
+                records[i] = (int(steps[i]), int(positive[i]), info["outcome"], bool(info["is_success"]))
+            else:
+                obs[i] = o
+                still.append(i)
+        active = still
+    return [r for r in records if r is not None]

@@ -1,0 +1,102 @@
+"""The 6-D state s = (fx, fy, bx, by, theta, d) of the paper (Section III.B.2).
+
+Every world builds its state through the functions here, so a policy sees the
+same numbers in the panorama, in MuJoCo and on a real Pepper:
+
+* ``image_offsets`` turns a target's camera angles into the paper's Eq. 1-2
+  offsets. Camera angles follow NAOqi: ``alpha`` positive to the left, ``beta``
+  positive downwards. Eq. 1 is ``fx = (mu_x - F_x) / 56`` with panorama x
+  growing to the left, so a face left of the image centre gives fx < 0, and
+  ``fy = (mu_y - F_y) / 44`` with y growing upwards, so a face above the centre
+  gives fy < 0. Unseen targets read (-1, -1).
+* ``sound_state`` turns a body-relative sound bearing into theta = bearing/180
+  in [-1, 1); no sound reads -2.
+* ``sonar_state`` turns a sonar range in metres into d = r / 3 m in [0, 1];
+  nothing in range reads 1.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from gymnasium import spaces
+
+from pepper_mj import spec
+
+NOT_SEEN = -1.0
+NO_SOUND = -2.0
+OFFSET_LIMIT = 0.5
+
+LOW = np.array([NOT_SEEN, NOT_SEEN, NOT_SEEN, NOT_SEEN, NO_SOUND, 0.0], dtype=np.float32)
+HIGH = np.array([OFFSET_LIMIT, OFFSET_LIMIT, OFFSET_LIMIT, OFFSET_LIMIT, 1.0, 1.0], dtype=np.float32)
+FIELDS = ("fx", "fy", "bx", "by", "theta", "d")
+
+
+def observation_space() -> spaces.Box:
+    """The Box every world declares as its observation space."""
+    return spaces.Box(LOW, HIGH, dtype=np.float32)
+
+
+class Observation(NamedTuple):
+    """One 6-D state with names; ``to_array`` gives the policy's input."""
+
+    fx: float = NOT_SEEN
+    fy: float = NOT_SEEN
+    bx: float = NOT_SEEN
+    by: float = NOT_SEEN
+    theta: float = NO_SOUND
+    d: float = 1.0
+
+    @property
+    def face_seen(self) -> bool:
+        return self.fx != NOT_SEEN or self.fy != NOT_SEEN
+
+    @property
+    def body_seen(self) -> bool:
+        return self.bx != NOT_SEEN or self.by != NOT_SEEN
+
+    @property
+    def sound_heard(self) -> bool:
+        return self.theta != NO_SOUND
+
+    def to_array(self) -> np.ndarray:
+        return np.array(self, dtype=np.float32)
+
+    @classmethod
+    def from_array(cls, array: np.ndarray) -> Observation:
+        values = np.asarray(array, dtype=np.float64).reshape(-1)
+        if values.shape != (6,):
+            raise ValueError(f"a state has 6 values {FIELDS}, got shape {np.shape(array)}")
+        if not np.all(np.isfinite(values)):
+            raise ValueError(f"a state must be finite, got {values.tolist()}")
+        return cls(*(float(v) for v in values))
+
+
+def image_offsets(alpha_deg: float | None, beta_deg: float | None) -> tuple[float, float]:
+    """Eq. 1-2 offsets of a target seen at camera angles (alpha left+, beta down+).
+
+    ``None`` (not seen) or a non-finite angle gives (-1, -1). Offsets are
+    clipped to +-0.5: the camera's 56.3 deg width slightly exceeds the paper's
+    56 deg normaliser.
+    """
+    if alpha_deg is None or beta_deg is None or not (math.isfinite(alpha_deg) and math.isfinite(beta_deg)):
+        return NOT_SEEN, NOT_SEEN
+    x = -alpha_deg / spec.OFFSET_NORMALISER_X_DEG
+    y = beta_deg / spec.OFFSET_NORMALISER_Y_DEG
+    return min(max(x, -OFFSET_LIMIT), OFFSET_LIMIT), min(max(y, -OFFSET_LIMIT), OFFSET_LIMIT)
+
+
+def sound_state(bearing_deg: float | None) -> float:
+    """theta = body-relative sound bearing / 180 (positive = left); None gives -2."""
+    if bearing_deg is None or not math.isfinite(bearing_deg):
+        return NO_SOUND
+    return spec.wrap_deg(bearing_deg) / 180.0
+
+
+def sonar_state(range_m: float | None) -> float:
+    """d = r / 3 m clipped to [0, 1]; None (nothing in range) gives 1."""
+    if range_m is None or not math.isfinite(range_m):
+        return 1.0
+    return min(max(range_m / spec.SONAR_NORMALISER_M, 0.0), 1.0)

@@ -1,0 +1,128 @@
+"""Policies: anything that maps the 6-D state to one of the nine actions.
+
+``load(SPEC)`` resolves ``builtin:NAME`` or a checkpoint path. A policy needs
+only numpy (and torch for learned ones), never the training package, so a
+robot laptop can run it.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from pepper_mj.actions import BODY_STEP_DEG, Action, N_ACTIONS
+from pepper_mj import spec
+from pepper_mj.observation import NO_SOUND, NOT_SEEN
+from pepper_mj.task import DEFAULT_TASK, TaskConfig
+
+
+@runtime_checkable
+class Policy(Protocol):
+    """What evaluation, the worlds and the robot loop call.
+
+    ``batched`` policies are stateless and take a (N, 6) array in ``act_batch``;
+    others are asked one state at a time, with ``reset`` at every episode start.
+    """
+
+    name: str
+    batched: bool
+
+    def reset(self, seed: int | None = None) -> None: ...
+
+    def act(self, obs: np.ndarray) -> int: ...
+
+    def act_batch(self, obs: np.ndarray) -> np.ndarray: ...
+
+
+class _OneAtATime:
+    """``act_batch`` by looping ``act``, for policies written per state."""
+
+    batched = False
+
+    def reset(self, seed: int | None = None) -> None:
+        return None
+
+    def act(self, obs: np.ndarray) -> int:
+        raise NotImplementedError
+
+    def act_batch(self, obs: np.ndarray) -> np.ndarray:
+        return np.fromiter((self.act(row) for row in np.asarray(obs)), dtype=np.int64, count=len(obs))
+
+
+class ScriptedPolicy(_OneAtATime):
+    """The oracle: the paper's rules written by hand (Sections III.C-D).
+
+    Face seen: centre it, the larger normalised error first, turning the body
+    while the horizontal error exceeds half a body step (so the face ends up in
+    front of the body, where the sonar looks) and the head for the rest; once
+    centred, interact if the sonar says close, else keep watching.
+    Body only: look up for the face. Sound only: turn the body to it; if it is
+    in front and nobody is there, return. Nothing: wait.
+    """
+
+    name = "builtin:scripted"
+
+    def __init__(self, task: TaskConfig = DEFAULT_TASK) -> None:
+        self.task = task
+
+    def act(self, obs: np.ndarray) -> int:
+        fx, fy, bx, by, theta, d = (float(v) for v in obs)
+        if fx != NOT_SEEN or fy != NOT_SEEN:
+            if math.hypot(fx, fy) < self.task.centred_threshold:
+                return int(Action.INTERACT if d <= self.task.interaction_distance else Action.WAIT)
+            if abs(fx) >= abs(fy):
+                return int(self._turn_towards(-fx * spec.OFFSET_NORMALISER_X_DEG))
+            return int(Action.LOOK_UP if fy < 0 else Action.LOOK_DOWN)
+        if bx != NOT_SEEN or by != NOT_SEEN:
+            return int(Action.LOOK_UP)
+        if theta != NO_SOUND:
+            bearing = theta * 180.0
+            if abs(bearing) > self.task.reset_sound_threshold_deg:
+                return int(Action.BODY_LEFT if bearing > 0 else Action.BODY_RIGHT)
+            return int(Action.RESET)
+        return int(Action.WAIT)
+
+    @staticmethod
+    def _turn_towards(bearing_deg: float) -> Action:
+        """Body for coarse turns, head for the last few degrees."""
+        if abs(bearing_deg) > BODY_STEP_DEG / 2:
+            return Action.BODY_LEFT if bearing_deg > 0 else Action.BODY_RIGHT
+        return Action.HEAD_LEFT if bearing_deg > 0 else Action.HEAD_RIGHT
+
+
+class RandomPolicy(_OneAtATime):
+    """Uniform over the nine actions; seeded per episode by ``reset``."""
+
+    name = "builtin:random"
+
+    def __init__(self, seed: int | None = None) -> None:
+        self._rng = np.random.default_rng(seed)
+
+    def reset(self, seed: int | None = None) -> None:
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+
+    def act(self, obs: np.ndarray) -> int:
+        return int(self._rng.integers(N_ACTIONS))
+
+
+BUILTINS = {
+    "scripted": ScriptedPolicy,
+    "random": RandomPolicy,
+}
+
+
+def load(policy_spec: str) -> Policy:
+    """Resolve ``builtin:NAME`` or a checkpoint path to a policy."""
+    if policy_spec.startswith("builtin:"):
+        name = policy_spec.removeprefix("builtin:")
+        if name not in BUILTINS:
+            known = ", ".join(f"builtin:{n}" for n in BUILTINS)
+            raise ValueError(f"unknown policy {policy_spec!r}: use a checkpoint path or one of {known}")
+        return BUILTINS[name]()
+    raise ValueError(
+        f"unknown policy {policy_spec!r}: use a checkpoint path or one of "
+        + ", ".join(f"builtin:{n}" for n in BUILTINS)
+    )

@@ -1,0 +1,88 @@
+"""Tables, pictures and Markdown reports of evaluations."""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Sequence
+
+import numpy as np
+
+from pepper_mj.evaluation import Evaluation, episode_seed
+from pepper_mj.policy import Policy
+from pepper_mj.scenarios import SCENARIO_NAMES
+
+PAPER_TABLE_V = {1: 0.930, 2: 0.920, 3: 0.920, 4: 0.820, 5: 1.000, "total": 0.918, "positive_reward_rate": 0.905}
+
+
+def table_v(evaluation: Evaluation) -> str:
+    """A plain-text table in the layout of the paper's Table V."""
+    lines = [
+        f"{evaluation.policy} in {evaluation.world} (seed {evaluation.seed})",
+        f"{'Scenario':<10}{'Success Counts':>16}{'Success Rate (%)':>18}{'Mean Steps':>12}",
+    ]
+    for k, s in sorted(evaluation.scenarios.items()):
+        lines.append(f"{k:<10}{f'{s.successes}/{s.episodes}':>16}{100 * s.success_rate:>18.1f}{s.mean_steps:>12.1f}")
+    lines.append(
+        f"{'Total':<10}{f'{evaluation.successes}/{evaluation.episodes}':>16}{100 * evaluation.success_rate:>18.1f}"
+    )
+    lines.append(f"Positive Reward Rate (%): {100 * evaluation.positive_reward_rate:.1f}")
+    return "\n".join(lines)
+
+
+def comparison_markdown(evaluations: Sequence[Evaluation], paper: dict | None = PAPER_TABLE_V) -> str:
+    """A Markdown table: success rate per scenario for several policies (and the paper's Table V)."""
+    header = ["Scenario", *[f"`{e.policy}` ({e.world})" for e in evaluations]]
+    if paper is not None:
+        header.append("paper Table V")
+    rows = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for k in sorted(evaluations[0].scenarios):
+        cells = [f"{k}: {SCENARIO_NAMES.get(k, '')}"]
+        for e in evaluations:
+            s = e.scenarios[k]
+            cells.append(f"{s.successes}/{s.episodes} ({100 * s.success_rate:.1f}%), {s.mean_steps:.1f} steps")
+        if paper is not None:
+            cells.append(f"{100 * paper[k]:.1f}%")
+        rows.append("| " + " | ".join(cells) + " |")
+    total = ["**Total**", *[f"{e.successes}/{e.episodes} ({100 * e.success_rate:.1f}%)" for e in evaluations]]
+    prr = ["Positive reward rate", *[f"{100 * e.positive_reward_rate:.1f}%" for e in evaluations]]
+    if paper is not None:
+        total.append(f"{100 * paper['total']:.1f}%")
+        prr.append(f"{100 * paper['positive_reward_rate']:.1f}%")
+    rows += ["| " + " | ".join(total) + " |", "| " + " | ".join(prr) + " |"]
+    return "\n".join(rows)
+
+
+def episode_frames(env, policy: Policy, scenario: int, seed: int) -> list[np.ndarray]:
+    """Play one episode in an ``rgb_array`` env and return a frame per step (and the start)."""
+    obs, _ = env.reset(seed=seed, options={"scenario": scenario})
+    policy.reset(seed)
+    frames = [env.render()]
+    while True:
+        obs, _, terminated, truncated, _ = env.step(policy.act(obs))
+        frames.append(env.render())
+        if terminated or truncated:
+            return frames
+
+
+def filmstrip_png(frames: Sequence[np.ndarray], columns: int = 2, max_frames: int = 6) -> bytes:
+    """Evenly spaced frames of an episode (always the first and the last) tiled into one PNG."""
+    import matplotlib.image
+
+    picks = sorted(set(np.linspace(0, len(frames) - 1, min(max_frames, len(frames))).round().astype(int).tolist()))
+    tiles = [frames[i] for i in picks]
+    rows = -(-len(tiles) // columns)
+    blank = np.full_like(tiles[0], 255)
+    tiles += [blank] * (rows * columns - len(tiles))
+    grid = np.concatenate([np.concatenate(tiles[r * columns : (r + 1) * columns], axis=1) for r in range(rows)])
+    buffer = io.BytesIO()
+    matplotlib.image.imsave(buffer, grid, format="png")
+    return buffer.getvalue()
+
+
+def demo_episode_png(make_env, policy: Policy, scenario: int, seed: int) -> bytes:
+    """The filmstrip of one evaluation episode (the same scene the evaluation used)."""
+    env = make_env(render_mode="rgb_array")
+    try:
+        return filmstrip_png(episode_frames(env, policy, scenario, episode_seed(seed, scenario, 0)))
+    finally:
+        env.close()

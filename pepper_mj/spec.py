@@ -1,0 +1,76 @@
+"""Pepper's numbers and the paper's numbers, each in one place.
+
+Pepper figures come from the public URDF kinematics (ros-naoqi
+``pepper_description``) and the NAOqi 2.5/2.9 documentation; the sources are
+listed in ``assets/pepper_mjcf/README.md``. Paper figures are from Tseng & Lin,
+Sections III.B-D and IV.B. Angles are degrees unless the name says ``_RAD``.
+"""
+
+from __future__ import annotations
+
+import math
+
+# --- Pepper: head joints (NAOqi signs: positive yaw = left, positive pitch = down)
+HEAD_YAW_LIMIT_RAD = 2.08567
+HEAD_YAW_MAX_SPEED_RAD_S = 7.33998
+HEAD_PITCH_MIN_RAD = -0.706858  # looking up
+HEAD_PITCH_MAX_RAD = 0.637045  # looking down
+HEAD_PITCH_MAX_SPEED_RAD_S = 9.22756
+HEAD_YAW_AXIS_HEIGHT_M = 0.99
+
+# --- Pepper: top camera (OV5640)
+CAMERA_OFFSET_IN_HEAD_M = (0.0868, 0.0, 0.1631)
+CAMERA_HEIGHT_M = 1.15
+CAMERA_RESOLUTION = (640, 480)
+CAMERA_HFOV_DEG = 56.3
+CAMERA_VFOV_DEG = 43.7
+
+# --- Pepper: front sonar
+SONAR_HEIGHT_M = 0.23
+SONAR_TILT_UP_DEG = 18.5
+SONAR_CONE_DEG = 60.0
+SONAR_MIN_RANGE_M = 0.15
+SONAR_MAX_RANGE_M = 2.5  # "operational" range
+SONAR_TOO_CLOSE_READING_M = 0.3  # what an object closer than the minimum reads
+SONAR_NORMALISER_M = 3.0  # d = clip(r / 3.0, 0, 1); nothing in range reads d = 1
+
+# --- Pepper: base rotation
+BASE_ANGULAR_SPEED_DEFAULT_RAD_S = 1.0
+BASE_ANGULAR_SPEED_MAX_RAD_S = 2.0
+
+# --- Pepper: sound localisation and engagement
+SOUND_PERIOD_S = 0.17
+ENGAGEMENT_ZONE_1_M = 1.5
+ENGAGEMENT_ZONE_2_M = 2.5
+
+# --- Paper: the panorama (Section III.B.1)
+PANORAMA_WIDTH_DEG = 360.0
+PANORAMA_HEIGHT_DEG = 135.0
+VIEW_REFERENCE_Y_DEG = 65.0  # mu_y when looking straight ahead
+VIEW_WIDTH_DEG = 55.7
+VIEW_HEIGHT_DEG = 43.7
+OFFSET_NORMALISER_X_DEG = 56.0  # Eq. 1-2 denominators
+OFFSET_NORMALISER_Y_DEG = 44.0
+PAPER_HEAD_YAW_LIMIT_DEG = 90.0  # the paper restricts the head to +-90 (Eq. 3)
+BODY_TURN_LIMIT_DEG = 180.0  # Eq. 3
+INTERACTION_DISTANCE = 0.5  # normalised sonar d (= 1.5 m)
+MAX_EPISODE_STEPS = 300
+
+# --- People (anthropometry shared by the panorama projection and the 3-D figures)
+FACE_HEIGHT_FRACTION = 0.93  # face centre height / stature
+BODY_HEIGHT_FRACTION = 0.60  # torso centre height / stature
+
+
+def rad(deg: float) -> float:
+    """Degrees to radians: the one conversion at the MuJoCo and NAOqi boundaries."""
+    return deg * (math.pi / 180.0)
+
+
+def deg(rad_: float) -> float:
+    """Radians to degrees."""
+    return rad_ * (180.0 / math.pi)
+
+
+def wrap_deg(angle: float) -> float:
+    """Wrap an angle to [-180, 180)."""
+    return (angle + 180.0) % 360.0 - 180.0

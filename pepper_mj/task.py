@@ -1,0 +1,233 @@
+"""What counts as doing well: the paper's rewards (Eq. 3-8), termination and success.
+
+Everything here is a pure function of (previous percept, action, percept), so
+the panorama, the MuJoCo scene and a real Pepper score an episode the same way;
+nothing here knows which world produced the percepts.
+
+Which reward equation applies is decided by what the robot perceived when it
+chose the action (the previous percept), in the paper's order of priority:
+a face (Eq. 6-7), else a body (Eq. 5), else a sound (Eq. 4), else nothing
+(Eq. 8). The boundary penalty (Eq. 3) is checked first, on the new pose.
+Completion conditions are judged on the previous percept, the state in which
+the robot decided to wait, interact or return. Interpretations of the paper's
+typos and gaps are listed in ``docs/paper-interpretation.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+from typing import NamedTuple
+
+from pepper_mj import spec
+from pepper_mj.actions import BODY_STEP_DEG, BODY_TURNS, Action
+from pepper_mj.observation import Observation
+
+
+class Outcome(str, Enum):
+    """How an episode ended (or NONE while it goes on)."""
+
+    NONE = "none"
+    INTERACTED = "interacted"  # INTERACT, face centred in front, person within range
+    WATCHING = "watching"  # WAIT, face centred in front, person out of range
+    RETURNED = "returned"  # RESET facing the sound, nobody seen
+    IDLE = "idle"  # WAIT with no sound and nobody seen
+    BOUNDARY = "boundary"  # Eq. 3: head, view or body out of bounds
+    WRONG_INTERACT = "wrong_interact"  # INTERACT anywhere else
+    WRONG_RESET = "wrong_reset"  # RESET anywhere else
+    TIMEOUT = "timeout"  # step limit reached
+    FAULT = "fault"  # the world failed (physics diverged, robot fault)
+
+
+COMPLETIONS = frozenset({Outcome.INTERACTED, Outcome.WATCHING, Outcome.RETURNED, Outcome.IDLE})
+MODES = ("boundary", "face", "body", "sound", "idle")
+_NO_TERMS = {f"reward_{m}": 0.0 for m in MODES}
+
+
+class Pose(NamedTuple):
+    """The robot's pose in the paper's panorama terms, in degrees.
+
+    ``body_yaw`` is the body's rotation since the episode began (theta_robot of
+    Eq. 3, not wrapped), ``head_yaw`` the head's yaw relative to the body (mu_x)
+    and ``view_y`` the elevation of the view centre on the 0..135 panorama
+    scale (mu_y = 65 + how far the head looks up).
+    """
+
+    body_yaw: float = 0.0
+    head_yaw: float = 0.0
+    view_y: float = spec.VIEW_REFERENCE_Y_DEG
+
+
+class Percept(NamedTuple):
+    """What the task needs to know after each step: the state and the pose."""
+
+    obs: Observation
+    pose: Pose
+
+
+@dataclass(frozen=True)
+class TaskConfig:
+    """Reward values and thresholds; defaults are the paper's numbers."""
+
+    completion_reward: float = 100.0
+    """Eq. 4, 7, 8: the task is done."""
+    step_penalty: float = -1.0
+    """Eq. 4-8 'otherwise'."""
+    boundary_penalty: float = -10.0
+    """Eq. 3."""
+    sound_turn_reward: float = 2.0
+    """Eq. 4: a body turn that brings the sound closer to the front."""
+    look_up_reward: float = 3.0
+    """Eq. 5: 3 - 2 d for raising the view when only the body is seen."""
+    look_up_distance_weight: float = 2.0
+    """Eq. 5: the '2' in 3 - 2 d."""
+    face_closer_reward: float = 5.0
+    """Eq. 7: the face moved closer to the view centre."""
+    centred_threshold: float = 0.25
+    """Eq. 7: l_f < 0.25, with l_f the norm of the normalised offsets (fx, fy)."""
+    reset_sound_threshold_deg: float = 15.0
+    """Eq. 4: RESET pays when the sound is within 15 deg of the front."""
+    sound_turn_min_decrease_deg: float = BODY_STEP_DEG / 2
+    """Eq. 4's 'theta' - theta = 5': how much |theta| must shrink for a body turn to pay."""
+    interaction_distance: float = spec.INTERACTION_DISTANCE
+    """Eq. 7: d <= 0.5 is within interaction range."""
+    facing_limit_deg: float = 25.0
+    """The centred face must be within this bearing of the body axis, where the
+    sonar (a +-30 deg cone on the body) measures it; see the interpretation table."""
+    head_yaw_limit_deg: float = spec.PAPER_HEAD_YAW_LIMIT_DEG
+    """Eq. 3: |mu_x| > 90 ends the episode."""
+    view_y_min_deg: float = 0.0
+    """Eq. 3: mu_y < 0 ends the episode."""
+    view_y_max_deg: float = spec.PANORAMA_HEIGHT_DEG
+    """Eq. 3: mu_y > 135 ends the episode."""
+    body_turn_limit_deg: float = spec.BODY_TURN_LIMIT_DEG
+    """Eq. 3: |theta_robot| > 180 ends the episode."""
+    watch_ends_episode: bool = True
+    """Eq. 7's WAIT completion ends the episode (the paper's static scenes); scenes
+    with moving people set this False so the robot keeps watching."""
+
+    def __post_init__(self) -> None:
+        for name, value in vars(self).items():
+            if not isinstance(value, bool) and not math.isfinite(value):
+                raise ValueError(f"TaskConfig.{name} must be finite, got {value!r}")
+
+
+DEFAULT_TASK = TaskConfig()
+
+
+class StepResult(NamedTuple):
+    """The task's verdict on one step."""
+
+    reward: float
+    terminated: bool
+    outcome: Outcome
+    mode: str
+
+    def reward_terms(self) -> dict[str, float]:
+        """Per-equation reward terms for ``info`` (exactly one is non-zero)."""
+        terms = _NO_TERMS.copy()
+        terms[f"reward_{self.mode}"] = self.reward
+        return terms
+
+
+def face_distance(obs: Observation) -> float:
+    """l_f of Eq. 6, in normalised image units."""
+    return math.hypot(obs.fx, obs.fy)
+
+
+def face_centred(percept: Percept, cfg: TaskConfig = DEFAULT_TASK) -> bool:
+    """The face is centred (Eq. 7) and in front of the body, where the sonar looks."""
+    obs = percept.obs
+    if not obs.face_seen or face_distance(obs) >= cfg.centred_threshold:
+        return False
+    bearing = percept.pose.head_yaw - obs.fx * spec.OFFSET_NORMALISER_X_DEG
+    return abs(bearing) <= cfg.facing_limit_deg
+
+
+def out_of_bounds(pose: Pose, cfg: TaskConfig = DEFAULT_TASK) -> bool:
+    """Eq. 3."""
+    return (
+        abs(pose.head_yaw) > cfg.head_yaw_limit_deg
+        or not cfg.view_y_min_deg <= pose.view_y <= cfg.view_y_max_deg
+        or abs(pose.body_yaw) > cfg.body_turn_limit_deg
+    )
+
+
+def judge(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig = DEFAULT_TASK) -> StepResult:
+    """Reward, termination and outcome of taking ``action`` in ``prev`` and arriving at ``cur``."""
+    if out_of_bounds(cur.pose, cfg):
+        return StepResult(cfg.boundary_penalty, True, Outcome.BOUNDARY, "boundary")
+    obs = prev.obs
+    if obs.face_seen:
+        return _face_search(prev, action, cur, cfg)
+    if obs.body_seen:
+        return _body_search(prev, action, cur, cfg)
+    if obs.sound_heard:
+        return _sound_search(prev, action, cur, cfg)
+    return _idle(action, cfg)
+
+
+def _wrong_terminal(action: Action, mode: str, cfg: TaskConfig) -> StepResult | None:
+    if action is Action.INTERACT:
+        return StepResult(cfg.step_penalty, True, Outcome.WRONG_INTERACT, mode)
+    if action is Action.RESET:
+        return StepResult(cfg.step_penalty, True, Outcome.WRONG_RESET, mode)
+    return None
+
+
+def _face_search(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig) -> StepResult:
+    """Eq. 6-7: centre the face, then interact if close or keep watching if far."""
+    if action is Action.INTERACT or action is Action.WAIT:
+        if face_centred(prev, cfg):
+            close = prev.obs.d <= cfg.interaction_distance
+            if action is Action.INTERACT and close:
+                return StepResult(cfg.completion_reward, True, Outcome.INTERACTED, "face")
+            if action is Action.WAIT and not close:
+                return StepResult(cfg.completion_reward, cfg.watch_ends_episode, Outcome.WATCHING, "face")
+    wrong = _wrong_terminal(action, "face", cfg)
+    if wrong is not None:
+        return wrong
+    if cur.obs.face_seen and face_distance(cur.obs) < face_distance(prev.obs):
+        return StepResult(cfg.face_closer_reward, False, Outcome.NONE, "face")
+    return StepResult(cfg.step_penalty, False, Outcome.NONE, "face")
+
+
+def _body_search(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig) -> StepResult:
+    """Eq. 5: only the body is seen, so raise the view to find the face."""
+    wrong = _wrong_terminal(action, "body", cfg)
+    if wrong is not None:
+        return wrong
+    if cur.pose.view_y > prev.pose.view_y:
+        reward = cfg.look_up_reward - cfg.look_up_distance_weight * prev.obs.d
+        return StepResult(reward, False, Outcome.NONE, "body")
+    return StepResult(cfg.step_penalty, False, Outcome.NONE, "body")
+
+
+def _sound_search(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig) -> StepResult:
+    """Eq. 4: turn the body to the sound; return if nobody is there."""
+    bearing = abs(prev.obs.theta) * 180.0
+    if action is Action.RESET and bearing <= cfg.reset_sound_threshold_deg:
+        return StepResult(cfg.completion_reward, True, Outcome.RETURNED, "sound")
+    wrong = _wrong_terminal(action, "sound", cfg)
+    if wrong is not None:
+        return wrong
+    if action in BODY_TURNS and cur.obs.sound_heard:
+        if bearing - abs(cur.obs.theta) * 180.0 >= cfg.sound_turn_min_decrease_deg:
+            return StepResult(cfg.sound_turn_reward, False, Outcome.NONE, "sound")
+    return StepResult(cfg.step_penalty, False, Outcome.NONE, "sound")
+
+
+def _idle(action: Action, cfg: TaskConfig) -> StepResult:
+    """Eq. 8: nothing to attend to, so wait."""
+    if action is Action.WAIT:
+        return StepResult(cfg.completion_reward, True, Outcome.IDLE, "idle")
+    wrong = _wrong_terminal(action, "idle", cfg)
+    if wrong is not None:
+        return wrong
+    return StepResult(cfg.step_penalty, False, Outcome.NONE, "idle")
+
+
+def is_success(outcome: Outcome, expected: Outcome) -> bool:
+    """Section IV.B.3: the episode ended the way its scenario calls for."""
+    return outcome in COMPLETIONS and outcome is expected

@@ -1,0 +1,18 @@
+"""The worlds the same policy runs in; ``make_world`` builds one by name."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+
+WORLDS = ("panorama",)
+
+
+def make_world(name: str, **kwargs: Any) -> gym.Env:
+    """An unwrapped world instance; ``kwargs`` go to its constructor."""
+    if name == "panorama":
+        from pepper_mj.worlds.panorama import PanoramaEnv
+
+        return PanoramaEnv(**kwargs)
+    raise ValueError(f"unknown world {name!r}: use one of {', '.join(WORLDS)}")

@@ -1,0 +1,238 @@
+"""The paper's 2-D virtual environment (Section III.B, Fig. 2) as a Gymnasium env.
+
+Pepper's surroundings are flattened into a 360 x 135 deg panorama drawn in the
+robot's body frame: x is the bearing from the body's front (positive left, so
+x grows to the left in the picture), y the elevation on the paper's 0..135
+scale with the straight-ahead view at y = 65. The view is a 55.7 x 43.7 deg
+rectangle centred on (mu_x, mu_y) = (head yaw, 65 + look-up angle). Turning the
+body shifts the whole world by the opposite bearing; turning the head moves the
+rectangle between the head limits.
+
+People and sounds come from a :class:`~pepper_mj.scenarios.Scene`; each person
+is projected to a face and a body dot from their distance and stature. The
+sonar looks along the body's front (a 60 deg cone) and reads the nearest
+person in it. Rewards, termination and success come from :mod:`pepper_mj.task`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from pepper_mj import spec
+from pepper_mj.actions import (
+    BODY_STEP_DEG,
+    HEAD_PITCH_STEP_DEG,
+    HEAD_YAW_STEP_DEG,
+    Action,
+    N_ACTIONS,
+    pose_delta,
+    to_action,
+)
+from pepper_mj.observation import NO_SOUND, NOT_SEEN, Observation, image_offsets, observation_space, sonar_state, sound_state
+from pepper_mj.scenarios import (
+    DEFAULT_SAMPLER,
+    SCENARIO_NAMES,
+    SCENARIOS,
+    SamplerConfig,
+    Scene,
+    check_scenario,
+    panorama_body,
+    panorama_face,
+    sample_scene,
+)
+from pepper_mj.sensors import sonar_reading_m
+from pepper_mj.task import DEFAULT_TASK, Outcome, Percept, Pose, TaskConfig, is_success, judge
+
+_wrap = spec.wrap_deg
+
+
+@dataclass(frozen=True)
+class PanoramaConfig:
+    """Everything the panorama world is parameterised by; defaults are the paper's."""
+
+    view_width_deg: float = spec.VIEW_WIDTH_DEG
+    """Width of the view rectangle (the paper's 55.7 deg)."""
+    view_height_deg: float = spec.VIEW_HEIGHT_DEG
+    """Height of the view rectangle (43.7 deg)."""
+    body_step_deg: float = BODY_STEP_DEG
+    head_yaw_step_deg: float = HEAD_YAW_STEP_DEG
+    pitch_step_deg: float = HEAD_PITCH_STEP_DEG
+    sonar_half_cone_deg: float = spec.SONAR_CONE_DEG / 2
+    """The sonar sees people within this bearing of the body's front."""
+    max_episode_steps: int = spec.MAX_EPISODE_STEPS
+    task: TaskConfig = DEFAULT_TASK
+    sampler: SamplerConfig = DEFAULT_SAMPLER
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, (int, float)) and not (math.isfinite(value) and value > 0):
+                raise ValueError(f"PanoramaConfig.{f.name} must be a positive finite number, got {value!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class _Target:
+    azimuth: float
+    face_y: float
+    body_y: float
+    distance: float
+
+
+class PanoramaEnv(gym.Env):
+    """Pepper's active-perception task on the paper's panorama.
+
+    ``reset(options={"scenario": k})`` forces paper scenario k (1..5), and
+    ``reset(options={"scene": Scene(...)})`` runs an explicit scene; otherwise
+    the scenario is drawn uniformly, as in the paper's training.
+    """
+
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 8}
+
+    def __init__(self, config: PanoramaConfig | None = None, render_mode: str | None = None) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
+        self.config = config or PanoramaConfig()
+        self._deltas = {
+            a: pose_delta(a, self.config.body_step_deg, self.config.head_yaw_step_deg, self.config.pitch_step_deg)
+            for a in Action
+        }
+        self.render_mode = render_mode
+        self.observation_space = observation_space()
+        self.action_space = gym.spaces.Discrete(N_ACTIONS)
+        self.scene = Scene()
+        self._targets: tuple[_Target, ...] = ()
+        self._sound_azimuth: float | None = None
+        self._pose = Pose()
+        self._percept = Percept(Observation(), self._pose)
+        self._steps = 0
+        self._last_action: Action | None = None
+        self._figure: Any = None
+
+    # -- Gymnasium API -------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - {"scenario", "scene"}
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {sorted(unknown)}: use 'scenario' or 'scene'")
+        if "scene" in options:
+            scene = options["scene"]
+            if not isinstance(scene, Scene):
+                raise ValueError(f"options['scene'] must be a pepper_mj.scenarios.Scene, got {type(scene).__name__}")
+        else:
+            scenario = options.get("scenario")
+            if scenario is None:
+                scenario = int(self.np_random.choice(SCENARIOS))
+            scene = sample_scene(check_scenario(scenario), self.np_random, self.config.sampler)
+        self._load(scene)
+        if self.render_mode == "human":
+            self.render()
+        return self._percept.obs.to_array(), {"scenario": scene.scenario, "expected": scene.expected.value}
+
+    def step(self, action: Any):
+        action = to_action(action)
+        if action is Action.RESET:
+            new_pose = Pose()
+        else:
+            pose = self._pose
+            body, head, up = self._deltas[action]
+            new_pose = Pose(pose.body_yaw + body, pose.head_yaw + head, pose.view_y + up)
+        prev = self._percept
+        self._pose = new_pose
+        self._percept = Percept(self._observe(new_pose), new_pose)
+        self._steps += 1
+        self._last_action = action
+        result = judge(prev, action, self._percept, self.config.task)
+        truncated = not result.terminated and self._steps >= self.config.max_episode_steps
+        outcome = Outcome.TIMEOUT if truncated else result.outcome
+        info: dict[str, Any] = result.reward_terms()
+        info["scenario"] = self.scene.scenario
+        info["outcome"] = outcome  # a str enum: compares and serialises as its value
+        info["mode"] = result.mode
+        if result.terminated or truncated:
+            info["is_success"] = is_success(outcome, self.scene.expected)
+        if self.render_mode == "human":
+            self.render()
+        return self._percept.obs.to_array(), result.reward, result.terminated, truncated, info
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("PanoramaEnv.render() called without a render_mode")
+            return None
+        from pepper_mj.worlds import panorama_drawing
+
+        if self._figure is None:
+            self._figure = panorama_drawing.PanoramaFigure(interactive=self.render_mode == "human")
+        frame = self._figure.draw(self.snapshot())
+        return frame if self.render_mode == "rgb_array" else None
+
+    def close(self) -> None:
+        if self._figure is not None:
+            self._figure.close()
+            self._figure = None
+
+    # -- world ---------------------------------------------------------------------
+    @property
+    def percept(self) -> Percept:
+        """The latest state and pose (what the task module judged)."""
+        return self._percept
+
+    def snapshot(self) -> dict[str, Any]:
+        """Everything a drawing needs, in the body frame of the panorama."""
+        body_yaw = self._pose.body_yaw
+        return {
+            "pose": self._pose,
+            "obs": self._percept.obs,
+            "faces": [(_wrap(t.azimuth - body_yaw), t.face_y) for t in self._targets],
+            "bodies": [(_wrap(t.azimuth - body_yaw), t.body_y) for t in self._targets],
+            "sound": None if self._sound_azimuth is None else _wrap(self._sound_azimuth - body_yaw),
+            "scenario": self.scene.scenario,
+            "scenario_name": SCENARIO_NAMES.get(self.scene.scenario, "custom scene"),
+            "step": self._steps,
+            "action": None if self._last_action is None else self._last_action.name,
+            "view": (self.config.view_width_deg, self.config.view_height_deg),
+            "head_limit": self.config.task.head_yaw_limit_deg,
+        }
+
+    def _load(self, scene: Scene) -> None:
+        self.scene = scene
+        self._targets = tuple(
+            _Target(p.azimuth_deg, panorama_face(p)[1], panorama_body(p)[1], p.distance_m) for p in scene.people
+        )
+        self._sound_azimuth = scene.sound_azimuth_deg
+        self._pose = Pose()
+        self._steps = 0
+        self._last_action = None
+        self._percept = Percept(self._observe(self._pose), self._pose)
+
+    def _observe(self, pose: Pose) -> Observation:
+        """Project the scene into the view, the sonar cone and the sound bearing."""
+        cfg = self.config
+        half_w = 0.5 * cfg.view_width_deg
+        half_h = 0.5 * cfg.view_height_deg
+        face = body = (NOT_SEEN, NOT_SEEN)
+        best_alpha = math.inf
+        sonar_range = math.inf
+        for t in self._targets:
+            bearing = _wrap(t.azimuth - pose.body_yaw)
+            if abs(bearing) <= cfg.sonar_half_cone_deg and t.distance < sonar_range:
+                sonar_range = t.distance
+            alpha = _wrap(bearing - pose.head_yaw)
+            if abs(alpha) > half_w or abs(alpha) >= best_alpha:
+                continue
+            face_beta = pose.view_y - t.face_y
+            body_beta = pose.view_y - t.body_y
+            face_seen = abs(face_beta) <= half_h
+            body_seen = abs(body_beta) <= half_h
+            if face_seen or body_seen:
+                best_alpha = abs(alpha)
+                face = image_offsets(alpha, face_beta) if face_seen else (NOT_SEEN, NOT_SEEN)
+                body = image_offsets(alpha, body_beta) if body_seen else (NOT_SEEN, NOT_SEEN)
+        sound = NO_SOUND if self._sound_azimuth is None else sound_state(self._sound_azimuth - pose.body_yaw)
+        d = sonar_state(sonar_reading_m(sonar_range if sonar_range < math.inf else None))
+        return Observation(face[0], face[1], body[0], body[1], sound, d)

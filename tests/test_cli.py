@@ -1,0 +1,85 @@
+"""The pepper-mj command: the evaluation JSON contract, the demo, and clean errors."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+
+def run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "pepper_mj", *args], capture_output=True, text=True, cwd=cwd, timeout=300
+    )
+
+
+def test_evaluate_writes_the_contract_json(tmp_path: Path) -> None:
+    out = tmp_path / "eval.json"
+    proc = run("evaluate", "--policy", "builtin:scripted", "--world", "panorama",
+               "--episodes-per-scenario", "20", "--seed", "4", "--json", str(out), "--no-progress")
+    assert proc.returncode == 0, proc.stderr
+    assert "Success Rate (%)" in proc.stdout and "Positive Reward Rate" in proc.stdout
+    data = json.loads(out.read_text())
+    assert set(data) == {"world", "policy", "seed", "episodes_per_scenario", "scenarios", "total",
+                         "positive_reward_rate"}
+    assert (data["world"], data["policy"], data["seed"], data["episodes_per_scenario"]) == (
+        "panorama", "builtin:scripted", 4, 20)
+    assert set(data["scenarios"]) == {"1", "2", "3", "4", "5"}
+    for s in data["scenarios"].values():
+        assert set(s) == {"episodes", "successes", "success_rate", "mean_steps"}
+        assert s["episodes"] == 20 and s["success_rate"] == s["successes"] / 20
+    assert set(data["total"]) == {"episodes", "successes", "success_rate"}
+    assert data["total"]["episodes"] == 100
+    assert data["total"]["successes"] == sum(s["successes"] for s in data["scenarios"].values())
+    assert 0.0 <= data["positive_reward_rate"] <= 1.0
+
+
+def test_evaluation_is_reproducible(tmp_path: Path) -> None:
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    for path in (a, b):
+        assert run("evaluate", "--policy", "builtin:random", "--episodes-per-scenario", "10",
+                   "--seed", "9", "--json", str(path), "--no-progress").returncode == 0
+    assert a.read_text() == b.read_text()
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["evaluate", "--policy", "builtin:nope"], "unknown policy"),
+        (["evaluate", "--policy", "builtin:scripted", "--episodes-per-scenario", "0"], "positive integer"),
+        (["evaluate", "--policy", "builtin:scripted", "--episodes-per-scenario", "ten"], "positive integer"),
+        (["evaluate", "--policy", "builtin:scripted", "--seed", "-3"], "seed"),
+        (["evaluate", "--policy", "builtin:scripted", "--world", "moon"], "invalid choice"),
+    ],
+)
+def test_bad_input_is_one_clear_line_and_writes_nothing(tmp_path: Path, args: list[str], message: str) -> None:
+    out = tmp_path / "never.json"
+    proc = run(*args, "--json", str(out), "--no-progress")
+    assert proc.returncode != 0
+    assert message in proc.stderr
+    assert "Traceback" not in proc.stderr
+    error_lines = [line for line in proc.stderr.splitlines() if "error" in line]
+    assert len(error_lines) == 1
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_demo_writes_a_report_with_table_and_picture(tmp_path: Path) -> None:
+    out = tmp_path / "demo"
+    proc = run("demo", "--out", str(out), "--episodes-per-scenario", "10", "--no-progress")
+    assert proc.returncode == 0, proc.stderr
+    report = (out / "report.md").read_text()
+    assert "| Scenario |" in report and "paper Table V" in report and "![one episode](episode.png)" in report
+    assert (out / "episode.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    data = json.loads((out / "evaluation-scripted.json").read_text())
+    assert data["total"]["episodes"] == 50
+
+
+def test_help_explains_every_command() -> None:
+    proc = run("--help")
+    assert proc.returncode == 0 and "demo" in proc.stdout and "evaluate" in proc.stdout
+    for command in ("demo", "evaluate"):
+        sub = run(command, "--help")
+        assert sub.returncode == 0 and "--seed" in sub.stdout

@@ -1,0 +1,188 @@
+"""The panorama world: Gymnasium conformance, conventions, determinism, bad input."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import pepper_mj  # noqa: F401  (registers the environments)
+from pepper_mj.actions import Action
+from pepper_mj.scenarios import Person, Scene, Sound
+from pepper_mj.task import Outcome
+from pepper_mj.worlds.panorama import PanoramaConfig, PanoramaEnv
+
+
+def test_gymnasium_env_checker_passes_with_warnings_as_errors() -> None:
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make("pepper_mj/Panorama-v0")
+    check_env(env.unwrapped, skip_render_check=False)
+
+
+def test_sb3_env_checker_passes_with_warnings_as_errors() -> None:
+    from stable_baselines3.common.env_checker import check_env
+
+    check_env(PanoramaEnv(), warn=True)
+
+
+def test_registration_has_the_papers_step_limit() -> None:
+    env = gym.make("pepper_mj/Panorama-v0")
+    assert env.spec is not None and env.spec.max_episode_steps == 300
+    assert isinstance(env.unwrapped, PanoramaEnv)
+
+
+def _rollout(env: gym.Env, seed: int, steps: int = 400) -> list[tuple]:
+    rng = np.random.default_rng(seed)
+    obs, info = env.reset(seed=seed)
+    trace = [(obs.tobytes(), info["scenario"])]
+    for _ in range(steps):
+        obs, reward, terminated, truncated, info = env.step(int(rng.integers(9)))
+        trace.append((obs.tobytes(), reward, terminated, truncated, info["outcome"]))
+        if terminated or truncated:
+            obs, info = env.reset()
+            trace.append((obs.tobytes(), info["scenario"]))
+    return trace
+
+
+def test_same_seed_same_episodes_different_seeds_differ() -> None:
+    assert _rollout(PanoramaEnv(), 7) == _rollout(PanoramaEnv(), 7)
+    assert _rollout(PanoramaEnv(), 7) != _rollout(PanoramaEnv(), 8)
+
+
+def test_every_observation_lies_in_the_observation_space() -> None:
+    env = PanoramaEnv()
+    rng = np.random.default_rng(0)
+    for episode in range(300):
+        obs, _ = env.reset(seed=episode, options={"scenario": episode % 5 + 1})
+        assert env.observation_space.contains(obs)
+        for _ in range(300):
+            obs, _, terminated, truncated, _ = env.step(int(rng.integers(7)))  # no terminal actions: long walks
+            assert env.observation_space.contains(obs), obs
+            if terminated or truncated:
+                break
+
+
+def _scene_env(scene: Scene) -> tuple[PanoramaEnv, np.ndarray]:
+    env = PanoramaEnv()
+    obs, _ = env.reset(seed=0, options={"scene": scene})
+    return env, obs
+
+
+def test_body_left_raises_body_yaw_and_lowers_theta_for_a_sound_on_the_left() -> None:
+    env, obs = _scene_env(Scene(sounds=(Sound(60.0),), expected=Outcome.RETURNED))
+    assert obs[4] == pytest.approx(60 / 180)
+    obs, reward, *_ = env.step(Action.BODY_LEFT)
+    assert env.percept.pose.body_yaw == 5.0
+    assert obs[4] == pytest.approx(55 / 180)
+    assert reward == 2.0  # Eq. 4 through the world
+
+
+def test_look_up_raises_the_view_and_a_face_up_left_reads_negative() -> None:
+    # a person 10 deg to the left, 1.4 m away: the face is up and left of the view centre
+    env, obs = _scene_env(Scene(people=(Person(10.0, 1.4, 1.7),), expected=Outcome.INTERACTED))
+    fx, fy, bx, by, theta, d = obs
+    assert fx < 0 and bx < 0, "left of centre reads negative (Eq. 1)"
+    assert fy < 0, "above centre reads negative (Eq. 1)"
+    assert fx == pytest.approx(-10 / 56)
+    face_elevation = math.degrees(math.atan2(0.93 * 1.7 - 1.15, 1.4))
+    assert fy == pytest.approx(-face_elevation / 44)
+    obs2, *_ = env.step(Action.LOOK_UP)
+    assert env.percept.pose.view_y == 68.0
+    assert obs2[1] == pytest.approx(fy + 3 / 44)
+    obs3, *_ = env.step(Action.HEAD_LEFT)
+    assert env.percept.pose.head_yaw == 1.0 and obs3[0] == pytest.approx(fx + 1 / 56)
+    assert d == pytest.approx(1.4 / 3.0), "the sonar reads the person in front of the body"
+
+
+def test_the_sonar_looks_along_the_body_not_the_head() -> None:
+    env, obs = _scene_env(Scene(people=(Person(45.0, 1.0),), expected=Outcome.INTERACTED))
+    assert obs[5] == 1.0, "45 deg off the body's front is outside the 60 deg cone"
+    for _ in range(3):
+        obs, *_ = env.step(Action.BODY_LEFT)
+    assert obs[5] == pytest.approx(1.0 / 3.0), "30 deg off: inside the cone"
+
+
+def test_boundaries_end_the_episode_through_the_world() -> None:
+    env, _ = _scene_env(Scene(expected=Outcome.IDLE))
+    for step in range(1, 91):
+        _, reward, terminated, _, _ = env.step(Action.HEAD_LEFT)
+        assert not terminated, step
+    _, reward, terminated, _, info = env.step(Action.HEAD_LEFT)
+    assert (reward, terminated, info["outcome"], info["is_success"]) == (-10.0, True, Outcome.BOUNDARY, False)
+    env, _ = _scene_env(Scene(expected=Outcome.IDLE))
+    results = [env.step(Action.BODY_RIGHT) for _ in range(37)]
+    assert [r[2] for r in results] == [False] * 36 + [True], "185 deg is past the 180 deg limit"
+
+
+def test_timeout_truncates_at_300_steps_and_is_a_failure() -> None:
+    env, _ = _scene_env(Scene(sounds=(Sound(100.0),), expected=Outcome.RETURNED))
+    for step in range(300):
+        _, _, terminated, truncated, info = env.step(Action.HEAD_LEFT if step % 2 else Action.HEAD_RIGHT)
+        assert not terminated
+    assert truncated and info["outcome"] == "timeout" and info["is_success"] is False
+
+
+def test_info_carries_scenario_reward_terms_and_success_at_the_end() -> None:
+    env = PanoramaEnv()
+    env.reset(seed=3, options={"scenario": 5})
+    _, reward, terminated, _, info = env.step(Action.WAIT)
+    assert terminated and info["is_success"] is True and info["scenario"] == 5
+    assert info["reward_idle"] == reward == 100.0
+    assert {k for k in info if k.startswith("reward_")} == {
+        "reward_boundary",
+        "reward_face",
+        "reward_body",
+        "reward_sound",
+        "reward_idle",
+    }
+
+
+def test_reset_returns_to_the_start_pose() -> None:
+    env, _ = _scene_env(Scene(sounds=(Sound(100.0),), expected=Outcome.RETURNED))
+    env.step(Action.BODY_LEFT)
+    env.step(Action.LOOK_UP)
+    env.step(Action.RESET)
+    assert tuple(env.percept.pose) == (0.0, 0.0, 65.0)
+
+
+@pytest.mark.parametrize("bad", [9, -1, 2.5, "3", None, np.int64(12)])
+def test_actions_outside_0_to_8_are_refused(bad: object) -> None:
+    env = PanoramaEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="an action is an integer 0..8"):
+        env.step(bad)
+
+
+def test_numpy_and_enum_actions_are_accepted() -> None:
+    env = PanoramaEnv()
+    env.reset(seed=0, options={"scenario": 5})
+    assert env.step(np.int64(0))[2] is True
+    env.reset(seed=0, options={"scenario": 5})
+    assert env.step(Action.WAIT)[2] is True
+
+
+def test_bad_options_and_config_are_refused() -> None:
+    env = PanoramaEnv()
+    with pytest.raises(ValueError, match="unknown scenario"):
+        env.reset(options={"scenario": 6})
+    with pytest.raises(ValueError, match="unknown reset option"):
+        env.reset(options={"scenari": 1})
+    with pytest.raises(ValueError, match="view_width_deg"):
+        PanoramaConfig(view_width_deg=math.nan)
+    with pytest.raises(ValueError, match="render_mode"):
+        PanoramaEnv(render_mode="video")
+
+
+def test_rgb_array_render_draws_the_view_moving() -> None:
+    env = PanoramaEnv(render_mode="rgb_array")
+    env.reset(seed=1, options={"scenario": 1})
+    first = env.render()
+    assert first.dtype == np.uint8 and first.ndim == 3 and first.shape[2] == 3
+    env.step(Action.HEAD_LEFT)
+    for _ in range(10):
+        env.step(Action.HEAD_LEFT)
+    assert not np.array_equal(first, env.render())
+    env.close()

@@ -1,0 +1,57 @@
+"""Built-in policies: the scripted oracle solves the paper's protocol, random is seeded."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pepper_mj.evaluation import evaluate
+from pepper_mj.policy import Policy, RandomPolicy, ScriptedPolicy, load
+from pepper_mj.scenarios import SCENARIOS
+from pepper_mj.worlds.panorama import PanoramaEnv
+
+
+@pytest.mark.parametrize("seed", [0, 12345])
+def test_scripted_oracle_solves_every_scenario(seed: int) -> None:
+    result = evaluate(load("builtin:scripted"), PanoramaEnv, "panorama", 200, seed=seed, progress=False)
+    for k in SCENARIOS:
+        stats = result.scenarios[k]
+        assert stats.episodes == 200
+        assert stats.success_rate >= 0.99, (k, dict(stats.outcomes))
+
+
+def test_scripted_policy_follows_the_rules_on_hand_made_states() -> None:
+    p = ScriptedPolicy()
+    assert p.act(np.array([-1, -1, -1, -1, -2, 1.0])) == 0, "nothing: wait"
+    assert p.act(np.array([-1, -1, -1, -1, 90 / 180, 1.0])) == 1, "sound on the left: body left"
+    assert p.act(np.array([-1, -1, -1, -1, -90 / 180, 1.0])) == 2, "sound on the right: body right"
+    assert p.act(np.array([-1, -1, -1, -1, 10 / 180, 1.0])) == 7, "sound in front, nobody: reset"
+    assert p.act(np.array([-1, -1, 0.0, 0.1, -2, 0.4])) == 5, "only a body: look up"
+    assert p.act(np.array([0.05, 0.05, 0.05, 0.3, -2, 0.4])) == 8, "centred close face: interact"
+    assert p.act(np.array([0.05, 0.05, 0.05, 0.3, -2, 0.7])) == 0, "centred far face: wait"
+    assert p.act(np.array([-0.4, 0.0, -0.4, 0.3, -2, 0.4])) == 1, "face far to the left: body left"
+    assert p.act(np.array([0.0, -0.4, 0.0, 0.1, -2, 0.4])) == 5, "face high: look up"
+
+
+def test_random_policy_is_seeded_per_episode() -> None:
+    obs = np.zeros(6, dtype=np.float32)
+    a, b = RandomPolicy(), RandomPolicy()
+    a.reset(5)
+    b.reset(5)
+    seq_a = [a.act(obs) for _ in range(50)]
+    assert seq_a == [b.act(obs) for _ in range(50)]
+    assert set(seq_a) <= set(range(9)) and len(set(seq_a)) > 3
+
+
+def test_builtins_satisfy_the_policy_protocol() -> None:
+    for spec in ("builtin:scripted", "builtin:random"):
+        policy = load(spec)
+        assert isinstance(policy, Policy) and policy.name == spec
+        actions = policy.act_batch(np.tile(np.array([-1, -1, -1, -1, -2, 1.0], dtype=np.float32), (4, 1)))
+        assert actions.shape == (4,)
+
+
+@pytest.mark.parametrize("spec", ["builtin:nope", "scripted", "", "builtin:"])
+def test_unknown_policies_are_refused(spec: str) -> None:
+    with pytest.raises(ValueError, match="unknown policy"):
+        load(spec)

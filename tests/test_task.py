@@ -1,0 +1,216 @@
+"""The task module against the paper's Eq. 3-8, with hand-computed cases."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from pepper_mj.actions import Action
+from pepper_mj.observation import NO_SOUND, NOT_SEEN, Observation
+from pepper_mj.task import (
+    DEFAULT_TASK,
+    MODES,
+    Outcome,
+    Percept,
+    Pose,
+    TaskConfig,
+    face_centred,
+    is_success,
+    judge,
+)
+
+NOTHING = Observation()
+
+
+def percept(obs: Observation = NOTHING, body_yaw: float = 0.0, head_yaw: float = 0.0, view_y: float = 65.0) -> Percept:
+    return Percept(obs, Pose(body_yaw, head_yaw, view_y))
+
+
+def sound_at(bearing_deg: float, **kw: float) -> Observation:
+    return Observation(theta=bearing_deg / 180.0, **kw)
+
+
+# -- Eq. 3: boundaries ---------------------------------------------------------------
+@pytest.mark.parametrize(
+    "pose",
+    [
+        dict(head_yaw=91.0),
+        dict(head_yaw=-91.0),
+        dict(view_y=-1.0),
+        dict(view_y=136.0),
+        dict(body_yaw=185.0),
+        dict(body_yaw=-185.0),
+    ],
+)
+def test_eq3_out_of_bounds_is_minus_10_and_the_end(pose: dict[str, float]) -> None:
+    result = judge(percept(sound_at(30)), Action.HEAD_LEFT, percept(sound_at(30), **pose))
+    assert (result.reward, result.terminated, result.outcome) == (-10.0, True, Outcome.BOUNDARY)
+
+
+@pytest.mark.parametrize(
+    "pose", [dict(head_yaw=90.0), dict(head_yaw=-90.0), dict(view_y=0.0), dict(view_y=135.0), dict(body_yaw=180.0)]
+)
+def test_eq3_the_limits_themselves_are_inside(pose: dict[str, float]) -> None:
+    result = judge(percept(sound_at(30)), Action.HEAD_LEFT, percept(sound_at(30), **pose))
+    assert result.outcome is not Outcome.BOUNDARY and not result.terminated
+
+
+# -- Eq. 4: sound searching -------------------------------------------------------------
+def test_eq4_body_turn_towards_the_sound_pays_2() -> None:
+    # sound 40 deg to the left; BODY_LEFT turns 5 deg towards it: theta' - theta = 5 deg
+    result = judge(percept(sound_at(40)), Action.BODY_LEFT, percept(sound_at(35), body_yaw=5))
+    assert (result.reward, result.terminated, result.mode) == (2.0, False, "sound")
+
+
+def test_eq4_body_turn_away_or_head_turn_costs_1() -> None:
+    away = judge(percept(sound_at(40)), Action.BODY_RIGHT, percept(sound_at(45), body_yaw=-5))
+    head = judge(percept(sound_at(40)), Action.HEAD_LEFT, percept(sound_at(40), head_yaw=1))
+    assert away.reward == head.reward == -1.0
+    assert not away.terminated and not head.terminated
+
+
+def test_eq4_turn_across_the_back_counts_by_absolute_bearing() -> None:
+    # sound at -178 (behind, right); BODY_LEFT moves it to 177 (behind, left): further away
+    result = judge(percept(sound_at(-178)), Action.BODY_LEFT, percept(sound_at(177), body_yaw=5))
+    assert result.reward == -1.0
+    result = judge(percept(sound_at(-178)), Action.BODY_RIGHT, percept(sound_at(-173), body_yaw=-5))
+    assert result.reward == 2.0
+
+
+def test_eq4_reset_within_15_deg_with_nobody_seen_is_100_and_the_end() -> None:
+    for bearing in (15.0, -15.0, 12.0, 0.0):
+        result = judge(percept(sound_at(bearing)), Action.RESET, percept(sound_at(bearing)))
+        assert (result.reward, result.terminated, result.outcome) == (100.0, True, Outcome.RETURNED)
+
+
+def test_eq4_reset_further_away_is_minus_1_and_still_ends() -> None:
+    result = judge(percept(sound_at(20)), Action.RESET, percept(sound_at(20)))
+    assert (result.reward, result.terminated, result.outcome) == (-1.0, True, Outcome.WRONG_RESET)
+
+
+def test_eq4_reset_with_a_body_in_view_is_not_a_return() -> None:
+    obs = sound_at(5, bx=0.0, by=0.1)
+    result = judge(percept(obs), Action.RESET, percept(obs))
+    assert (result.reward, result.outcome) == (-1.0, Outcome.WRONG_RESET)
+
+
+# -- Eq. 5: only the body is seen ---------------------------------------------------------
+def test_eq5_raising_the_view_pays_3_minus_2d() -> None:
+    obs = Observation(bx=0.05, by=0.2, d=0.4)
+    up = Observation(bx=0.05, by=0.268, d=0.4)
+    result = judge(percept(obs), Action.LOOK_UP, percept(up, view_y=68.0))
+    assert result.mode == "body"
+    assert result.reward == pytest.approx(3 - 2 * 0.4)  # 2.2
+    far = Observation(bx=0.05, by=0.2, d=1.0)
+    assert judge(percept(far), Action.LOOK_UP, percept(far, view_y=68.0)).reward == pytest.approx(1.0)
+
+
+def test_eq5_anything_else_costs_1() -> None:
+    obs = Observation(bx=0.05, by=0.2, d=0.4)
+    for action in (Action.LOOK_DOWN, Action.HEAD_LEFT, Action.WAIT, Action.BODY_LEFT):
+        result = judge(percept(obs), action, percept(obs, view_y=62.0 if action is Action.LOOK_DOWN else 65.0))
+        assert (result.reward, result.terminated) == (-1.0, False)
+
+
+# -- Eq. 6-7: face searching -----------------------------------------------------------------
+def test_eq6_face_distance_shrinking_pays_5() -> None:
+    # a face 0.3 of the frame width left of centre; HEAD_LEFT (1 deg) brings it 1/56 closer
+    before = Observation(fx=-0.3, fy=0.0, bx=-0.3, by=0.3, d=0.4)
+    after = Observation(fx=-0.3 + 1 / 56, fy=0.0, bx=-0.3 + 1 / 56, by=0.3, d=0.4)
+    result = judge(percept(before), Action.HEAD_LEFT, percept(after, head_yaw=1))
+    assert (result.reward, result.mode, result.terminated) == (5.0, "face", False)
+    back = judge(percept(after, head_yaw=1), Action.HEAD_RIGHT, percept(before))
+    assert back.reward == -1.0
+
+
+def test_eq7_interact_with_a_centred_close_face_completes() -> None:
+    obs = Observation(fx=0.1, fy=0.1, d=0.4)  # l_f = 0.141 < 0.25, d <= 0.5
+    result = judge(percept(obs), Action.INTERACT, percept(obs))
+    assert (result.reward, result.terminated, result.outcome) == (100.0, True, Outcome.INTERACTED)
+    edge = Observation(fx=0.1, fy=0.1, d=0.5)  # Eq. 7: d <= 0.5 is still close
+    assert judge(percept(edge), Action.INTERACT, percept(edge)).outcome is Outcome.INTERACTED
+
+
+def test_eq7_wait_at_a_centred_far_face_completes() -> None:
+    obs = Observation(fx=-0.1, fy=0.15, d=0.6)
+    result = judge(percept(obs), Action.WAIT, percept(obs))
+    assert (result.reward, result.terminated, result.outcome) == (100.0, True, Outcome.WATCHING)
+
+
+def test_eq7_the_wrong_terminal_choice_fails() -> None:
+    far = Observation(fx=0.1, fy=0.1, d=0.6)
+    close = Observation(fx=0.1, fy=0.1, d=0.4)
+    interact_far = judge(percept(far), Action.INTERACT, percept(far))
+    assert (interact_far.reward, interact_far.terminated, interact_far.outcome) == (-1.0, True, Outcome.WRONG_INTERACT)
+    wait_close = judge(percept(close), Action.WAIT, percept(close))
+    assert (wait_close.reward, wait_close.terminated) == (-1.0, False)
+
+
+def test_eq7_a_face_off_centre_is_not_ready() -> None:
+    obs = Observation(fx=0.2, fy=0.2, d=0.4)  # l_f = 0.283 >= 0.25
+    result = judge(percept(obs), Action.INTERACT, percept(obs))
+    assert result.outcome is Outcome.WRONG_INTERACT
+
+
+def test_a_centred_face_must_be_in_front_of_the_body_where_the_sonar_looks() -> None:
+    obs = Observation(fx=0.0, fy=0.0, d=0.4)
+    assert face_centred(percept(obs, head_yaw=25.0))
+    assert not face_centred(percept(obs, head_yaw=26.0))
+    # the face's bearing is head yaw - 56 fx: head 30 deg left, face 0.1 (5.6 deg) right of centre
+    assert face_centred(percept(Observation(fx=0.1, fy=0.0, d=0.4), head_yaw=30.0))
+    result = judge(percept(obs, head_yaw=40), Action.INTERACT, percept(obs, head_yaw=40))
+    assert result.outcome is Outcome.WRONG_INTERACT
+
+
+def test_eq7_face_has_priority_over_the_sound() -> None:
+    obs = Observation(fx=0.3, fy=0.0, theta=90 / 180, d=1.0)
+    turned = Observation(fx=0.3 + 5 / 56, fy=0.0, theta=85 / 180, d=1.0)
+    result = judge(percept(obs), Action.BODY_LEFT, percept(turned, body_yaw=5))
+    assert (result.mode, result.reward) == ("face", -1.0)  # the face moved away: no sound reward
+
+
+# -- Eq. 8: nothing at all ----------------------------------------------------------------
+def test_eq8_wait_with_nothing_is_100_anything_else_minus_1() -> None:
+    result = judge(percept(), Action.WAIT, percept())
+    assert (result.reward, result.terminated, result.outcome, result.mode) == (100.0, True, Outcome.IDLE, "idle")
+    turn = judge(percept(), Action.BODY_LEFT, percept(body_yaw=5))
+    assert (turn.reward, turn.terminated) == (-1.0, False)
+    reset = judge(percept(), Action.RESET, percept())
+    assert (reset.reward, reset.terminated, reset.outcome) == (-1.0, True, Outcome.WRONG_RESET)
+
+
+# -- bookkeeping ----------------------------------------------------------------------------
+def test_reward_terms_name_the_equation_that_paid() -> None:
+    result = judge(percept(sound_at(40)), Action.BODY_LEFT, percept(sound_at(35), body_yaw=5))
+    terms = result.reward_terms()
+    assert set(terms) == {f"reward_{m}" for m in MODES}
+    assert terms["reward_sound"] == 2.0 and sum(terms.values()) == 2.0
+
+
+def test_success_needs_the_expected_completion() -> None:
+    assert is_success(Outcome.INTERACTED, Outcome.INTERACTED)
+    assert not is_success(Outcome.WATCHING, Outcome.INTERACTED)
+    assert not is_success(Outcome.TIMEOUT, Outcome.TIMEOUT)
+    assert not is_success(Outcome.BOUNDARY, Outcome.BOUNDARY)
+
+
+def test_config_rejects_nan() -> None:
+    with pytest.raises(ValueError, match="centred_threshold"):
+        TaskConfig(centred_threshold=math.nan)
+
+
+def test_dynamic_scenes_can_keep_watching() -> None:
+    cfg = TaskConfig(watch_ends_episode=False)
+    obs = Observation(fx=0.0, fy=0.0, d=0.8)
+    result = judge(percept(obs), Action.WAIT, percept(obs), cfg)
+    assert (result.reward, result.terminated, result.outcome) == (100.0, False, Outcome.WATCHING)
+
+
+def test_defaults_are_the_papers_numbers() -> None:
+    t = DEFAULT_TASK
+    assert (t.completion_reward, t.step_penalty, t.boundary_penalty) == (100, -1, -10)
+    assert (t.sound_turn_reward, t.look_up_reward, t.look_up_distance_weight, t.face_closer_reward) == (2, 3, 2, 5)
+    assert (t.centred_threshold, t.reset_sound_threshold_deg, t.interaction_distance) == (0.25, 15, 0.5)
+    assert (t.head_yaw_limit_deg, t.view_y_min_deg, t.view_y_max_deg, t.body_turn_limit_deg) == (90, 0, 135, 180)
+    assert NOT_SEEN == -1.0 and NO_SOUND == -2.0
