@@ -1,0 +1,67 @@
+"""Panorama world speed: raw env steps/s and a 1000-episode scripted evaluation.
+
+Targets (issue 2): >= 50k steps/s on one core for the raw env, <= 1 s for
+`evaluate` of builtin:scripted over 5 x 200 episodes. Gymnasium's CartPole-v1,
+a pure-Python env, runs through the same loop as the peer.
+
+    .venv/bin/python benchmarks/panorama_speed.py [--steps 200000] [--repeats 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+
+import gymnasium as gym
+import numpy as np
+
+from pepper_mj.evaluation import evaluate
+from pepper_mj.policy import load
+from pepper_mj.worlds.panorama import PanoramaEnv
+
+
+def cpu_model() -> str:
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.machine()
+
+
+def steps_per_second(env: gym.Env, actions: list[int]) -> float:
+    env.reset(seed=0)
+    start = time.perf_counter()
+    for action in actions:
+        _, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            env.reset()
+    return len(actions) / (time.perf_counter() - start)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--steps", type=int, default=200_000)
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    rng = np.random.default_rng(0)
+    ours_actions = rng.integers(0, 7, args.steps).tolist()  # no terminal actions: long episodes
+    cart_actions = rng.integers(0, 2, args.steps).tolist()
+    print(f"machine: {cpu_model()}, {os.cpu_count()} cores, Python {platform.python_version()}")
+    ours = max(steps_per_second(PanoramaEnv(), ours_actions) for _ in range(args.repeats))
+    peer = max(steps_per_second(gym.make("CartPole-v1").unwrapped, cart_actions) for _ in range(args.repeats))
+    print(f"panorama raw env     {ours:>10,.0f} steps/s   (target >= 50,000)")
+    print(f"CartPole-v1 raw env  {peer:>10,.0f} steps/s   ratio panorama/CartPole = {ours / peer:.2f}")
+    walls = []
+    for _ in range(args.repeats):
+        start = time.perf_counter()
+        evaluate(load("builtin:scripted"), PanoramaEnv, "panorama", 200, seed=0, progress=False)
+        walls.append(time.perf_counter() - start)
+    print(f"evaluate builtin:scripted 5 x 200 episodes: {min(walls):.3f} s best of {args.repeats} (target <= 1 s)")
+
+
+if __name__ == "__main__":
+    main()
