@@ -78,6 +78,36 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--json", type=Path, metavar="FILE", help="write the evaluation JSON here")
     ev.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     ev.set_defaults(func=_evaluate)
+
+    tr = sub.add_parser(
+        "train",
+        help="train a Double DQN policy in the panorama world",
+        description="Train a Double DQN (the paper's Algorithm 1) from a TOML config in training/configs. "
+        "The run folder gets checkpoint.pt (resumable), policy.pt (for --policy), metrics.csv, curves.png "
+        "and TensorBoard logs (tensorboard --logdir DIR).",
+    )
+    tr.add_argument("--config", type=Path, metavar="FILE", help="experiment TOML (one run)")
+    tr.add_argument("--out", type=Path, metavar="DIR", help="run folder (default runs/NAME-seedN)")
+    tr.add_argument("--seed", type=_seed, help="override the config's seed")
+    tr.add_argument("--episodes", type=_positive_int, metavar="N", help="override the number of episodes")
+    tr.add_argument("--resume", type=Path, metavar="DIR", help="continue the run in DIR from its checkpoint")
+    tr.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    tr.add_argument("--no-tensorboard", action="store_true", help="skip TensorBoard event files")
+    tr.set_defaults(func=_train)
+
+    sw = sub.add_parser(
+        "sweep",
+        help="train every run of a config (a [grid]) for several seeds on a process pool, then evaluate each",
+        description="Train each run of FILE for each seed (one process per core), evaluate each final policy "
+        "over the paper's protocol on seeds never trained on, and write DIR/summary.json.",
+    )
+    sw.add_argument("--config", type=Path, required=True, metavar="FILE", help="experiment TOML, usually with [grid]")
+    sw.add_argument("--seeds", type=_seed, nargs="+", default=[0, 1, 2], metavar="S", help="default 0 1 2")
+    sw.add_argument("--workers", type=_positive_int, default=os.cpu_count() or 1, help="processes (default: cores)")
+    sw.add_argument("--out", type=Path, metavar="DIR", help="sweep folder (default runs/NAME)")
+    sw.add_argument("--episodes-per-scenario", type=_positive_int, default=200, metavar="N",
+                    help="final evaluation episodes per scenario (default 200)")
+    sw.set_defaults(func=_sweep)
     return parser
 
 
@@ -101,6 +131,42 @@ def _evaluate(args: argparse.Namespace) -> int:
     if args.json is not None:
         atomic_write_text(args.json, json.dumps(result.to_json(), indent=2) + "\n")
         print(f"wrote {args.json}")
+    return 0
+
+
+def _train(args: argparse.Namespace) -> int:
+    from training.config import load_experiment
+    from training.trainer import Trainer
+
+    if args.resume is not None:
+        if args.config is not None or args.seed is not None:
+            raise ValueError("--resume continues a run as it was configured; drop --config and --seed")
+        trainer = Trainer.resume(args.resume, episodes=args.episodes)
+    else:
+        if args.config is None:
+            raise ValueError("give --config FILE (or --resume DIR)")
+        runs = load_experiment(args.config)
+        if len(runs) != 1:
+            raise ValueError(f"{args.config} describes {len(runs)} runs ([grid]); use pepper-mj sweep")
+        cfg = runs[0]
+        overrides = {k: v for k, v in (("seed", args.seed), ("episodes", args.episodes)) if v is not None}
+        if overrides:
+            from dataclasses import replace
+
+            cfg = replace(cfg, **overrides)
+        out = args.out or Path("runs") / f"{cfg.name}-seed{cfg.seed}"
+        if (out / "checkpoint.pt").exists():
+            raise ValueError(f"{out} already holds a run; use --resume {out} or another --out")
+        trainer = Trainer(cfg, out)
+    policy = trainer.run(progress=not args.no_progress, tensorboard=not args.no_tensorboard)
+    print(f"wrote {policy} (use: pepper-mj evaluate --policy {policy})")
+    return 0
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from training.sweep import run_sweep
+
+    run_sweep(args.config, args.seeds, args.workers, args.out, args.episodes_per_scenario)
     return 0
 
 

@@ -8,6 +8,7 @@ robot laptop can run it.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -108,21 +109,75 @@ class RandomPolicy(_OneAtATime):
         return int(self._rng.integers(N_ACTIONS))
 
 
+class DQNPolicy:
+    """Greedy actions of a Q-network, computed with numpy on views of its weights.
+
+    The views share memory with the torch parameters, so a trainer's in-place
+    updates are seen at once, and one state costs a few microseconds instead of
+    a torch module call.
+    """
+
+    batched = True
+
+    def __init__(self, net, name: str = "dqn") -> None:
+        from pepper_mj.qnetwork import numpy_params
+
+        self.net = net
+        self.name = name
+        self._params = numpy_params(net)
+
+    def reset(self, seed: int | None = None) -> None:
+        return None
+
+    def q_values(self, obs: np.ndarray) -> np.ndarray:
+        """Q(s, .) for a (N, 6) batch."""
+        from pepper_mj import mlp
+
+        x = np.asarray(obs, dtype=np.float32).reshape(-1, 6)
+        return mlp.forward(self._params, self.net.activation, self.net.dueling, x)
+
+    def act(self, obs: np.ndarray) -> int:
+        return int(np.argmax(self.q_values(obs)[0]))
+
+    def act_batch(self, obs: np.ndarray) -> np.ndarray:
+        return np.argmax(self.q_values(obs), axis=1)
+
+
 BUILTINS = {
     "scripted": ScriptedPolicy,
     "random": RandomPolicy,
 }
+SHIPPED = Path(__file__).resolve().parent / "policies"
+
+
+def builtin_names() -> list[str]:
+    shipped = sorted(p.stem for p in SHIPPED.glob("*.pt"))
+    return [f"builtin:{n}" for n in (*BUILTINS, *shipped)]
 
 
 def load(policy_spec: str) -> Policy:
-    """Resolve ``builtin:NAME`` or a checkpoint path to a policy."""
+    """Resolve ``builtin:NAME`` (hand-written or shipped) or a checkpoint path to a policy."""
     if policy_spec.startswith("builtin:"):
         name = policy_spec.removeprefix("builtin:")
-        if name not in BUILTINS:
-            known = ", ".join(f"builtin:{n}" for n in BUILTINS)
-            raise ValueError(f"unknown policy {policy_spec!r}: use a checkpoint path or one of {known}")
-        return BUILTINS[name]()
-    raise ValueError(
-        f"unknown policy {policy_spec!r}: use a checkpoint path or one of "
-        + ", ".join(f"builtin:{n}" for n in BUILTINS)
-    )
+        if name in BUILTINS:
+            return BUILTINS[name]()
+        shipped = SHIPPED / f"{name}.pt"
+        if name and "/" not in name and shipped.is_file():
+            return load_checkpoint_policy(shipped, policy_spec)
+        raise ValueError(f"unknown policy {policy_spec!r}: use a checkpoint path or one of {', '.join(builtin_names())}")
+    path = Path(policy_spec)
+    if not path.is_file():
+        raise ValueError(
+            f"unknown policy {policy_spec!r}: no such checkpoint file; built-ins are {', '.join(builtin_names())}"
+        )
+    return load_checkpoint_policy(path, policy_spec)
+
+
+def load_checkpoint_policy(path: Path, name: str) -> DQNPolicy:
+    """A greedy policy from a checkpoint file (loaded with ``weights_only=True``)."""
+    from pepper_mj.qnetwork import network_from_checkpoint
+    from pepper_mj.threads import single_thread
+
+    single_thread()
+    net, _ = network_from_checkpoint(path)
+    return DQNPolicy(net, name)

@@ -1,0 +1,147 @@
+"""The Q-network of the paper's Fig. 8 (6 -> h1 -> h2 -> 9 MLP) and its checkpoint file.
+
+A checkpoint is a ``torch.save`` of a dict holding only tensors, numbers,
+strings and lists, loaded with ``weights_only=True``, so opening one never runs
+code. It carries a SHA-256 digest of its content: a truncated, empty or edited
+file is refused with a clear error. Files are written atomically, so a crash
+while saving leaves the previous checkpoint intact.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+import pickle
+from pathlib import Path
+from typing import Any
+from zipfile import BadZipFile
+
+import numpy as np
+import torch
+from torch import nn
+
+from pepper_mj.actions import N_ACTIONS
+from pepper_mj.files import atomic_write_bytes
+from pepper_mj.observation import FIELDS
+
+FORMAT = "pepper_mj.checkpoint/1"
+ACTIVATIONS = {"sigmoid": nn.Sigmoid, "relu": nn.ReLU, "leaky_relu": nn.LeakyReLU}
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that cannot be trusted or read."""
+
+
+class QNetwork(nn.Module):
+    """Q(s, .) for the nine actions; optionally a dueling head (value + advantages)."""
+
+    def __init__(self, hidden: tuple[int, int] = (200, 100), activation: str = "sigmoid", dueling: bool = False):
+        super().__init__()
+        if activation not in ACTIVATIONS:
+            raise ValueError(f"unknown activation {activation!r}: use one of {', '.join(ACTIVATIONS)}")
+        if len(hidden) != 2 or min(hidden) < 1:
+            raise ValueError(f"hidden must be two positive layer sizes, got {hidden!r}")
+        act = ACTIVATIONS[activation]
+        self.hidden = (int(hidden[0]), int(hidden[1]))
+        self.activation = activation
+        self.dueling = dueling
+        self.body = nn.Sequential(nn.Linear(len(FIELDS), self.hidden[0]), act(), nn.Linear(*self.hidden), act())
+        self.head = nn.Linear(self.hidden[1], N_ACTIONS + (1 if dueling else 0))
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        out = self.head(self.body(obs))
+        if not self.dueling:
+            return out
+        value, advantage = out[..., :1], out[..., 1:]
+        return value + advantage - advantage.mean(dim=-1, keepdim=True)
+
+    def architecture(self) -> dict[str, Any]:
+        return {"hidden": list(self.hidden), "activation": self.activation, "dueling": self.dueling}
+
+    @classmethod
+    def from_architecture(cls, arch: dict[str, Any]) -> QNetwork:
+        try:
+            return cls(tuple(arch["hidden"]), str(arch["activation"]), bool(arch.get("dueling", False)))
+        except (KeyError, TypeError) as exc:
+            raise CheckpointError(f"checkpoint architecture is malformed: {arch!r}") from exc
+
+
+def _digest(tensors: dict[str, Any], meta_json: str) -> str:
+    """SHA-256 over the metadata and every tensor (name, dtype, shape, bytes), in name order."""
+    h = hashlib.sha256(meta_json.encode())
+    flat = _flatten(tensors)
+    for name in sorted(flat):
+        t = flat[name]
+        h.update(name.encode())
+        h.update(str(t.dtype).encode())
+        h.update(str(tuple(t.shape)).encode())
+        h.update(t.detach().cpu().contiguous().numpy().tobytes())
+    return h.hexdigest()
+
+
+def _flatten(tree: Any, prefix: str = "") -> dict[str, torch.Tensor]:
+    """Every tensor of a nested dict/list, keyed by its path."""
+    out: dict[str, torch.Tensor] = {}
+    if isinstance(tree, torch.Tensor):
+        out[prefix] = tree
+    elif isinstance(tree, dict):
+        for key, value in tree.items():
+            out.update(_flatten(value, f"{prefix}/{key}"))
+    elif isinstance(tree, (list, tuple)):
+        for i, value in enumerate(tree):
+            out.update(_flatten(value, f"{prefix}/{i}"))
+    return out
+
+
+def save_checkpoint(path: str | os.PathLike[str], tensors: dict[str, Any], meta: dict[str, Any]) -> None:
+    """Write ``tensors`` (nested dicts of tensors and plain values) and JSON ``meta`` atomically."""
+    meta_json = json.dumps(meta, sort_keys=True)
+    payload = {"format": FORMAT, "meta": meta_json, "tensors": tensors, "digest": _digest(tensors, meta_json)}
+    buffer = io.BytesIO()
+    torch.save(payload, buffer)
+    atomic_write_bytes(path, buffer.getvalue())
+
+
+def load_checkpoint(path: str | os.PathLike[str]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Read a checkpoint written by :func:`save_checkpoint`; returns (tensors, meta)."""
+    file = Path(path)
+    if not file.is_file():
+        raise CheckpointError(f"checkpoint {file} does not exist")
+    if file.stat().st_size == 0:
+        raise CheckpointError(f"checkpoint {file} is empty")
+    try:
+        payload = torch.load(file, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError as exc:
+        raise CheckpointError(f"checkpoint {file} holds something other than tensors and plain data; refused") from exc
+    except (RuntimeError, EOFError, BadZipFile, OSError, ValueError) as exc:
+        raise CheckpointError(f"checkpoint {file} is truncated or not a checkpoint ({type(exc).__name__})") from exc
+    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
+        raise CheckpointError(f"{file} is not a pepper_mj checkpoint")
+    meta_json, tensors = payload.get("meta"), payload.get("tensors")
+    if not isinstance(meta_json, str) or not isinstance(tensors, dict):
+        raise CheckpointError(f"checkpoint {file} is malformed")
+    if payload.get("digest") != _digest(tensors, meta_json):
+        raise CheckpointError(f"checkpoint {file} failed its integrity check (corrupt or modified)")
+    return tensors, json.loads(meta_json)
+
+
+def network_from_checkpoint(path: str | os.PathLike[str]) -> tuple[QNetwork, dict[str, Any]]:
+    """The Q-network stored in a checkpoint (a trainer checkpoint or a shipped policy)."""
+    tensors, meta = load_checkpoint(path)
+    if "q" not in tensors or "architecture" not in meta:
+        raise CheckpointError(f"checkpoint {path} holds no Q-network")
+    net = QNetwork.from_architecture(meta["architecture"])
+    try:
+        net.load_state_dict(tensors["q"])
+    except (RuntimeError, TypeError) as exc:
+        raise CheckpointError(f"checkpoint {path}: weights do not fit the architecture {meta['architecture']}") from exc
+    net.eval()
+    return net, meta
+
+
+def numpy_params(net: QNetwork) -> list[np.ndarray]:
+    """Zero-copy numpy views of the network's weights and biases, layer by layer."""
+    layers = [net.body[0], net.body[2], net.head]
+    return [t.detach().numpy() for layer in layers for t in (layer.weight, layer.bias)]

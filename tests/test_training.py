@@ -1,0 +1,210 @@
+"""The trainer: replay, epsilon, checkpoints (round trip, resume, corruption, pickles), learning."""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from pepper_mj.evaluation import evaluate
+from pepper_mj.policy import load
+from pepper_mj.qnetwork import FORMAT, CheckpointError, load_checkpoint, save_checkpoint
+from pepper_mj.worlds.panorama import PanoramaEnv
+from training.config import TrainConfig, config_from_dict, load_experiment
+from training.replay import ReplayBuffer
+from training.trainer import Trainer, epsilon
+
+ROOT = Path(__file__).resolve().parent.parent
+CONFIGS = ROOT / "training" / "configs"
+TINY = TrainConfig(
+    name="tiny",
+    episodes=60,
+    hidden=(32, 16),
+    buffer_size=500,
+    learning_starts=64,
+    batch_size=32,
+    target_update=20,
+    epsilon_decay_steps=300.0,
+    eval_every=0,
+    checkpoint_every=30,
+)
+
+
+def test_replay_wraps_around_overwriting_the_oldest() -> None:
+    buffer = ReplayBuffer(5)
+    for i in range(7):
+        buffer.add(np.full(6, i), i % 9, float(i), np.full(6, i + 1), i == 6)
+    assert (buffer.size, buffer.position) == (5, 2)
+    assert buffer.obs[:, 0].tolist() == [5, 6, 2, 3, 4]
+    assert buffer.rewards.tolist() == [5, 6, 2, 3, 4]
+    assert buffer.terminals.tolist() == [0, 1, 0, 0, 0]
+    obs, actions, rewards, next_obs, terminals = buffer.sample(1000, np.random.default_rng(0))
+    assert set(rewards.tolist()) == {2, 3, 4, 5, 6}
+    np.testing.assert_array_equal(next_obs[:, 0], obs[:, 0] + 1)
+
+
+def test_epsilon_decays_exponentially_from_max_to_min() -> None:
+    cfg = TrainConfig(epsilon_decay_steps=1000.0)
+    assert epsilon(cfg, 0) == pytest.approx(0.9)
+    assert epsilon(cfg, 1000) == pytest.approx(0.05 + 0.85 / math.e)
+    assert epsilon(cfg, 2000) == pytest.approx(0.05 + 0.85 / math.e**2)
+    values = [epsilon(cfg, s) for s in range(0, 20000, 500)]
+    assert all(a > b for a, b in zip(values, values[1:]))
+    assert epsilon(cfg, 10**6) == pytest.approx(0.05)
+
+
+def test_save_load_gives_the_same_greedy_actions(tmp_path: Path) -> None:
+    trainer = Trainer(TINY, tmp_path / "run")
+    policy_file = trainer.run(progress=False, tensorboard=False)
+    loaded = load(str(policy_file))
+    states = np.random.default_rng(1).uniform(-1, 1, (2000, 6)).astype(np.float32)
+    np.testing.assert_array_equal(loaded.act_batch(states), trainer.policy.act_batch(states))
+    assert [loaded.act(s) for s in states[:50]] == trainer.policy.act_batch(states[:50]).tolist()
+
+
+def _weights(path: Path) -> dict[str, torch.Tensor]:
+    tensors, _ = load_checkpoint(path)
+    return tensors["q"]
+
+
+def test_resume_is_bit_identical_to_an_uninterrupted_run(tmp_path: Path) -> None:
+    straight = Trainer(TINY, tmp_path / "straight")
+    straight.run(progress=False, tensorboard=False)
+    interrupted = Trainer(replace(TINY, episodes=30), tmp_path / "resumed")
+    interrupted.run(progress=False, tensorboard=False)
+    resumed = Trainer.resume(tmp_path / "resumed", episodes=TINY.episodes)
+    assert resumed.episode == 30 and resumed.learner_steps > 0
+    resumed.run(progress=False, tensorboard=False)
+    a, b = _weights(tmp_path / "straight" / "policy.pt"), _weights(tmp_path / "resumed" / "policy.pt")
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    assert (tmp_path / "straight/metrics.csv").read_text() == (tmp_path / "resumed/metrics.csv").read_text()
+    assert straight.global_step == resumed.global_step and straight.learner_steps == resumed.learner_steps
+
+
+def test_a_tiny_task_is_learned(tmp_path: Path) -> None:
+    """Smoke test: a few hundred episodes already beat random and solve 'nobody, no sound: wait'."""
+    trainer = Trainer(replace(TINY, episodes=400, checkpoint_every=0), tmp_path / "tiny")
+    trainer.run(progress=False, tensorboard=False)
+    result = evaluate(trainer.policy, PanoramaEnv, "panorama", 50, seed=5, progress=False)
+    random = evaluate(load("builtin:random"), PanoramaEnv, "panorama", 50, seed=5, progress=False)
+    assert result.scenarios[5].success_rate == 1.0
+    assert result.success_rate > 2 * random.success_rate
+
+
+def _checkpoint(tmp_path: Path) -> Path:
+    path = tmp_path / "ck.pt"
+    save_checkpoint(path, {"q": {"w": torch.arange(6.0)}}, {"architecture": {"hidden": [1, 1]}})
+    return path
+
+
+def test_truncated_or_empty_checkpoints_are_refused(tmp_path: Path) -> None:
+    path = _checkpoint(tmp_path)
+    data = path.read_bytes()
+    truncated = tmp_path / "truncated.pt"
+    truncated.write_bytes(data[: len(data) // 2])
+    with pytest.raises(CheckpointError, match="truncated"):
+        load_checkpoint(truncated)
+    empty = tmp_path / "empty.pt"
+    empty.write_bytes(b"")
+    with pytest.raises(CheckpointError, match="empty"):
+        load_checkpoint(empty)
+    with pytest.raises(CheckpointError, match="does not exist"):
+        load_checkpoint(tmp_path / "missing.pt")
+
+
+def test_edited_checkpoints_fail_the_integrity_check(tmp_path: Path) -> None:
+    path = _checkpoint(tmp_path)
+    payload = torch.load(path, weights_only=True)
+    payload["tensors"]["q"]["w"][0] = 42.0  # someone edits a weight and saves again
+    torch.save(payload, path)
+    with pytest.raises(CheckpointError, match="integrity"):
+        load_checkpoint(path)
+
+
+def test_a_failed_save_leaves_the_previous_checkpoint_intact(tmp_path: Path, monkeypatch) -> None:
+    path = _checkpoint(tmp_path)
+    before = path.read_bytes()
+
+    def crash(*args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(os, "replace", crash)
+    with pytest.raises(OSError, match="disk full"):
+        save_checkpoint(path, {"q": {"w": torch.zeros(6)}}, {})
+    monkeypatch.undo()
+    assert path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ck.pt"], "no temporary file left behind"
+    assert torch.equal(load_checkpoint(path)[0]["q"]["w"], torch.arange(6.0))
+
+
+class _Payload:
+    def __init__(self, marker: Path) -> None:
+        self.marker = marker
+
+    def __reduce__(self):
+        return (Path.touch, (self.marker,))
+
+
+def test_a_pickle_payload_is_never_executed(tmp_path: Path) -> None:
+    marker = tmp_path / "pwned"
+    evil = tmp_path / "evil.pt"
+    buffer = io.BytesIO()
+    torch.save({"format": FORMAT, "meta": "{}", "tensors": {"q": _Payload(marker)}, "digest": ""}, buffer)
+    evil.write_bytes(buffer.getvalue())
+    with pytest.raises(CheckpointError, match="refused"):
+        load_checkpoint(evil)
+    assert not marker.exists()
+    proc = subprocess.run(
+        [sys.executable, "-m", "pepper_mj", "evaluate", "--policy", str(evil), "--no-progress"],
+        capture_output=True, text=True, timeout=120,
+    )
+    assert proc.returncode == 2 and "refused" in proc.stderr and "Traceback" not in proc.stderr
+    assert not marker.exists()
+
+
+def test_cli_train_writes_a_checkpoint_that_policy_load_accepts(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    proc = subprocess.run(
+        [sys.executable, "-m", "pepper_mj", "train", "--config", str(CONFIGS / "paper_best.toml"),
+         "--episodes", "200", "--seed", "3", "--out", str(out), "--no-progress"],
+        capture_output=True, text=True, timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    for name in ("checkpoint.pt", "policy.pt", "metrics.csv", "curves.png", "config.toml"):
+        assert (out / name).is_file(), name
+    assert list(out.glob("events.out.tfevents.*")), "TensorBoard events"
+    policy = load(str(out / "policy.pt"))
+    assert policy.act(np.zeros(6, dtype=np.float32)) in range(9)
+    _, meta = load_checkpoint(out / "checkpoint.pt")
+    assert meta["config"]["seed"] == 3 and meta["episode"] == 200
+    again = subprocess.run(
+        [sys.executable, "-m", "pepper_mj", "train", "--config", str(CONFIGS / "paper_best.toml"), "--out", str(out)],
+        capture_output=True, text=True, timeout=120,
+    )
+    assert again.returncode == 2 and "already holds a run" in again.stderr
+
+
+def test_configs_load_and_name_bad_keys(tmp_path: Path) -> None:
+    assert len(load_experiment(CONFIGS / "paper_grid.toml")) == 18
+    best = load_experiment(CONFIGS / "paper_best.toml")[0]
+    assert (best.hidden, best.activation, best.episodes) == ((200, 100), "sigmoid", 10000)
+    assert (best.learning_rate, best.gamma, best.buffer_size, best.batch_size, best.target_update) == (
+        1e-3, 0.9, 3000, 128, 100)
+    assert {c.activation for c in load_experiment(CONFIGS / "paper_table11_activations.toml")} == {
+        "relu", "leaky_relu", "sigmoid"}
+    with pytest.raises(ValueError, match="unknown key 'hiden'"):
+        config_from_dict({"hiden": [1, 2]})
+    with pytest.raises(ValueError, match="gamma"):
+        config_from_dict({"gamma": "high"})
+    bad = tmp_path / "bad.toml"
+    bad.write_text("learning_rate = nan\n")
+    with pytest.raises(ValueError, match="learning_rate must be finite"):
+        load_experiment(bad)

@@ -1,0 +1,184 @@
+"""Experiment configuration: one flat dataclass, read from TOML files in ``training/configs``.
+
+A file holds the fields of :class:`TrainConfig` at top level. A ``[grid]``
+table turns it into a sweep: each key lists values, and every combination is
+one run (the paper's Table VI is ``hidden`` x ``episodes`` x ``activation``).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import tomllib
+from dataclasses import asdict, dataclass, fields, replace
+from pathlib import Path
+from typing import Any
+
+from pepper_mj.qnetwork import ACTIVATIONS
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Double DQN hyper-parameters (paper Table III unless noted)."""
+
+    name: str = "run"
+    """Run name, used in folder names and logs."""
+    episodes: int = 10_000
+    """Training episodes."""
+    hidden: tuple[int, int] = (200, 100)
+    """Neurons in the two hidden layers."""
+    activation: str = "sigmoid"
+    """Hidden activation: sigmoid, relu or leaky_relu (slope 0.01)."""
+    dueling: bool = False
+    """Beyond the paper: a dueling head (value + advantages)."""
+    learning_rate: float = 1e-3
+    """Adam step size."""
+    gamma: float = 0.9
+    """Discount factor."""
+    buffer_size: int = 3000
+    """Replay memory capacity."""
+    learning_starts: int = 3000
+    """Transitions collected before the first update (the paper: when the memory is full)."""
+    batch_size: int = 128
+    """Transitions per update."""
+    target_update: int = 100
+    """Learner updates between copies of the online net into the target net."""
+    train_frequency: int = 1
+    """Environment steps per learner update."""
+    epsilon_start: float = 0.9
+    """Exploration at the start (epsilon_max)."""
+    epsilon_end: float = 0.05
+    """Exploration floor (epsilon_min)."""
+    epsilon_decay_steps: float = 2000.0
+    """Time constant of the exponential decay, in environment steps:
+    eps = end + (start - end) * exp(-step / decay)."""
+    loss: str = "mse"
+    """TD loss: mse (the paper) or huber."""
+    max_grad_norm: float = 0.0
+    """Clip the gradient norm to this (0 = no clipping, the paper)."""
+    max_episode_steps: int = 300
+    """Steps before an episode is truncated."""
+    eval_every: int = 1000
+    """Greedy evaluation every this many episodes (0 = never)."""
+    eval_episodes_per_scenario: int = 20
+    """Episodes per scenario in each periodic evaluation."""
+    checkpoint_every: int = 1000
+    """Full checkpoint every this many episodes (and at the end)."""
+    seed: int = 0
+    """Seeds the network, the exploration and the training scenes."""
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, float) and not math.isfinite(value):
+                raise ValueError(f"config {f.name} must be finite, got {value!r}")
+        positive = ("episodes", "buffer_size", "batch_size", "target_update", "train_frequency", "max_episode_steps")
+        for name in positive:
+            if getattr(self, name) < 1:
+                raise ValueError(f"config {name} must be at least 1, got {getattr(self, name)!r}")
+        if self.activation not in ACTIVATIONS:
+            raise ValueError(f"config activation must be one of {', '.join(ACTIVATIONS)}, got {self.activation!r}")
+        if self.loss not in ("mse", "huber"):
+            raise ValueError(f"config loss must be mse or huber, got {self.loss!r}")
+        if len(self.hidden) != 2 or min(self.hidden) < 1:
+            raise ValueError(f"config hidden must be two positive sizes, got {self.hidden!r}")
+        if not 0 <= self.epsilon_end <= self.epsilon_start <= 1:
+            raise ValueError("config needs 0 <= epsilon_end <= epsilon_start <= 1")
+        if self.epsilon_decay_steps <= 0 or self.learning_rate <= 0 or not 0 <= self.gamma <= 1:
+            raise ValueError("config needs epsilon_decay_steps > 0, learning_rate > 0 and 0 <= gamma <= 1")
+        if self.learning_starts < self.batch_size or self.buffer_size < self.batch_size:
+            raise ValueError("config needs learning_starts and buffer_size of at least batch_size")
+        for name in ("eval_every", "checkpoint_every", "seed", "max_grad_norm"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"config {name} must not be negative")
+
+    def to_dict(self) -> dict[str, Any]:
+        data = asdict(self)
+        data["hidden"] = list(self.hidden)
+        return data
+
+
+_TYPES = {f.name: f.type for f in fields(TrainConfig)}
+
+
+def config_from_dict(data: dict[str, Any], where: str = "config") -> TrainConfig:
+    """Build a config from plain data, naming the key at fault on any error."""
+    defaults = TrainConfig()
+    values: dict[str, Any] = {}
+    for key, value in data.items():
+        if key not in _TYPES:
+            raise ValueError(f"{where}: unknown key {key!r}")
+        default = getattr(defaults, key)
+        try:
+            if isinstance(default, bool):
+                if not isinstance(value, bool):
+                    raise TypeError
+                values[key] = value
+            elif isinstance(default, tuple):
+                if not isinstance(value, (list, tuple)) or not all(isinstance(v, int) for v in value):
+                    raise TypeError
+                values[key] = tuple(value)
+            elif isinstance(default, int):
+                if isinstance(value, bool) or not isinstance(value, int):
+                    raise TypeError
+                values[key] = value
+            elif isinstance(default, float):
+                if isinstance(value, bool) or not isinstance(value, (int, float)):
+                    raise TypeError
+                values[key] = float(value)
+            else:
+                if not isinstance(value, str):
+                    raise TypeError
+                values[key] = value
+        except TypeError:
+            raise ValueError(f"{where}: key {key!r} must be like {default!r}, got {value!r}") from None
+    try:
+        return replace(defaults, **values)
+    except ValueError as exc:
+        raise ValueError(f"{where}: {exc}") from None
+
+
+def _run_name(base: str, combo: dict[str, Any]) -> str:
+    parts = []
+    for key, value in combo.items():
+        text = "-".join(str(v) for v in value) if isinstance(value, (list, tuple)) else str(value)
+        parts.append(f"{key}{text}" if key != "activation" else text)
+    return "_".join([base, *parts])
+
+
+def load_experiment(path: str | Path) -> list[TrainConfig]:
+    """All runs a TOML file describes: one, or one per ``[grid]`` combination."""
+    file = Path(path)
+    if not file.is_file():
+        raise ValueError(f"config file {file} does not exist")
+    try:
+        data = tomllib.loads(file.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{file}: {exc}") from None
+    grid = data.pop("grid", None)
+    data.setdefault("name", file.stem)
+    if grid is None:
+        return [config_from_dict(data, str(file))]
+    if not isinstance(grid, dict) or not grid or not all(isinstance(v, list) and v for v in grid.values()):
+        raise ValueError(f"{file}: [grid] must map keys to non-empty lists of values")
+    runs = []
+    for values in itertools.product(*grid.values()):
+        combo = dict(zip(grid, values))
+        runs.append(config_from_dict({**data, **combo, "name": _run_name(data["name"], combo)}, f"{file} [grid]"))
+    return runs
+
+
+def config_to_toml(cfg: TrainConfig) -> str:
+    """The config as a TOML file that :func:`load_experiment` reads back."""
+    lines = []
+    for key, value in cfg.to_dict().items():
+        if isinstance(value, bool):
+            text = "true" if value else "false"
+        elif isinstance(value, str):
+            text = f'"{value}"'
+        elif isinstance(value, list):
+            text = "[" + ", ".join(str(v) for v in value) + "]"
+        else:
+            text = repr(value)
+        lines.append(f"{key} = {text}")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,80 @@
+"""Sweeps: every run of a config for several seeds on a local process pool, each evaluated.
+
+Each worker trains one (run, seed) with one compute thread, then evaluates the
+final greedy policy over the paper's protocol (5 x N episodes) with evaluation
+seed ``EVAL_SEED_BASE + seed``: scenes the training stream never drew. A run
+whose ``evaluation.json`` exists is not repeated, so an interrupted sweep
+resumes where it stopped.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import replace
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+from pepper_mj.files import atomic_write_text
+from training.config import TrainConfig, load_experiment
+
+EVAL_SEED_BASE = 10_000
+
+
+def train_and_evaluate(cfg: TrainConfig, out: Path, episodes_per_scenario: int) -> dict[str, Any]:
+    """Train one run in ``out`` and evaluate its final policy; returns the summary row."""
+    from pepper_mj.evaluation import evaluate
+    from pepper_mj.policy import load
+    from pepper_mj.worlds.panorama import PanoramaEnv
+    from training.trainer import Trainer
+
+    started = time.perf_counter()
+    trainer = Trainer.resume(out, cfg.episodes) if (out / "checkpoint.pt").exists() else Trainer(cfg, out)
+    policy_path = trainer.run(progress=False, tensorboard=False)
+    wall = time.perf_counter() - started
+    eval_seed = EVAL_SEED_BASE + cfg.seed
+    result = evaluate(load(str(policy_path)), PanoramaEnv, "panorama", episodes_per_scenario, eval_seed, progress=False)
+    row = {
+        "name": cfg.name,
+        "seed": cfg.seed,
+        "hidden": list(cfg.hidden),
+        "activation": cfg.activation,
+        "episodes": cfg.episodes,
+        "train_wall_s": wall,
+        "env_steps": trainer.global_step,
+        "evaluation": result.to_json(),
+    }
+    atomic_write_text(out / "evaluation.json", json.dumps(row, indent=2) + "\n")
+    return row
+
+
+def run_sweep(config: Path, seeds: list[int], workers: int, out: Path | None, episodes_per_scenario: int) -> Path:
+    from tqdm.auto import tqdm
+
+    runs = load_experiment(config)
+    out = out or Path("runs") / Path(config).stem
+    jobs = [(replace(cfg, seed=seed), out / f"{cfg.name}-seed{seed}") for cfg in runs for seed in seeds]
+    rows: list[dict[str, Any]] = []
+    todo = []
+    for cfg, folder in jobs:
+        done = folder / "evaluation.json"
+        if done.is_file():
+            rows.append(json.loads(done.read_text()))
+        else:
+            todo.append((cfg, folder))
+    print(f"sweep {config}: {len(jobs)} runs ({len(rows)} already done), {workers} workers, folder {out}")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
+        futures = [pool.submit(train_and_evaluate, cfg, folder, episodes_per_scenario) for cfg, folder in todo]
+        with tqdm(total=len(futures), desc="sweep", unit="run") as bar:
+            for future in as_completed(futures):
+                row = future.result()
+                rows.append(row)
+                bar.set_postfix(last=f"{row['name']} s{row['seed']}: {row['evaluation']['total']['success_rate']:.3f}")
+                bar.update()
+    rows.sort(key=lambda r: (r["name"], r["seed"]))
+    summary = out / "summary.json"
+    atomic_write_text(summary, json.dumps({"config": str(config), "runs": rows}, indent=2) + "\n")
+    print(f"wrote {summary}")
+    return summary

@@ -1,0 +1,246 @@
+"""Double DQN on the panorama world (the paper's Algorithm 1, Table III).
+
+Read top to bottom: ``Trainer.run`` is the whole algorithm. Per step:
+epsilon-greedy action, environment step, store the transition, and once the
+memory holds ``learning_starts`` transitions one update per
+``train_frequency`` steps: the online net picks the next action, the target
+net values it (Double DQN), MSE between Q(s, a) and the target, one Adam step
+(``training/learner.py``); every ``target_update`` updates the target net
+copies the online net.
+
+A run folder holds ``checkpoint.pt`` (everything needed to resume
+bit-identically: networks, optimizer, replay, RNG states, counters),
+``policy.pt`` (the greedy policy alone), ``metrics.csv``, ``curves.png``,
+``config.toml`` and TensorBoard event files.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from pepper_mj.actions import N_ACTIONS
+from pepper_mj.evaluation import evaluate
+from pepper_mj.files import atomic_write_text
+from pepper_mj.policy import DQNPolicy
+from pepper_mj.threads import single_thread
+from pepper_mj.qnetwork import QNetwork, load_checkpoint, save_checkpoint
+from pepper_mj.worlds.panorama import PanoramaConfig, PanoramaEnv
+from training.learner import DoubleDQNLearner
+from training.config import TrainConfig, config_from_dict, config_to_toml
+from training.replay import ReplayBuffer
+
+CSV_COLUMNS = ("episode", "global_step", "scenario", "return", "steps", "success", "outcome", "epsilon", "loss")
+EVAL_SEED_OFFSET = 1_000_003  # periodic evaluations use scenes the training stream never draws
+
+
+def epsilon(cfg: TrainConfig, step: int) -> float:
+    """Exponential decay from epsilon_start to epsilon_end (paper Eq. 9), by environment step."""
+    return cfg.epsilon_end + (cfg.epsilon_start - cfg.epsilon_end) * math.exp(-step / cfg.epsilon_decay_steps)
+
+
+class Trainer:
+    """One training run; ``Trainer(cfg, out).run()`` or ``Trainer.resume(out).run()``."""
+
+    def __init__(self, cfg: TrainConfig, out: Path) -> None:
+        single_thread()
+        self.cfg = cfg
+        self.out = Path(out)
+        torch.manual_seed(cfg.seed)
+        self.q = QNetwork(cfg.hidden, cfg.activation, cfg.dueling)
+        self.target = QNetwork(cfg.hidden, cfg.activation, cfg.dueling)
+        self.learner = DoubleDQNLearner(self.q, self.target, cfg.learning_rate, cfg.gamma, cfg.loss, cfg.max_grad_norm)
+        self.replay = ReplayBuffer(cfg.buffer_size)
+        self.rng = np.random.default_rng(cfg.seed)
+        self.env = PanoramaEnv(PanoramaConfig(max_episode_steps=cfg.max_episode_steps))
+        self.env.reset(seed=cfg.seed)  # seeds the scene stream; every episode below resets unseeded
+        self.policy = DQNPolicy(self.q, name=cfg.name)
+        self.episode = 0
+        self.global_step = 0
+        self.learner_steps = 0
+        self.evaluations: list[dict[str, Any]] = []
+
+    # -- the algorithm -----------------------------------------------------------------
+    def run(self, progress: bool = True, tensorboard: bool = True) -> Path:
+        """Train until ``cfg.episodes``; returns the path of ``policy.pt``."""
+        from tqdm.auto import tqdm
+
+        cfg = self.cfg
+        self.out.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(self.out / "config.toml", config_to_toml(cfg))
+        csv_file, writer = self._open_csv()
+        board = _tensorboard(self.out) if tensorboard else None
+        recent = np.zeros(100, dtype=bool)  # success of the last 100 episodes
+        bar = tqdm(total=cfg.episodes, initial=self.episode, desc=cfg.name, unit="ep", disable=not progress)
+        started = time.perf_counter()
+        try:
+            while self.episode < cfg.episodes:
+                obs, info = self.env.reset()
+                scenario = info["scenario"]
+                episode_return, steps, losses = 0.0, 0, []
+                while True:
+                    eps = epsilon(cfg, self.global_step)
+                    if self.rng.random() < eps:
+                        action = int(self.rng.integers(N_ACTIONS))
+                    else:
+                        action = self.policy.act(obs)
+                    next_obs, reward, terminated, truncated, info = self.env.step(action)
+                    self.replay.add(obs, action, reward, next_obs, terminated)
+                    self.global_step += 1
+                    if self.replay.size >= cfg.learning_starts and self.global_step % cfg.train_frequency == 0:
+                        losses.append(self.update())
+                    obs = next_obs
+                    episode_return += reward
+                    steps += 1
+                    if terminated or truncated:
+                        break
+                self.episode += 1
+                success = bool(info["is_success"])
+                recent[self.episode % 100] = success
+                loss = float(np.mean(losses)) if losses else math.nan
+                writer.writerow(
+                    [self.episode, self.global_step, scenario, episode_return, steps, int(success), info["outcome"],
+                     eps, loss]
+                )
+                if board is not None:
+                    board.add_scalar("charts/episodic_return", episode_return, self.global_step)
+                    board.add_scalar("charts/episodic_length", steps, self.global_step)
+                    board.add_scalar("charts/epsilon", eps, self.global_step)
+                    if losses:
+                        board.add_scalar("losses/td_loss", loss, self.global_step)
+                if self.episode % 100 == 0:
+                    rate = recent[: min(self.episode, 100)].mean()
+                    sps = self.global_step / max(time.perf_counter() - started, 1e-9)
+                    bar.set_postfix(success=f"{rate:.2f}", ret=f"{episode_return:.0f}", eps=f"{eps:.2f}")
+                    if board is not None:
+                        board.add_scalar("charts/success_rate", rate, self.global_step)
+                        board.add_scalar("charts/SPS", sps, self.global_step)
+                bar.update()
+                if cfg.eval_every and self.episode % cfg.eval_every == 0:
+                    self._periodic_eval(board)
+                if self.episode == cfg.episodes or (cfg.checkpoint_every and self.episode % cfg.checkpoint_every == 0):
+                    csv_file.flush()
+                    self.save()
+        finally:
+            bar.close()
+            csv_file.close()
+            if board is not None:
+                board.close()
+        self.save_policy(self.out / "policy.pt")
+        from training.curves import plot_curves
+
+        plot_curves(self.out / "metrics.csv", self.out / "curves.png", title=cfg.name)
+        return self.out / "policy.pt"
+
+    def update(self) -> float:
+        """One Double DQN gradient step on a uniform minibatch; returns the loss."""
+        loss = self.learner.update(*self.replay.sample(self.cfg.batch_size, self.rng))
+        self.learner_steps += 1
+        if self.learner_steps % self.cfg.target_update == 0:
+            self.learner.sync_target()
+        return loss
+
+    # -- evaluation and files ------------------------------------------------------------
+    def _periodic_eval(self, board: Any) -> None:
+        result = evaluate(
+            self.policy,
+            PanoramaEnv,
+            "panorama",
+            self.cfg.eval_episodes_per_scenario,
+            seed=EVAL_SEED_OFFSET + self.cfg.seed,
+            progress=False,
+        )
+        entry = {"episode": self.episode, "success_rate": result.success_rate}
+        entry.update({f"scenario_{k}": s.success_rate for k, s in result.scenarios.items()})
+        self.evaluations.append(entry)
+        if board is not None:
+            for key, value in entry.items():
+                if key != "episode":
+                    board.add_scalar(f"eval/{key}", value, self.global_step)
+
+    def _open_csv(self):
+        path = self.out / "metrics.csv"
+        rows: list[list[str]] = []
+        if self.episode > 0 and path.is_file():  # resuming: keep the rows up to the checkpoint
+            with path.open(newline="") as handle:
+                rows = list(csv.reader(handle))[1 : self.episode + 1]
+        handle = path.open("w", newline="")
+        writer = csv.writer(handle)
+        writer.writerow(CSV_COLUMNS)
+        writer.writerows(rows)
+        return handle, writer
+
+    def save_policy(self, path: Path) -> None:
+        """The greedy policy alone: weights, architecture and the config that trained it."""
+        meta = {
+            "kind": "policy",
+            "architecture": self.q.architecture(),
+            "config": self.cfg.to_dict(),
+            "episodes": self.episode,
+            "global_step": self.global_step,
+        }
+        save_checkpoint(path, {"q": self.q.state_dict()}, meta)
+
+    def save(self) -> None:
+        """Everything needed to continue this run bit-identically."""
+        tensors = {
+            "q": self.q.state_dict(),
+            "target": self.target.state_dict(),
+            "adam": {k: torch.from_numpy(v.copy()) for k, v in self.learner.state().items()},
+            "replay": {k: torch.from_numpy(v.copy()) for k, v in self.replay.arrays().items()},
+            "torch_rng": torch.get_rng_state(),
+        }
+        meta = {
+            "kind": "trainer",
+            "architecture": self.q.architecture(),
+            "config": self.cfg.to_dict(),
+            "episode": self.episode,
+            "global_step": self.global_step,
+            "learner_steps": self.learner_steps,
+            "adam_step": self.learner.adam_step,
+            "epsilon": epsilon(self.cfg, self.global_step),
+            "replay_position": self.replay.position,
+            "replay_size": self.replay.size,
+            "rng": self.rng.bit_generator.state,
+            "env_rng": self.env.np_random.bit_generator.state,
+            "evaluations": self.evaluations,
+        }
+        save_checkpoint(self.out / "checkpoint.pt", tensors, meta)
+
+    @classmethod
+    def resume(cls, out: Path, episodes: int | None = None) -> Trainer:
+        """Continue the run in ``out`` from its checkpoint (optionally to a new episode count)."""
+        tensors, meta = load_checkpoint(Path(out) / "checkpoint.pt")
+        if meta.get("kind") != "trainer":
+            raise ValueError(f"{out}/checkpoint.pt is not a trainer checkpoint")
+        cfg = config_from_dict(meta["config"], f"{out}/checkpoint.pt")
+        if episodes is not None:
+            cfg = config_from_dict({**cfg.to_dict(), "episodes": episodes})
+        self = cls(cfg, out)
+        self.q.load_state_dict(tensors["q"])
+        self.target.load_state_dict(tensors["target"])
+        self.learner.restore({k: v.numpy() for k, v in tensors["adam"].items()}, meta["adam_step"])
+        self.replay.restore(
+            {k: v.numpy() for k, v in tensors["replay"].items()}, meta["replay_position"], meta["replay_size"]
+        )
+        torch.set_rng_state(tensors["torch_rng"])
+        self.rng.bit_generator.state = meta["rng"]
+        self.env.np_random.bit_generator.state = meta["env_rng"]
+        self.episode, self.global_step = meta["episode"], meta["global_step"]
+        self.learner_steps = meta["learner_steps"]
+        self.evaluations = list(meta["evaluations"])
+        return self
+
+
+def _tensorboard(out: Path):
+    try:
+        from torch.utils.tensorboard import SummaryWriter
+    except ImportError:  # tensorboard is an optional extra
+        return None
+    return SummaryWriter(str(out))
