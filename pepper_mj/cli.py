@@ -104,7 +104,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--config", type=Path, required=True, metavar="FILE", help="experiment TOML, usually with [grid]")
     sw.add_argument("--seeds", type=_seed, nargs="+", default=[0, 1, 2], metavar="S", help="default 0 1 2")
     sw.add_argument("--workers", type=_positive_int, default=os.cpu_count() or 1, help="processes (default: cores)")
-    sw.add_argument("--out", type=Path, metavar="DIR", help="sweep folder (default runs/NAME)")
+    sw.add_argument("--out", type=Path, metavar="DIR", help="sweep folder (default results/NAME)")
     sw.add_argument("--episodes-per-scenario", type=_positive_int, default=200, metavar="N",
                     help="final evaluation episodes per scenario (default 200)")
     sw.set_defaults(func=_sweep)

@@ -4,7 +4,7 @@ The weights are numpy views of a :class:`~pepper_mj.qnetwork.QNetwork`'s
 parameters (zero copy), so a torch checkpoint, a deployed policy and the
 trainer all see one set of numbers. Matrix products go through numpy's BLAS;
 the sigmoid through torch's vectorised kernel, in place (numpy's ``exp`` and
-``tanh`` are several times slower on the CPUs this project runs on).
+``tanh`` are two to three times slower).
 """
 
 from __future__ import annotations

@@ -59,8 +59,9 @@ class ScriptedPolicy(_OneAtATime):
     while the horizontal error exceeds half a body step (so the face ends up in
     front of the body, where the sonar looks) and the head for the rest; once
     centred, interact if the sonar says close, else keep watching.
-    Body only: look up for the face. Sound only: turn the body to it; if it is
-    in front and nobody is there, return. Nothing: wait.
+    Body only: look up for the face. Sound only: turn the body to face it; if
+    nobody is there, return (a noisy bearing can be 15 deg off, so it turns
+    all the way rather than stopping at Eq. 4's 15 deg). Nothing: wait.
     """
 
     name = "builtin:scripted"
@@ -80,7 +81,7 @@ class ScriptedPolicy(_OneAtATime):
             return int(Action.LOOK_UP)
         if theta != NO_SOUND:
             bearing = theta * 180.0
-            if abs(bearing) > self.task.reset_sound_threshold_deg:
+            if abs(bearing) > BODY_STEP_DEG / 2:  # face the sound squarely before giving up on it
                 return int(Action.BODY_LEFT if bearing > 0 else Action.BODY_RIGHT)
             return int(Action.RESET)
         return int(Action.WAIT)

@@ -33,14 +33,32 @@ SCENARIO_NAMES = {
 }
 
 
+# A person's figure as fractions of stature H (build b widens torso and legs; arms sit wider with it):
+# part -> (kind, z0, z1, radius, lateral offset). Capsules run vertically from z0*H to z1*H.
+FIGURE = {
+    "leg_l": ("capsule", 0.0, 0.47, 0.032, 0.055),
+    "leg_r": ("capsule", 0.0, 0.47, 0.032, -0.055),
+    "torso": ("capsule", 0.45, 0.82, 0.085, 0.0),
+    "arm_l": ("capsule", 0.44, 0.81, 0.024, 0.118),
+    "arm_r": ("capsule", 0.44, 0.81, 0.024, -0.118),
+    "head": ("sphere", 0.93, 0.93, 0.062, 0.0),
+}
+
+
 @dataclass(frozen=True)
 class Person:
-    """A standing person; ``speaking`` makes their mouth the active sound source."""
+    """A standing person; ``speaking`` makes their mouth the active sound source.
+
+    ``facing_deg`` turns them away from looking at the robot (0 = facing it);
+    ``build`` widens torso and legs (1 = average).
+    """
 
     azimuth_deg: float
     distance_m: float
     height_m: float = 1.70
     speaking: bool = False
+    build: float = 1.0
+    facing_deg: float = 0.0
 
     @property
     def face_height_m(self) -> float:
@@ -50,6 +68,13 @@ class Person:
     def body_height_m(self) -> float:
         return spec.BODY_HEIGHT_FRACTION * self.height_m
 
+    @property
+    def sonar_range_m(self) -> float:
+        """What the front sonar measures to this person when facing them: from the sonar on the
+        base's front to the front of their legs (the nearest surface at the sonar's height)."""
+        leg_radius = FIGURE["leg_l"][3] * self.height_m * self.build
+        return self.distance_m - spec.SONAR_FORWARD_M - leg_radius
+
 
 @dataclass(frozen=True)
 class Sound:
@@ -57,6 +82,15 @@ class Sound:
 
     azimuth_deg: float
     distance_m: float = 2.0
+    height_m: float = 1.0
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A box in the robot's start frame (x forward, y left, z up), MuJoCo half-sizes."""
+
+    center: tuple[float, float, float]
+    size: tuple[float, float, float]
 
 
 @dataclass(frozen=True)
@@ -65,6 +99,7 @@ class Scene:
 
     people: tuple[Person, ...] = ()
     sounds: tuple[Sound, ...] = ()
+    obstacles: tuple[Obstacle, ...] = ()
     expected: Outcome = Outcome.IDLE
     scenario: int = 0  # 1..5 for the paper's scenarios, 0 for any other scene
 
@@ -94,7 +129,7 @@ def panorama_body(person: Person) -> tuple[float, float]:
 
 def expected_outcome(person: Person) -> Outcome:
     """Interact with a person within range, keep watching one beyond it."""
-    close = sonar_state(person.distance_m) <= DEFAULT_TASK.interaction_distance
+    close = sonar_state(person.sonar_range_m) <= DEFAULT_TASK.interaction_distance
     return Outcome.INTERACTED if close else Outcome.WATCHING
 
 
@@ -102,10 +137,11 @@ def expected_outcome(person: Person) -> Outcome:
 class SamplerConfig:
     """Ranges the scenario sampler draws from (uniformly)."""
 
-    near_distance_m: tuple[float, float] = (0.8, 1.4)
-    """Within interaction range (d < 0.5 is r < 1.5 m), kept clear of the 1.5 m edge."""
-    far_distance_m: tuple[float, float] = (1.6, 3.0)
-    """Beyond interaction range."""
+    near_range_m: tuple[float, float] = (0.55, 1.35)
+    """Sonar range (see Person.sonar_range_m) within interaction range (d < 0.5 is r < 1.5 m),
+    kept clear of the 1.5 m edge."""
+    far_range_m: tuple[float, float] = (1.65, 2.8)
+    """Sonar range beyond interaction range (past 2.5 m the sonar reads nothing)."""
     near_probability: float = 0.5
     height_m: tuple[float, float] = (1.5, 1.95)
     """Adult statures; issue scenes add children."""
@@ -121,7 +157,7 @@ class SamplerConfig:
             for v in np.atleast_1d(value):
                 if not math.isfinite(float(v)):
                     raise ValueError(f"SamplerConfig.{name} must be finite, got {value!r}")
-        for name in ("near_distance_m", "far_distance_m", "height_m"):
+        for name in ("near_range_m", "far_range_m", "height_m"):
             low, high = getattr(self, name)
             if not 0 < low <= high:
                 raise ValueError(f"SamplerConfig.{name} must be 0 < low <= high, got {(low, high)}")
@@ -144,12 +180,10 @@ def _bearing_outside(rng: np.random.Generator, centre: float, exclusion: float) 
 def _person(rng: np.random.Generator, azimuth: float, cfg: SamplerConfig, speaking: bool) -> Person:
     near = rng.random() < cfg.near_probability
     for _ in range(1000):
-        person = Person(
-            azimuth_deg=azimuth,
-            distance_m=_uniform(rng, cfg.near_distance_m if near else cfg.far_distance_m),
-            height_m=_uniform(rng, cfg.height_m),
-            speaking=speaking,
-        )
+        height = _uniform(rng, cfg.height_m)
+        sonar_range = _uniform(rng, cfg.near_range_m if near else cfg.far_range_m)
+        axis_distance = sonar_range + spec.SONAR_FORWARD_M + FIGURE["leg_l"][3] * height
+        person = Person(azimuth_deg=azimuth, distance_m=axis_distance, height_m=height, speaking=speaking)
         if abs(panorama_body(person)[1] - spec.VIEW_REFERENCE_Y_DEG) <= cfg.body_view_margin_deg:
             return person
     raise ValueError(f"no person of height {cfg.height_m} m fits the view at the sampled distances")
@@ -181,3 +215,103 @@ def check_scenario(value: object) -> int:
         raise ValueError(f"unknown scenario {value!r}: the paper's scenarios are 1..5")
     return int(value)
 
+
+
+# -- explicit scenes from plain data (reset options, scene files) ---------------------------
+_PERSON_FIELDS = {
+    "azimuth_deg": (None, -1e9, 1e9),
+    "distance_m": (None, 0.3, 20.0),
+    "height_m": (1.70, 0.5, 2.5),
+    "build": (1.0, 0.5, 2.0),
+    "facing_deg": (0.0, -1e9, 1e9),
+}
+_SOUND_FIELDS = {"azimuth_deg": (None, -1e9, 1e9), "distance_m": (2.0, 0.3, 20.0), "height_m": (1.0, 0.0, 3.0)}
+
+
+def _number(value: object, where: str, low: float, high: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"{where} must be a finite number, got {value!r}")
+    if not low <= value <= high:
+        raise ValueError(f"{where} must be within [{low:g}, {high:g}], got {value!r}")
+    return float(value)
+
+
+def _fields(entry: object, where: str, fields: dict, extra: tuple[str, ...] = ()) -> dict:
+    if not isinstance(entry, dict):
+        raise ValueError(f"{where} must be a table of keys, got {entry!r}")
+    unknown = set(entry) - set(fields) - set(extra)
+    if unknown:
+        raise ValueError(f"{where}: unknown key {sorted(unknown)[0]!r} (known: {', '.join([*fields, *extra])})")
+    values = {}
+    for key, (default, low, high) in fields.items():
+        if key not in entry:
+            if default is None:
+                raise ValueError(f"{where}.{key} is required")
+            values[key] = default
+        else:
+            values[key] = _number(entry[key], f"{where}.{key}", low, high)
+    return values
+
+
+def _vector(value: object, where: str, positive: bool) -> tuple[float, float, float]:
+    if not isinstance(value, (list, tuple)) or len(value) != 3:
+        raise ValueError(f"{where} must be three numbers, got {value!r}")
+    low = 1e-3 if positive else -1e3
+    return tuple(_number(v, f"{where}[{i}]", low, 1e3) for i, v in enumerate(value))  # type: ignore[return-value]
+
+
+def scene_from_dict(spec_: dict, where: str = "scene") -> Scene:
+    """Validate and build a :class:`Scene`; errors name the key at fault.
+
+    ``{"people": [{"azimuth_deg", "distance_m", "height_m"?, "speaking"?, "build"?, "facing_deg"?}],
+    "sounds": [{"azimuth_deg", "distance_m"?, "height_m"?}], "obstacles": [{"center": [x, y, z],
+    "size": [hx, hy, hz]}], "expected"?: outcome}`` with azimuths relative to the robot's start
+    heading (positive left) and obstacles in its start frame (x forward, y left, z up).
+    """
+    if not isinstance(spec_, dict):
+        raise ValueError(f"{where} must be a table, got {type(spec_).__name__}")
+    unknown = set(spec_) - {"people", "sounds", "obstacles", "expected"}
+    if unknown:
+        raise ValueError(f"{where}: unknown key {sorted(unknown)[0]!r} (known: people, sounds, obstacles, expected)")
+    lists = {}
+    for key in ("people", "sounds", "obstacles"):
+        value = spec_.get(key, [])
+        if not isinstance(value, (list, tuple)):
+            raise ValueError(f"{where}.{key} must be a list, got {value!r}")
+        lists[key] = value
+    people = []
+    for i, entry in enumerate(lists["people"]):
+        values = _fields(entry, f"{where}.people[{i}]", _PERSON_FIELDS, ("speaking",))
+        speaking = entry.get("speaking", False)
+        if not isinstance(speaking, bool):
+            raise ValueError(f"{where}.people[{i}].speaking must be true or false, got {speaking!r}")
+        people.append(Person(speaking=speaking, **values))
+    sounds = [Sound(**_fields(e, f"{where}.sounds[{i}]", _SOUND_FIELDS)) for i, e in enumerate(lists["sounds"])]
+    obstacles = []
+    for i, entry in enumerate(lists["obstacles"]):
+        if not isinstance(entry, dict) or set(entry) != {"center", "size"}:
+            raise ValueError(f"{where}.obstacles[{i}] needs exactly the keys 'center' and 'size', got {entry!r}")
+        obstacles.append(Obstacle(_vector(entry["center"], f"{where}.obstacles[{i}].center", False),
+                                  _vector(entry["size"], f"{where}.obstacles[{i}].size", True)))
+    scene = Scene(people=tuple(people), sounds=tuple(sounds), obstacles=tuple(obstacles))
+    if "expected" in spec_:
+        names = {o.value: o for o in (Outcome.INTERACTED, Outcome.WATCHING, Outcome.RETURNED, Outcome.IDLE)}
+        if spec_["expected"] not in names:
+            raise ValueError(f"{where}.expected must be one of {', '.join(names)}, got {spec_['expected']!r}")
+        expected = names[spec_["expected"]]
+    else:
+        expected = infer_expected(scene)
+    return Scene(scene.people, scene.sounds, scene.obstacles, expected=expected, scenario=0)
+
+
+def infer_expected(scene: Scene, front_deg: float = 30.0) -> Outcome:
+    """What the paper's rules ask of a scene: attend the speaker, else the nearest person in
+    front; with nobody to attend, return from a sound or wait."""
+    speakers = [p for p in scene.people if p.speaking]
+    in_front = sorted((p for p in scene.people if abs(spec.wrap_deg(p.azimuth_deg)) <= front_deg),
+                      key=lambda p: p.distance_m)
+    if speakers:
+        return expected_outcome(speakers[0])
+    if in_front:
+        return expected_outcome(in_front[0])
+    return Outcome.RETURNED if scene.sounds else Outcome.IDLE

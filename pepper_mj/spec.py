@@ -27,6 +27,7 @@ CAMERA_VFOV_DEG = 43.7
 
 # --- Pepper: front sonar
 SONAR_HEIGHT_M = 0.23
+SONAR_FORWARD_M = 0.225  # in front of the base's axis
 SONAR_TILT_UP_DEG = 18.5
 SONAR_CONE_DEG = 60.0
 SONAR_MIN_RANGE_M = 0.15

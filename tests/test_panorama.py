@@ -94,7 +94,7 @@ def test_look_up_raises_the_view_and_a_face_up_left_reads_negative() -> None:
     assert obs2[1] == pytest.approx(fy + 3 / 44)
     obs3, *_ = env.step(Action.HEAD_LEFT)
     assert env.percept.pose.head_yaw == 1.0 and obs3[0] == pytest.approx(fx + 1 / 56)
-    assert d == pytest.approx(1.4 / 3.0), "the sonar reads the person in front of the body"
+    assert d == pytest.approx((1.4 - 0.225 - 0.032 * 1.7) / 3.0), "the sonar reads the person in front of the body"
 
 
 def test_the_sonar_looks_along_the_body_not_the_head() -> None:
@@ -102,7 +102,7 @@ def test_the_sonar_looks_along_the_body_not_the_head() -> None:
     assert obs[5] == 1.0, "45 deg off the body's front is outside the 60 deg cone"
     for _ in range(3):
         obs, *_ = env.step(Action.BODY_LEFT)
-    assert obs[5] == pytest.approx(1.0 / 3.0), "30 deg off: inside the cone"
+    assert obs[5] == pytest.approx((1.0 - 0.225 - 0.032 * 1.7) / 3.0), "30 deg off: inside the cone"
 
 
 def test_boundaries_end_the_episode_through_the_world() -> None:

@@ -36,14 +36,14 @@ def _check_person_rules(person: Person) -> None:
     assert abs(by - REF_Y) <= 22.0, "B_y within mu_y +- 22 (visible when facing the person)"
     assert fy > by, "the face is above the body"
     assert abs(fx - bx) <= 2.0, "face and body within 2 deg in x"
-    close = person.distance_m / spec.SONAR_NORMALISER_M <= 0.5
-    lo, hi = DEFAULT_SAMPLER.near_distance_m if close else DEFAULT_SAMPLER.far_distance_m
-    assert lo <= person.distance_m <= hi
+    close = person.sonar_range_m / spec.SONAR_NORMALISER_M <= 0.5
+    lo, hi = DEFAULT_SAMPLER.near_range_m if close else DEFAULT_SAMPLER.far_range_m
+    assert lo <= person.sonar_range_m <= hi
     assert DEFAULT_SAMPLER.height_m[0] <= person.height_m <= DEFAULT_SAMPLER.height_m[1]
 
 
 def _expected_for(person: Person) -> Outcome:
-    return Outcome.INTERACTED if person.distance_m <= 1.5 else Outcome.WATCHING
+    return Outcome.INTERACTED if person.sonar_range_m <= 1.5 else Outcome.WATCHING
 
 
 @pytest.mark.parametrize("scenario", SCENARIOS)
@@ -97,6 +97,11 @@ def test_the_first_state_matches_the_scenario(scenario: int) -> None:
             assert d == 1.0, "nobody in front: the sonar reads its maximum"
 
 
+def test_sonar_range_is_from_the_base_front_to_the_legs() -> None:
+    person = Person(azimuth_deg=0.0, distance_m=1.5, height_m=1.7)
+    assert person.sonar_range_m == pytest.approx(1.5 - 0.225 - 0.032 * 1.7)
+
+
 def test_elevation_geometry() -> None:
     assert elevation_deg(spec.CAMERA_HEIGHT_M + 1.0, 1.0) == pytest.approx(45.0)
     assert elevation_deg(spec.CAMERA_HEIGHT_M, 2.0) == pytest.approx(0.0)
@@ -117,4 +122,5 @@ def test_sampler_config_is_validated() -> None:
     with pytest.raises(ValueError, match="height_m"):
         SamplerConfig(height_m=(1.9, 1.5))
     with pytest.raises(ValueError, match="fits the view"):
-        sample_scene(4, np.random.default_rng(0), SamplerConfig(height_m=(0.3, 0.3), near_distance_m=(0.5, 0.5), far_distance_m=(0.5, 0.5)))
+        sample_scene(4, np.random.default_rng(0), SamplerConfig(height_m=(0.3, 0.3), near_range_m=(0.3, 0.3),
+                                                                far_range_m=(0.3, 0.3)))

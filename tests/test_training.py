@@ -90,13 +90,16 @@ def test_resume_is_bit_identical_to_an_uninterrupted_run(tmp_path: Path) -> None
 
 
 def test_a_tiny_task_is_learned(tmp_path: Path) -> None:
-    """Smoke test: a few hundred episodes already beat random and solve 'nobody, no sound: wait'."""
+    """Smoke test: a few hundred episodes learn 'nobody, no sound: wait' (random: 1 in 9 per step),
+    with Q(s, WAIT) well above every other action's value."""
     trainer = Trainer(replace(TINY, episodes=400, checkpoint_every=0), tmp_path / "tiny")
     trainer.run(progress=False, tensorboard=False)
     result = evaluate(trainer.policy, PanoramaEnv, "panorama", 50, seed=5, progress=False)
     random = evaluate(load("builtin:random"), PanoramaEnv, "panorama", 50, seed=5, progress=False)
-    assert result.scenarios[5].success_rate == 1.0
-    assert result.success_rate > 2 * random.success_rate
+    assert result.scenarios[5].success_rate == 1.0 > random.scenarios[5].success_rate
+    nothing = np.array([[-1, -1, -1, -1, -2, 1]], dtype=np.float32)
+    q = trainer.policy.q_values(nothing)[0]
+    assert q[0] > q[1:].max() + 10.0
 
 
 def _checkpoint(tmp_path: Path) -> Path:

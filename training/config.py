@@ -49,9 +49,10 @@ class TrainConfig:
     """Exploration at the start (epsilon_max)."""
     epsilon_end: float = 0.05
     """Exploration floor (epsilon_min)."""
-    epsilon_decay_steps: float = 2000.0
+    epsilon_decay_steps: float = 10_000.0
     """Time constant of the exponential decay, in environment steps:
-    eps = end + (start - end) * exp(-step / decay)."""
+    eps = end + (start - end) * exp(-step / decay); 10 000 steps is about the
+    first thousand episodes (see docs/paper-interpretation.md)."""
     loss: str = "mse"
     """TD loss: mse (the paper) or huber."""
     max_grad_norm: float = 0.0

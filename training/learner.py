@@ -1,12 +1,12 @@
 """The Double DQN update, written out on numpy arrays.
 
-Why not ``loss.backward()``: on this project's 2-core AMD machines torch's
-bundled MKL runs these small matrix products at about half of numpy's
-OpenBLAS speed, and autograd plus ``torch.optim`` add about a millisecond of
-Python per update; a DDQN update here is 3 forward passes and one backward
-pass of a 6-200-100-9 MLP, so the hand-written form is about 3x faster.
-The maths is checked against torch autograd and ``torch.optim.Adam`` in
-``tests/test_learner.py`` (same loss, gradients and parameters to 1e-5).
+Why not ``loss.backward()`` and ``torch.optim.Adam``: for a 6-200-100-9 MLP
+and a batch of 128 the arithmetic is small (3 forward passes and one backward
+pass), and autograd's bookkeeping plus the optimizer's Python cost about as
+much again; the same update on flat numpy arrays is faster
+(``benchmarks/train_speed.py`` prints both). The maths is checked against
+torch autograd and ``torch.optim.Adam`` in ``tests/test_learner.py`` (same
+loss and gradients to 1e-4, parameters to 5 % of one Adam step).
 
 Parameters live in one flat float32 vector per network; the torch
 :class:`~pepper_mj.qnetwork.QNetwork` modules are rebound to views of it, so

@@ -4,7 +4,8 @@ Each worker trains one (run, seed) with one compute thread, then evaluates the
 final greedy policy over the paper's protocol (5 x N episodes) with evaluation
 seed ``EVAL_SEED_BASE + seed``: scenes the training stream never drew. A run
 whose ``evaluation.json`` exists is not repeated, so an interrupted sweep
-resumes where it stopped.
+resumes where it stopped. Sweeps go to ``results/NAME`` by default; the small
+files (evaluation.json, curves.png, config.toml) are meant to be committed.
 """
 
 from __future__ import annotations
@@ -54,8 +55,9 @@ def run_sweep(config: Path, seeds: list[int], workers: int, out: Path | None, ep
     from tqdm.auto import tqdm
 
     runs = load_experiment(config)
-    out = out or Path("runs") / Path(config).stem
+    out = out or Path("results") / Path(config).stem
     jobs = [(replace(cfg, seed=seed), out / f"{cfg.name}-seed{seed}") for cfg in runs for seed in seeds]
+    jobs.sort(key=lambda job: (job[0].episodes, job[0].seed))  # cheap runs first: partial sweeps cover more
     rows: list[dict[str, Any]] = []
     todo = []
     for cfg, folder in jobs:

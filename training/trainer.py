@@ -19,6 +19,7 @@ from __future__ import annotations
 import csv
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -67,8 +68,13 @@ class Trainer:
         self.evaluations: list[dict[str, Any]] = []
 
     # -- the algorithm -----------------------------------------------------------------
-    def run(self, progress: bool = True, tensorboard: bool = True) -> Path:
-        """Train until ``cfg.episodes``; returns the path of ``policy.pt``."""
+    def run(
+        self, progress: bool = True, tensorboard: bool = True, callback: Callable[[Trainer], bool] | None = None
+    ) -> Path:
+        """Train until ``cfg.episodes`` (or until ``callback(self)``, called after each episode, says stop).
+
+        Returns the path of ``policy.pt``.
+        """
         from tqdm.auto import tqdm
 
         cfg = self.cfg
@@ -124,9 +130,14 @@ class Trainer:
                 bar.update()
                 if cfg.eval_every and self.episode % cfg.eval_every == 0:
                     self._periodic_eval(board)
-                if self.episode == cfg.episodes or (cfg.checkpoint_every and self.episode % cfg.checkpoint_every == 0):
+                stop = callback is not None and callback(self)
+                if stop or self.episode == cfg.episodes or (
+                    cfg.checkpoint_every and self.episode % cfg.checkpoint_every == 0
+                ):
                     csv_file.flush()
                     self.save()
+                if stop:
+                    break
         finally:
             bar.close()
             csv_file.close()

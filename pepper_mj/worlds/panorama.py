@@ -80,7 +80,7 @@ class _Target:
     azimuth: float
     face_y: float
     body_y: float
-    distance: float
+    sonar_range: float
 
 
 class PanoramaEnv(gym.Env):
@@ -202,7 +202,7 @@ class PanoramaEnv(gym.Env):
     def _load(self, scene: Scene) -> None:
         self.scene = scene
         self._targets = tuple(
-            _Target(p.azimuth_deg, panorama_face(p)[1], panorama_body(p)[1], p.distance_m) for p in scene.people
+            _Target(p.azimuth_deg, panorama_face(p)[1], panorama_body(p)[1], p.sonar_range_m) for p in scene.people
         )
         self._sound_azimuth = scene.sound_azimuth_deg
         self._pose = Pose()
@@ -220,8 +220,8 @@ class PanoramaEnv(gym.Env):
         sonar_range = math.inf
         for t in self._targets:
             bearing = _wrap(t.azimuth - pose.body_yaw)
-            if abs(bearing) <= cfg.sonar_half_cone_deg and t.distance < sonar_range:
-                sonar_range = t.distance
+            if abs(bearing) <= cfg.sonar_half_cone_deg and t.sonar_range < sonar_range:
+                sonar_range = t.sonar_range
             alpha = _wrap(bearing - pose.head_yaw)
             if abs(alpha) > half_w or abs(alpha) >= best_alpha:
                 continue
