@@ -63,6 +63,9 @@ class TrainConfig:
     """Greedy evaluation every this many episodes (0 = never)."""
     eval_episodes_per_scenario: int = 20
     """Episodes per scenario in each periodic evaluation."""
+    keep_best: bool = False
+    """Beyond the paper: also save ``best.pt``, the policy of the periodic evaluation with the
+    highest worst-scenario success (ties: highest total). Validation scenes differ from test scenes."""
     checkpoint_every: int = 1000
     """Full checkpoint every this many episodes (and at the end)."""
     seed: int = 0

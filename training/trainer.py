@@ -66,6 +66,7 @@ class Trainer:
         self.global_step = 0
         self.learner_steps = 0
         self.evaluations: list[dict[str, Any]] = []
+        self.best_score: list[float] | None = None
 
     # -- the algorithm -----------------------------------------------------------------
     def run(
@@ -169,6 +170,11 @@ class Trainer:
         )
         entry = {"episode": self.episode, "success_rate": result.success_rate}
         entry.update({f"scenario_{k}": s.success_rate for k, s in result.scenarios.items()})
+        score = (min(s.success_rate for s in result.scenarios.values()), result.success_rate)
+        if self.cfg.keep_best and (self.best_score is None or score > tuple(self.best_score)):
+            self.best_score = list(score)
+            self.save_policy(self.out / "best.pt")
+            entry["best"] = True
         self.evaluations.append(entry)
         if board is not None:
             for key, value in entry.items():
@@ -221,6 +227,7 @@ class Trainer:
             "rng": self.rng.bit_generator.state,
             "env_rng": self.env.np_random.bit_generator.state,
             "evaluations": self.evaluations,
+            "best_score": self.best_score,
         }
         save_checkpoint(self.out / "checkpoint.pt", tensors, meta)
 
@@ -246,6 +253,7 @@ class Trainer:
         self.episode, self.global_step = meta["episode"], meta["global_step"]
         self.learner_steps = meta["learner_steps"]
         self.evaluations = list(meta["evaluations"])
+        self.best_score = meta.get("best_score")
         return self
 
 

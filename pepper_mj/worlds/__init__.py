@@ -6,7 +6,7 @@ from typing import Any
 
 import gymnasium as gym
 
-WORLDS = ("panorama",)
+WORLDS = ("panorama", "mujoco")
 
 
 def make_world(name: str, **kwargs: Any) -> gym.Env:
@@ -15,4 +15,8 @@ def make_world(name: str, **kwargs: Any) -> gym.Env:
         from pepper_mj.worlds.panorama import PanoramaEnv
 
         return PanoramaEnv(**kwargs)
+    if name == "mujoco":
+        from pepper_mj.worlds.mujoco import MujocoEnv
+
+        return MujocoEnv(**kwargs)
     raise ValueError(f"unknown world {name!r}: use one of {', '.join(WORLDS)}")

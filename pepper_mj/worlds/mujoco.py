@@ -247,19 +247,16 @@ class MujocoEnv(gym.Env):
         ctrl = self.data.ctrl[self._ctrl]
         limit = self._speed * CONTROL_TICK_S
         self.data.ctrl[self._ctrl] = ctrl + np.clip(self._target - ctrl, -limit, limit)
+        time = self.data.time
         mujoco.mj_step(self.model, self.data, nstep=self._substeps)
-        if not np.isfinite(self.data.qpos).all():
-            self._fault = f"physics diverged at t={self.data.time:.3f}s (non-finite state)"
+        counts = self.data.warning.number
+        if counts.any() or not np.isfinite(self.data.qpos).all():
+            # MuJoCo resets the state after a bad acceleration: the episode cannot go on
+            names = [mujoco.mjtWarning(i).name for i in np.flatnonzero(counts)] or ["non-finite state"]
+            self._fault = f"physics diverged near t={time:.3f}s ({', '.join(names)})"
             return False
         self._listen()
         return True
-
-    def _check_warnings(self) -> None:
-        """MuJoCo's warning counters (bad accelerations, instabilities) end the episode as a fault."""
-        counts = self.data.warning.number
-        if counts.any() and self._fault is None:
-            names = [mujoco.mjtWarning(i).name for i in np.flatnonzero(counts)]
-            self._fault = f"physics diverged at t={self.data.time:.3f}s ({', '.join(names)})"
 
     def _move(self) -> None:
         tolerance = spec.rad(self.config.settle_tolerance_deg)
@@ -268,13 +265,11 @@ class MujocoEnv(gym.Env):
             error = np.abs(self.data.qpos[self._qpos] - self._target)
             if error.max() < tolerance and np.abs(self.data.qvel[self._qvel]).max() < 0.05:
                 break
-        self._check_warnings()
 
     def _run(self, seconds: float) -> None:
         deadline = self.data.time + seconds - 1e-9
         while self.data.time < deadline and self._advance():
             pass
-        self._check_warnings()
 
     def _wave(self) -> None:
         for *targets, seconds in WAVE:

@@ -16,18 +16,15 @@ so sonar and occlusion rays, which look at group 0 only, never see them.
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen by default; must precede the first mujoco import
+import mujoco
+import numpy as np
 
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-
-from pepper_mj import spec  # noqa: E402
-from pepper_mj.scenarios import FIGURE, Obstacle, Person, Scene  # noqa: E402
+from pepper_mj import spec
+from pepper_mj.scenarios import FIGURE, Obstacle, Person, Scene
 
 PARKED = np.array([0.0, 0.0, -50.0])
 RAY_GROUPS = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)  # sensor rays see group 0 only

@@ -1,0 +1,272 @@
+"""The MuJoCo world: the model folder, Gymnasium conformance, sensors against geometry, the oracle."""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+
+import pepper_mj  # noqa: F401  (registers the environments)
+from pepper_mj import spec
+from pepper_mj.actions import Action
+from pepper_mj.evaluation import evaluate
+from pepper_mj.policy import load
+from pepper_mj.scenarios import FIGURE, SCENARIOS
+from pepper_mj.task import Outcome, TaskConfig
+from pepper_mj.worlds.mujoco import MujocoConfig, MujocoEnv
+from pepper_mj.worlds.mujoco_scene import asset_dir
+
+FOLDER = asset_dir()
+
+
+@pytest.fixture(scope="module")
+def env() -> MujocoEnv:
+    return MujocoEnv()
+
+
+# -- the model folder (Menagerie style) ----------------------------------------------------------
+def test_model_folder_has_the_menagerie_files() -> None:
+    for name in ("pepper.xml", "scene.xml", "README.md", "LICENSE", "CHANGELOG.md", "preview.png"):
+        assert (FOLDER / name).is_file(), name
+    assert "pepper.xml" in (FOLDER / "scene.xml").read_text()
+
+
+def test_robot_and_scene_compile_with_pepper_numbers() -> None:
+    robot = mujoco.MjModel.from_xml_path(str(FOLDER / "pepper.xml"))
+    scene = mujoco.MjModel.from_xml_path(str(FOLDER / "scene.xml"))
+    for model in (robot, scene):
+        np.testing.assert_allclose(model.joint("HeadYaw").range, [-spec.HEAD_YAW_LIMIT_RAD, spec.HEAD_YAW_LIMIT_RAD])
+        np.testing.assert_allclose(model.joint("HeadPitch").range, [spec.HEAD_PITCH_MIN_RAD, spec.HEAD_PITCH_MAX_RAD])
+        for i in range(model.nu):
+            joint = model.joint(int(model.actuator_trnid[i, 0]))
+            assert model.actuator(i).name == joint.name, "actuators are named after their joints"
+            np.testing.assert_allclose(model.actuator_ctrlrange[i], joint.range)
+        assert model.camera("CameraTop").fovy[0] == pytest.approx(spec.CAMERA_VFOV_DEG)
+        assert list(model.cam_resolution[model.camera("CameraTop").id]) == [640, 480]
+        assert model.key("home") is not None
+    data = mujoco.MjData(scene)
+    mujoco.mj_resetDataKeyframe(scene, data, scene.key("home").id)
+    mujoco.mj_forward(scene, data)
+    assert data.cam_xpos[scene.camera("CameraTop").id][2] == pytest.approx(spec.CAMERA_HEIGHT_M, abs=0.01)
+    assert data.xanchor[scene.joint("HeadYaw").id][2] == pytest.approx(spec.HEAD_YAW_AXIS_HEIGHT_M, abs=0.005)
+    sonar = scene.site("SonarFront").id
+    assert data.site_xpos[sonar][2] == pytest.approx(spec.SONAR_HEIGHT_M)
+    axis = data.site_xmat[sonar].reshape(3, 3)[:, 0]
+    assert math.degrees(math.atan2(axis[2], axis[0])) == pytest.approx(spec.SONAR_TILT_UP_DEG, abs=0.01)
+
+
+def test_one_second_of_random_servo_targets_raises_no_warning() -> None:
+    model = mujoco.MjModel.from_xml_path(str(FOLDER / "scene.xml"))
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(0)
+    low, high = model.actuator_ctrlrange.T
+    for step in range(int(1.0 / model.opt.timestep)):
+        if step % 20 == 0:
+            data.ctrl[:] = rng.uniform(low, high)
+        mujoco.mj_step(model, data)
+    assert not data.warning.number.any()
+    assert np.all(np.isfinite(data.qpos))
+
+
+# -- Gymnasium -----------------------------------------------------------------------------------
+def test_gymnasium_and_sb3_env_checkers_pass() -> None:
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = gym.make("pepper_mj/Mujoco-v0")
+    assert env.spec is not None and env.spec.max_episode_steps == 300
+    check_env(env.unwrapped)
+    sb3_check_env(MujocoEnv(), warn=True)
+
+
+def test_same_seed_same_episode_different_seed_differs(env: MujocoEnv) -> None:
+    def rollout(seed: int) -> list:
+        obs, _ = env.reset(seed=seed, options={"scenario": 1})
+        rng = np.random.default_rng(seed)
+        trace = [obs.tobytes()]
+        for _ in range(25):
+            obs, reward, terminated, truncated, info = env.step(int(rng.integers(7)))
+            trace.append((obs.tobytes(), reward, info["robot_time_s"]))
+            if terminated or truncated:
+                break
+        return trace
+
+    assert rollout(3) == rollout(3)
+    assert rollout(3) != rollout(4)
+
+
+# -- sensors against geometry ------------------------------------------------------------------
+def _person_scene(azimuth: float, distance: float, height: float = 1.7, **extra) -> dict:
+    return {"people": [{"azimuth_deg": azimuth, "distance_m": distance, "height_m": height, **extra}]}
+
+
+@pytest.mark.parametrize("surface_m", [0.35, 0.8, 1.5, 2.4])
+def test_sonar_reads_the_nearest_surface_straight_ahead(env: MujocoEnv, surface_m: float) -> None:
+    height = 1.7
+    leg_radius = FIGURE["leg_l"][3] * height
+    axis_distance = spec.SONAR_FORWARD_M + leg_radius + surface_m
+    env.reset(seed=0, options={"scene": _person_scene(0.0, axis_distance, height)})
+    sonar = env.data.site_xpos[env.model.site("SonarFront").id]
+    # analytic: the legs are vertical capsules at y = +-0.055 H; the sonar point is at their height
+    lateral = FIGURE["leg_l"][4] * height
+    analytic = math.hypot(axis_distance - sonar[0], lateral) - leg_radius
+    assert env.sonar_m() == pytest.approx(max(analytic, spec.SONAR_TOO_CLOSE_READING_M), abs=0.05)
+
+
+def test_sonar_reads_nothing_out_of_range_or_off_to_the_side(env: MujocoEnv) -> None:
+    env.reset(seed=0, options={"scene": _person_scene(0.0, 3.2)})
+    assert env.sonar_m() is None
+    assert env.percept.obs.d == 1.0
+    env.reset(seed=0, options={"scene": _person_scene(70.0, 1.0)})
+    assert env.sonar_m() is None, "70 deg off the base's front is outside the 60 deg cone"
+
+
+def _analytic_face_angles(env: MujocoEnv, azimuth: float, distance: float, height: float) -> tuple[float, float]:
+    """Camera pose from the joint angles by hand, face point from the figure: the pinhole angles."""
+    base, yaw, pitch = env.data.qpos[env._qpos]
+    rz = lambda a: np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1]])  # noqa: E731
+    ry = lambda a: np.array([[math.cos(a), 0, math.sin(a)], [0, 1, 0], [-math.sin(a), 0, math.cos(a)]])  # noqa: E731
+    head_axis = np.array([-0.038, 0.0, 0.334 + 0.268 + 0.079 + 0.3089])
+    head_rot = rz(base) @ rz(yaw) @ ry(pitch)
+    camera = rz(base) @ head_axis + head_rot @ np.array(spec.CAMERA_OFFSET_IN_HEAD_M)
+    az = math.radians(azimuth)
+    radius = FIGURE["head"][3] * height
+    # the person faces the robot: their forward axis points back along the bearing
+    face = np.array([distance * math.cos(az), distance * math.sin(az), spec.FACE_HEIGHT_FRACTION * height])
+    face -= 0.95 * radius * np.array([math.cos(az), math.sin(az), 0.0])
+    local = head_rot.T @ (face - camera)  # head frame: x forward, y left, z up
+    return math.degrees(math.atan2(local[1], local[0])), math.degrees(math.atan2(-local[2], local[0]))
+
+
+@pytest.mark.parametrize("azimuth, distance, height, moves", [
+    (10.0, 1.5, 1.7, []),
+    (-15.0, 2.2, 1.85, [Action.HEAD_RIGHT] * 4),
+    (20.0, 1.2, 1.6, [Action.LOOK_UP] * 3 + [Action.BODY_LEFT] * 2),
+])
+def test_face_angles_match_the_analytic_projection_and_the_rendered_pixel(
+    env: MujocoEnv, azimuth: float, distance: float, height: float, moves: list[Action]
+) -> None:
+    env.reset(seed=0, options={"scene": _person_scene(azimuth, distance, height)})
+    for action in moves:
+        env.step(action)
+    face, _ = env.detections()
+    assert face is not None, "the face is in the frustum"
+    expected = _analytic_face_angles(env, azimuth, distance, height)
+    assert face == pytest.approx(expected, abs=0.5)
+    # the same angles through the pinhole land on the person's head in a segmentation image
+    width, image_height = 640, 480
+    renderer = mujoco.Renderer(env.model, image_height, width)
+    try:
+        renderer.enable_segmentation_rendering()
+        renderer.update_scene(env.data, camera="CameraTop")
+        segmentation = renderer.render()
+    finally:
+        renderer.close()
+    focal = (image_height / 2) / math.tan(math.radians(spec.CAMERA_VFOV_DEG) / 2)
+    u = int(round(width / 2 - focal * math.tan(math.radians(face[0]))))
+    v = int(round(image_height / 2 + focal * math.tan(math.radians(face[1]))))
+    head_geom = env.slots.people[0].geoms["head"]
+    window = segmentation[v - 2 : v + 3, u - 2 : u + 3]
+    assert np.any((window[..., 0] == head_geom) & (window[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)))
+
+
+def test_a_box_between_camera_and_face_hides_it(env: MujocoEnv) -> None:
+    scene = _person_scene(0.0, 2.0, 1.7)
+    env.reset(seed=0, options={"scene": scene})
+    face, body = env.detections()
+    assert face is not None and body is not None
+    blocked = {**scene, "obstacles": [{"center": [1.0, 0.0, 1.35], "size": [0.05, 0.2, 0.08]}]}
+    env.reset(seed=0, options={"scene": blocked})
+    face, body = env.detections()
+    assert face is None and body is not None, "the box hides the face, not the body"
+    assert env.percept.obs.fx == -1.0 and env.percept.obs.bx != -1.0
+
+
+def test_a_face_turned_away_is_not_detected(env: MujocoEnv) -> None:
+    env.reset(seed=0, options={"scene": _person_scene(0.0, 1.6, 1.7, facing_deg=180.0)})
+    face, body = env.detections()
+    assert face is None and body is not None
+
+
+def test_commands_past_the_head_limits_are_clamped() -> None:
+    env = MujocoEnv(MujocoConfig(task=TaskConfig(head_yaw_limit_deg=400.0, view_y_min_deg=-1e3, view_y_max_deg=1e3)))
+    env.reset(seed=0, options={"scene": {}})
+    for _ in range(130):
+        env.step(Action.HEAD_LEFT)
+    for _ in range(20):
+        env.step(Action.LOOK_UP)
+    yaw, pitch = env.data.qpos[env._qpos[1:]]
+    assert env._target[1] == pytest.approx(spec.HEAD_YAW_LIMIT_RAD)
+    assert env._target[2] == pytest.approx(spec.HEAD_PITCH_MIN_RAD)
+    assert yaw <= spec.HEAD_YAW_LIMIT_RAD + 1e-3 and pitch >= spec.HEAD_PITCH_MIN_RAD - 1e-3
+
+
+def test_sound_is_held_and_follows_the_body(env: MujocoEnv) -> None:
+    config = MujocoConfig(sound=replace(MujocoConfig().sound, noise_deg=0.0))
+    quiet = MujocoEnv(config)
+    obs, _ = quiet.reset(seed=0, options={"scene": {"sounds": [{"azimuth_deg": 60.0, "distance_m": 2.0}]}})
+    assert obs[4] * 180 == pytest.approx(60.0, abs=1.5)
+    for _ in range(4):
+        obs, *_ = quiet.step(Action.BODY_LEFT)
+    assert obs[4] * 180 == pytest.approx(40.0, abs=1.5), "held after the speech ends; theta follows the body"
+
+
+def test_servo_speeds_respect_peppers_limits(env: MujocoEnv) -> None:
+    env.reset(seed=0, options={"scene": {}})
+    top = np.zeros(3)
+    for action in [Action.BODY_LEFT] * 3 + [Action.HEAD_LEFT] * 3:
+        env.step(action)
+        top = np.maximum(top, np.abs(env.data.qvel[env._qvel]))
+    assert top[0] <= spec.BASE_ANGULAR_SPEED_DEFAULT_RAD_S * 1.1
+    assert top[1] <= spec.HEAD_YAW_MAX_SPEED_RAD_S
+
+
+def test_scene_specs_are_validated_naming_the_key(env: MujocoEnv) -> None:
+    bad = [
+        ({"people": [{"azimuth_deg": 0, "distance_m": -1}]}, "people[0].distance_m"),
+        ({"people": [{"azimuth_deg": 0}]}, "people[0].distance_m is required"),
+        ({"people": [{"azimuth_deg": 0, "distance_m": 1, "hair": "red"}]}, "unknown key 'hair'"),
+        ({"sounds": [{"azimuth_deg": float("nan")}]}, "sounds[0].azimuth_deg"),
+        ({"obstacles": [{"center": [1, 0], "size": [1, 1, 1]}]}, "obstacles[0].center"),
+        ({"obstacles": [{"center": [1, 0, 0], "size": [1, 0, 1]}]}, "obstacles[0].size[1]"),
+        ({"crowd": []}, "unknown key 'crowd'"),
+        ({"people": [{"azimuth_deg": 0, "distance_m": 1, "speaking": "yes"}]}, "speaking"),
+        ({"people": [{"azimuth_deg": a, "distance_m": 2} for a in range(5)]}, "at most 4 people"),
+    ]
+    for scene, message in bad:
+        with pytest.raises(ValueError, match=message.replace("[", r"\[").replace("]", r"\]")):
+            env.reset(seed=0, options={"scene": scene})
+
+
+def test_divergence_ends_the_episode_as_a_fault_with_a_log_line(caplog) -> None:
+    env = MujocoEnv()
+    env.reset(seed=0, options={"scenario": 3})
+    env.model.actuator_gainprm[env._ctrl[0], 0] = 1e12  # an absurd base servo gain
+    env.model.actuator_biasprm[env._ctrl[0], 1] = -1e12
+    with caplog.at_level(logging.WARNING, logger="pepper_mj"):
+        for _ in range(5):
+            _, reward, terminated, _, info = env.step(Action.BODY_LEFT)
+            if terminated:
+                break
+    assert terminated and info["outcome"] == Outcome.FAULT and info["is_success"] is False
+    assert "diverged" in info["fault"] and any("fault" in r.message for r in caplog.records)
+
+
+def test_rgb_array_render_composes_head_and_overview_cameras() -> None:
+    env = MujocoEnv(render_mode="rgb_array")
+    env.reset(seed=0, options={"scenario": 4})
+    frame = env.render()
+    assert frame.shape == (240, 640, 3) and frame.dtype == np.uint8 and frame.std() > 5
+    env.close()
+
+
+def test_scripted_oracle_in_mujoco_with_default_noise() -> None:
+    result = evaluate(load("builtin:scripted"), MujocoEnv, "mujoco", 100, seed=0, progress=False)
+    for k in SCENARIOS:
+        assert result.scenarios[k].success_rate >= 0.97, (k, dict(result.scenarios[k].outcomes))
