@@ -98,10 +98,12 @@ def build_parser() -> argparse.ArgumentParser:
     sw = sub.add_parser(
         "sweep",
         help="train every run of a config (a [grid]) for several seeds on a process pool, then evaluate each",
-        description="Train each run of FILE for each seed (one process per core), evaluate each final policy "
-        "over the paper's protocol on seeds never trained on, and write DIR/summary.json.",
+        description="Train each run of each FILE for each seed (one process per core), evaluate each final "
+        "policy over the paper's protocol on seeds never trained on (10 000 + seed), and write DIR/RUN/"
+        "evaluation.json and DIR/summary.json. Finished runs are skipped, so an interrupted sweep resumes.",
     )
-    sw.add_argument("--config", type=Path, required=True, metavar="FILE", help="experiment TOML, usually with [grid]")
+    sw.add_argument("--config", type=Path, required=True, nargs="+", metavar="FILE",
+                    help="experiment TOMLs (each may hold a [grid]); equal runs are trained once")
     sw.add_argument("--seeds", type=_seed, nargs="+", default=[0, 1, 2], metavar="S", help="default 0 1 2")
     sw.add_argument("--workers", type=_positive_int, default=os.cpu_count() or 1, help="processes (default: cores)")
     sw.add_argument("--out", type=Path, metavar="DIR", help="sweep folder (default results/NAME)")

@@ -10,11 +10,11 @@ from pathlib import Path
 from pepper_mj import __version__
 from pepper_mj.evaluation import evaluate
 from pepper_mj.files import atomic_write_bytes
-from pepper_mj.policy import load
+from pepper_mj.policy import SHIPPED, load
 from pepper_mj.report import comparison_markdown, demo_episode_png, table_v
 from pepper_mj.worlds.panorama import PanoramaEnv
 
-DEMO_POLICIES = ("builtin:scripted",)
+DEMO_POLICIES = ("builtin:default", "builtin:scripted")
 DEMO_EPISODE_SCENARIO = 1
 
 
@@ -30,6 +30,8 @@ def run_demo(out: Path, episodes_per_scenario: int = 200, seed: int = 0, progres
     elapsed = time.perf_counter() - started
 
     files: dict[str, bytes] = {"episode.png": episode_png}
+    curves = SHIPPED / "default-curves.png"
+    files["default-curves.png"] = curves.read_bytes()
     for evaluation in evaluations:
         name = evaluation.policy.removeprefix("builtin:").replace("/", "_")
         files[f"evaluation-{name}.json"] = (json.dumps(evaluation.to_json(), indent=2) + "\n").encode()
@@ -45,7 +47,12 @@ def run_demo(out: Path, episodes_per_scenario: int = 200, seed: int = 0, progres
             comparison_markdown(evaluations),
             "",
             "The paper's Table V column is its best DQN (200-100 neurons, sigmoid, 10 000 episodes).",
+            "`builtin:default` is the Double DQN shipped with pepper_mj (docs/default-policy.md);",
             "`builtin:scripted` is the hand-written oracle that follows the paper's rules.",
+            "",
+            "## How `builtin:default` learned (the paper's Fig. 10 panels)",
+            "",
+            "![training curves](default-curves.png)",
             "",
             f"## One episode: scenario {DEMO_EPISODE_SCENARIO}, `{DEMO_POLICIES[0]}`",
             "",

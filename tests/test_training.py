@@ -211,3 +211,23 @@ def test_configs_load_and_name_bad_keys(tmp_path: Path) -> None:
     bad.write_text("learning_rate = nan\n")
     with pytest.raises(ValueError, match="learning_rate must be finite"):
         load_experiment(bad)
+
+
+def test_sweep_runs_each_distinct_run_once_and_resumes(tmp_path: Path) -> None:
+    base = ("episodes = 20\nhidden = [16, 8]\nbuffer_size = 200\nlearning_starts = 64\nbatch_size = 32\n"
+            "eval_every = 0\ncheckpoint_every = 0\n")
+    (tmp_path / "one.toml").write_text('name = "one"\nactivation = "relu"\n' + base)
+    (tmp_path / "grid.toml").write_text('name = "grid"\n' + base + '[grid]\nactivation = ["relu", "sigmoid"]\n')
+    out = tmp_path / "sweep"
+    command = [sys.executable, "-m", "pepper_mj", "sweep", "--config", str(tmp_path / "one.toml"),
+               str(tmp_path / "grid.toml"), "--seeds", "0", "--workers", "1", "--out", str(out),
+               "--episodes-per-scenario", "4"]
+    proc = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    import json
+
+    rows = json.loads((out / "summary.json").read_text())["runs"]
+    assert sorted((r["name"], r["activation"]) for r in rows) == [("grid_sigmoid", "sigmoid"), ("one", "relu")]
+    assert all(r["evaluation"]["episodes_per_scenario"] == 4 for r in rows)
+    again = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0 and "(2 already done)" in again.stdout

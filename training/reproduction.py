@@ -3,7 +3,8 @@
     python -m training.reproduction --sweeps runs/paper_grid runs/paper_table7_relu \\
         runs/paper_table11_activations --out docs/reproduction.md
 
-Each sweep folder holds the ``summary.json`` of ``pepper-mj sweep``. Ours is
+Each sweep folder holds one ``RUN/evaluation.json`` per finished run of
+``pepper-mj sweep`` (a sweep still running contributes what it has finished). Ours is
 the mean over seeds with a 95 % confidence interval (Student t); the verdict
 says whether the paper's number lies inside that interval.
 """
@@ -74,9 +75,15 @@ def fmt(mean: float, half: float) -> str:
 def load_runs(sweeps: list[Path]) -> dict[tuple, list[dict[str, Any]]]:
     """Runs keyed by (hidden, episodes, activation)."""
     runs: dict[tuple, list[dict[str, Any]]] = defaultdict(list)
+    seen = set()
     for folder in sweeps:
-        for row in json.loads((Path(folder) / "summary.json").read_text())["runs"]:
-            runs[(tuple(row["hidden"]), row["episodes"], row["activation"])].append(row)
+        for path in sorted(Path(folder).glob("*/evaluation.json")):
+            row = json.loads(path.read_text())
+            key = (tuple(row["hidden"]), row["episodes"], row["activation"])
+            if (key, row["seed"]) in seen:  # the same run in two sweeps (e.g. paper_best and the grid)
+                continue
+            seen.add((key, row["seed"]))
+            runs[key].append(row)
     return runs
 
 
@@ -195,7 +202,7 @@ def build(sweeps: list[Path], out: Path) -> None:
     for title, (hidden, episodes, act, per, total, prr) in SCENARIO_TABLES.items():
         parts += [f"## {title}", "", scenario_table(runs, hidden, episodes, act, per, total, prr), ""]
     parts += ["## Table XI: activations at 150-75 neurons, 5 000 episodes (%)", "", table_xi(runs), ""]
-    parts += ["## Sources", ""] + [f"- `{s}/summary.json`" for s in sweeps] + [""]
+    parts += ["## Sources", ""] + [f"- `{s}/*/evaluation.json`" for s in sweeps] + [""]
     atomic_write_text(out, "\n".join(parts))
     print(f"wrote {out}")
 

@@ -51,13 +51,27 @@ def train_and_evaluate(cfg: TrainConfig, out: Path, episodes_per_scenario: int) 
     return row
 
 
-def run_sweep(config: Path, seeds: list[int], workers: int, out: Path | None, episodes_per_scenario: int) -> Path:
+def run_sweep(
+    configs: list[Path], seeds: list[int], workers: int, out: Path | None, episodes_per_scenario: int
+) -> Path:
+    """Train and evaluate every run of ``configs`` for every seed.
+
+    Runs are queued config by config (cheapest first within a config); a run equal
+    to one already queued (same hyper-parameters and seed, another name) runs once.
+    """
     from tqdm.auto import tqdm
 
-    runs = load_experiment(config)
-    out = out or Path("results") / Path(config).stem
-    jobs = [(replace(cfg, seed=seed), out / f"{cfg.name}-seed{seed}") for cfg in runs for seed in seeds]
-    jobs.sort(key=lambda job: (job[0].episodes, job[0].seed))  # cheap runs first: partial sweeps cover more
+    out = out or Path("results") / Path(configs[0]).stem
+    jobs, queued = [], set()
+    for config in configs:
+        runs = sorted(load_experiment(config), key=lambda c: c.episodes)
+        for cfg in runs:
+            for seed in seeds:
+                run = replace(cfg, seed=seed)
+                key = json.dumps({**run.to_dict(), "name": None}, sort_keys=True)
+                if key not in queued:
+                    queued.add(key)
+                    jobs.append((run, out / f"{run.name}-seed{seed}"))
     rows: list[dict[str, Any]] = []
     todo = []
     for cfg, folder in jobs:
@@ -66,7 +80,8 @@ def run_sweep(config: Path, seeds: list[int], workers: int, out: Path | None, ep
             rows.append(json.loads(done.read_text()))
         else:
             todo.append((cfg, folder))
-    print(f"sweep {config}: {len(jobs)} runs ({len(rows)} already done), {workers} workers, folder {out}")
+    names = ", ".join(str(c) for c in configs)
+    print(f"sweep {names}: {len(jobs)} runs ({len(rows)} already done), {workers} workers, folder {out}")
     with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
         futures = [pool.submit(train_and_evaluate, cfg, folder, episodes_per_scenario) for cfg, folder in todo]
         with tqdm(total=len(futures), desc="sweep", unit="run") as bar:
@@ -77,6 +92,6 @@ def run_sweep(config: Path, seeds: list[int], workers: int, out: Path | None, ep
                 bar.update()
     rows.sort(key=lambda r: (r["name"], r["seed"]))
     summary = out / "summary.json"
-    atomic_write_text(summary, json.dumps({"config": str(config), "runs": rows}, indent=2) + "\n")
+    atomic_write_text(summary, json.dumps({"configs": [str(c) for c in configs], "runs": rows}, indent=2) + "\n")
     print(f"wrote {summary}")
     return summary

@@ -1,0 +1,80 @@
+"""MuJoCo world speed: episodes/s without rendering, and one offscreen 320x240 frame.
+
+Targets (issue 4): >= 30 episodes/s per core (builtin:scripted over the five
+paper scenarios, default sensor noise), a 320 x 240 frame <= 5 ms with
+shadows and reflections off. Peers in the same run: the panorama world for
+episodes/s, the same frame with shadows and reflections on.
+
+    MUJOCO_GL=egl .venv/bin/python benchmarks/mujoco_speed.py [--episodes-per-scenario 40]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+
+from pepper_mj.threads import single_thread
+
+single_thread()
+
+import mujoco  # noqa: E402
+
+from pepper_mj.evaluation import evaluate  # noqa: E402
+from pepper_mj.policy import load  # noqa: E402
+from pepper_mj.worlds.mujoco import MujocoEnv  # noqa: E402
+from pepper_mj.worlds.panorama import PanoramaEnv  # noqa: E402
+
+
+def cpu_model() -> str:
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.machine()
+
+
+def episodes_per_second(factory, world: str, n: int) -> tuple[float, float]:
+    start = time.perf_counter()
+    result = evaluate(load("builtin:scripted"), factory, world, n, seed=0, progress=False)
+    return 5 * n / (time.perf_counter() - start), result.success_rate
+
+
+def frame_ms(shadows: bool, frames: int = 100) -> float:
+    env = MujocoEnv()
+    env.reset(seed=0, options={"scenario": 1})
+    renderer = mujoco.Renderer(env.model, 240, 320)
+    renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = shadows
+    renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = shadows
+    for _ in range(10):
+        renderer.update_scene(env.data, camera="overview")
+        renderer.render()
+    start = time.perf_counter()
+    for _ in range(frames):
+        renderer.update_scene(env.data, camera="overview")
+        renderer.render()
+    elapsed = time.perf_counter() - start
+    renderer.close()
+    return 1000 * elapsed / frames
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--episodes-per-scenario", type=int, default=40)
+    args = parser.parse_args()
+    print(f"machine: {cpu_model()}, {os.cpu_count()} cores, MuJoCo {mujoco.__version__}, "
+          f"MUJOCO_GL={os.environ.get('MUJOCO_GL')}")
+    ours, success = episodes_per_second(MujocoEnv, "mujoco", args.episodes_per_scenario)
+    flat, _ = episodes_per_second(PanoramaEnv, "panorama", args.episodes_per_scenario)
+    print(f"MuJoCo world: {ours:6.1f} episodes/s (target >= 30), scripted success {success:.3f}")
+    print(f"panorama:     {flat:6.1f} episodes/s, ratio MuJoCo/panorama {ours / flat:.3f}")
+    off, on = frame_ms(False), frame_ms(True)
+    print(f"320x240 frame: {off:5.2f} ms shadows/reflections off (target <= 5 ms), {on:5.2f} ms on "
+          f"(ratio {on / off:.2f})")
+
+
+if __name__ == "__main__":
+    main()
