@@ -157,9 +157,11 @@ def _run_episode(env: gym.Env, policy: Policy, scenario: int, seed: int) -> tupl
             return steps, positive, info["outcome"], bool(info["is_success"])
 
 
-def _run_lockstep(envs: list[gym.Env], policy: Policy, scenario: int, seeds: list[int]) -> list[tuple[int, int, str, bool]]:
+def _run_lockstep(
+    envs: list[gym.Env], policy: Policy, scenario: int, seeds: list[int]
+) -> list[tuple[int, int, str, bool]]:
     """Run one episode per env side by side, asking the policy for a batch of actions each step."""
-    obs = np.stack([env.reset(seed=s, options={"scenario": scenario})[0] for env, s in zip(envs, seeds)])
+    obs = np.stack([env.reset(seed=s, options={"scenario": scenario})[0] for env, s in zip(envs, seeds, strict=False)])
     records: list[tuple[int, int, str, bool] | None] = [None] * len(envs)
     steps = np.zeros(len(envs), dtype=np.int64)
     positive = np.zeros(len(envs), dtype=np.int64)
@@ -167,7 +169,7 @@ def _run_lockstep(envs: list[gym.Env], policy: Policy, scenario: int, seeds: lis
     while active:
         actions = policy.act_batch(obs[active])
         still = []
-        for i, action in zip(active, actions):
+        for i, action in zip(active, actions, strict=False):
             o, reward, terminated, truncated, info = envs[i].step(int(action))
             steps[i] += 1
             positive[i] += reward > 0

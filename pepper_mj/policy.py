@@ -13,8 +13,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from pepper_mj.actions import BODY_STEP_DEG, Action, N_ACTIONS
 from pepper_mj import spec
+from pepper_mj.actions import BODY_STEP_DEG, N_ACTIONS, Action
 from pepper_mj.observation import NO_SOUND, NOT_SEEN
 from pepper_mj.task import DEFAULT_TASK, TaskConfig
 
@@ -111,7 +111,8 @@ class RandomPolicy(_OneAtATime):
 
 
 class DQNPolicy:
-    """Greedy actions of a Q-network, computed with numpy on views of its weights.
+    """Greedy actions of a Q-network (or the mean Q of an ensemble), computed with numpy on
+    views of the weights.
 
     The views share memory with the torch parameters, so a trainer's in-place
     updates are seen at once, and one state costs a few microseconds instead of
@@ -120,22 +121,25 @@ class DQNPolicy:
 
     batched = True
 
-    def __init__(self, net, name: str = "dqn") -> None:
+    def __init__(self, nets, name: str = "dqn") -> None:
         from pepper_mj.qnetwork import numpy_params
 
-        self.net = net
+        self.nets = list(nets) if isinstance(nets, (list, tuple)) else [nets]
         self.name = name
-        self._params = numpy_params(net)
+        self._members = [(numpy_params(n), n.activation, n.dueling) for n in self.nets]
 
     def reset(self, seed: int | None = None) -> None:
         return None
 
     def q_values(self, obs: np.ndarray) -> np.ndarray:
-        """Q(s, .) for a (N, 6) batch."""
+        """Q(s, .) for a (N, 6) batch (averaged over an ensemble's members)."""
         from pepper_mj import mlp
 
         x = np.asarray(obs, dtype=np.float32).reshape(-1, 6)
-        return mlp.forward(self._params, self.net.activation, self.net.dueling, x)
+        if len(self._members) == 1:
+            params, activation, dueling = self._members[0]
+            return mlp.forward(params, activation, dueling, x)
+        return sum(mlp.forward(params, act, duel, x) for params, act, duel in self._members) / len(self._members)
 
     def act(self, obs: np.ndarray) -> int:
         return int(np.argmax(self.q_values(obs)[0]))
@@ -165,7 +169,8 @@ def load(policy_spec: str) -> Policy:
         shipped = SHIPPED / f"{name}.pt"
         if name and "/" not in name and shipped.is_file():
             return load_checkpoint_policy(shipped, policy_spec)
-        raise ValueError(f"unknown policy {policy_spec!r}: use a checkpoint path or one of {', '.join(builtin_names())}")
+        known = ", ".join(builtin_names())
+        raise ValueError(f"unknown policy {policy_spec!r}: use a checkpoint path or one of {known}")
     path = Path(policy_spec)
     if not path.is_file():
         raise ValueError(
@@ -176,9 +181,9 @@ def load(policy_spec: str) -> Policy:
 
 def load_checkpoint_policy(path: Path, name: str) -> DQNPolicy:
     """A greedy policy from a checkpoint file (loaded with ``weights_only=True``)."""
-    from pepper_mj.qnetwork import network_from_checkpoint
+    from pepper_mj.qnetwork import networks_from_checkpoint
     from pepper_mj.threads import single_thread
 
     single_thread()
-    net, _ = network_from_checkpoint(path)
-    return DQNPolicy(net, name)
+    nets, _ = networks_from_checkpoint(path)
+    return DQNPolicy(nets, name)

@@ -127,18 +127,24 @@ def load_checkpoint(path: str | os.PathLike[str]) -> tuple[dict[str, Any], dict[
     return tensors, json.loads(meta_json)
 
 
-def network_from_checkpoint(path: str | os.PathLike[str]) -> tuple[QNetwork, dict[str, Any]]:
-    """The Q-network stored in a checkpoint (a trainer checkpoint or a shipped policy)."""
+def networks_from_checkpoint(path: str | os.PathLike[str]) -> tuple[list[QNetwork], dict[str, Any]]:
+    """The Q-network(s) in a checkpoint: one ("q", a trainer checkpoint or policy) or an ensemble
+    ("ensemble", a list of weights of one architecture whose Q-values a policy averages)."""
     tensors, meta = load_checkpoint(path)
-    if "q" not in tensors or "architecture" not in meta:
+    members = tensors.get("ensemble", [tensors["q"]] if "q" in tensors else None)
+    if not members or "architecture" not in meta:
         raise CheckpointError(f"checkpoint {path} holds no Q-network")
-    net = QNetwork.from_architecture(meta["architecture"])
-    try:
-        net.load_state_dict(tensors["q"])
-    except (RuntimeError, TypeError) as exc:
-        raise CheckpointError(f"checkpoint {path}: weights do not fit the architecture {meta['architecture']}") from exc
-    net.eval()
-    return net, meta
+    nets = []
+    for weights in members:
+        net = QNetwork.from_architecture(meta["architecture"])
+        try:
+            net.load_state_dict(weights)
+        except (RuntimeError, TypeError) as exc:
+            arch = meta["architecture"]
+            raise CheckpointError(f"checkpoint {path}: weights do not fit the architecture {arch}") from exc
+        net.eval()
+        nets.append(net)
+    return nets, meta
 
 
 def numpy_params(net: QNetwork) -> list[np.ndarray]:

@@ -75,7 +75,8 @@ def cone_directions(half_angle_deg: float, rings: int = 5, per_ring: int = 16) -
         polar = math.radians(half_angle_deg) * k / rings
         for j in range(per_ring):
             phi = 2 * math.pi * j / per_ring
-            directions.append(np.array([math.cos(polar), math.sin(polar) * math.cos(phi), math.sin(polar) * math.sin(phi)]))
+            ring = (math.cos(polar), math.sin(polar) * math.cos(phi), math.sin(polar) * math.sin(phi))
+            directions.append(np.array(ring))
     return np.array(directions)
 
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import Enum
+from enum import StrEnum
 from typing import NamedTuple
 
 from pepper_mj import spec
@@ -25,7 +25,7 @@ from pepper_mj.actions import BODY_STEP_DEG, BODY_TURNS, Action
 from pepper_mj.observation import Observation
 
 
-class Outcome(str, Enum):
+class Outcome(StrEnum):
     """How an episode ended (or NONE while it goes on)."""
 
     NONE = "none"

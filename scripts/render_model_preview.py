@@ -7,12 +7,11 @@ from __future__ import annotations
 
 import io
 
-from pepper_mj.files import atomic_write_bytes  # first: pepper_mj selects the offscreen GL backend
-
 import matplotlib.image  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
+from pepper_mj.files import atomic_write_bytes  # first: pepper_mj selects the offscreen GL backend
 from pepper_mj.worlds.mujoco import MujocoEnv  # noqa: E402
 from pepper_mj.worlds.mujoco_scene import asset_dir  # noqa: E402
 

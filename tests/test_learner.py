@@ -71,7 +71,7 @@ def test_updates_match_torch_autograd_and_adam(activation: str, dueling: bool, l
         # Adam divides by sqrt(v): where a gradient stays near 0, float rounding of that
         # gradient moves the step by a fraction of the learning rate (1e-2 here), so
         # parameters are compared to 5 % of one step
-        for mine, theirs in zip(online.parameters(), ref_online.parameters()):
+        for mine, theirs in zip(online.parameters(), ref_online.parameters(), strict=False):
             np.testing.assert_allclose(mine.detach().numpy(), theirs.detach().numpy(), atol=5e-4)
 
 
@@ -99,6 +99,6 @@ def test_torch_modules_share_the_learners_weights() -> None:
     learner.update(*_batch(0))
     after = online.state_dict()
     assert any(not torch.equal(before[k], after[k]) for k in before), "the module sees the update"
-    assert all(torch.equal(a, b) for a, b in zip(target.state_dict().values(), before.values()))
+    assert all(torch.equal(a, b) for a, b in zip(target.state_dict().values(), before.values(), strict=False))
     learner.sync_target()
-    assert all(torch.equal(a, b) for a, b in zip(target.state_dict().values(), after.values()))
+    assert all(torch.equal(a, b) for a, b in zip(target.state_dict().values(), after.values(), strict=False))

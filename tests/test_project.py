@@ -22,10 +22,30 @@ def test_readme_opens_with_install_demo_and_test_commands() -> None:
 
 
 def test_ci_runs_exactly_the_readme_commands() -> None:
-    ci = [line for line in (ROOT / ".ci/run").read_text().splitlines() if line and not line.startswith(("#", "set ", "cd "))]
+    lines = (ROOT / ".ci/run").read_text().splitlines()
+    ci = [line for line in lines if line and not line.startswith(("#", "set ", "cd "))]
     assert ci == _readme_commands()[:2]
 
 
 def test_torch_is_pinned_to_the_cpu_build() -> None:
     pins = (ROOT / "constraints.txt").read_text().splitlines()
     assert "torch==2.13.0" in pins
+
+
+def test_the_wheel_carries_the_model_the_policies_and_the_configs(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+    import zipfile
+
+    proc = subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(tmp_path),
+         str(ROOT)],
+        capture_output=True, text=True, timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    (wheel,) = tmp_path.glob("pepper_mj-*.whl")
+    names = set(zipfile.ZipFile(wheel).namelist())
+    for name in ("pepper_mj/assets/pepper_mjcf/scene.xml", "pepper_mj/assets/pepper_mjcf/pepper.xml",
+                 "pepper_mj/assets/pepper_mjcf/README.md", "pepper_mj/policies/default.pt",
+                 "training/configs/paper_best.toml"):
+        assert name in names, name

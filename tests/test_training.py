@@ -57,7 +57,7 @@ def test_epsilon_decays_exponentially_from_max_to_min() -> None:
     assert epsilon(cfg, 1000) == pytest.approx(0.05 + 0.85 / math.e)
     assert epsilon(cfg, 2000) == pytest.approx(0.05 + 0.85 / math.e**2)
     values = [epsilon(cfg, s) for s in range(0, 20000, 500)]
-    assert all(a > b for a, b in zip(values, values[1:]))
+    assert all(a > b for a, b in zip(values, values[1:], strict=False))
     assert epsilon(cfg, 10**6) == pytest.approx(0.05)
 
 
@@ -231,3 +231,15 @@ def test_sweep_runs_each_distinct_run_once_and_resumes(tmp_path: Path) -> None:
     assert all(r["evaluation"]["episodes_per_scenario"] == 4 for r in rows)
     again = subprocess.run(command, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0 and "(2 already done)" in again.stdout
+
+
+def test_learning_rate_anneals_and_the_best_evaluation_is_kept(tmp_path: Path) -> None:
+    cfg = replace(TINY, episodes=40, final_learning_rate=1e-4, eval_every=20, eval_episodes_per_scenario=2,
+                  keep_best=True)
+    trainer = Trainer(cfg, tmp_path / "run")
+    trainer.run(progress=False, tensorboard=False)
+    assert trainer.learner.learning_rate == pytest.approx(1e-4)
+    assert (tmp_path / "run" / "best.pt").is_file()
+    assert [e["episode"] for e in trainer.evaluations] == [20, 40]
+    assert any(e.get("best") for e in trainer.evaluations)
+    load(str(tmp_path / "run" / "best.pt"))

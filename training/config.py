@@ -33,6 +33,9 @@ class TrainConfig:
     """Beyond the paper: a dueling head (value + advantages)."""
     learning_rate: float = 1e-3
     """Adam step size."""
+    final_learning_rate: float = 0.0
+    """Beyond the paper: if > 0, the step size falls linearly to this by the last episode
+    (quieter updates late in training; 0 keeps it constant, the paper)."""
     gamma: float = 0.9
     """Discount factor."""
     buffer_size: int = 3000
@@ -65,7 +68,8 @@ class TrainConfig:
     """Episodes per scenario in each periodic evaluation."""
     keep_best: bool = False
     """Beyond the paper: also save ``best.pt``, the policy of the periodic evaluation with the
-    highest worst-scenario success (ties: highest total). Validation scenes differ from test scenes."""
+    highest worst-scenario success (then total; the first of equals). Validation scenes differ
+    from test scenes."""
     checkpoint_every: int = 1000
     """Full checkpoint every this many episodes (and at the end)."""
     seed: int = 0
@@ -167,7 +171,7 @@ def load_experiment(path: str | Path) -> list[TrainConfig]:
         raise ValueError(f"{file}: [grid] must map keys to non-empty lists of values")
     runs = []
     for values in itertools.product(*grid.values()):
-        combo = dict(zip(grid, values))
+        combo = dict(zip(grid, values, strict=False))
         runs.append(config_from_dict({**data, **combo, "name": _run_name(data["name"], combo)}, f"{file} [grid]"))
     return runs
 

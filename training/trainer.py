@@ -30,11 +30,11 @@ from pepper_mj.actions import N_ACTIONS
 from pepper_mj.evaluation import evaluate
 from pepper_mj.files import atomic_write_text
 from pepper_mj.policy import DQNPolicy
-from pepper_mj.threads import single_thread
 from pepper_mj.qnetwork import QNetwork, load_checkpoint, save_checkpoint
+from pepper_mj.threads import single_thread
 from pepper_mj.worlds.panorama import PanoramaConfig, PanoramaEnv
-from training.learner import DoubleDQNLearner
 from training.config import TrainConfig, config_from_dict, config_to_toml
+from training.learner import DoubleDQNLearner
 from training.replay import ReplayBuffer
 
 CSV_COLUMNS = ("episode", "global_step", "scenario", "return", "steps", "success", "outcome", "epsilon", "loss")
@@ -88,6 +88,11 @@ class Trainer:
         started = time.perf_counter()
         try:
             while self.episode < cfg.episodes:
+                if cfg.final_learning_rate > 0:
+                    progress_fraction = self.episode / max(cfg.episodes - 1, 1)
+                    self.learner.learning_rate = cfg.learning_rate + progress_fraction * (
+                        cfg.final_learning_rate - cfg.learning_rate
+                    )
                 obs, info = self.env.reset()
                 scenario = info["scenario"]
                 episode_return, steps, losses = 0.0, 0, []

@@ -22,7 +22,7 @@ import gymnasium as gym
 import numpy as np
 
 from pepper_mj import spec
-from pepper_mj.actions import BODY_STEP_DEG, HEAD_PITCH_STEP_DEG, HEAD_YAW_STEP_DEG, Action, N_ACTIONS, to_action
+from pepper_mj.actions import BODY_STEP_DEG, HEAD_PITCH_STEP_DEG, HEAD_YAW_STEP_DEG, N_ACTIONS, Action, to_action
 from pepper_mj.observation import NOT_SEEN, Observation, image_offsets, observation_space, sonar_state, sound_state
 from pepper_mj.scenarios import (
     DEFAULT_SAMPLER,
@@ -306,8 +306,7 @@ class MujocoEnv(gym.Env):
         m, d = self.model, self.data
         cam_pos, cam_mat = d.cam_xpos[self._camera], d.cam_xmat[self._camera]
         best: tuple[float, tuple | None, tuple | None] | None = None
-        for i, person in enumerate(self.scene.people):
-            slot = self.slots.people[i]
+        for slot in self.slots.people[: len(self.scene.people)]:
             face_point, body_point = d.site_xpos[slot.face_site], d.site_xpos[slot.body_site]
             face = camera_angles(face_point, cam_pos, cam_mat)
             body = camera_angles(body_point, cam_pos, cam_mat)

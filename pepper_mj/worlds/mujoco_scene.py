@@ -175,7 +175,9 @@ class SceneSlots:
         self.model.geom_aabb[geom] = (0.0, 0.0, 0.0, *half)
 
 
-def place_person(data: mujoco.MjData, slot: PersonSlot, azimuth_deg: float, distance_m: float, facing_deg: float) -> None:
+def place_person(
+    data: mujoco.MjData, slot: PersonSlot, azimuth_deg: float, distance_m: float, facing_deg: float
+) -> None:
     """Stand a person at (azimuth, distance) from the robot's start position, turned ``facing_deg``
     away from looking straight at the robot (0 = facing it)."""
     az = spec.rad(azimuth_deg)

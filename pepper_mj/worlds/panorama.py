@@ -21,19 +21,26 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 import gymnasium as gym
-import numpy as np
 
 from pepper_mj import spec
 from pepper_mj.actions import (
     BODY_STEP_DEG,
     HEAD_PITCH_STEP_DEG,
     HEAD_YAW_STEP_DEG,
-    Action,
     N_ACTIONS,
+    Action,
     pose_delta,
     to_action,
 )
-from pepper_mj.observation import NO_SOUND, NOT_SEEN, Observation, image_offsets, observation_space, sonar_state, sound_state
+from pepper_mj.observation import (
+    NO_SOUND,
+    NOT_SEEN,
+    Observation,
+    image_offsets,
+    observation_space,
+    sonar_state,
+    sound_state,
+)
 from pepper_mj.scenarios import (
     DEFAULT_SAMPLER,
     SCENARIO_NAMES,
