@@ -86,7 +86,7 @@ def ours(cfg: TrainConfig, budget: int, eval_every: int) -> dict:
     def after_episode(t: Trainer) -> bool:
         now = time.perf_counter()
         if clock["learn_start"] is None and t.learner_steps > 0:
-            clock["learn_start"] = (now - clock["eval"], t.global_step)
+            clock["learn_start"] = (now - started - clock["eval"], t.global_step)
         if t.global_step >= clock["next_eval"]:
             clock["next_eval"] += eval_every
             success = greedy_success(t.policy)
