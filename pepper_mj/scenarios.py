@@ -50,7 +50,9 @@ class Person:
     """A standing person; ``speaking`` makes their mouth the active sound source.
 
     ``facing_deg`` turns them away from looking at the robot (0 = facing it);
-    ``build`` widens torso and legs (1 = average).
+    ``build`` widens torso and legs (1 = average). ``waypoints`` (azimuth_deg,
+    distance_m) pairs are walked in order at ``speed_mps`` from the episode's
+    start (MuJoCo world; the panorama keeps people where they start).
     """
 
     azimuth_deg: float
@@ -59,6 +61,8 @@ class Person:
     speaking: bool = False
     build: float = 1.0
     facing_deg: float = 0.0
+    waypoints: tuple[tuple[float, float], ...] = ()
+    speed_mps: float = 0.0
 
     @property
     def face_height_m(self) -> float:
@@ -224,6 +228,7 @@ _PERSON_FIELDS = {
     "height_m": (1.70, 0.5, 2.5),
     "build": (1.0, 0.5, 2.0),
     "facing_deg": (0.0, -1e9, 1e9),
+    "speed_mps": (0.0, 0.0, 3.0),
 }
 _SOUND_FIELDS = {"azimuth_deg": (None, -1e9, 1e9), "distance_m": (2.0, 0.3, 20.0), "height_m": (1.0, 0.0, 3.0)}
 
@@ -281,11 +286,22 @@ def scene_from_dict(spec_: dict, where: str = "scene") -> Scene:
         lists[key] = value
     people = []
     for i, entry in enumerate(lists["people"]):
-        values = _fields(entry, f"{where}.people[{i}]", _PERSON_FIELDS, ("speaking",))
+        values = _fields(entry, f"{where}.people[{i}]", _PERSON_FIELDS, ("speaking", "waypoints"))
         speaking = entry.get("speaking", False)
         if not isinstance(speaking, bool):
             raise ValueError(f"{where}.people[{i}].speaking must be true or false, got {speaking!r}")
-        people.append(Person(speaking=speaking, **values))
+        waypoints = entry.get("waypoints", [])
+        if not isinstance(waypoints, (list, tuple)):
+            raise ValueError(f"{where}.people[{i}].waypoints must be a list of [azimuth_deg, distance_m]")
+        points = []
+        for j, point in enumerate(waypoints):
+            at = f"{where}.people[{i}].waypoints[{j}]"
+            if not isinstance(point, (list, tuple)) or len(point) != 2:
+                raise ValueError(f"{at} must be [azimuth_deg, distance_m], got {point!r}")
+            points.append((_number(point[0], at + "[0]", -1e9, 1e9), _number(point[1], at + "[1]", 0.3, 20.0)))
+        if points and values["speed_mps"] <= 0:
+            raise ValueError(f"{where}.people[{i}].speed_mps must be positive for a person with waypoints")
+        people.append(Person(speaking=speaking, waypoints=tuple(points), **values))
     sounds = [Sound(**_fields(e, f"{where}.sounds[{i}]", _SOUND_FIELDS)) for i, e in enumerate(lists["sounds"])]
     obstacles = []
     for i, entry in enumerate(lists["obstacles"]):

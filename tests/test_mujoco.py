@@ -269,3 +269,31 @@ def test_scripted_oracle_in_mujoco_with_default_noise() -> None:
     result = evaluate(load("builtin:scripted"), MujocoEnv, "mujoco", 100, seed=0, progress=False)
     for k in SCENARIOS:
         assert result.scenarios[k].success_rate >= 0.97, (k, dict(result.scenarios[k].outcomes))
+
+
+def test_people_walk_along_waypoints_and_then_face_the_robot() -> None:
+    env = MujocoEnv()
+    scene = {"people": [{"azimuth_deg": 0.0, "distance_m": 3.0, "waypoints": [[0.0, 1.5], [20.0, 1.5]],
+                         "speed_mps": 1.0}]}
+    env.reset(seed=0, options={"scene": scene})
+    assert env.sonar_m() is None, "3 m away: beyond the sonar's range"
+    env.step(Action.WAIT)  # 0.2 s at 1 m/s
+    slot = env.slots.people[0]
+    assert env.data.mocap_pos[slot.mocap][0] == pytest.approx(2.8, abs=0.021)
+    for _ in range(15):
+        env.step(Action.WAIT)
+    # 3.2 s: 1.5 m to the first waypoint, then 0.52 m along the arc chord to the second; there now
+    end = np.array([1.5 * math.cos(math.radians(20)), 1.5 * math.sin(math.radians(20))])
+    np.testing.assert_allclose(env.data.mocap_pos[slot.mocap][:2], end, atol=1e-6)
+    w, _, _, z = env.data.mocap_quat[slot.mocap]
+    assert math.degrees(2 * math.atan2(z, w)) % 360 == pytest.approx((20 + 180) % 360, abs=1e-3), "facing the robot"
+    assert env.sonar_m() is not None, "1.5 m away at 20 deg: inside the cone and the range"
+
+
+def test_waypoints_are_validated() -> None:
+    env = MujocoEnv()
+    with pytest.raises(ValueError, match="speed_mps must be positive"):
+        env.reset(options={"scene": {"people": [{"azimuth_deg": 0, "distance_m": 2, "waypoints": [[0, 1]]}]}})
+    with pytest.raises(ValueError, match=r"waypoints\[0\]"):
+        env.reset(options={"scene": {"people": [{"azimuth_deg": 0, "distance_m": 2, "waypoints": [[0]],
+                                                  "speed_mps": 1}]}})

@@ -45,7 +45,7 @@ from pepper_mj.sensors import (
     sonar_reading_m,
 )
 from pepper_mj.task import DEFAULT_TASK, Outcome, Percept, Pose, StepResult, TaskConfig, is_success, judge
-from pepper_mj.worlds.mujoco_scene import RAY_GROUPS, SceneSlots, build_model, mujoco
+from pepper_mj.worlds.mujoco_scene import RAY_GROUPS, SceneSlots, build_model, mujoco, walk_people
 
 log = logging.getLogger("pepper_mj")
 
@@ -146,6 +146,7 @@ class MujocoEnv(gym.Env):
         self.localizer = SoundLocalizer(self.config.sound, np.random.default_rng(0))
         self.scene = Scene()
         self._target = np.zeros(3)
+        self._waypoint_progress: list[int] = []
         self._steps = 0
         self._fault: str | None = None
         self._percept = Percept(Observation(), Pose())
@@ -171,6 +172,7 @@ class MujocoEnv(gym.Env):
         self.slots.apply(scene, self.data)
         mujoco.mj_forward(self.model, self.data)
         self._target = self.data.qpos[self._qpos].copy()
+        self._waypoint_progress = [0] * len(scene.people)
         self._steps = 0
         self._fault = None
         self.localizer.reset(self.np_random)
@@ -248,6 +250,7 @@ class MujocoEnv(gym.Env):
         limit = self._speed * CONTROL_TICK_S
         self.data.ctrl[self._ctrl] = ctrl + np.clip(self._target - ctrl, -limit, limit)
         time = self.data.time
+        walk_people(self.scene, self.slots, self.data, self._waypoint_progress, CONTROL_TICK_S)
         mujoco.mj_step(self.model, self.data, nstep=self._substeps)
         counts = self.data.warning.number
         if counts.any() or not np.isfinite(self.data.qpos).all():
