@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import time
+
+from common import machine
 
 from pepper_mj.threads import single_thread
 
@@ -25,16 +26,6 @@ from pepper_mj.evaluation import evaluate  # noqa: E402
 from pepper_mj.policy import load  # noqa: E402
 from pepper_mj.worlds.mujoco import MujocoEnv  # noqa: E402
 from pepper_mj.worlds.panorama import PanoramaEnv  # noqa: E402
-
-
-def cpu_model() -> str:
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.machine()
 
 
 def episodes_per_second(factory, world: str, n: int) -> tuple[float, float]:
@@ -65,8 +56,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--episodes-per-scenario", type=int, default=40)
     args = parser.parse_args()
-    print(f"machine: {cpu_model()}, {os.cpu_count()} cores, MuJoCo {mujoco.__version__}, "
-          f"MUJOCO_GL={os.environ.get('MUJOCO_GL')}")
+    print(f"machine: {machine()}, MuJoCo {mujoco.__version__}, MUJOCO_GL={os.environ.get('MUJOCO_GL')}")
     ours, success = episodes_per_second(MujocoEnv, "mujoco", args.episodes_per_scenario)
     flat, _ = episodes_per_second(PanoramaEnv, "panorama", args.episodes_per_scenario)
     print(f"MuJoCo world: {ours:6.1f} episodes/s (target >= 30), scripted success {success:.3f}")

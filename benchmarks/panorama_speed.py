@@ -10,26 +10,15 @@ a pure-Python env, runs through the same loop as the peer.
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import time
 
 import gymnasium as gym
 import numpy as np
+from common import machine
 
 from pepper_mj.evaluation import evaluate
 from pepper_mj.policy import load
 from pepper_mj.worlds.panorama import PanoramaEnv
-
-
-def cpu_model() -> str:
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.machine()
 
 
 def steps_per_second(env: gym.Env, actions: list[int]) -> float:
@@ -50,7 +39,7 @@ def main() -> None:
     rng = np.random.default_rng(0)
     ours_actions = rng.integers(0, 7, args.steps).tolist()  # no terminal actions: long episodes
     cart_actions = rng.integers(0, 2, args.steps).tolist()
-    print(f"machine: {cpu_model()}, {os.cpu_count()} cores, Python {platform.python_version()}")
+    print(f"machine: {machine()}")
     ours = max(steps_per_second(PanoramaEnv(), ours_actions) for _ in range(args.repeats))
     peer = max(steps_per_second(gym.make("CartPole-v1").unwrapped, cart_actions) for _ in range(args.repeats))
     print(f"panorama raw env     {ours:>10,.0f} steps/s   (target >= 50,000)")

@@ -19,13 +19,13 @@ reaches 95 % success; then the ratios. Finally the wall time of `paper_best`
 from __future__ import annotations
 
 import argparse
-import os
 import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+from common import machine
 
 from pepper_mj.threads import single_thread
 
@@ -42,16 +42,6 @@ from training.trainer import Trainer  # noqa: E402
 ROOT = Path(__file__).resolve().parent.parent
 TARGET = 0.95
 EVAL_SEED = 777
-
-
-def cpu_model() -> str:
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return "unknown CPU"
 
 
 def greedy_success(policy) -> float:
@@ -193,7 +183,7 @@ def main() -> None:
     parser.add_argument("--skip-paper-best", action="store_true", help="skip the 10 000-episode paper_best run")
     args = parser.parse_args()
     cfg = replace(load_experiment(ROOT / "training/configs/paper_best.toml")[0], eval_every=0, checkpoint_every=0)
-    print(f"machine: {cpu_model()}, {os.cpu_count()} cores; torch {torch.__version__}, 1 thread")
+    print(f"machine: {machine()}; torch {torch.__version__}, 1 thread")
     mine = ours(cfg, args.budget_steps, args.eval_every)
     print(f"ours (Double DQN):  {mine['steps_per_s']:8.0f} env steps/s learning, "
           f"{mine['updates_per_s']:7.0f} updates/s, to {TARGET:.0%}: {_reached(mine['reached'])}")

@@ -331,3 +331,20 @@ def infer_expected(scene: Scene, front_deg: float = 30.0) -> Outcome:
     if in_front:
         return expected_outcome(in_front[0])
     return Outcome.RETURNED if scene.sounds else Outcome.IDLE
+
+
+def scene_from_options(options: dict | None, rng: np.random.Generator, cfg: SamplerConfig = DEFAULT_SAMPLER) -> Scene:
+    """The scene a world's ``reset(options=...)`` asks for: ``{"scenario": k}`` (paper scenario k,
+    sampled), ``{"scene": Scene | dict}`` (explicit), or nothing (a scenario drawn uniformly, as in
+    the paper's training)."""
+    options = dict(options or {})
+    unknown = set(options) - {"scenario", "scene"}
+    if unknown:
+        raise ValueError(f"unknown reset option(s) {sorted(unknown)}: use 'scenario' or 'scene'")
+    if "scene" in options:
+        scene = options["scene"]
+        return scene if isinstance(scene, Scene) else scene_from_dict(scene)
+    scenario = options.get("scenario")
+    if scenario is None:
+        scenario = int(rng.choice(SCENARIOS))
+    return sample_scene(check_scenario(scenario), rng, cfg)

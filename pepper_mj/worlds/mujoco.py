@@ -26,12 +26,9 @@ from pepper_mj.actions import BODY_STEP_DEG, HEAD_PITCH_STEP_DEG, HEAD_YAW_STEP_
 from pepper_mj.observation import NOT_SEEN, Observation, image_offsets, observation_space, sonar_state, sound_state
 from pepper_mj.scenarios import (
     DEFAULT_SAMPLER,
-    SCENARIOS,
     SamplerConfig,
     Scene,
-    check_scenario,
-    sample_scene,
-    scene_from_dict,
+    scene_from_options,
 )
 from pepper_mj.sensors import (
     SoundLocalizer,
@@ -155,18 +152,7 @@ class MujocoEnv(gym.Env):
     # -- Gymnasium API ------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = set(options) - {"scenario", "scene"}
-        if unknown:
-            raise ValueError(f"unknown reset option(s) {sorted(unknown)}: use 'scenario' or 'scene'")
-        if "scene" in options:
-            scene = options["scene"]
-            scene = scene if isinstance(scene, Scene) else scene_from_dict(scene)
-        else:
-            scenario = options.get("scenario")
-            if scenario is None:
-                scenario = int(self.np_random.choice(SCENARIOS))
-            scene = sample_scene(check_scenario(scenario), self.np_random, self.config.sampler)
+        scene = scene_from_options(options, self.np_random, self.config.sampler)
         self.scene = scene
         mujoco.mj_resetDataKeyframe(self.model, self.data, self._home)
         self.slots.apply(scene, self.data)

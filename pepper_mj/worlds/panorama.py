@@ -44,13 +44,11 @@ from pepper_mj.observation import (
 from pepper_mj.scenarios import (
     DEFAULT_SAMPLER,
     SCENARIO_NAMES,
-    SCENARIOS,
     SamplerConfig,
     Scene,
-    check_scenario,
     panorama_body,
     panorama_face,
-    sample_scene,
+    scene_from_options,
 )
 from pepper_mj.sensors import sonar_reading_m
 from pepper_mj.task import DEFAULT_TASK, Outcome, Percept, Pose, TaskConfig, is_success, judge
@@ -123,19 +121,7 @@ class PanoramaEnv(gym.Env):
     # -- Gymnasium API -------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = set(options) - {"scenario", "scene"}
-        if unknown:
-            raise ValueError(f"unknown reset option(s) {sorted(unknown)}: use 'scenario' or 'scene'")
-        if "scene" in options:
-            scene = options["scene"]
-            if not isinstance(scene, Scene):
-                raise ValueError(f"options['scene'] must be a pepper_mj.scenarios.Scene, got {type(scene).__name__}")
-        else:
-            scenario = options.get("scenario")
-            if scenario is None:
-                scenario = int(self.np_random.choice(SCENARIOS))
-            scene = sample_scene(check_scenario(scenario), self.np_random, self.config.sampler)
+        scene = scene_from_options(options, self.np_random, self.config.sampler)
         self._load(scene)
         if self.render_mode == "human":
             self.render()
