@@ -148,9 +148,72 @@ class DQNPolicy:
         return np.argmax(self.q_values(obs), axis=1)
 
 
+class BasicAwarenessPolicy(_OneAtATime):
+    """What Pepper does by itself: NAOqi ALBasicAwareness's documented behaviour, in our actions.
+
+    Stimuli in priority order people > sound (there is no touch or movement in
+    the state). A sound is *looked at*: the head turns towards it (1 deg a
+    step, the way ALBasicAwareness moves the head first), and the base rotates
+    only for what lies beyond the head's reach. A person found is *tracked* in
+    BodyRotation mode: the base turns to bring the head back to the front
+    while the head keeps the face centred. The person is *engaged* (greeted)
+    once tracked and inside engagement zone 1 (1.5 m, d <= 0.5); a person
+    further away is watched. Nobody at the stimulus: go back (RESET).
+    The head's yaw is not in the state, so the controller counts its own
+    head and base steps, as ALBasicAwareness knows its joint angles.
+    """
+
+    name = "builtin:basic-awareness"
+
+    def __init__(self, task: TaskConfig = DEFAULT_TASK) -> None:
+        self.task = task
+        self.head_yaw = 0.0
+
+    def reset(self, seed: int | None = None) -> None:
+        self.head_yaw = 0.0
+
+    def _do(self, action: Action) -> int:
+        if action is Action.HEAD_LEFT:
+            self.head_yaw += 1.0
+        elif action is Action.HEAD_RIGHT:
+            self.head_yaw -= 1.0
+        elif action is Action.RESET:
+            self.head_yaw = 0.0
+        return int(action)
+
+    def _look(self, left: bool) -> int:
+        """Turn the head one step, or the base where the head has reached its limit."""
+        if abs(self.head_yaw + (1.0 if left else -1.0)) <= self.task.head_yaw_limit_deg:
+            return self._do(Action.HEAD_LEFT if left else Action.HEAD_RIGHT)
+        return self._do(Action.BODY_LEFT if left else Action.BODY_RIGHT)
+
+    def act(self, obs: np.ndarray) -> int:
+        fx, fy, bx, by, theta, d = (float(v) for v in obs)
+        if fx != NOT_SEEN or fy != NOT_SEEN:  # a person: track and engage
+            error_x = -fx * spec.OFFSET_NORMALISER_X_DEG  # face bearing from the view centre, left +
+            if abs(self.head_yaw) > BODY_STEP_DEG / 2 and abs(error_x) < 2.0:
+                # BodyRotation: turn the base towards where the head looks; the face then moves
+                # across the view and the head follows it on the next steps
+                return self._do(Action.BODY_LEFT if self.head_yaw > 0 else Action.BODY_RIGHT)
+            if abs(error_x) >= 1.0:
+                return self._look(left=error_x > 0)
+            if math.hypot(fx, fy) >= self.task.centred_threshold:
+                return self._do(Action.LOOK_UP if fy < 0 else Action.LOOK_DOWN)
+            return self._do(Action.INTERACT if d <= self.task.interaction_distance else Action.WAIT)
+        if bx != NOT_SEEN or by != NOT_SEEN:  # a body: look up at where the face must be
+            return self._do(Action.LOOK_UP)
+        if theta != NO_SOUND:  # a sound: look at it, head first
+            gaze_error = theta * 180.0 - self.head_yaw
+            if abs(gaze_error) > 2.0:
+                return self._look(left=gaze_error > 0)
+            return self._do(Action.RESET)  # looked at the source: nobody there, go back
+        return self._do(Action.WAIT)
+
+
 BUILTINS = {
     "scripted": ScriptedPolicy,
     "random": RandomPolicy,
+    "basic-awareness": BasicAwarenessPolicy,
 }
 SHIPPED = Path(__file__).resolve().parent / "policies"
 

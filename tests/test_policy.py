@@ -56,3 +56,24 @@ def test_builtins_satisfy_the_policy_protocol() -> None:
 def test_unknown_policies_are_refused(spec: str) -> None:
     with pytest.raises(ValueError, match="unknown policy"):
         load(spec)
+
+
+def test_basic_awareness_finds_and_engages_people_but_looks_at_sounds_with_its_head() -> None:
+    result = evaluate(load("builtin:basic-awareness"), PanoramaEnv, "panorama", 100, seed=3, progress=False)
+    for k in (1, 2, 4, 5):
+        assert result.scenarios[k].success_rate >= 0.95, (k, dict(result.scenarios[k].outcomes))
+    # scenario 3: it looks at the empty source with the head and goes back without turning its body,
+    # which the paper does not count as "turning towards the sound source" (Eq. 4: |theta| <= 15)
+    assert result.scenarios[3].outcomes["wrong_reset"] >= 80
+    assert result.scenarios[1].mean_steps > 3 * evaluate(
+        load("builtin:scripted"), PanoramaEnv, "panorama", 100, seed=3, progress=False
+    ).scenarios[1].mean_steps, "head-first looking at 1 deg a step is slow"
+
+
+def test_basic_awareness_counts_its_head_steps_and_resets_per_episode() -> None:
+    policy = load("builtin:basic-awareness")
+    sound_left = np.array([-1, -1, -1, -1, 40 / 180, 1.0], dtype=np.float32)
+    assert [policy.act(sound_left) for _ in range(3)] == [3, 3, 3], "head first, towards the sound"
+    assert policy.head_yaw == 3.0
+    policy.reset(0)
+    assert policy.head_yaw == 0.0
