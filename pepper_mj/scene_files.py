@@ -1,0 +1,224 @@
+"""Scene files: TOML descriptions of scenes and scene families (docs/scene-files.md).
+
+Each ``[[scene]]`` table is a family: its people, sounds and obstacles, the
+sensor model and the outcome expected. Any number may be given as
+``[low, high]``: it is drawn uniformly for every episode, so one table
+describes a family of scenes. ``scenario = k`` draws from the paper's
+scenario k instead. A malformed file is refused as a whole, with its line and
+key named, before anything runs.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pepper_mj.scenarios import SamplerConfig, Scene, check_scenario, sample_scene, scene_from_dict
+from pepper_mj.sensors import SoundModel
+
+SCENE_KEYS = {"name", "expected", "keep_watching", "scenario", "sensors", "people", "sounds", "obstacles"}
+SENSOR_KEYS = {"sound_noise_deg": "noise_deg", "front_back_confusion": "front_back_confusion",
+               "sound_dropout": "dropout", "speech_s": "speech_s"}
+VECTOR_KEYS = {"center", "size"}
+OUTCOMES = ("interacted", "watching", "returned", "idle")
+
+
+class SceneFileError(ValueError):
+    """A scene file that cannot be used; the message names the file, line and key."""
+
+
+@dataclass(frozen=True)
+class SceneFamily:
+    """One ``[[scene]]`` table: how to draw an episode's scene, with its sensors and task options."""
+
+    name: str
+    index: int = 0
+    spec: dict[str, Any] = field(default_factory=dict)
+    scenario: int | None = None
+    expected: str | None = None
+    keep_watching: bool = False
+    sound: SoundModel = field(default_factory=SoundModel)
+
+    def sample(self, rng: np.random.Generator) -> Scene:
+        """Draw one episode's scene (ranges resolved with ``rng``)."""
+        if self.scenario is not None:
+            return sample_scene(self.scenario, rng, SamplerConfig())
+        spec = _resolve(self.spec, rng)
+        if self.expected is not None:
+            spec["expected"] = self.expected
+        return scene_from_dict(spec, f"scene[{self.index}]")
+
+
+def _resolve(value: Any, rng: np.random.Generator, key: str = "") -> Any:
+    """Replace every ``[low, high]`` range by a uniform draw; vectors (center, size) and waypoint
+    pairs are lists whose components may each be a range."""
+    if isinstance(value, dict):
+        return {k: _resolve(v, rng, k) for k, v in value.items()}
+    if key in VECTOR_KEYS and isinstance(value, list):
+        return [_draw(v, rng) for v in value]
+    if key == "waypoints" and isinstance(value, list):
+        return [[_draw(c, rng) for c in pair] if isinstance(pair, list) else pair for pair in value]
+    if isinstance(value, list):
+        return [_resolve(v, rng) for v in value] if not _is_range(value) else _draw(value, rng)
+    return value
+
+
+def _draw(value: Any, rng: np.random.Generator) -> Any:
+    return float(rng.uniform(value[0], value[1])) if _is_range(value) else value
+
+
+def _is_range(value: Any) -> bool:
+    return (
+        isinstance(value, list)
+        and len(value) == 2
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+    )
+
+
+def _check_ranges(value: Any, path: str, key: str = "") -> None:
+    """Every range is [low, high] with finite low <= high."""
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _check_ranges(v, f"{path}.{k}", k)
+        return
+    if not isinstance(value, list):
+        return
+    if key in VECTOR_KEYS:
+        components = [(f"{path}[{i}]", v) for i, v in enumerate(value)]
+    elif key == "waypoints":
+        components = [
+            (f"{path}[{i}][{j}]", c) for i, pair in enumerate(value) if isinstance(pair, list) for j, c in enumerate(pair)
+        ]
+    elif _is_range(value):
+        components = [(path, value)]
+    else:
+        for i, v in enumerate(value):
+            _check_ranges(v, f"{path}[{i}]")
+        return
+    for where, component in components:
+        if _is_range(component):
+            low, high = component
+            if not (math.isfinite(low) and math.isfinite(high) and low <= high):
+                raise ValueError(f"{where} range must be [low, high] with low <= high, got {component!r}")
+
+
+def load_scene_file(path: str | Path) -> list[SceneFamily]:
+    """Every family of a scene file, validated as a whole (one bad key refuses the file)."""
+    file = Path(path)
+    if not file.is_file():
+        raise SceneFileError(f"{file}: no such scene file")
+    text = file.read_text()
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneFileError(f"{file}: {exc}") from None
+    unknown = set(data) - {"scene"}
+    if unknown:
+        key = sorted(unknown)[0]
+        raise SceneFileError(f"{file}:{_line_of(text, key)}: unknown top-level key {key!r} (use [[scene]] tables)")
+    tables = data.get("scene")
+    if not isinstance(tables, list) or not tables:
+        raise SceneFileError(f"{file}: no [[scene]] table")
+    families, names = [], set()
+    for index, table in enumerate(tables):
+        try:
+            family = _family(table, index)
+            for probe in range(3):  # validate the ranges' ends as the worlds will see them
+                family.sample(np.random.default_rng(probe))
+        except ValueError as exc:
+            raise SceneFileError(f"{file}:{_locate(text, index, str(exc))}: {exc}") from None
+        if family.name in names:
+            message = f"scene[{index}].name {family.name!r} repeats"
+            raise SceneFileError(f"{file}:{_locate(text, index, message)}: {message}")
+        names.add(family.name)
+        families.append(family)
+    return families
+
+
+def _family(table: dict[str, Any], index: int) -> SceneFamily:
+    where = f"scene[{index}]"
+    unknown = set(table) - SCENE_KEYS
+    if unknown:
+        raise ValueError(f"{where}: unknown key {sorted(unknown)[0]!r} (known: {', '.join(sorted(SCENE_KEYS))})")
+    name = table.get("name")
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"{where}.name must be a non-empty string")
+    expected = table.get("expected")
+    if expected is not None and expected not in OUTCOMES:
+        raise ValueError(f"{where}.expected must be one of {', '.join(OUTCOMES)}, got {expected!r}")
+    keep_watching = table.get("keep_watching", False)
+    if not isinstance(keep_watching, bool):
+        raise ValueError(f"{where}.keep_watching must be true or false, got {keep_watching!r}")
+    sensors = table.get("sensors", {})
+    if not isinstance(sensors, dict) or set(sensors) - set(SENSOR_KEYS):
+        bad = sorted(set(sensors) - set(SENSOR_KEYS))[0] if isinstance(sensors, dict) else sensors
+        raise ValueError(f"{where}.sensors: unknown key {bad!r} (known: {', '.join(SENSOR_KEYS)})")
+    try:
+        sound = SoundModel(**{SENSOR_KEYS[k]: float(v) for k, v in sensors.items()})
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{where}.sensors: {exc}") from None
+    scenario = table.get("scenario")
+    spec = {k: table[k] for k in ("people", "sounds", "obstacles") if k in table}
+    if scenario is not None:
+        if spec:
+            raise ValueError(f"{where}.scenario draws the paper's scene; it cannot be combined with people/sounds")
+        scenario = check_scenario(scenario)
+    _check_ranges(spec, where)
+    return SceneFamily(name, index, spec, scenario, expected, keep_watching, sound)
+
+
+_ARRAY_HEADER = re.compile(r"^\s*\[\[\s*([A-Za-z0-9_.]+)\s*\]\]")
+_KEY = re.compile(r"scene\[\d+\](?:\.(people|sounds|obstacles)\[(\d+)\])?\.?([A-Za-z_]+)?")
+
+
+def _line_of(text: str, key: str) -> int:
+    for number, line in enumerate(text.splitlines(), start=1):
+        if re.match(rf"^\s*{re.escape(key)}\s*[=.\[]", line) or line.strip().startswith(f"[{key}"):
+            return number
+    return 1
+
+
+def _locate(text: str, scene_index: int, message: str) -> int:
+    """The line of the key an error message names, inside the scene_index-th [[scene]] table."""
+    match = _KEY.search(message)
+    part, part_index, key = (match.group(1), match.group(2), match.group(3)) if match else (None, None, None)
+    if key is None:  # "scene[0]: unknown key 'x'" names the key in quotes
+        quoted = re.search(r"key '([^']+)'", message)
+        key = quoted.group(1) if quoted else None
+    lines = text.splitlines()
+    scene_seen, part_seen, inside = -1, -1, False
+    for number, line in enumerate(lines, start=1):
+        header = _ARRAY_HEADER.match(line)
+        if header:
+            table = header.group(1)
+            if table == "scene":
+                scene_seen += 1
+                part_seen = -1
+                inside = scene_seen == scene_index and part is None
+            elif table == f"scene.{part}" and scene_seen == scene_index:
+                part_seen += 1
+                inside = part_seen == int(part_index)
+            else:
+                inside = False
+            if inside and key is None:
+                return number
+            continue
+        if line.strip().startswith("[") and not line.strip().startswith("[["):
+            inside = inside and part is None and scene_seen == scene_index
+        if inside and key and re.match(rf"^\s*{re.escape(key)}\s*=", line):
+            return number
+    # the key may be missing (a required key) or inside an inline table: point at the table
+    scene_seen = -1
+    for number, line in enumerate(lines, start=1):
+        header = _ARRAY_HEADER.match(line)
+        if header and header.group(1) == "scene":
+            scene_seen += 1
+            if scene_seen == scene_index:
+                return number
+    return 1
