@@ -76,6 +76,9 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--episodes-per-scenario", type=_positive_int, default=200, metavar="N", help="default 200")
     ev.add_argument("--seed", type=_seed, default=0, help="evaluation seed (default 0)")
     ev.add_argument("--json", type=Path, metavar="FILE", help="write the evaluation JSON here")
+    ev.add_argument("--scenes", type=Path, metavar="FILE",
+                    help="a scene file (docs/scene-files.md, e.g. scenarios/harder.toml): evaluate its families "
+                    "instead of the paper's five scenarios")
     ev.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     ev.set_defaults(func=_evaluate)
 
@@ -120,14 +123,21 @@ def _evaluate(args: argparse.Namespace) -> int:
     from pepper_mj.report import table_v
     from pepper_mj.worlds import make_world
 
+    cases = None
+    if args.scenes is not None:
+        from pepper_mj.evaluation import family_cases
+        from pepper_mj.scene_files import load_scene_file
+
+        cases = family_cases(load_scene_file(args.scenes))
     policy = load(args.policy)
     result = evaluate(
         policy,
-        lambda: make_world(args.world),
+        lambda family=None: make_world(args.world, family),
         args.world,
         episodes_per_scenario=args.episodes_per_scenario,
         seed=args.seed,
         progress=not args.no_progress,
+        cases=cases,
     )
     print(table_v(result))
     if args.json is not None:

@@ -58,7 +58,7 @@ class Evaluation:
     policy: str
     seed: int
     episodes_per_scenario: int
-    scenarios: dict[int, ScenarioStats]
+    scenarios: dict[int | str, ScenarioStats]
 
     @property
     def episodes(self) -> int:
@@ -90,7 +90,7 @@ class Evaluation:
                     "success_rate": s.success_rate,
                     "mean_steps": s.mean_steps,
                 }
-                for k, s in sorted(self.scenarios.items())
+                for k, s in self.scenarios.items()
             },
             "total": {"episodes": self.episodes, "successes": self.successes, "success_rate": self.success_rate},
             "positive_reward_rate": self.positive_reward_rate,
@@ -102,6 +102,29 @@ def episode_seed(seed: int, scenario: int, index: int) -> int:
     return int(np.random.SeedSequence([seed, scenario, index]).generate_state(1)[0])
 
 
+@dataclass(frozen=True)
+class Case:
+    """One row of an evaluation: a paper scenario, or a family from a scene file."""
+
+    key: int | str
+    seed_key: int
+    family: Any = None  # a pepper_mj.scene_files.SceneFamily, or None for a paper scenario
+
+    def options(self, episode_seed_: int) -> dict[str, Any]:
+        if self.family is None:
+            return {"scenario": self.key}
+        return {"scene": self.family.sample(np.random.default_rng(episode_seed_))}
+
+
+def paper_cases(scenarios: Sequence[int] = SCENARIOS) -> list[Case]:
+    return [Case(k, k) for k in scenarios]
+
+
+def family_cases(families: Sequence[Any]) -> list[Case]:
+    """Cases of a scene file's families; each family's world gets its sensors and task options."""
+    return [Case(f.name, 1000 + i, f) for i, f in enumerate(families)]
+
+
 def evaluate(
     policy: Policy,
     env_factory: EnvFactory,
@@ -110,33 +133,41 @@ def evaluate(
     seed: int = 0,
     scenarios: Sequence[int] = SCENARIOS,
     progress: bool = True,
+    cases: Sequence[Case] | None = None,
 ) -> Evaluation:
-    """Run the test protocol; ``env_factory`` makes one (unwrapped) world instance."""
+    """Run the test protocol; ``env_factory()`` makes one (unwrapped) world instance, and
+    ``env_factory(family)`` one configured for a scene-file family (``cases``)."""
     if episodes_per_scenario < 1:
         raise ValueError(f"episodes per scenario must be at least 1, got {episodes_per_scenario}")
     from tqdm.auto import tqdm
 
-    stats = {k: ScenarioStats() for k in scenarios}
+    cases = list(cases) if cases is not None else paper_cases(scenarios)
+    stats = {c.key: ScenarioStats() for c in cases}
     bar = tqdm(
-        total=episodes_per_scenario * len(scenarios),
+        total=episodes_per_scenario * len(cases),
         desc=f"evaluate {policy.name} in {world}",
         unit="ep",
         disable=not progress,
         leave=False,
     )
-    envs = [env_factory() for _ in range(min(episodes_per_scenario, LOCKSTEP_BATCH) if policy.batched else 1)]
+    width = min(episodes_per_scenario, LOCKSTEP_BATCH) if policy.batched else 1
+    envs: list[gym.Env] = []
     try:
-        for k in scenarios:
-            seeds = [episode_seed(seed, k, i) for i in range(episodes_per_scenario)]
-            if policy.batched:
-                for start in range(0, len(seeds), len(envs)):
-                    block = seeds[start : start + len(envs)]
-                    for record in _run_lockstep(envs[: len(block)], policy, k, block):
-                        stats[k].add(*record)
-                        bar.update()
-            else:
-                for s in seeds:
-                    stats[k].add(*_run_episode(envs[0], policy, k, s))
+        for case in cases:
+            if case.family is not None or not envs:
+                for env in envs:
+                    env.close()
+                envs = [env_factory(case.family) if case.family is not None else env_factory() for _ in range(width)]
+            seeds = [episode_seed(seed, case.seed_key, i) for i in range(episodes_per_scenario)]
+            for start in range(0, len(seeds), width):
+                block = seeds[start : start + width]
+                options = [case.options(s) for s in block]
+                if policy.batched:
+                    records = _run_lockstep(envs[: len(block)], policy, block, options)
+                else:
+                    records = [_run_episode(envs[0], policy, s, o) for s, o in zip(block, options, strict=True)]
+                for record in records:
+                    stats[case.key].add(*record)
                     bar.update()
     finally:
         bar.close()
@@ -145,8 +176,8 @@ def evaluate(
     return Evaluation(world, policy.name, seed, episodes_per_scenario, stats)
 
 
-def _run_episode(env: gym.Env, policy: Policy, scenario: int, seed: int) -> tuple[int, int, str, bool]:
-    obs, _ = env.reset(seed=seed, options={"scenario": scenario})
+def _run_episode(env: gym.Env, policy: Policy, seed: int, options: dict) -> tuple[int, int, str, bool]:
+    obs, _ = env.reset(seed=seed, options=options)
     policy.reset(seed)
     steps = positive = 0
     while True:
@@ -158,10 +189,10 @@ def _run_episode(env: gym.Env, policy: Policy, scenario: int, seed: int) -> tupl
 
 
 def _run_lockstep(
-    envs: list[gym.Env], policy: Policy, scenario: int, seeds: list[int]
+    envs: list[gym.Env], policy: Policy, seeds: list[int], options: list[dict]
 ) -> list[tuple[int, int, str, bool]]:
     """Run one episode per env side by side, asking the policy for a batch of actions each step."""
-    obs = np.stack([env.reset(seed=s, options={"scenario": scenario})[0] for env, s in zip(envs, seeds, strict=False)])
+    obs = np.stack([env.reset(seed=s, options=o)[0] for env, s, o in zip(envs, seeds, options, strict=True)])
     records: list[tuple[int, int, str, bool] | None] = [None] * len(envs)
     steps = np.zeros(len(envs), dtype=np.int64)
     positive = np.zeros(len(envs), dtype=np.int64)

@@ -18,13 +18,14 @@ def table_v(evaluation: Evaluation) -> str:
     """A plain-text table in the layout of the paper's Table V."""
     lines = [
         f"{evaluation.policy} in {evaluation.world} (seed {evaluation.seed})",
-        f"{'Scenario':<10}{'Success Counts':>16}{'Success Rate (%)':>18}{'Mean Steps':>12}",
     ]
-    for k, s in sorted(evaluation.scenarios.items()):
-        lines.append(f"{k:<10}{f'{s.successes}/{s.episodes}':>16}{100 * s.success_rate:>18.1f}{s.mean_steps:>12.1f}")
-    lines.append(
-        f"{'Total':<10}{f'{evaluation.successes}/{evaluation.episodes}':>16}{100 * evaluation.success_rate:>18.1f}"
-    )
+    width = max(10, *(len(str(k)) + 2 for k in evaluation.scenarios))
+    lines.append(f"{'Scenario':<{width}}{'Success Counts':>16}{'Success Rate (%)':>18}{'Mean Steps':>12}")
+    for k, s in evaluation.scenarios.items():
+        counts = f"{s.successes}/{s.episodes}"
+        lines.append(f"{k!s:<{width}}{counts:>16}{100 * s.success_rate:>18.1f}{s.mean_steps:>12.1f}")
+    total = f"{evaluation.successes}/{evaluation.episodes}"
+    lines.append(f"{'Total':<{width}}{total:>16}{100 * evaluation.success_rate:>18.1f}")
     lines.append(f"Positive Reward Rate (%): {100 * evaluation.positive_reward_rate:.1f}")
     return "\n".join(lines)
 

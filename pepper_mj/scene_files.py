@@ -93,7 +93,10 @@ def _check_ranges(value: Any, path: str, key: str = "") -> None:
         components = [(f"{path}[{i}]", v) for i, v in enumerate(value)]
     elif key == "waypoints":
         components = [
-            (f"{path}[{i}][{j}]", c) for i, pair in enumerate(value) if isinstance(pair, list) for j, c in enumerate(pair)
+            (f"{path}[{i}][{j}]", c)
+            for i, pair in enumerate(value)
+            if isinstance(pair, list)
+            for j, c in enumerate(pair)
         ]
     elif _is_range(value):
         components = [(path, value)]

@@ -83,3 +83,22 @@ def test_help_explains_every_command() -> None:
     for command in ("demo", "evaluate"):
         sub = run(command, "--help")
         assert sub.returncode == 0 and "--seed" in sub.stdout
+
+
+def test_evaluate_over_a_scene_file(tmp_path: Path) -> None:
+    out = tmp_path / "scenes.json"
+    root = Path(__file__).resolve().parent.parent
+    proc = run("evaluate", "--policy", "builtin:scripted", "--world", "mujoco", "--scenes",
+               str(root / "scenarios/harder.toml"), "--episodes-per-scenario", "2", "--json", str(out), "--no-progress")
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(out.read_text())
+    assert "walk-in" in data["scenarios"] and data["total"]["episodes"] == 2 * len(data["scenarios"])
+
+
+def test_a_malformed_scene_file_names_line_and_key_and_runs_nothing(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[[scene]]\nname = "x"\n[[scene.people]]\nazimuth_deg = 0\ndistance_m = 1\nheight = 2\n')
+    out = tmp_path / "never.json"
+    proc = run("evaluate", "--policy", "builtin:scripted", "--scenes", str(bad), "--json", str(out), "--no-progress")
+    assert proc.returncode == 2 and f"{bad}:6:" in proc.stderr and "'height'" in proc.stderr
+    assert "Traceback" not in proc.stderr and not out.exists() and "evaluate" not in proc.stdout

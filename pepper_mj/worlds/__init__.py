@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import gymnasium as gym
@@ -9,14 +10,22 @@ import gymnasium as gym
 WORLDS = ("panorama", "mujoco")
 
 
-def make_world(name: str, **kwargs: Any) -> gym.Env:
-    """An unwrapped world instance; ``kwargs`` go to its constructor."""
+def make_world(name: str, family: Any = None, **kwargs: Any) -> gym.Env:
+    """An unwrapped world instance; ``family`` (a scene-file family) sets its sensors and task
+    options, ``kwargs`` go to the constructor."""
     if name == "panorama":
-        from pepper_mj.worlds.panorama import PanoramaEnv
+        from pepper_mj.worlds.panorama import PanoramaConfig, PanoramaEnv
 
+        if family is not None:
+            base = kwargs.pop("config", None) or PanoramaConfig()
+            kwargs["config"] = replace(base, task=replace(base.task, watch_ends_episode=not family.keep_watching))
         return PanoramaEnv(**kwargs)
     if name == "mujoco":
-        from pepper_mj.worlds.mujoco import MujocoEnv
+        from pepper_mj.worlds.mujoco import MujocoConfig, MujocoEnv
 
+        if family is not None:
+            base = kwargs.pop("config", None) or MujocoConfig()
+            task = replace(base.task, watch_ends_episode=not family.keep_watching)
+            kwargs["config"] = replace(base, sound=family.sound, task=task)
         return MujocoEnv(**kwargs)
     raise ValueError(f"unknown world {name!r}: use one of {', '.join(WORLDS)}")
