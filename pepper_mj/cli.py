@@ -82,6 +82,21 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     ev.set_defaults(func=_evaluate)
 
+    va = sub.add_parser(
+        "validate",
+        help="sim-to-sim: the policy in the panorama and in MuJoCo, with baselines, as a report",
+        description="Evaluate SPEC on the same scenes in the panorama and in the MuJoCo world, and the "
+        "baselines (scripted, basic-awareness, random) in MuJoCo; write DIR/results.json, DIR/report.md, "
+        "DIR/report.html and DIR/success.png.",
+    )
+    va.add_argument("--policy", required=True, metavar="SPEC", help="checkpoint path or builtin:NAME")
+    va.add_argument("--out", type=Path, default=Path("out/validate"), help="report folder (default out/validate)")
+    va.add_argument("--episodes-per-scenario", type=_positive_int, default=100, metavar="N", help="default 100")
+    va.add_argument("--seed", type=_seed, default=0, help="evaluation seed (default 0)")
+    va.add_argument("--scenes", type=Path, metavar="FILE", help="a scene file instead of the paper's scenarios")
+    va.add_argument("--no-progress", action="store_true", help="hide progress bars")
+    va.set_defaults(func=_validate)
+
     tr = sub.add_parser(
         "train",
         help="train a Double DQN policy in the panorama world",
@@ -143,6 +158,22 @@ def _evaluate(args: argparse.Namespace) -> int:
     if args.json is not None:
         atomic_write_text(args.json, json.dumps(result.to_json(), indent=2) + "\n")
         print(f"wrote {args.json}")
+    return 0
+
+
+def _validate(args: argparse.Namespace) -> int:
+    from pepper_mj.policy import load
+    from pepper_mj.validate import validate
+
+    load(args.policy)  # a bad SPEC fails here, before any work
+    if args.scenes is not None:
+        from pepper_mj.scene_files import load_scene_file
+
+        load_scene_file(args.scenes)
+    results = validate(args.policy, args.out, args.episodes_per_scenario, args.seed, args.scenes,
+                       progress=not args.no_progress)
+    print(f"panorama {100 * results['panorama']['total']['success_rate']:.1f} %, "
+          f"MuJoCo {100 * results['mujoco']['total']['success_rate']:.1f} %; wrote {args.out / 'report.md'}")
     return 0
 
 

@@ -20,7 +20,8 @@ import numpy as np
 from pepper_mj.policy import Policy
 from pepper_mj.scenarios import SCENARIOS
 
-EnvFactory = Callable[[], gym.Env]
+EnvFactory = Callable[..., gym.Env]
+Record = tuple[int, int, str, bool, float]  # steps, positive steps, outcome, success, robot seconds
 LOCKSTEP_BATCH = 200
 
 
@@ -32,14 +33,21 @@ class ScenarioStats:
     successes: int = 0
     steps: int = 0
     positive_steps: int = 0
+    robot_seconds: float = 0.0
     outcomes: Counter = field(default_factory=Counter)
 
-    def add(self, steps: int, positive_steps: int, outcome: str, success: bool) -> None:
+    def add(self, steps: int, positive_steps: int, outcome: str, success: bool, robot_seconds: float = 0.0) -> None:
         self.episodes += 1
         self.successes += int(success)
         self.steps += steps
         self.positive_steps += positive_steps
+        self.robot_seconds += robot_seconds
         self.outcomes[outcome] += 1
+
+    @property
+    def mean_robot_seconds(self) -> float:
+        """Simulated robot time per episode (0 in worlds without a clock, such as the panorama)."""
+        return self.robot_seconds / self.episodes if self.episodes else 0.0
 
     @property
     def success_rate(self) -> float:
@@ -176,7 +184,7 @@ def evaluate(
     return Evaluation(world, policy.name, seed, episodes_per_scenario, stats)
 
 
-def _run_episode(env: gym.Env, policy: Policy, seed: int, options: dict) -> tuple[int, int, str, bool]:
+def _run_episode(env: gym.Env, policy: Policy, seed: int, options: dict) -> Record:
     obs, _ = env.reset(seed=seed, options=options)
     policy.reset(seed)
     steps = positive = 0
@@ -185,15 +193,15 @@ def _run_episode(env: gym.Env, policy: Policy, seed: int, options: dict) -> tupl
         steps += 1
         positive += reward > 0
         if terminated or truncated:
-            return steps, positive, info["outcome"], bool(info["is_success"])
+            return steps, positive, info["outcome"], bool(info["is_success"]), float(info.get("robot_time_s", 0.0))
 
 
 def _run_lockstep(
     envs: list[gym.Env], policy: Policy, seeds: list[int], options: list[dict]
-) -> list[tuple[int, int, str, bool]]:
+) -> list[Record]:
     """Run one episode per env side by side, asking the policy for a batch of actions each step."""
     obs = np.stack([env.reset(seed=s, options=o)[0] for env, s, o in zip(envs, seeds, options, strict=True)])
-    records: list[tuple[int, int, str, bool] | None] = [None] * len(envs)
+    records: list[Record | None] = [None] * len(envs)
     steps = np.zeros(len(envs), dtype=np.int64)
     positive = np.zeros(len(envs), dtype=np.int64)
     active = list(range(len(envs)))
@@ -205,7 +213,13 @@ def _run_lockstep(
             steps[i] += 1
             positive[i] += reward > 0
             if terminated or truncated:
-                records[i] = (int(steps[i]), int(positive[i]), info["outcome"], bool(info["is_success"]))
+                records[i] = (
+                    int(steps[i]),
+                    int(positive[i]),
+                    info["outcome"],
+                    bool(info["is_success"]),
+                    float(info.get("robot_time_s", 0.0)),
+                )
             else:
                 obs[i] = o
                 still.append(i)

@@ -102,3 +102,22 @@ def test_a_malformed_scene_file_names_line_and_key_and_runs_nothing(tmp_path: Pa
     proc = run("evaluate", "--policy", "builtin:scripted", "--scenes", str(bad), "--json", str(out), "--no-progress")
     assert proc.returncode == 2 and f"{bad}:6:" in proc.stderr and "'height'" in proc.stderr
     assert "Traceback" not in proc.stderr and not out.exists() and "evaluate" not in proc.stdout
+
+
+def test_validate_writes_results_and_reports(tmp_path: Path) -> None:
+    out = tmp_path / "val"
+    proc = run("validate", "--policy", "builtin:scripted", "--episodes-per-scenario", "2", "--out", str(out),
+               "--no-progress")
+    assert proc.returncode == 0, proc.stderr
+    results = json.loads((out / "results.json").read_text())
+    assert set(results) == {"panorama", "mujoco", "gap"}
+    assert set(results["mujoco"]["scenarios"]) == {"1", "2", "3", "4", "5"}
+    for k, gap in results["gap"].items():
+        if k != "total":
+            expected = results["panorama"]["scenarios"][k]["success_rate"] - results["mujoco"]["scenarios"][k]["success_rate"]
+            assert gap == expected
+    report = (out / "report.md").read_text()
+    assert "builtin:basic-awareness" in report and "Table IX" in report and "failure taxonomy" in report
+    page = (out / "report.html").read_text()
+    assert '<img alt="success" src="success.png">' in page and "<table>" in page
+    assert (out / "success.png").read_bytes()[:4] == b"\x89PNG"

@@ -1,0 +1,182 @@
+"""``pepper-mj validate``: sim-to-sim validation of a policy, panorama against MuJoCo.
+
+The same policy, the same scenes (paper scenarios or a scene file's
+families, the same episode seeds) in both worlds; beside it the baselines
+(scripted, random, basic-awareness) in MuJoCo. Writes ``results.json``
+(both evaluations in the contract of DESIGN.md section 5, and the gap),
+``report.md``, ``report.html`` and the plots.
+"""
+
+from __future__ import annotations
+
+import html
+import io
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from pepper_mj.evaluation import Evaluation, evaluate, family_cases, paper_cases
+from pepper_mj.files import atomic_write_bytes, atomic_write_text
+from pepper_mj.policy import load
+from pepper_mj.scenarios import SCENARIO_NAMES
+from pepper_mj.worlds import make_world
+
+BASELINES = ("builtin:scripted", "builtin:basic-awareness", "builtin:random")
+PAPER_TABLE_IX_REAL_S = {1: 29.28, 2: 16.79, 3: 31.46, 4: 16.14}  # the paper's real-robot seconds
+
+
+def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """The 95 % Wilson score interval of a success rate."""
+    if n == 0:
+        return 0.0, 1.0
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def _rate(stats) -> str:
+    low, high = wilson(stats.successes, stats.episodes)
+    return f"{100 * stats.success_rate:.1f} % [{100 * low:.1f}, {100 * high:.1f}]"
+
+
+def validate(
+    policy_spec: str,
+    out: Path,
+    episodes_per_scenario: int = 100,
+    seed: int = 0,
+    scenes: Path | None = None,
+    baselines: tuple[str, ...] = BASELINES,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Run the validation and write its files into ``out``; returns results.json's content."""
+    if scenes is not None:
+        from pepper_mj.scene_files import load_scene_file
+
+        cases = family_cases(load_scene_file(scenes))
+    else:
+        cases = paper_cases()
+
+    def run(spec: str, world: str) -> Evaluation:
+        return evaluate(load(spec), lambda family=None: make_world(world, family), world, episodes_per_scenario,
+                        seed, progress=progress, cases=cases)
+
+    panorama = run(policy_spec, "panorama")
+    mujoco = run(policy_spec, "mujoco")
+    others = [run(spec, "mujoco") for spec in baselines if spec != policy_spec]
+    gap = {str(k): panorama.scenarios[k].success_rate - mujoco.scenarios[k].success_rate for k in panorama.scenarios}
+    gap["total"] = panorama.success_rate - mujoco.success_rate
+    results = {"panorama": panorama.to_json(), "mujoco": mujoco.to_json(), "gap": gap}
+    figure = _plot(panorama, mujoco, others)
+    markdown = _markdown(policy_spec, panorama, mujoco, others, gap)
+    atomic_write_bytes(out / "success.png", figure)
+    atomic_write_text(out / "results.json", json.dumps(results, indent=2) + "\n")
+    atomic_write_text(out / "report.md", markdown)
+    atomic_write_text(out / "report.html", _html(markdown))
+    return results
+
+
+def _label(key: Any) -> str:
+    return f"{key}: {SCENARIO_NAMES[key]}" if isinstance(key, int) else str(key)
+
+
+def _markdown(spec: str, panorama: Evaluation, mujoco: Evaluation, others: list[Evaluation], gap: dict) -> str:
+    lines = [
+        f"# Sim-to-sim validation of `{spec}`",
+        "",
+        f"{panorama.episodes_per_scenario} episodes per scenario, evaluation seed {panorama.seed}; the same scenes "
+        "in both worlds. Success with its 95 % Wilson interval.",
+        "",
+        "## Success, panorama against MuJoCo",
+        "",
+        "| scenario | panorama | MuJoCo | gap (points) | MuJoCo mean steps | MuJoCo robot seconds "
+        "| paper Table IX real robot |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for key, p in panorama.scenarios.items():
+        m = mujoco.scenarios[key]
+        real = PAPER_TABLE_IX_REAL_S.get(key) if isinstance(key, int) else None
+        lines.append(
+            f"| {_label(key)} | {_rate(p)} | {_rate(m)} | {100 * gap[str(key)]:+.1f} | {m.mean_steps:.1f} | "
+            f"{m.mean_robot_seconds:.1f} s | {f'{real:.1f} s' if real else '—'} |"
+        )
+    lines.append(
+        f"| **total** | {100 * panorama.success_rate:.1f} % | {100 * mujoco.success_rate:.1f} % | "
+        f"{100 * gap['total']:+.1f} | | | |"
+    )
+    lines += ["", "![success](success.png)", "", "## Baselines in MuJoCo", ""]
+    header = ["scenario", f"`{spec}`", *[f"`{e.policy}`" for e in others]]
+    lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for key, m in mujoco.scenarios.items():
+        cells = [_label(key), f"{_rate(m)}, {m.mean_robot_seconds:.1f} s"]
+        cells += [f"{_rate(e.scenarios[key])}, {e.scenarios[key].mean_robot_seconds:.1f} s" for e in others]
+        lines.append("| " + " | ".join(cells) + " |")
+    total_cells = ["**total**", f"{100 * mujoco.success_rate:.1f} %"]
+    total_cells += [f"{100 * e.success_rate:.1f} %" for e in others]
+    lines += ["| " + " | ".join(total_cells) + " |", "", "## How episodes ended in MuJoCo (failure taxonomy)", ""]
+    outcomes = sorted({o for s in mujoco.scenarios.values() for o in s.outcomes})
+    lines += ["| scenario | " + " | ".join(str(o) for o in outcomes) + " |", "|" + "---|" * (len(outcomes) + 1)]
+    for key, m in mujoco.scenarios.items():
+        lines.append(f"| {_label(key)} | " + " | ".join(str(m.outcomes.get(o, 0)) for o in outcomes) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _html(markdown: str) -> str:
+    """A self-contained HTML page of the Markdown report (tables and images; no external assets)."""
+    body, table = [], []
+
+    def flush() -> None:
+        if table:
+            rows = [r for r in table if not set(r.replace("|", "").strip()) <= {"-"}]
+            cells = [[html.escape(c.strip()).replace("`", "") for c in r.strip().strip("|").split("|")] for r in rows]
+            head = "".join(f"<th>{c}</th>" for c in cells[0])
+            rest = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in row) + "</tr>" for row in cells[1:])
+            body.append(f"<table><thead><tr>{head}</tr></thead><tbody>{rest}</tbody></table>")
+            table.clear()
+
+    for line in markdown.splitlines():
+        if line.startswith("|"):
+            table.append(line)
+            continue
+        flush()
+        if line.startswith("# "):
+            body.append(f"<h1>{html.escape(line[2:]).replace('`', '')}</h1>")
+        elif line.startswith("## "):
+            body.append(f"<h2>{html.escape(line[3:])}</h2>")
+        elif line.startswith("!["):
+            alt, src = line[2:].split("](")
+            body.append(f'<img alt="{html.escape(alt)}" src="{html.escape(src.rstrip(")"))}">')
+        elif line.strip():
+            body.append(f"<p>{html.escape(line)}</p>")
+    flush()
+    style = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto}table{border-collapse:collapse}"
+             "td,th{border:1px solid #ccc;padding:3px 8px}img{max-width:100%}")
+    return f"<!doctype html><html><head><meta charset='utf-8'><title>validation</title><style>{style}</style>" \
+           f"</head><body>{''.join(body)}</body></html>\n"
+
+
+def _plot(panorama: Evaluation, mujoco: Evaluation, others: list[Evaluation]) -> bytes:
+    import numpy as np
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    keys = list(panorama.scenarios)
+    series = [("panorama", panorama), ("MuJoCo", mujoco)] + [(f"{e.policy} (MuJoCo)", e) for e in others]
+    fig = Figure(figsize=(10, 4), dpi=100)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    width = 0.8 / len(series)
+    x = np.arange(len(keys))
+    for i, (label, evaluation) in enumerate(series):
+        rates = [100 * evaluation.scenarios[k].success_rate for k in keys]
+        ax.bar(x + (i - (len(series) - 1) / 2) * width, rates, width, label=label)
+    ax.set_xticks(x, [str(k) for k in keys], rotation=20 if any(isinstance(k, str) for k in keys) else 0, fontsize=8)
+    ax.set_ylabel("success (%)")
+    ax.set_ylim(0, 105)
+    ax.legend(fontsize=8, loc="lower left")
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png")
+    return buffer.getvalue()
