@@ -87,3 +87,37 @@ def demo_episode_png(make_env, policy: Policy, scenario: int, seed: int) -> byte
         return filmstrip_png(episode_frames(env, policy, scenario, episode_seed(seed, scenario, 0)))
     finally:
         env.close()
+
+
+def write_episode_video(path, env, policy: Policy, seed: int, options: dict, fps: int = 4) -> int:
+    """Play one episode in a MuJoCo ``rgb_array`` env and write it as MP4 (GIF if ffmpeg is
+    missing): head camera and overview on top, the panorama drawing with the state and the
+    action below. Returns the number of frames (the start and one per step)."""
+    import imageio.v2 as imageio
+
+    from pepper_mj.worlds.panorama_drawing import PanoramaFigure
+
+    figure = PanoramaFigure(size_in=(6.4, 3.04))
+
+    def frame() -> np.ndarray:
+        top = env.render()
+        bottom = figure.draw(env.snapshot())
+        return np.concatenate([top, bottom[:, : top.shape[1]]], axis=0)
+
+    obs, _ = env.reset(seed=seed, options=options)
+    policy.reset(seed)
+    frames, done = [frame()], False
+    while not done:
+        obs, _, terminated, truncated, _ = env.step(policy.act(obs))
+        done = terminated or truncated
+        frames.append(frame())
+    figure.close()
+    target = str(path)
+    try:
+        with imageio.get_writer(target, fps=fps, codec="libx264", macro_block_size=16, quality=7) as writer:
+            for frame in frames:
+                writer.append_data(frame)
+    except (ImportError, OSError, RuntimeError):
+        target = str(path.with_suffix(".gif"))
+        imageio.mimsave(target, frames, duration=1 / fps)
+    return len(frames)

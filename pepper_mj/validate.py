@@ -68,8 +68,9 @@ def validate(
     gap = {str(k): panorama.scenarios[k].success_rate - mujoco.scenarios[k].success_rate for k in panorama.scenarios}
     gap["total"] = panorama.success_rate - mujoco.success_rate
     results = {"panorama": panorama.to_json(), "mujoco": mujoco.to_json(), "gap": gap}
+    videos = _videos(policy_spec, cases, seed, out)
     figure = _plot(panorama, mujoco, others)
-    markdown = _markdown(policy_spec, panorama, mujoco, others, gap)
+    markdown = _markdown(policy_spec, panorama, mujoco, others, gap, videos)
     atomic_write_bytes(out / "success.png", figure)
     atomic_write_text(out / "results.json", json.dumps(results, indent=2) + "\n")
     atomic_write_text(out / "report.md", markdown)
@@ -81,7 +82,30 @@ def _label(key: Any) -> str:
     return f"{key}: {SCENARIO_NAMES[key]}" if isinstance(key, int) else str(key)
 
 
-def _markdown(spec: str, panorama: Evaluation, mujoco: Evaluation, others: list[Evaluation], gap: dict) -> str:
+def _videos(spec: str, cases, seed: int, out: Path) -> dict[Any, tuple[str, int]]:
+    """One MuJoCo video per case: its first evaluation episode."""
+    from pepper_mj.evaluation import episode_seed
+    from pepper_mj.report import write_episode_video
+
+    out.mkdir(parents=True, exist_ok=True)
+    videos = {}
+    policy = load(spec)
+    for case in cases:
+        env = make_world("mujoco", case.family, render_mode="rgb_array")
+        try:
+            s = episode_seed(seed, case.seed_key, 0)
+            path = out / f"episode-{case.key}.mp4"
+            frames = write_episode_video(path, env, policy, s, case.options(s))
+            name = path.name if path.exists() else path.with_suffix(".gif").name
+            videos[case.key] = (name, frames)
+        finally:
+            env.close()
+    return videos
+
+
+def _markdown(
+    spec: str, panorama: Evaluation, mujoco: Evaluation, others: list[Evaluation], gap: dict, videos: dict
+) -> str:
     lines = [
         f"# Sim-to-sim validation of `{spec}`",
         "",
@@ -105,7 +129,9 @@ def _markdown(spec: str, panorama: Evaluation, mujoco: Evaluation, others: list[
         f"| **total** | {100 * panorama.success_rate:.1f} % | {100 * mujoco.success_rate:.1f} % | "
         f"{100 * gap['total']:+.1f} | | | |"
     )
-    lines += ["", "![success](success.png)", "", "## Baselines in MuJoCo", ""]
+    lines += ["", "![success](success.png)", "", "## One episode per scenario in MuJoCo", ""]
+    lines += [f"- {_label(key)}: [{name}]({name}) ({frames} frames)" for key, (name, frames) in videos.items()]
+    lines += ["", "## Baselines in MuJoCo", ""]
     header = ["scenario", f"`{spec}`", *[f"`{e.policy}`" for e in others]]
     lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for key, m in mujoco.scenarios.items():

@@ -121,3 +121,12 @@ def test_validate_writes_results_and_reports(tmp_path: Path) -> None:
     page = (out / "report.html").read_text()
     assert '<img alt="success" src="success.png">' in page and "<table>" in page
     assert (out / "success.png").read_bytes()[:4] == b"\x89PNG"
+    import re
+
+    import imageio.v2 as imageio
+
+    videos = re.findall(r"\[(episode-\d\.(?:mp4|gif))\]\(\1\) \((\d+) frames\)", report)
+    assert len(videos) == 5
+    for name, frames in videos:
+        reader = imageio.get_reader(out / name)
+        assert sum(1 for _ in reader) == int(frames), name

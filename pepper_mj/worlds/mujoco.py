@@ -26,6 +26,7 @@ from pepper_mj.actions import BODY_STEP_DEG, HEAD_PITCH_STEP_DEG, HEAD_YAW_STEP_
 from pepper_mj.observation import NOT_SEEN, Observation, image_offsets, observation_space, sonar_state, sound_state
 from pepper_mj.scenarios import (
     DEFAULT_SAMPLER,
+    SCENARIO_NAMES,
     SamplerConfig,
     Scene,
     scene_from_options,
@@ -159,6 +160,7 @@ class MujocoEnv(gym.Env):
         mujoco.mj_forward(self.model, self.data)
         self._target = self.data.qpos[self._qpos].copy()
         self._waypoint_progress = [0] * len(scene.people)
+        self._last_action: Action | None = None
         self._steps = 0
         self._fault = None
         self.localizer.reset(self.np_random)
@@ -168,6 +170,7 @@ class MujocoEnv(gym.Env):
 
     def step(self, action: Any):
         action = to_action(action)
+        self._last_action = action
         start_time = self.data.time
         if action is Action.RESET:
             self._target[:] = 0.0
@@ -282,6 +285,31 @@ class MujocoEnv(gym.Env):
         if self.scene.sounds:
             return self.data.site_xpos[self.slots.sounds[0][1]]
         return None
+
+    def snapshot(self) -> dict[str, Any]:
+        """The scene in the panorama's terms (body-frame bearings, 0..135 elevations), for drawings."""
+        pose = self.pose()
+        camera_height = float(self.data.cam_xpos[self._camera][2])
+
+        def panorama_point(point: np.ndarray) -> tuple[float, float]:
+            bearing = spec.wrap_deg(math.degrees(math.atan2(point[1], point[0])) - pose.body_yaw)
+            elevation = math.degrees(math.atan2(point[2] - camera_height, math.hypot(point[0], point[1])))
+            return bearing, spec.VIEW_REFERENCE_Y_DEG + elevation
+
+        slots = self.slots.people[: len(self.scene.people)]
+        return {
+            "pose": pose,
+            "obs": self._percept.obs,
+            "faces": [panorama_point(self.data.site_xpos[s.face_site]) for s in slots],
+            "bodies": [panorama_point(self.data.site_xpos[s.body_site]) for s in slots],
+            "sound": self.localizer.theta_bearing_deg(pose.body_yaw),
+            "scenario": self.scene.scenario,
+            "scenario_name": SCENARIO_NAMES.get(self.scene.scenario, "custom scene"),
+            "step": self._steps,
+            "action": None if self._last_action is None else self._last_action.name,
+            "view": (spec.VIEW_WIDTH_DEG, spec.VIEW_HEIGHT_DEG),
+            "head_limit": self.config.task.head_yaw_limit_deg,
+        }
 
     def pose(self) -> Pose:
         base, yaw, pitch = (math.degrees(q) for q in self.data.qpos[self._qpos])
