@@ -128,5 +128,5 @@ def test_validate_writes_results_and_reports(tmp_path: Path) -> None:
     videos = re.findall(r"\[(episode-\d\.(?:mp4|gif))\]\(\1\) \((\d+) frames\)", report)
     assert len(videos) == 5
     for name, frames in videos:
-        reader = imageio.get_reader(out / name)
-        assert sum(1 for _ in reader) == int(frames), name
+        with imageio.get_reader(out / name) as reader:
+            assert sum(1 for _ in reader) == int(frames), name
