@@ -129,4 +129,5 @@ def test_validate_writes_results_and_reports(tmp_path: Path) -> None:
     assert len(videos) == 5
     for name, frames in videos:
         with imageio.get_reader(out / name) as reader:
-            assert sum(1 for _ in reader) == int(frames), name
+            assert reader.count_frames() == int(frames), name
+            assert reader.get_data(int(frames) - 1).shape == (544, 640, 3), "the last frame decodes"
