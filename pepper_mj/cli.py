@@ -55,9 +55,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     demo = sub.add_parser(
         "demo",
-        help="the main job: evaluate the built-in policies and write a report",
-        description="Evaluate builtin:scripted in the panorama world over the paper's five scenarios "
-        "and write DIR/report.md with a Table V-style table, the evaluation JSON and a picture of one episode.",
+        help="the main job: evaluate the shipped policy in both worlds and write a report",
+        description="Evaluate builtin:default and builtin:scripted in the panorama world over the paper's five "
+        "scenarios, validate builtin:default in the MuJoCo world (with baselines and videos), and write "
+        "DIR/report.md with Table V-style tables, the evaluation JSON, the training curves and a picture of "
+        "one episode.",
     )
     demo.add_argument("--out", type=Path, default=Path("out/demo"), help="report folder (default: out/demo)")
     demo.add_argument("--episodes-per-scenario", type=_positive_int, default=200, metavar="N", help="default 200")

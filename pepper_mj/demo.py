@@ -16,10 +16,14 @@ from pepper_mj.worlds.panorama import PanoramaEnv
 
 DEMO_POLICIES = ("builtin:default", "builtin:scripted")
 DEMO_EPISODE_SCENARIO = 1
+VALIDATION_EPISODES = 20
 
 
 def run_demo(out: Path, episodes_per_scenario: int = 200, seed: int = 0, progress: bool = True) -> Path:
-    """Evaluate the demo policies in the panorama and write ``out/report.md``; returns its path."""
+    """Evaluate the demo policies in the panorama, validate builtin:default in MuJoCo (a short
+    sim-to-sim run with baselines and videos, in ``out/validation``) and write ``out/report.md``."""
+    from pepper_mj.validate import validate
+
     started = time.perf_counter()
     evaluations = []
     for spec in DEMO_POLICIES:
@@ -27,6 +31,7 @@ def run_demo(out: Path, episodes_per_scenario: int = 200, seed: int = 0, progres
         print(table_v(evaluation), end="\n\n")
         evaluations.append(evaluation)
     episode_png = demo_episode_png(PanoramaEnv, load(DEMO_POLICIES[0]), DEMO_EPISODE_SCENARIO, seed)
+    validation = validate(DEMO_POLICIES[0], out / "validation", VALIDATION_EPISODES, seed, progress=progress)
     elapsed = time.perf_counter() - started
 
     files: dict[str, bytes] = {"episode.png": episode_png}
@@ -53,6 +58,15 @@ def run_demo(out: Path, episodes_per_scenario: int = 200, seed: int = 0, progres
             "## How `builtin:default` learned (the paper's Fig. 10 panels)",
             "",
             "![training curves](default-curves.png)",
+            "",
+            "## The same policy in the MuJoCo world (sim-to-sim)",
+            "",
+            f"{VALIDATION_EPISODES} episodes per scenario in each world, with the baselines, videos and a failure "
+            "taxonomy: [validation/report.md](validation/report.md) ([HTML](validation/report.html)). Total "
+            f"success: panorama {100 * validation['panorama']['total']['success_rate']:.1f} %, MuJoCo "
+            f"{100 * validation['mujoco']['total']['success_rate']:.1f} %.",
+            "",
+            "![MuJoCo, scenario 1](validation/episode-1.mp4) (video: head camera, overview, panorama)",
             "",
             f"## One episode: scenario {DEMO_EPISODE_SCENARIO}, `{DEMO_POLICIES[0]}`",
             "",

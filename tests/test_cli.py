@@ -75,6 +75,8 @@ def test_demo_writes_a_report_with_table_and_picture(tmp_path: Path) -> None:
     assert (out / "episode.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     data = json.loads((out / "evaluation-scripted.json").read_text())
     assert data["total"]["episodes"] == 50
+    assert "validation/report.md" in report and (out / "validation" / "results.json").is_file()
+    assert (out / "validation" / "episode-1.mp4").is_file() or (out / "validation" / "episode-1.gif").is_file()
 
 
 def test_help_explains_every_command() -> None:
