@@ -116,8 +116,8 @@ def test_validate_writes_results_and_reports(tmp_path: Path) -> None:
     assert set(results["mujoco"]["scenarios"]) == {"1", "2", "3", "4", "5"}
     for k, gap in results["gap"].items():
         if k != "total":
-            expected = results["panorama"]["scenarios"][k]["success_rate"] - results["mujoco"]["scenarios"][k]["success_rate"]
-            assert gap == expected
+            panorama, mujoco = (results[w]["scenarios"][k]["success_rate"] for w in ("panorama", "mujoco"))
+            assert gap == panorama - mujoco
     report = (out / "report.md").read_text()
     assert "builtin:basic-awareness" in report and "Table IX" in report and "failure taxonomy" in report
     page = (out / "report.html").read_text()

@@ -32,7 +32,8 @@ def test_the_scenario_library_loads() -> None:
 @pytest.mark.parametrize(
     "text, line, message",
     [
-        ('[[scene]]\nname = "a"\n[[scene.people]]\nazimuth_deg = 0\ndistance_m = 1\nhair = "red"\n', 6, "unknown key 'hair'"),
+        ('[[scene]]\nname = "a"\n[[scene.people]]\nazimuth_deg = 0\ndistance_m = 1\nhair = "red"\n', 6,
+         "unknown key 'hair'"),
         ('[[scene]]\nname = "a"\n[[scene.people]]\nazimuth_deg = 0\ndistance_m = -2\n', 5, "people[0].distance_m"),
         ('[[scene]]\nname = "a"\n\n[[scene]]\nname = "b"\nexpected = "dance"\n', 6, "expected"),
         ('[[scene]]\nname = "a"\ncolour = 1\n', 3, "unknown key 'colour'"),
