@@ -186,3 +186,18 @@ def test_rgb_array_render_draws_the_view_moving() -> None:
         env.step(Action.HEAD_LEFT)
     assert not np.array_equal(first, env.render())
     env.close()
+
+
+def test_sensor_imperfections_for_training_are_seeded_and_off_by_default() -> None:
+    scene = Scene(people=(Person(0.0, 1.4, 1.7),), sounds=(Sound(90.0),), expected=Outcome.INTERACTED)
+    exact = PanoramaEnv()
+    assert exact.reset(seed=0, options={"scene": scene})[0][4] == pytest.approx(0.5)
+    noisy = PanoramaEnv(PanoramaConfig(sound_noise_deg=10.0, detection_jitter=0.02))
+    bearings = [noisy.reset(seed=s, options={"scene": scene})[0][4] * 180 for s in range(400)]
+    assert np.std(bearings) == pytest.approx(10.0, rel=0.15) and np.mean(bearings) == pytest.approx(90.0, abs=1.5)
+    first, again = noisy.reset(seed=3, options={"scene": scene})[0], noisy.reset(seed=3, options={"scene": scene})[0]
+    np.testing.assert_array_equal(first, again)
+    clean = exact.reset(seed=3, options={"scene": scene})[0]
+    assert first[0] != clean[0] and abs(first[0] - clean[0]) < 0.1, "the face offset jitters a little"
+    with pytest.raises(ValueError, match="sound_noise_deg"):
+        PanoramaConfig(sound_noise_deg=-1.0)

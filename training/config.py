@@ -62,6 +62,10 @@ class TrainConfig:
     """Clip the gradient norm to this (0 = no clipping, the paper)."""
     max_episode_steps: int = 300
     """Steps before an episode is truncated."""
+    sound_noise_deg: float = 0.0
+    """Beyond the paper: train with a noisy held sound bearing (PanoramaConfig.sound_noise_deg)."""
+    detection_jitter: float = 0.0
+    """Beyond the paper: train with jittered face and body offsets (PanoramaConfig.detection_jitter)."""
     eval_every: int = 1000
     """Greedy evaluation every this many episodes (0 = never)."""
     eval_episodes_per_scenario: int = 20
@@ -96,7 +100,7 @@ class TrainConfig:
             raise ValueError("config needs epsilon_decay_steps > 0, learning_rate > 0 and 0 <= gamma <= 1")
         if self.learning_starts < self.batch_size or self.buffer_size < self.batch_size:
             raise ValueError("config needs learning_starts and buffer_size of at least batch_size")
-        for name in ("eval_every", "checkpoint_every", "seed", "max_grad_norm"):
+        for name in ("eval_every", "checkpoint_every", "seed", "max_grad_norm", "sound_noise_deg", "detection_jitter"):
             if getattr(self, name) < 0:
                 raise ValueError(f"config {name} must not be negative")
 

@@ -59,7 +59,13 @@ class Trainer:
         self.learner = DoubleDQNLearner(self.q, self.target, cfg.learning_rate, cfg.gamma, cfg.loss, cfg.max_grad_norm)
         self.replay = ReplayBuffer(cfg.buffer_size)
         self.rng = np.random.default_rng(cfg.seed)
-        self.env = PanoramaEnv(PanoramaConfig(max_episode_steps=cfg.max_episode_steps))
+        self.env = PanoramaEnv(
+            PanoramaConfig(
+                max_episode_steps=cfg.max_episode_steps,
+                sound_noise_deg=cfg.sound_noise_deg,
+                detection_jitter=cfg.detection_jitter,
+            )
+        )
         self.env.reset(seed=cfg.seed)  # seeds the scene stream; every episode below resets unseeded
         self.policy = DQNPolicy(self.q, name=cfg.name)
         self.episode = 0

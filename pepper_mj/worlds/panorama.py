@@ -70,14 +70,23 @@ class PanoramaConfig:
     sonar_half_cone_deg: float = spec.SONAR_CONE_DEG / 2
     """The sonar sees people within this bearing of the body's front."""
     max_episode_steps: int = spec.MAX_EPISODE_STEPS
+    sound_noise_deg: float = 0.0
+    """Beyond the paper (closing the sim-to-sim gap): Gaussian error of the held sound bearing,
+    drawn once per episode, like the MuJoCo localiser's last reading (0 = the paper's exact sound)."""
+    detection_jitter: float = 0.0
+    """Beyond the paper: Gaussian noise (normalised image units) on every seen face and body offset."""
     task: TaskConfig = DEFAULT_TASK
     sampler: SamplerConfig = DEFAULT_SAMPLER
 
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if isinstance(value, (int, float)) and not (math.isfinite(value) and value > 0):
-                raise ValueError(f"PanoramaConfig.{f.name} must be a positive finite number, got {value!r}")
+            if not isinstance(value, (int, float)):
+                continue
+            noise = f.name in ("sound_noise_deg", "detection_jitter")
+            if not math.isfinite(value) or value < 0 or (value == 0 and not noise):
+                kind = "non-negative" if noise else "positive"
+                raise ValueError(f"PanoramaConfig.{f.name} must be a {kind} finite number, got {value!r}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -199,10 +208,21 @@ class PanoramaEnv(gym.Env):
             _Target(p.azimuth_deg, panorama_face(p)[1], panorama_body(p)[1], p.sonar_range_m) for p in scene.people
         )
         self._sound_azimuth = scene.sound_azimuth_deg
+        if self._sound_azimuth is not None and self.config.sound_noise_deg > 0:
+            self._sound_azimuth += float(self.np_random.normal(0.0, self.config.sound_noise_deg))
         self._pose = Pose()
         self._steps = 0
         self._last_action = None
         self._percept = Percept(self._observe(self._pose), self._pose)
+
+    def _offsets(self, alpha: float, beta: float) -> tuple[float, float]:
+        """Eq. 1-2 offsets of a seen target, with the configured detection jitter."""
+        jitter = self.config.detection_jitter
+        if jitter > 0:
+            dx, dy = self.np_random.normal(0.0, jitter, 2)
+            alpha -= dx * spec.OFFSET_NORMALISER_X_DEG
+            beta += dy * spec.OFFSET_NORMALISER_Y_DEG
+        return image_offsets(alpha, beta)
 
     def _observe(self, pose: Pose) -> Observation:
         """Project the scene into the view, the sonar cone and the sound bearing."""
@@ -225,8 +245,8 @@ class PanoramaEnv(gym.Env):
             body_seen = abs(body_beta) <= half_h
             if face_seen or body_seen:
                 best_alpha = abs(alpha)
-                face = image_offsets(alpha, face_beta) if face_seen else (NOT_SEEN, NOT_SEEN)
-                body = image_offsets(alpha, body_beta) if body_seen else (NOT_SEEN, NOT_SEEN)
+                face = self._offsets(alpha, face_beta) if face_seen else (NOT_SEEN, NOT_SEEN)
+                body = self._offsets(alpha, body_beta) if body_seen else (NOT_SEEN, NOT_SEEN)
         sound = NO_SOUND if self._sound_azimuth is None else sound_state(self._sound_azimuth - pose.body_yaw)
         d = sonar_state(sonar_reading_m(sonar_range if sonar_range < math.inf else None))
         return Observation(face[0], face[1], body[0], body[1], sound, d)
