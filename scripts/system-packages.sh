@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# Debian packages for offscreen rendering (Mesa EGL, OSMesa) and the report test (Chromium).
+# Run as root on Debian/Ubuntu; elsewhere it prints what to install and exits 0.
+set -u
+packages="libegl1 libgl1-mesa-dri libosmesa6 chromium"
+if [ "$(id -u)" != 0 ] || ! command -v apt-get >/dev/null 2>&1; then
+  echo "install these system packages for rendering and the browser test: $packages"
+  exit 0
+fi
+missing=$(dpkg-query -W -f='${Package} ${Status}\n' $packages 2>/dev/null | grep -vc "install ok installed")
+if [ "$missing" != 0 ] || ! dpkg-query -W $packages >/dev/null 2>&1; then
+  apt-get install -y -q $packages >/dev/null 2>&1 || { apt-get update -q >/dev/null && apt-get install -y -q $packages >/dev/null; }
+fi
