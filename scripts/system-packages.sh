@@ -7,7 +7,5 @@ if [ "$(id -u)" != 0 ] || ! command -v apt-get >/dev/null 2>&1; then
   echo "install these system packages for rendering and the browser test: $packages"
   exit 0
 fi
-missing=$(dpkg-query -W -f='${Package} ${Status}\n' $packages 2>/dev/null | grep -vc "install ok installed")
-if [ "$missing" != 0 ] || ! dpkg-query -W $packages >/dev/null 2>&1; then
-  apt-get install -y -q $packages >/dev/null 2>&1 || { apt-get update -q >/dev/null && apt-get install -y -q $packages >/dev/null; }
-fi
+dpkg -s $packages >/dev/null 2>&1 && exit 0
+apt-get install -y -q $packages >/dev/null 2>&1 || { apt-get update -q >/dev/null && apt-get install -y -q $packages >/dev/null; }
