@@ -312,7 +312,18 @@ class MujocoEnv(gym.Env):
         }
 
     def pose(self) -> Pose:
-        base, yaw, pitch = (math.degrees(q) for q in self.data.qpos[self._qpos])
+        """The measured pose (joint angles), in the panorama's terms."""
+        return self._as_pose(self.data.qpos[self._qpos])
+
+    def commanded_pose(self) -> Pose:
+        """The commanded pose: what the task judges (Eq. 3's turning angle is counted from the
+        commands, as the paper's robot "records the number of rotations"), so that a servo
+        settling 0.05 deg past 180 is not a boundary violation."""
+        return self._as_pose(self._target)
+
+    @staticmethod
+    def _as_pose(joints: np.ndarray) -> Pose:
+        base, yaw, pitch = (math.degrees(q) for q in joints)
         return Pose(body_yaw=base, head_yaw=yaw, view_y=spec.VIEW_REFERENCE_Y_DEG - pitch)
 
     def detections(self) -> tuple[tuple[float, float] | None, tuple[float, float] | None]:
@@ -355,7 +366,7 @@ class MujocoEnv(gym.Env):
         return sonar_reading_m(true_range)
 
     def _perceive(self) -> Percept:
-        pose = self.pose()
+        pose = self.commanded_pose()
         face, body = self.detections()
         fx, fy = image_offsets(*face) if face is not None else (NOT_SEEN, NOT_SEEN)
         bx, by = image_offsets(*body) if body is not None else (NOT_SEEN, NOT_SEEN)
