@@ -22,7 +22,7 @@ import numpy as np
 from pepper_mj.scenarios import SamplerConfig, Scene, check_scenario, sample_scene, scene_from_dict
 from pepper_mj.sensors import SoundModel
 
-SCENE_KEYS = {"name", "expected", "keep_watching", "scenario", "sensors", "people", "sounds", "obstacles"}
+SCENE_KEYS = {"name", "expected", "keep_waiting", "scenario", "sensors", "people", "sounds", "obstacles"}
 SENSOR_KEYS = {"sound_noise_deg": "noise_deg", "front_back_confusion": "front_back_confusion",
                "sound_dropout": "dropout", "speech_s": "speech_s"}
 VECTOR_KEYS = {"center", "size"}
@@ -42,7 +42,7 @@ class SceneFamily:
     spec: dict[str, Any] = field(default_factory=dict)
     scenario: int | None = None
     expected: str | None = None
-    keep_watching: bool = False
+    keep_waiting: bool = False
     sound: SoundModel = field(default_factory=SoundModel)
 
     def sample(self, rng: np.random.Generator) -> Scene:
@@ -155,9 +155,9 @@ def _family(table: dict[str, Any], index: int) -> SceneFamily:
     expected = table.get("expected")
     if expected is not None and expected not in OUTCOMES:
         raise ValueError(f"{where}.expected must be one of {', '.join(OUTCOMES)}, got {expected!r}")
-    keep_watching = table.get("keep_watching", False)
-    if not isinstance(keep_watching, bool):
-        raise ValueError(f"{where}.keep_watching must be true or false, got {keep_watching!r}")
+    keep_waiting = table.get("keep_waiting", False)
+    if not isinstance(keep_waiting, bool):
+        raise ValueError(f"{where}.keep_waiting must be true or false, got {keep_waiting!r}")
     sensors = table.get("sensors", {})
     if not isinstance(sensors, dict) or set(sensors) - set(SENSOR_KEYS):
         bad = sorted(set(sensors) - set(SENSOR_KEYS))[0] if isinstance(sensors, dict) else sensors
@@ -173,7 +173,7 @@ def _family(table: dict[str, Any], index: int) -> SceneFamily:
             raise ValueError(f"{where}.scenario draws the paper's scene; it cannot be combined with people/sounds")
         scenario = check_scenario(scenario)
     _check_ranges(spec, where)
-    return SceneFamily(name, index, spec, scenario, expected, keep_watching, sound)
+    return SceneFamily(name, index, spec, scenario, expected, keep_waiting, sound)
 
 
 _ARRAY_HEADER = re.compile(r"^\s*\[\[\s*([A-Za-z0-9_.]+)\s*\]\]")

@@ -103,9 +103,10 @@ class TaskConfig:
     """Eq. 3: mu_y > 135 ends the episode."""
     body_turn_limit_deg: float = spec.BODY_TURN_LIMIT_DEG
     """Eq. 3: |theta_robot| > 180 ends the episode."""
-    watch_ends_episode: bool = True
-    """Eq. 7's WAIT completion ends the episode (the paper's static scenes); scenes
-    with moving people set this False so the robot keeps watching."""
+    wait_ends_episode: bool = True
+    """The WAIT completions (Eq. 7's watching a far face, Eq. 8's nothing there) end the episode,
+    as in the paper's static scenes; scenes where something may still come (people walking
+    in, sounds that drop out) set this False, and the robot keeps waiting until time runs out."""
 
     def __post_init__(self) -> None:
         for name, value in vars(self).items():
@@ -184,7 +185,7 @@ def _face_search(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig) -
             if action is Action.INTERACT and close:
                 return StepResult(cfg.completion_reward, True, Outcome.INTERACTED, "face")
             if action is Action.WAIT and not close:
-                return StepResult(cfg.completion_reward, cfg.watch_ends_episode, Outcome.WATCHING, "face")
+                return StepResult(cfg.completion_reward, cfg.wait_ends_episode, Outcome.WATCHING, "face")
     wrong = _wrong_terminal(action, "face", cfg)
     if wrong is not None:
         return wrong
@@ -221,7 +222,7 @@ def _sound_search(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig) 
 def _idle(action: Action, cfg: TaskConfig) -> StepResult:
     """Eq. 8: nothing to attend to, so wait."""
     if action is Action.WAIT:
-        return StepResult(cfg.completion_reward, True, Outcome.IDLE, "idle")
+        return StepResult(cfg.completion_reward, cfg.wait_ends_episode, Outcome.IDLE, "idle")
     wrong = _wrong_terminal(action, "idle", cfg)
     if wrong is not None:
         return wrong

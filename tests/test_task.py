@@ -200,11 +200,13 @@ def test_config_rejects_nan() -> None:
         TaskConfig(centred_threshold=math.nan)
 
 
-def test_dynamic_scenes_can_keep_watching() -> None:
-    cfg = TaskConfig(watch_ends_episode=False)
+def test_dynamic_scenes_can_keep_waiting() -> None:
+    cfg = TaskConfig(wait_ends_episode=False)
     obs = Observation(fx=0.0, fy=0.0, d=0.8)
     result = judge(percept(obs), Action.WAIT, percept(obs), cfg)
     assert (result.reward, result.terminated, result.outcome) == (100.0, False, Outcome.WATCHING)
+    idle = judge(percept(), Action.WAIT, percept(), cfg)
+    assert (idle.reward, idle.terminated, idle.outcome) == (100.0, False, Outcome.IDLE)
 
 
 def test_defaults_are_the_papers_numbers() -> None:

@@ -18,14 +18,14 @@ def make_world(name: str, family: Any = None, **kwargs: Any) -> gym.Env:
 
         if family is not None:
             base = kwargs.pop("config", None) or PanoramaConfig()
-            kwargs["config"] = replace(base, task=replace(base.task, watch_ends_episode=not family.keep_watching))
+            kwargs["config"] = replace(base, task=replace(base.task, wait_ends_episode=not family.keep_waiting))
         return PanoramaEnv(**kwargs)
     if name == "mujoco":
         from pepper_mj.worlds.mujoco import MujocoConfig, MujocoEnv
 
         if family is not None:
             base = kwargs.pop("config", None) or MujocoConfig()
-            task = replace(base.task, watch_ends_episode=not family.keep_watching)
+            task = replace(base.task, wait_ends_episode=not family.keep_waiting)
             kwargs["config"] = replace(base, sound=family.sound, task=task)
         return MujocoEnv(**kwargs)
     raise ValueError(f"unknown world {name!r}: use one of {', '.join(WORLDS)}")

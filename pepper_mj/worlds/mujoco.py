@@ -192,8 +192,9 @@ class MujocoEnv(gym.Env):
             log.warning("MuJoCo world fault, episode ended: %s", self._fault)
             result = StepResult(0.0, True, Outcome.FAULT, "boundary")
         truncated = not result.terminated and self._steps >= self.config.max_episode_steps
-        # time ran out: a robot still watching a far person (scenes with keep_watching) did its job
-        outcome = Outcome.TIMEOUT if truncated and result.outcome is not Outcome.WATCHING else result.outcome
+        # time ran out while the robot was still rightly waiting (scenes with keep_waiting): that is its outcome
+        waiting = result.outcome in (Outcome.WATCHING, Outcome.IDLE)
+        outcome = Outcome.TIMEOUT if truncated and not waiting else result.outcome
         info: dict[str, Any] = result.reward_terms()
         info.update(
             scenario=self.scene.scenario,
