@@ -31,7 +31,8 @@ class PanoramaFigure:
             self.figure = Figure(figsize=size_in, dpi=dpi)
             FigureCanvasAgg(self.figure)
         self.interactive = interactive
-        self.axes = self.figure.add_axes((0.07, 0.2, 0.9, 0.68))
+        self.fontsize = 9 if size_in[0] >= 7.5 else 7
+        self.axes = self.figure.add_axes((0.09, 0.2, 0.88, 0.68))
 
     def draw(self, snap: dict[str, Any]) -> np.ndarray:
         from matplotlib.patches import Rectangle
@@ -42,8 +43,9 @@ class PanoramaFigure:
         ax.set_ylim(0, spec.PANORAMA_HEIGHT_DEG)
         ax.set_xticks(np.arange(-180, 181, 45))
         ax.set_yticks(np.arange(0, 136, 45))
-        ax.set_xlabel("bearing from the body's front (deg, left +)")
-        ax.set_ylabel("elevation (panorama deg)")
+        ax.set_xlabel("bearing from the body's front (deg, left +)", fontsize=self.fontsize)
+        ax.set_ylabel("elevation (deg)", fontsize=self.fontsize)
+        ax.tick_params(labelsize=self.fontsize)
         ax.grid(alpha=0.25)
         ax.set_facecolor("#f7f7f2")
         width, height = snap["view"]
@@ -74,7 +76,7 @@ class PanoramaFigure:
         action = snap["action"] or "-"
         ax.set_title(
             f"scenario {snap['scenario']}: {snap['scenario_name']}   step {snap['step']}   action {action}",
-            fontsize=10,
+            fontsize=self.fontsize + 1,
         )
         obs = snap["obs"]
         self.figure.texts.clear()
@@ -82,8 +84,8 @@ class PanoramaFigure:
             0.07,
             0.03,
             f"state  fx={obs.fx:+.2f} fy={obs.fy:+.2f}  bx={obs.bx:+.2f} by={obs.by:+.2f}  "
-            f"theta={obs.theta:+.3f}  d={obs.d:.2f}     body yaw {pose.body_yaw:+.0f} deg",
-            fontsize=9,
+            f"theta={obs.theta:+.3f}  d={obs.d:.2f}   body yaw {pose.body_yaw:+.0f} deg",
+            fontsize=self.fontsize,
             family="monospace",
         )
         self.figure.canvas.draw()
