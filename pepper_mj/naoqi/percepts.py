@@ -1,0 +1,93 @@
+"""NAOqi's memory values turned into the 6-D state, with the functions every world uses.
+
+Inputs are the raw values of ``ALMemory.getData`` (documented formats in
+../shared/reference, NAOqi 2.5/2.9):
+
+* ``ALSoundLocalization/SoundLocated``: ``[[sec, usec], [azimuth, elevation,
+  confidence, energy], head Position6D in FRAME_TORSO, head Position6D in
+  FRAME_ROBOT]`` — the azimuth is in the head frame at capture time; adding the
+  head's yaw in the robot frame (the last Position6D's wz) gives the bearing
+  from the body, theta's definition.
+* ``FaceDetected``: ``[TimeStamp, [FaceInfo..., RecoInfo], CameraPose_InTorso,
+  CameraPose_InRobot, Camera_Id]`` with ``FaceInfo = [[0, alpha, beta, sizeX,
+  sizeY], ExtraInfo]``; camera angles in radians, alpha positive left, beta
+  positive down; ``[]`` when no face.
+* ``PeoplePerception/PeopleDetected``: ``[[sec, usec], [[Id, Distance,
+  PitchAngleInImage, YawAngleInImage]...], ...]``.
+* the front sonar value in metres.
+
+Anything malformed, non-finite or out of range counts as absent: the state
+is always finite and inside the observation space.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from pepper_mj import spec
+from pepper_mj.observation import NOT_SEEN, Observation, image_offsets, sonar_state, sound_state
+
+MAX_CAMERA_ANGLE_RAD = math.radians(90.0)
+
+
+def _number(value: Any) -> float | None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    number = float(value)
+    return number if math.isfinite(number) else None
+
+
+def _angles(alpha: Any, beta: Any) -> tuple[float, float] | None:
+    a, b = _number(alpha), _number(beta)
+    if a is None or b is None or abs(a) > MAX_CAMERA_ANGLE_RAD or abs(b) > MAX_CAMERA_ANGLE_RAD:
+        return None
+    return spec.deg(a), spec.deg(b)
+
+
+def face_angles(face_detected: Any) -> tuple[float, float] | None:
+    """(alpha, beta) in degrees of the face nearest the image centre, or None."""
+    try:
+        faces = face_detected[1][:-1]  # the last entry is Time_Filtered_Reco_Info
+        candidates = [_angles(f[0][1], f[0][2]) for f in faces if isinstance(f, (list, tuple))]
+    except (TypeError, IndexError, KeyError):
+        return None
+    seen = [c for c in candidates if c is not None]
+    return min(seen, key=lambda c: abs(c[0])) if seen else None
+
+
+def body_angles(people_detected: Any) -> tuple[float, float] | None:
+    """(yaw, pitch) image angles in degrees of the person nearest the image centre, or None."""
+    try:
+        people = people_detected[1]
+        candidates = [_angles(p[3], p[2]) for p in people if isinstance(p, (list, tuple))]
+    except (TypeError, IndexError, KeyError):
+        return None
+    seen = [c for c in candidates if c is not None]
+    return min(seen, key=lambda c: abs(c[0])) if seen else None
+
+
+def sound_bearing_deg(sound_located: Any) -> float | None:
+    """Bearing of the located sound from the body (degrees, left +), or None."""
+    try:
+        azimuth = _number(sound_located[1][0])
+        head_yaw = _number(sound_located[3][5])
+    except (TypeError, IndexError, KeyError):
+        return None
+    if azimuth is None or head_yaw is None:
+        return None
+    return spec.wrap_deg(spec.deg(azimuth + head_yaw))
+
+
+def sonar_m(value: Any) -> float | None:
+    """The front sonar's reading in metres, or None when absent or implausible."""
+    number = _number(value)
+    return number if number is not None and 0.0 <= number <= 10.0 else None
+
+
+def state_from_memory(sound_located: Any, face_detected: Any, people_detected: Any, sonar: Any) -> Observation:
+    """The 6-D state from the four memory values (each may be missing or malformed)."""
+    face, body = face_angles(face_detected), body_angles(people_detected)
+    fx, fy = image_offsets(*face) if face is not None else (NOT_SEEN, NOT_SEEN)
+    bx, by = image_offsets(*body) if body is not None else (NOT_SEEN, NOT_SEEN)
+    return Observation(fx, fy, bx, by, sound_state(sound_bearing_deg(sound_located)), sonar_state(sonar_m(sonar)))

@@ -1,0 +1,52 @@
+"""NAOqi memory values -> 6-D state: documented formats by hand, then 10k+ malformed inputs fuzzed."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from pepper_mj.naoqi.percepts import state_from_memory
+from pepper_mj.observation import observation_space
+
+SPACE = observation_space()
+
+
+def _sound(azimuth_rad: float, head_yaw_rad: float) -> list:
+    head = [0, 0, 0.9, 0, 0, head_yaw_rad]
+    return [[1700000000, 0], [azimuth_rad, 0.1, 0.8, 0.5], head, head]
+
+
+def test_documented_formats_give_the_papers_state() -> None:
+    face = [[1700000000, 0], [[[0, math.radians(10), math.radians(-5), 0.1, 0.1], []], []], [], [], 0]
+    people = [[1700000000, 0], [[7, 1.2, math.radians(8), math.radians(10)]], [], [], 0]
+    obs = state_from_memory(_sound(math.radians(20), math.radians(10)), face, people, 1.2)
+    assert math.isclose(obs.fx, -10 / 56) and math.isclose(obs.fy, -5 / 44), "10 deg left, 5 up: (-, -) (Eq. 1)"
+    assert math.isclose(obs.bx, -10 / 56) and math.isclose(obs.by, 8 / 44)
+    assert math.isclose(obs.theta * 180, 30.0), "head-frame azimuth + head yaw = bearing from the body"
+    assert math.isclose(obs.d, 1.2 / 3.0)
+    nothing = state_from_memory(None, [], None, None)
+    assert tuple(nothing) == (-1, -1, -1, -1, -2, 1)
+
+
+def test_the_face_nearest_the_centre_is_reported() -> None:
+    faces = [[[0, 0.3, 0.0, 0.1, 0.1], []], [[0, -0.05, 0.02, 0.1, 0.1], []], []]
+    obs = state_from_memory(None, [0, faces, [], [], 0], None, None)
+    assert math.isclose(obs.fx, math.degrees(0.05) / 56)
+
+
+anything = st.recursive(
+    st.none() | st.booleans() | st.integers(-10**12, 10**12) | st.floats(allow_nan=True, allow_infinity=True)
+    | st.text(max_size=4),
+    lambda children: st.lists(children, max_size=6),
+    max_leaves=12,
+)
+
+
+@settings(max_examples=10_000, deadline=None, database=None)
+@given(anything, anything, anything, anything)
+def test_any_malformed_input_gives_a_finite_state_inside_the_space(sound, face, people, sonar) -> None:
+    state = state_from_memory(sound, face, people, sonar).to_array()
+    assert np.all(np.isfinite(state)) and SPACE.contains(state)
