@@ -82,9 +82,9 @@ def test_demo_writes_a_report_with_table_and_picture(tmp_path: Path) -> None:
 def test_help_explains_every_command() -> None:
     proc = run("--help")
     assert proc.returncode == 0 and "demo" in proc.stdout and "evaluate" in proc.stdout
-    for command in ("demo", "evaluate"):
+    for command in ("demo", "evaluate", "validate", "train", "sweep"):
         sub = run(command, "--help")
-        assert sub.returncode == 0 and "--seed" in sub.stdout
+        assert sub.returncode == 0 and "--seed" in sub.stdout, command
 
 
 def test_evaluate_over_a_scene_file(tmp_path: Path) -> None:
