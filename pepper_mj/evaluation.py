@@ -155,7 +155,7 @@ def evaluate(
         total=episodes_per_scenario * len(cases),
         desc=f"evaluate {policy.name} in {world}",
         unit="ep",
-        disable=not progress,
+        disable=None if progress else True,  # None: off when stderr is not a terminal
         leave=False,
     )
     width = min(episodes_per_scenario, LOCKSTEP_BATCH) if policy.batched else 1

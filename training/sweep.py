@@ -84,7 +84,7 @@ def run_sweep(
     print(f"sweep {names}: {len(jobs)} runs ({len(rows)} already done), {workers} workers, folder {out}")
     with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
         futures = [pool.submit(train_and_evaluate, cfg, folder, episodes_per_scenario) for cfg, folder in todo]
-        with tqdm(total=len(futures), desc="sweep", unit="run") as bar:
+        with tqdm(total=len(futures), desc="sweep", unit="run", disable=None) as bar:
             for future in as_completed(futures):
                 row = future.result()
                 rows.append(row)

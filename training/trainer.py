@@ -90,7 +90,9 @@ class Trainer:
         csv_file, writer = self._open_csv()
         board = _tensorboard(self.out) if tensorboard else None
         recent = np.zeros(100, dtype=bool)  # success of the last 100 episodes
-        bar = tqdm(total=cfg.episodes, initial=self.episode, desc=cfg.name, unit="ep", disable=not progress)
+        bar = tqdm(
+            total=cfg.episodes, initial=self.episode, desc=cfg.name, unit="ep", disable=None if progress else True
+        )
         started = time.perf_counter()
         try:
             while self.episode < cfg.episodes:
