@@ -130,7 +130,59 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--episodes-per-scenario", type=_positive_int, default=200, metavar="N",
                     help="final evaluation episodes per scenario (default 200)")
     sw.set_defaults(func=_sweep)
+
+    ro = sub.add_parser(
+        "robot",
+        help="deployment: run a policy on a Pepper over NAOqi, or serve a MuJoCo-backed virtual Pepper",
+        description="Drive a real Pepper (NAOqi 2.5 over tcp://HOST:9559, 2.9 over tcps://HOST:9503) with a "
+        "policy, or host a virtual Pepper that speaks the same qi protocol. See docs/deployment.md.",
+    )
+    robot_sub = ro.add_subparsers(dest="robot_command", required=True, metavar="ACTION")
+    rs = robot_sub.add_parser(
+        "serve",
+        help="host a virtual Pepper (NAOqi services backed by the MuJoCo world)",
+        description="Serve ALMotion, ALMemory, the perception extractors, speech, posture, Autonomous Life and "
+        "BasicAwareness on a qi standalone session, backed by the MuJoCo scene stepping in real time (or "
+        "--time-factor times faster). Stages the paper's five scenarios in turn (or the families of --scenes), "
+        "a new one after each INTERACT or RESET, and reports each scene's outcome. Runs until Ctrl-C or "
+        "--episodes scenes are judged.",
+    )
+    rs.add_argument("--listen", default="tcp://127.0.0.1:9559", metavar="URL", help="default tcp://127.0.0.1:9559")
+    rs.add_argument("--scenes", type=Path, metavar="FILE", help="a scene file instead of the paper's scenarios")
+    rs.add_argument("--time-factor", type=float, default=1.0, metavar="X", help="robot seconds per second (default 1)")
+    rs.add_argument("--seed", type=_seed, default=0, help="scene seed (default 0)")
+    rs.add_argument("--episodes", type=int, default=0, metavar="N", help="stop after N judged scenes (default: never)")
+    rs.add_argument("--json", type=Path, metavar="FILE", help="write the scene records and success per scene here")
+    rs.set_defaults(func=_robot_serve)
+    rr = robot_sub.add_parser(
+        "run",
+        help="the deployment loop: percepts -> policy -> commands at a fixed rate, with a watchdog",
+        description="Connect to a Pepper (or a virtual one), quiet Autonomous Life and BasicAwareness, stand up, "
+        "and act at --rate-hz; continue with the next stimulus after each INTERACT or RESET. For tcps:// the "
+        "user and password come from PEPPER_USER (default nao) and PEPPER_PASSWORD, or a prompt. Ctrl-C stops "
+        "the robot, turns the head to neutral and gives Autonomous Life back.",
+    )
+    rr.add_argument("--url", required=True, metavar="URL", help="tcp://HOST:9559 (NAOqi 2.5) or tcps://HOST:9503 (2.9)")
+    rr.add_argument("--policy", default="builtin:default", metavar="SPEC", help="default builtin:default")
+    rr.add_argument("--max-seconds", type=float, default=0.0, metavar="N", help="stop after N seconds (default: never)")
+    rr.add_argument("--rate-hz", type=float, default=5.0, metavar="HZ", help="decisions per second (default 5)")
+    rr.add_argument("--json", type=Path, metavar="FILE", help="write the run summary here")
+    rr.add_argument("--greeting", metavar="TEXT", help="what INTERACT says (ALAnimatedSpeech text)")
+    rr.add_argument("--force", action="store_true", help="move even with external collision protection off")
+    rr.set_defaults(func=_robot_run)
     return parser
+
+
+def _robot_serve(args: argparse.Namespace) -> int:
+    from pepper_mj.naoqi.commands import serve_command
+
+    return serve_command(args)
+
+
+def _robot_run(args: argparse.Namespace) -> int:
+    from pepper_mj.naoqi.commands import run_command
+
+    return run_command(args)
 
 
 def _evaluate(args: argparse.Namespace) -> int:

@@ -100,3 +100,60 @@ def sonar_state(range_m: float | None) -> float:
     if range_m is None or not math.isfinite(range_m):
         return 1.0
     return min(max(range_m / spec.SONAR_NORMALISER_M, 0.0), 1.0)
+
+
+class SoundHold:
+    """The sound bearing the state holds: the readings of one sound, fused, until a new sound comes.
+
+    Readings are bearings in a frame fixed to the world (the odometry frame),
+    so turning the body afterwards changes theta as it should. Readings closer
+    than ``gap_s`` to the previous one belong to the same sound and are
+    averaged on the circle (NAOqi reports one reading per 170 ms buffer, each
+    with its own error, about 10-20 deg); a reading after a longer silence
+    starts a new sound. Beyond the paper, which holds the last reading: with
+    10 deg of noise per reading, averaging the five or six readings of a one-
+    second call narrows the error to about 4 deg.
+    """
+
+    def __init__(self, gap_s: float = 0.6) -> None:
+        self.gap_s = gap_s
+        self.clear()
+
+    def clear(self) -> None:
+        self._sum = np.zeros(2)
+        self._last_s: float | None = None
+        self.first_s: float | None = None
+
+    def add(self, time_s: float, world_bearing_deg: float) -> None:
+        if self._last_s is None or time_s - self._last_s > self.gap_s:
+            self._sum = np.zeros(2)
+            self.first_s = time_s
+        angle = math.radians(world_bearing_deg)
+        self._sum += (math.cos(angle), math.sin(angle))
+        self._last_s = time_s
+
+    @property
+    def last_s(self) -> float | None:
+        return self._last_s
+
+    def world_bearing_deg(self) -> float | None:
+        if self._last_s is None or not np.any(self._sum):
+            return None
+        return math.degrees(math.atan2(self._sum[1], self._sum[0]))
+
+    def body_bearing_deg(self, body_yaw_deg: float) -> float | None:
+        """The held sound relative to the body now (None when nothing is held)."""
+        world = self.world_bearing_deg()
+        return None if world is None else spec.wrap_deg(world - body_yaw_deg)
+
+
+Angles = tuple[float, float]
+
+
+def sensed_state(face: Angles | None, body: Angles | None, sound_bearing_deg: float | None, sonar_m: float | None) -> Observation:
+    """The state from what the sensors report: face and body camera angles (deg, NAOqi signs),
+    the body-relative sound bearing (deg) and the sonar range (m); None for anything absent.
+    The MuJoCo world and the robot bridge both build their state here."""
+    fx, fy = image_offsets(*face) if face is not None else (NOT_SEEN, NOT_SEEN)
+    bx, by = image_offsets(*body) if body is not None else (NOT_SEEN, NOT_SEEN)
+    return Observation(fx, fy, bx, by, sound_state(sound_bearing_deg), sonar_state(sonar_m))

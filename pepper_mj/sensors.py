@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pepper_mj import spec
+from pepper_mj.observation import SoundHold
 
 
 def sonar_reading_m(true_range_m: float | None) -> float | None:
@@ -125,19 +126,25 @@ class SoundLocalizer:
     """Readings of the active source at the localiser's cadence, held between readings.
 
     A reading is the source's azimuth in the head frame at capture time plus
-    noise; it is kept as a world bearing (the head pose at capture added), so
-    that turning the body afterwards changes theta as it does on the robot.
+    noise; it goes into a :class:`SoundHold` as a world bearing (the head pose
+    at capture added), as the robot bridge does with NAOqi's readings.
     """
 
     def __init__(self, model: SoundModel, rng: np.random.Generator) -> None:
         self.model = model
         self.rng = rng
-        self.bearing_deg: float | None = None  # world bearing of the held reading
+        self.hold = SoundHold()
+        self.capture: tuple[float, float, float] | None = None
+        """The held reading as the robot reports it: (capture time s, azimuth in the head frame deg,
+        head world yaw at capture deg)."""
+        self.readings = 0
         self._next_capture_s = 0.0
 
     def reset(self, rng: np.random.Generator) -> None:
         self.rng = rng
-        self.bearing_deg = None
+        self.hold.clear()
+        self.capture = None
+        self.readings = 0
         self._next_capture_s = 0.0
 
     def update(self, time_s: float, source_bearing_deg: float | None, head_world_yaw_deg: float) -> None:
@@ -153,8 +160,10 @@ class SoundLocalizer:
             in_head = spec.wrap_deg(source_bearing_deg - head_world_yaw_deg) + self.rng.normal(0.0, m.noise_deg)
             if m.front_back_confusion and self.rng.random() < m.front_back_confusion:
                 in_head = 180.0 - in_head
-            self.bearing_deg = spec.wrap_deg(in_head + head_world_yaw_deg)
+            self.hold.add(capture, spec.wrap_deg(in_head + head_world_yaw_deg))
+            self.capture = (capture, spec.wrap_deg(in_head), head_world_yaw_deg)
+            self.readings += 1
 
     def theta_bearing_deg(self, body_yaw_deg: float) -> float | None:
         """The held reading relative to the body now (None before any reading)."""
-        return None if self.bearing_deg is None else spec.wrap_deg(self.bearing_deg - body_yaw_deg)
+        return self.hold.body_bearing_deg(body_yaw_deg)

@@ -31,24 +31,26 @@ def main() -> None:
     parser.add_argument("runs", type=Path, nargs="+")
     parser.add_argument("--checkpoint", default="best.pt")
     parser.add_argument("--seed", type=int, default=2027)
+    parser.add_argument("--out", type=Path, default=SHIPPED, help="where to write (default: the package's policies/)")
     args = parser.parse_args()
-    SHIPPED.mkdir(exist_ok=True)
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
     members, metas = [], []
     for i, run in enumerate(args.runs, start=1):
         tensors, meta = load_checkpoint(run / args.checkpoint)
         members.append(tensors["q"])
         metas.append({"run": run.name, "checkpoint": args.checkpoint, "episodes": meta["episodes"],
                       "config": meta["config"]})
-        shutil.copyfile(run / "config.toml", SHIPPED / f"default-{i}.toml")
-        shutil.copyfile(run / "curves.png", SHIPPED / f"default-{i}-curves.png")
+        shutil.copyfile(run / "config.toml", out / f"default-{i}.toml")
+        shutil.copyfile(run / "curves.png", out / f"default-{i}-curves.png")
     architectures = {json.dumps(load_checkpoint(r / args.checkpoint)[1]["architecture"]) for r in args.runs}
     if len(architectures) != 1:
         raise SystemExit("the members must share one architecture")
-    shutil.copyfile(args.runs[0] / "curves.png", SHIPPED / "default-curves.png")
+    shutil.copyfile(args.runs[0] / "curves.png", out / "default-curves.png")
     meta = {"kind": "policy", "architecture": json.loads(architectures.pop()), "members": metas}
-    save_checkpoint(SHIPPED / "default.pt", {"ensemble": members}, meta)
-    result = evaluate(load("builtin:default"), PanoramaEnv, "panorama", 200, seed=args.seed, progress=False)
-    atomic_write_text(SHIPPED / "default.json", json.dumps(result.to_json(), indent=2) + "\n")
+    save_checkpoint(out / "default.pt", {"ensemble": members}, meta)
+    result = evaluate(load(str(out / "default.pt")), PanoramaEnv, "panorama", 200, seed=args.seed, progress=False)
+    atomic_write_text(out / "default.json", json.dumps(result.to_json(), indent=2) + "\n")
     print(table_v(result))
 
 

@@ -15,6 +15,8 @@ from pathlib import Path
 from typing import Any
 
 from pepper_mj.qnetwork import ACTIVATIONS
+from pepper_mj.scenarios import DEFAULT_SAMPLER
+from pepper_mj.worlds.panorama import PanoramaConfig
 
 
 @dataclass(frozen=True)
@@ -66,6 +68,9 @@ class TrainConfig:
     """Beyond the paper: train with a noisy held sound bearing (PanoramaConfig.sound_noise_deg)."""
     detection_jitter: float = 0.0
     """Beyond the paper: train with jittered face and body offsets (PanoramaConfig.detection_jitter)."""
+    min_height_m: float = 1.5
+    """Beyond the paper: the shortest person the scene sampler draws (the paper's scenes are adults;
+    1.0 adds children). The tallest stays 1.95 m."""
     eval_every: int = 1000
     """Greedy evaluation every this many episodes (0 = never)."""
     eval_episodes_per_scenario: int = 20
@@ -103,6 +108,17 @@ class TrainConfig:
         for name in ("eval_every", "checkpoint_every", "seed", "max_grad_norm", "sound_noise_deg", "detection_jitter"):
             if getattr(self, name) < 0:
                 raise ValueError(f"config {name} must not be negative")
+        if not 0.5 <= self.min_height_m <= DEFAULT_SAMPLER.height_m[1]:
+            raise ValueError(f"config min_height_m must be within [0.5, {DEFAULT_SAMPLER.height_m[1]}] m")
+
+    def world_config(self) -> PanoramaConfig:
+        """The panorama this run trains and is periodically evaluated in."""
+        return PanoramaConfig(
+            max_episode_steps=self.max_episode_steps,
+            sound_noise_deg=self.sound_noise_deg,
+            detection_jitter=self.detection_jitter,
+            sampler=replace(DEFAULT_SAMPLER, height_m=(self.min_height_m, DEFAULT_SAMPLER.height_m[1])),
+        )
 
     def to_dict(self) -> dict[str, Any]:
         data = asdict(self)

@@ -32,7 +32,7 @@ from pepper_mj.files import atomic_write_text
 from pepper_mj.policy import DQNPolicy
 from pepper_mj.qnetwork import QNetwork, load_checkpoint, save_checkpoint
 from pepper_mj.threads import single_thread
-from pepper_mj.worlds.panorama import PanoramaConfig, PanoramaEnv
+from pepper_mj.worlds.panorama import PanoramaEnv
 from training.config import TrainConfig, config_from_dict, config_to_toml
 from training.learner import DoubleDQNLearner
 from training.replay import ReplayBuffer
@@ -59,13 +59,7 @@ class Trainer:
         self.learner = DoubleDQNLearner(self.q, self.target, cfg.learning_rate, cfg.gamma, cfg.loss, cfg.max_grad_norm)
         self.replay = ReplayBuffer(cfg.buffer_size)
         self.rng = np.random.default_rng(cfg.seed)
-        self.env = PanoramaEnv(
-            PanoramaConfig(
-                max_episode_steps=cfg.max_episode_steps,
-                sound_noise_deg=cfg.sound_noise_deg,
-                detection_jitter=cfg.detection_jitter,
-            )
-        )
+        self.env = PanoramaEnv(cfg.world_config())
         self.env.reset(seed=cfg.seed)  # seeds the scene stream; every episode below resets unseeded
         self.policy = DQNPolicy(self.q, name=cfg.name)
         self.episode = 0
@@ -175,7 +169,7 @@ class Trainer:
     def _periodic_eval(self, board: Any) -> None:
         result = evaluate(
             self.policy,
-            PanoramaEnv,
+            lambda: PanoramaEnv(self.cfg.world_config()),
             "panorama",
             self.cfg.eval_episodes_per_scenario,
             seed=EVAL_SEED_OFFSET + self.cfg.seed,

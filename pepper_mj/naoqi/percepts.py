@@ -26,7 +26,8 @@ import math
 from typing import Any
 
 from pepper_mj import spec
-from pepper_mj.observation import NOT_SEEN, Observation, image_offsets, sonar_state, sound_state
+from pepper_mj.naoqi import keys
+from pepper_mj.observation import Observation, sensed_state
 
 MAX_CAMERA_ANGLE_RAD = math.radians(90.0)
 
@@ -85,9 +86,41 @@ def sonar_m(value: Any) -> float | None:
     return number if number is not None and 0.0 <= number <= 10.0 else None
 
 
+def timestamp_s(value: Any) -> float | None:
+    """The ``[sec, usec]`` timestamp a FaceDetected, PeopleDetected or SoundLocated value starts with."""
+    try:
+        sec, usec = _number(value[0][0]), _number(value[0][1])
+    except (TypeError, IndexError, KeyError):
+        return None
+    if sec is None or usec is None or sec < 0 or not 0 <= usec < 1e6:
+        return None
+    return sec + usec * 1e-6
+
+
+def _empty_detection(value: Any) -> bool:
+    """A valid "nothing seen": FaceDetected ``[]``, or a timestamped value with an empty list."""
+    if isinstance(value, (list, tuple)) and len(value) == 0:
+        return True
+    try:
+        return timestamp_s(value) is not None and isinstance(value[1], (list, tuple)) and len(value[1]) == 0
+    except (TypeError, IndexError, KeyError):
+        return False
+
+
+def malformed_keys(values: dict[str, Any]) -> list[str]:
+    """Keys whose value is present but unusable (wrong shape, non-finite, out of range): a fault,
+    unlike a key that is merely absent (None) or a valid "nothing seen"."""
+    parsers = {
+        keys.SOUND_LOCATED: lambda v: sound_bearing_deg(v) is not None and timestamp_s(v) is not None,
+        keys.FACE_DETECTED: lambda v: _empty_detection(v) or (face_angles(v) is not None and timestamp_s(v) is not None),
+        keys.PEOPLE_DETECTED: lambda v: _empty_detection(v) or (body_angles(v) is not None and timestamp_s(v) is not None),
+        keys.SONAR_FRONT: lambda v: sonar_m(v) is not None,
+    }
+    return [key for key, ok in parsers.items() if values.get(key) is not None and not ok(values[key])]
+
+
 def state_from_memory(sound_located: Any, face_detected: Any, people_detected: Any, sonar: Any) -> Observation:
     """The 6-D state from the four memory values (each may be missing or malformed)."""
-    face, body = face_angles(face_detected), body_angles(people_detected)
-    fx, fy = image_offsets(*face) if face is not None else (NOT_SEEN, NOT_SEEN)
-    bx, by = image_offsets(*body) if body is not None else (NOT_SEEN, NOT_SEEN)
-    return Observation(fx, fy, bx, by, sound_state(sound_bearing_deg(sound_located)), sonar_state(sonar_m(sonar)))
+    return sensed_state(
+        face_angles(face_detected), body_angles(people_detected), sound_bearing_deg(sound_located), sonar_m(sonar)
+    )

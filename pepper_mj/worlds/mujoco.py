@@ -23,7 +23,7 @@ import numpy as np
 
 from pepper_mj import spec
 from pepper_mj.actions import BODY_STEP_DEG, HEAD_PITCH_STEP_DEG, HEAD_YAW_STEP_DEG, N_ACTIONS, Action, to_action
-from pepper_mj.observation import NOT_SEEN, Observation, image_offsets, observation_space, sonar_state, sound_state
+from pepper_mj.observation import Observation, observation_space, sensed_state
 from pepper_mj.scenarios import (
     DEFAULT_SAMPLER,
     SCENARIO_NAMES,
@@ -51,6 +51,11 @@ log = logging.getLogger("pepper_mj")
 WAVE = ((-0.9, -0.6, 0.4, 0.5), (-0.9, -0.6, 1.3, 0.35), (-0.9, -0.6, 0.4, 0.35), (-0.9, -0.6, 1.3, 0.35),
         (-0.9, -0.6, 0.4, 0.35), (1.55, -0.12, 0.15, 0.6))
 RENDER_CAMERAS = ("composite", "head", "overview")
+MAX_SPEED_RAD_S = {
+    "BaseYaw": spec.BASE_ANGULAR_SPEED_MAX_RAD_S,
+    "HeadYaw": spec.HEAD_YAW_MAX_SPEED_RAD_S,
+    "HeadPitch": spec.HEAD_PITCH_MAX_SPEED_RAD_S,
+}
 CONTROL_TICK_S = 0.02
 
 
@@ -234,6 +239,47 @@ class MujocoEnv(gym.Env):
     def percept(self) -> Percept:
         return self._percept
 
+    # Direct control, tick by tick, for the virtual NAOqi robot (pepper_mj.naoqi.virtual), which
+    # turns NAOqi calls into servo targets instead of discrete actions.
+    JOINTS = ("BaseYaw", "HeadYaw", "HeadPitch")
+
+    def set_joint_target(self, joint: str, radians: float, speed_rad_s: float | None = None) -> float:
+        """Aim one of JOINTS at ``radians`` (clamped to its range, as Pepper clamps) at ``speed_rad_s``
+        (clamped to the joint's maximum); returns the clamped target."""
+        i = self.JOINTS.index(joint)
+        self._target[i] = float(np.clip(radians, self._low[i], self._high[i]))
+        if speed_rad_s is not None:
+            self._speed[i] = float(np.clip(speed_rad_s, 1e-3, MAX_SPEED_RAD_S[joint]))
+        return float(self._target[i])
+
+    def joint_targets(self) -> np.ndarray:
+        return self._target.copy()
+
+    def joint_angles(self) -> np.ndarray:
+        return self.data.qpos[self._qpos].copy()
+
+    def set_arm_targets(self, targets: tuple[float, float, float]) -> None:
+        """Right-arm servo targets (ShoulderPitch, ShoulderRoll, ElbowRoll), for the wave."""
+        self.data.ctrl[self._arm_ctrl] = targets
+
+    def settled(self) -> bool:
+        """Every servo is at its target and nearly still (the end of a motion)."""
+        error = np.abs(self.data.qpos[self._qpos] - self._target)
+        return bool(error.max() < spec.rad(self.config.settle_tolerance_deg) and np.abs(self.data.qvel[self._qvel]).max() < 0.05)
+
+    def tick(self) -> bool:
+        """Advance one 20 ms control tick; False once the physics diverged (see ``fault``)."""
+        return self._fault is None and self._advance()
+
+    @property
+    def fault(self) -> str | None:
+        return self._fault
+
+    def perceive(self) -> Percept:
+        """Sense now (the state the task judges), without taking a step."""
+        self._percept = self._perceive()
+        return self._percept
+
     def _advance(self) -> bool:
         """One 20 ms control tick (ALMotion runs at 50 Hz): move the servo commands towards the
         targets at Pepper's speeds, step the physics, listen. False once the physics diverged."""
@@ -253,11 +299,9 @@ class MujocoEnv(gym.Env):
         return True
 
     def _move(self) -> None:
-        tolerance = spec.rad(self.config.settle_tolerance_deg)
         deadline = self.data.time + self.config.max_motion_s
         while self.data.time < deadline and self._advance():
-            error = np.abs(self.data.qpos[self._qpos] - self._target)
-            if error.max() < tolerance and np.abs(self.data.qvel[self._qvel]).max() < 0.05:
+            if self.settled():
                 break
 
     def _run(self, seconds: float) -> None:
@@ -267,7 +311,7 @@ class MujocoEnv(gym.Env):
 
     def _wave(self) -> None:
         for *targets, seconds in WAVE:
-            self.data.ctrl[self._arm_ctrl] = targets
+            self.set_arm_targets(targets)
             self._run(seconds)
 
     # -- sensing ------------------------------------------------------------------------
@@ -369,8 +413,5 @@ class MujocoEnv(gym.Env):
     def _perceive(self) -> Percept:
         pose = self.commanded_pose()
         face, body = self.detections()
-        fx, fy = image_offsets(*face) if face is not None else (NOT_SEEN, NOT_SEEN)
-        bx, by = image_offsets(*body) if body is not None else (NOT_SEEN, NOT_SEEN)
-        theta = sound_state(self.localizer.theta_bearing_deg(pose.body_yaw))
-        obs = Observation(fx, fy, bx, by, theta, sonar_state(self.sonar_m()))
+        obs = sensed_state(face, body, self.localizer.theta_bearing_deg(pose.body_yaw), self.sonar_m())
         return Percept(obs, pose)

@@ -1,0 +1,176 @@
+"""The deployment loop: read percepts, decide, command, at a fixed rate, with a watchdog.
+
+Each period: read the robot (the 6-D state built by the functions every
+world uses), and unless the watchdog objects, ask the policy and send its
+action. After INTERACT or RESET the policy is reset and the loop goes on with
+the next stimulus. The watchdog holds the robot (``stop`` once, then WAIT)
+while the newest percept timestamp has not advanced for ``stale_after_s``,
+while a read takes longer than ``max_read_s`` (its percept is too old to act
+on), and for a step in which a memory value is malformed. A lost connection
+stops commands at once; the loop reconnects with back-off (the robot
+re-checks its safety state before moving again). A fall or a failed move
+halts the loop.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections import Counter
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from pepper_mj.actions import Action
+from pepper_mj.naoqi.robot import Disconnected, Robot, RobotError
+from pepper_mj.policy import Policy
+
+log = logging.getLogger("pepper_mj.robot")
+
+
+@dataclass(frozen=True)
+class LoopConfig:
+    rate_hz: float = 5.0
+    """Decisions per second (wall clock)."""
+    max_seconds: float = 0.0
+    """Stop after this long (0 = until interrupted)."""
+    stale_after_s: float = 0.5
+    """Hold when no percept timestamp advanced for this long."""
+    max_read_s: float = 0.1
+    """Hold when reading the percepts took longer than this."""
+    backoff_s: tuple[float, float] = (0.2, 2.0)
+    """First and longest wait between reconnection attempts."""
+
+    def __post_init__(self) -> None:
+        if not (self.rate_hz > 0 and self.stale_after_s > 0 and self.max_read_s > 0 and self.max_seconds >= 0):
+            raise ValueError("rate, watchdog times must be positive and max_seconds not negative")
+
+
+class _Faults:
+    """Fault log for the summary: consecutive repeats of one fault are counted, not repeated."""
+
+    def __init__(self, start: float) -> None:
+        self.start = start
+        self.entries: list[dict[str, Any]] = []
+
+    def add(self, what: str) -> None:
+        if self.entries and self.entries[-1]["fault"] == what:
+            self.entries[-1]["count"] += 1
+            return
+        log.warning("%s", what)
+        self.entries.append({"t_s": round(time.monotonic() - self.start, 3), "fault": what, "count": 1})
+
+
+def run_loop(
+    robot: Robot,
+    policy: Policy,
+    config: LoopConfig | None = None,
+    stop: threading.Event | None = None,
+) -> dict[str, Any]:
+    """Drive ``robot`` (already connected) with ``policy``; returns the run's summary."""
+    cfg = config or LoopConfig()
+    stop = stop or threading.Event()
+    start = time.monotonic()
+    faults = _Faults(start)
+    actions: Counter[str] = Counter()
+    latencies: list[float] = []
+    steps = interactions = reconnects = 0
+    holding = False
+    last_stamp: float | None = None
+    last_fresh = time.perf_counter()
+    period = 1.0 / cfg.rate_hz
+    next_tick = time.perf_counter()
+    policy.reset()
+    halted = None
+
+    def hold() -> None:
+        nonlocal holding
+        if not holding:
+            robot.stop()
+            holding = True
+
+    while not stop.is_set() and not (cfg.max_seconds and time.monotonic() - start >= cfg.max_seconds):
+        t0 = time.perf_counter()
+        try:
+            reading = robot.read()
+            read_s = time.perf_counter() - t0
+            if reading.halt is not None:
+                halted = reading.halt
+                faults.add(f"halt: {reading.halt}")
+                robot.stop()
+                break
+            for fault in reading.faults:
+                faults.add(f"{fault}: treated as absent, no command this step")
+            if reading.stamp is not None and reading.stamp != last_stamp:
+                last_stamp, last_fresh = reading.stamp, t0
+            stale = t0 - last_fresh > cfg.stale_after_s
+            late = read_s > cfg.max_read_s
+            if stale:
+                faults.add(f"watchdog: no fresh percept for {cfg.stale_after_s:g} s, holding")
+            if late:
+                faults.add(f"watchdog: percepts took {1000 * read_s:.0f} ms to read (> {1000 * cfg.max_read_s:g}), holding")
+            if stale or late or reading.faults:
+                hold()
+                action, sent = Action.WAIT, time.perf_counter()
+            else:
+                holding = False
+                action = Action(int(policy.act(np.asarray(reading.obs.to_array()))))
+                sent = robot.execute(action) or time.perf_counter()
+                if action in (Action.INTERACT, Action.RESET):
+                    interactions += action is Action.INTERACT
+                    policy.reset()
+            latencies.append(sent - t0)
+            actions[action.name] += 1
+            steps += 1
+        except Disconnected as err:
+            faults.add(f"disconnected: {err}")
+            reconnects += _reconnect(robot, cfg, stop, faults, start)
+            last_fresh = next_tick = time.perf_counter()
+            holding = False
+            continue
+        except RobotError as err:
+            faults.add(f"robot error: {err}")
+            try:
+                robot.stop()
+            except RobotError:
+                pass
+        next_tick += period
+        delay = next_tick - time.perf_counter()
+        if delay > 0:
+            stop.wait(delay)
+        else:
+            next_tick = time.perf_counter()
+    return _summary(steps, interactions, actions, latencies, faults.entries, reconnects, halted, start)
+
+
+def _reconnect(robot: Robot, cfg: LoopConfig, stop: threading.Event, faults: _Faults, start: float) -> int:
+    wait, longest = cfg.backoff_s
+    while not stop.is_set() and not (cfg.max_seconds and time.monotonic() - start >= cfg.max_seconds):
+        try:
+            robot.reconnect()
+            faults.add("reconnected")
+            return 1
+        except RobotError as err:
+            faults.add(f"reconnect failed: {err}")
+        stop.wait(wait)
+        wait = min(2 * wait, longest)
+    return 0
+
+
+def _summary(steps, interactions, actions, latencies, faults, reconnects, halted, start) -> dict[str, Any]:
+    ms = np.asarray(latencies) * 1000.0
+    return {
+        "steps": steps,
+        "interactions": interactions,
+        "actions": {a.name: actions.get(a.name, 0) for a in Action},
+        "latency_ms": {
+            "p50": float(np.percentile(ms, 50)) if ms.size else None,
+            "p99": float(np.percentile(ms, 99)) if ms.size else None,
+        },
+        "faults": faults,
+        "reconnects": reconnects,
+        "halted": halted,
+        "seconds": round(time.monotonic() - start, 3),
+    }

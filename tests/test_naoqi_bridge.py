@@ -1,0 +1,338 @@
+"""The NAOqi bridge against the virtual Pepper, over a real qi session on loopback.
+
+The virtual robot runs in this process (so tests can inject faults into it) or
+as the ``pepper-mj robot serve`` command; clients are real qi sessions: a
+client written from NAOqi's documentation, QiRobot, and ``pepper-mj robot run``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from contextlib import contextmanager
+
+import pytest
+
+qi = pytest.importorskip("qi")
+
+from pepper_mj import spec  # noqa: E402
+from pepper_mj.naoqi import keys  # noqa: E402
+from pepper_mj.naoqi.loop import LoopConfig, run_loop  # noqa: E402
+from pepper_mj.naoqi.qi_robot import QiRobot, QiRobotConfig  # noqa: E402
+from pepper_mj.naoqi.qi_session import close_session, quiet_qi_logs  # noqa: E402
+from pepper_mj.naoqi.robot import Disconnected, MujocoRobot, RobotError  # noqa: E402
+from pepper_mj.naoqi.virtual import VirtualConfig, VirtualPepper, serve  # noqa: E402
+from pepper_mj.policy import load  # noqa: E402
+
+quiet_qi_logs()
+PEPPER_MJ = [sys.executable, "-m", "pepper_mj.cli"]
+
+
+@contextmanager
+def virtual_pepper(**config):
+    robot = VirtualPepper(config=VirtualConfig(**{"time_factor": 4.0, **config}))
+    session = serve(robot, "tcp://127.0.0.1:0")
+    robot.start()
+    try:
+        yield robot, session.endpoints()[0]
+    finally:
+        robot.stop()
+        close_session(session)
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_for(predicate, timeout: float = 10.0) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.02)
+    return predicate()
+
+
+@contextmanager
+def loop_in_thread(robot, policy_spec="builtin:default", **config):
+    """Run the control loop on ``robot`` (connected here) in a thread; yields (result dict, stop, start)."""
+    stop = threading.Event()
+    result: dict = {}
+    started = time.monotonic()
+
+    def body():
+        with robot:
+            result.update(run_loop(robot, load(policy_spec), LoopConfig(**{"rate_hz": 20.0, **config}), stop))
+
+    thread = threading.Thread(target=body, daemon=True)
+    thread.start()
+    try:
+        yield result, stop, started
+    finally:
+        stop.set()
+        thread.join(timeout=20)
+        assert not thread.is_alive(), "the control loop did not stop"
+
+
+def commands_between(robot: VirtualPepper, start: float, end: float) -> list[str]:
+    """Motion commands the virtual robot accepted in a window of (monotonic) time."""
+    return [name for when, name in robot.motion_log if start < when < end]
+
+
+# -- a client written from NAOqi's documentation alone --------------------------------------------
+def test_a_client_written_from_the_naoqi_docs_works_unchanged():
+    with virtual_pepper() as (robot, url):
+        session = qi.Session()
+        session.connect(url)
+        motion, memory = session.service("ALMotion"), session.service("ALMemory")
+        session.service("ALSonar").subscribe("doc_client")
+        session.service("ALSoundLocalization").subscribe("doc_client")
+        motion.wakeUp()
+
+        # commands past the ranges are clamped; the servos settle at the clamped targets
+        motion.setAngles("HeadYaw", 3.0, 0.5)  # past the 2.0857 rad limit
+        assert motion.getAngles("HeadYaw", False) == pytest.approx([spec.HEAD_YAW_LIMIT_RAD])
+        assert wait_for(lambda: abs(motion.getAngles("HeadYaw", True)[0] - spec.HEAD_YAW_LIMIT_RAD) < 0.01)
+        motion.setAngles(["HeadYaw", "HeadPitch"], [0.0, -1.5], 0.5)  # past -0.7069 rad (up)
+        assert motion.getAngles(["HeadYaw", "HeadPitch"], False) == pytest.approx([0.0, spec.HEAD_PITCH_MIN_RAD])
+        assert wait_for(lambda: abs(motion.getAngles("HeadPitch", True)[0] - spec.HEAD_PITCH_MIN_RAD) < 0.01)
+        assert motion.getLimits("HeadYaw")[0][:2] == pytest.approx([-2.08567, 2.08567])
+
+        sonar = memory.getData(keys.SONAR_FRONT)
+        assert isinstance(sonar, float) and 0.0 <= sonar <= 5.0
+
+        # standing up starts the staged scenes; paper scenario 1 comes first: someone calls from outside the view
+        session.service("ALRobotPosture").goToPosture("StandInit", 0.5)
+        assert wait_for(lambda: memory.getData(keys.SOUND_LOCATED) is not None, 5.0)
+        (sec, usec), (azimuth, elevation, confidence, energy), torso, robot_frame = memory.getData(keys.SOUND_LOCATED)
+        assert sec > 1e9 and 0 <= usec < 1e6 and -math.pi <= azimuth <= math.pi and len(torso) == len(robot_frame) == 6
+
+        motion.setAngles(["HeadYaw", "HeadPitch"], [0.0, 0.0], 0.5)
+        before = motion.getRobotPosition(True)[2]
+        motion.moveTo(0.0, 0.0, 0.5)  # blocking, as NAOqi's
+        assert motion.getRobotPosition(True)[2] - before == pytest.approx(0.5, abs=0.01)
+
+        session.service("ALTextToSpeech").say("hello from the docs")
+        assert "hello from the docs" in memory.getData(keys.SAID)
+        close_session(session)
+
+
+# -- the control loop --------------------------------------------------------------------------------
+def test_loop_on_the_in_process_mujoco_backend_completes_scenes():
+    robot = MujocoRobot(seed=3)
+    stop = threading.Event()
+    threading.Timer(3.0, stop.set).start()
+    with robot:
+        summary = run_loop(robot, load("builtin:scripted"), LoopConfig(rate_hz=200.0), stop)
+    assert len(robot.records) >= 5
+    assert sum(r["success"] for r in robot.records) >= len(robot.records) - 1
+    assert summary["steps"] == sum(summary["actions"].values()) > 0
+    assert summary["interactions"] == summary["actions"]["INTERACT"]
+
+
+def test_one_run_through_the_five_scenarios_over_qi():
+    """The fast end-to-end check: QiRobot + loop + builtin:default against the virtual Pepper."""
+    with virtual_pepper(time_factor=5.0, episodes=5, seed=11) as (robot, url):
+        with loop_in_thread(QiRobot(url), rate_hz=25.0) as (summary, stop, _):
+            assert wait_for(lambda: robot.finished, 120.0), robot.memory[keys.EPISODES]
+            stop.set()
+        records = robot.memory[keys.EPISODES]
+        assert [r["scene"] for r in records] == ["1", "2", "3", "4", "5"]
+        assert sum(r["success"] for r in records) >= 4, records
+        assert set(summary) >= {"steps", "interactions", "actions", "latency_ms", "faults"}
+        assert summary["interactions"] >= 1 and len(robot.memory[keys.SAID]) == summary["interactions"]
+        assert summary["latency_ms"]["p50"] <= summary["latency_ms"]["p99"]
+        # on exit the robot got its Autonomous Life and BasicAwareness back
+        assert robot.life_state == "solitary" and robot.awareness
+
+
+# -- safety ----------------------------------------------------------------------------------------
+def test_stale_percepts_hold_the_robot():
+    with virtual_pepper(time_factor=2.0) as (robot, url):
+        with loop_in_thread(QiRobot(url)) as (summary, stop, started):
+            assert wait_for(lambda: robot.judging, 10.0)
+            time.sleep(0.5)
+            robot.perception_paused = True  # timestamps stop advancing
+            paused = time.monotonic()
+            time.sleep(1.5)
+            ended = time.monotonic()
+        assert commands_between(robot, paused + 0.5 + 0.1, ended) == []
+    assert any("no fresh percept" in f["fault"] for f in summary["faults"])
+
+
+@pytest.mark.parametrize(
+    "key, value",
+    [
+        (keys.FACE_DETECTED, [[1, 2], "garbage"]),
+        (keys.SONAR_FRONT, float("nan")),
+        (keys.SOUND_LOCATED, [[1, 2], [float("nan"), 0.0, 0.5, 0.5], [0] * 6, [0] * 6]),
+    ],
+)
+def test_malformed_memory_values_send_no_command_and_are_logged(key, value):
+    with virtual_pepper(time_factor=2.0) as (robot, url):
+        with loop_in_thread(QiRobot(url)) as (summary, stop, _):
+            assert wait_for(lambda: robot.judging, 10.0)
+            with robot.lock:
+                robot.overrides[key] = value
+                robot.memory[key] = value
+            injected = time.monotonic()
+            time.sleep(1.0)
+            ended = time.monotonic()
+        assert commands_between(robot, injected + 0.1, ended) == []
+    assert any(f"malformed {key}" in f["fault"] for f in summary["faults"])
+
+
+def test_injected_latency_trips_the_watchdog():
+    with virtual_pepper(time_factor=2.0) as (robot, url):
+        with loop_in_thread(QiRobot(url)) as (summary, stop, _):
+            assert wait_for(lambda: robot.judging, 10.0)
+            robot.memory_latency_s = 0.2
+            slowed = time.monotonic()
+            time.sleep(1.5)
+            ended = time.monotonic()
+        assert commands_between(robot, slowed + 0.5, ended) == []
+    assert any("took" in f["fault"] and "holding" in f["fault"] for f in summary["faults"])
+
+
+def test_a_fall_halts_the_loop():
+    with virtual_pepper(time_factor=2.0) as (robot, url):
+        with loop_in_thread(QiRobot(url)) as (summary, stop, _):
+            assert wait_for(lambda: robot.judging, 10.0)
+            with robot.lock:
+                robot.memory[keys.ROBOT_HAS_FALLEN] = 1
+            fell = time.monotonic()
+            assert wait_for(lambda: "halted" in summary, 5.0)
+            ended = time.monotonic()
+        assert commands_between(robot, fell + 0.1, ended) == []
+    assert summary["halted"] and "robotHasFallen" in summary["halted"]
+
+
+def test_collision_protection_off_refuses_to_move_unless_forced():
+    with virtual_pepper() as (robot, url):
+        robot.collision_protection = False
+        with pytest.raises(RobotError, match="collision protection"):
+            QiRobot(url).connect()
+        assert not robot.awake and robot.motion_log == []
+        forced = QiRobot(url, QiRobotConfig(force=True))
+        with forced:
+            assert robot.awake
+
+
+def test_tcps_without_a_password_or_with_a_failed_session_is_a_clean_error(monkeypatch, caplog):
+    monkeypatch.delenv("PEPPER_PASSWORD", raising=False)
+    with pytest.raises(RobotError, match="PEPPER_PASSWORD"):
+        QiRobot("tcps://127.0.0.1:9503", interactive=False)
+    secret = "s3cr3t-pepper"
+    monkeypatch.setenv("PEPPER_PASSWORD", secret)
+    with virtual_pepper() as (robot, url):
+        port = url.rsplit(":", 1)[1]
+        robot_client = QiRobot(f"tcps://127.0.0.1:{port}")  # the virtual robot speaks plain tcp: no session
+        with pytest.raises(Disconnected, match="cannot connect") as err:
+            robot_client.connect()
+        assert secret not in str(err.value)
+        assert not robot.awake and robot.motion_log == []
+    assert secret not in caplog.text
+
+
+def test_bad_robot_urls_are_rejected_before_connecting():
+    for url in ("http://pepper:9559", "tcp://pepper", "tcp://nao:pw@pepper:9559", "pepper"):
+        with pytest.raises(RobotError):
+            QiRobot(url, interactive=False)
+
+
+def test_server_killed_mid_run_stops_commands_and_the_loop_reconnects(tmp_path):
+    port = free_port()
+    url = f"tcp://127.0.0.1:{port}"
+    serve_cmd = [*PEPPER_MJ, "robot", "serve", "--listen", url, "--time-factor", "4"]
+
+    def start_server():
+        proc = subprocess.Popen(serve_cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+        assert "listening" in proc.stdout.readline()
+        return proc
+
+    def kill(proc):
+        proc.kill()
+        proc.wait()
+        proc.stdout.close()
+
+    server = start_server()
+    try:
+        with loop_in_thread(QiRobot(url), backoff_s=(0.1, 0.5)) as (summary, stop, started):
+            time.sleep(2.0)
+            kill(server)
+            killed = time.monotonic() - started
+            time.sleep(1.0)
+            server = start_server()
+            time.sleep(3.0)
+    finally:
+        kill(server)
+    faults = summary["faults"]
+    lost = next(f for f in faults if f["fault"].startswith("disconnected"))
+    assert lost["t_s"] - killed <= 0.5
+    back = next(f for f in faults if f["fault"] == "reconnected")
+    assert back["t_s"] > killed + 1.0 and summary["reconnects"] == 1
+
+
+def test_robot_run_command_stops_safely_on_sigint(tmp_path):
+    with virtual_pepper() as (robot, url):
+        out = tmp_path / "run.json"
+        cmd = [*PEPPER_MJ, "robot", "run", "--url", url, "--policy", "builtin:scripted", "--json", str(out)]
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        assert "connected" in proc.stdout.readline()
+        assert wait_for(lambda: robot.life_state == "disabled" and not robot.awareness)
+        time.sleep(1.0)
+        proc.send_signal(signal.SIGINT)
+        _, stderr = proc.communicate(timeout=20)
+        assert proc.returncode == 0, stderr
+        summary = json.loads(out.read_text())
+        assert summary["steps"] > 0 and summary["policy"] == "builtin:scripted"
+        assert robot.life_state == "solitary" and robot.awareness  # given back
+        motion = robot.env
+        assert motion.joint_targets()[1:] == pytest.approx([0.0, 0.0])  # head to neutral
+
+
+def test_robot_run_with_a_bad_policy_is_one_line_and_touches_nothing():
+    with virtual_pepper() as (robot, url):
+        done = subprocess.run([*PEPPER_MJ, "robot", "run", "--url", url, "--policy", "builtin:nope"],
+                              capture_output=True, text=True, timeout=60)
+        assert done.returncode == 2 and done.stderr.count("\n") == 1 and "nope" in done.stderr
+        assert robot.motion_log == [] and robot.life_state == "solitary"
+
+
+@pytest.mark.slow
+def test_robot_serve_and_run_complete_every_paper_scenario(tmp_path):
+    """The acceptance run: >= 20 runs of each staged paper scenario, >= 95 % success each, all over qi."""
+    port = free_port()
+    url = f"tcp://127.0.0.1:{port}"
+    serve_json, run_json = tmp_path / "serve.json", tmp_path / "run.json"
+    server = subprocess.Popen(
+        [*PEPPER_MJ, "robot", "serve", "--listen", url, "--time-factor", "8", "--episodes", "100",
+         "--json", str(serve_json)],
+        stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+    )
+    assert "listening" in server.stdout.readline()
+    server.stdout.close()
+    client = subprocess.Popen(
+        [*PEPPER_MJ, "robot", "run", "--url", url, "--policy", "builtin:default", "--rate-hz", "40",
+         "--max-seconds", "1500", "--json", str(run_json)],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )
+    try:
+        assert server.wait(timeout=1500) == 0
+    finally:
+        client.send_signal(signal.SIGINT)
+        client.wait(timeout=30)
+    scenes = json.loads(serve_json.read_text())["scenes"]
+    assert sorted(scenes) == ["1", "2", "3", "4", "5"]
+    for scene, row in scenes.items():
+        assert row["episodes"] >= 20 and row["success_rate"] >= 0.95, (scene, row)
+    if run_json.exists():
+        assert json.loads(run_json.read_text())["interactions"] >= 1
