@@ -34,6 +34,9 @@ class ScenarioStats:
     steps: int = 0
     positive_steps: int = 0
     robot_seconds: float = 0.0
+    interactions: int = 0
+    """Episodes that rightly ended in an interaction."""
+    interaction_seconds: float = 0.0
     outcomes: Counter = field(default_factory=Counter)
 
     def add(self, steps: int, positive_steps: int, outcome: str, success: bool, robot_seconds: float = 0.0) -> None:
@@ -43,6 +46,14 @@ class ScenarioStats:
         self.positive_steps += positive_steps
         self.robot_seconds += robot_seconds
         self.outcomes[outcome] += 1
+        if success and outcome == "interacted":
+            self.interactions += 1
+            self.interaction_seconds += robot_seconds
+
+    @property
+    def mean_time_to_interaction(self) -> float | None:
+        """Robot seconds from the start of an episode to a right interaction, over those episodes."""
+        return self.interaction_seconds / self.interactions if self.interactions else None
 
     @property
     def mean_robot_seconds(self) -> float:

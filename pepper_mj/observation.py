@@ -150,7 +150,9 @@ class SoundHold:
 Angles = tuple[float, float]
 
 
-def sensed_state(face: Angles | None, body: Angles | None, sound_bearing_deg: float | None, sonar_m: float | None) -> Observation:
+def sensed_state(
+    face: Angles | None, body: Angles | None, sound_bearing_deg: float | None, sonar_m: float | None
+) -> Observation:
     """The state from what the sensors report: face and body camera angles (deg, NAOqi signs),
     the body-relative sound bearing (deg) and the sonar range (m); None for anything absent.
     The MuJoCo world and the robot bridge both build their state here."""

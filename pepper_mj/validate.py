@@ -68,6 +68,7 @@ def validate(
     gap = {str(k): panorama.scenarios[k].success_rate - mujoco.scenarios[k].success_rate for k in panorama.scenarios}
     gap["total"] = panorama.success_rate - mujoco.success_rate
     results = {"panorama": panorama.to_json(), "mujoco": mujoco.to_json(), "gap": gap}
+    results["baselines_mujoco"] = {e.policy: _comparison_row(e) for e in [mujoco, *others]}
     videos = _videos(policy_spec, cases, seed, out)
     figure = _plot(panorama, mujoco, others)
     markdown = _markdown(policy_spec, panorama, mujoco, others, gap, videos)
@@ -101,6 +102,65 @@ def _videos(spec: str, cases, seed: int, out: Path) -> dict[Any, tuple[str, int]
         finally:
             env.close()
     return videos
+
+
+def pooled_time_to_interaction(evaluation: Evaluation) -> float | None:
+    """Mean robot seconds to a right interaction, over every such episode of every scenario."""
+    stats = evaluation.scenarios.values()
+    count = sum(s.interactions for s in stats)
+    return sum(s.interaction_seconds for s in stats) / count if count else None
+
+
+def _comparison_row(evaluation: Evaluation) -> dict[str, Any]:
+    return {
+        "success_rate": evaluation.success_rate,
+        "interactions": sum(s.interactions for s in evaluation.scenarios.values()),
+        "mean_time_to_interaction_s": pooled_time_to_interaction(evaluation),
+        "scenarios": {
+            str(k): {"success_rate": s.success_rate, "mean_time_to_interaction_s": s.mean_time_to_interaction}
+            for k, s in evaluation.scenarios.items()
+        },
+    }
+
+
+def _seconds(value: float | None) -> str:
+    return "—" if value is None else f"{value:.1f} s"
+
+
+def _against_basic_awareness(mujoco: Evaluation, aware: Evaluation) -> list[str]:
+    """The comparison a Pepper owner cares about: ours against what Pepper does by itself."""
+    lines = [
+        "",
+        f"## `{mujoco.policy}` against `builtin:basic-awareness` (what Pepper does by itself)",
+        "",
+        "Same scenes in MuJoCo. Time to interaction: robot seconds from the start of an episode to the greeting, "
+        "over the episodes that rightly ended in one.",
+        "",
+        "| scenario | success, ours | success, basic awareness | time to interaction, ours | "
+        "time to interaction, basic awareness | better |",
+        "|---|---|---|---|---|---|",
+    ]
+
+    def verdict(ours_rate, their_rate, ours_t, their_t) -> str:
+        if abs(ours_rate - their_rate) > 1e-9:
+            return "ours" if ours_rate > their_rate else "basic awareness"
+        if ours_t is None or their_t is None or abs(ours_t - their_t) < 0.05:
+            return "tie"
+        return "ours (faster)" if ours_t < their_t else "basic awareness (faster)"
+
+    for key, ours in mujoco.scenarios.items():
+        theirs = aware.scenarios[key]
+        ours_t, their_t = ours.mean_time_to_interaction, theirs.mean_time_to_interaction
+        lines.append(
+            f"| {_label(key)} | {_rate(ours)} | {_rate(theirs)} | {_seconds(ours_t)} | {_seconds(their_t)} | "
+            f"{verdict(ours.success_rate, theirs.success_rate, ours_t, their_t)} |"
+        )
+    ours_t, their_t = pooled_time_to_interaction(mujoco), pooled_time_to_interaction(aware)
+    lines.append(
+        f"| **total** | {100 * mujoco.success_rate:.1f} % | {100 * aware.success_rate:.1f} % | {_seconds(ours_t)} | "
+        f"{_seconds(their_t)} | {verdict(mujoco.success_rate, aware.success_rate, ours_t, their_t)} |"
+    )
+    return lines
 
 
 def _markdown(
@@ -140,7 +200,11 @@ def _markdown(
         lines.append("| " + " | ".join(cells) + " |")
     total_cells = ["**total**", f"{100 * mujoco.success_rate:.1f} %"]
     total_cells += [f"{100 * e.success_rate:.1f} %" for e in others]
-    lines += ["| " + " | ".join(total_cells) + " |", "", "## How episodes ended in MuJoCo (failure taxonomy)", ""]
+    lines += ["| " + " | ".join(total_cells) + " |"]
+    aware = next((e for e in others if e.policy == "builtin:basic-awareness"), None)
+    if aware is not None:
+        lines += _against_basic_awareness(mujoco, aware)
+    lines += ["", "## How episodes ended in MuJoCo (failure taxonomy)", ""]
     outcomes = sorted({o for s in mujoco.scenarios.values() for o in s.outcomes})
     lines += ["| scenario | " + " | ".join(str(o) for o in outcomes) + " |", "|" + "---|" * (len(outcomes) + 1)]
     for key, m in mujoco.scenarios.items():

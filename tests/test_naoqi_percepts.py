@@ -5,11 +5,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pepper_mj.naoqi.percepts import state_from_memory
-from pepper_mj.observation import observation_space
+from pepper_mj import spec
+from pepper_mj.naoqi import keys
+from pepper_mj.naoqi.percepts import malformed_keys, state_from_memory, timestamp_s
+from pepper_mj.observation import SoundHold, observation_space
 
 SPACE = observation_space()
 
@@ -50,3 +53,40 @@ anything = st.recursive(
 def test_any_malformed_input_gives_a_finite_state_inside_the_space(sound, face, people, sonar) -> None:
     state = state_from_memory(sound, face, people, sonar).to_array()
     assert np.all(np.isfinite(state)) and SPACE.contains(state)
+
+
+def test_sound_hold_averages_one_call_on_the_circle_and_restarts_after_silence() -> None:
+    hold = SoundHold(gap_s=0.6)
+    assert hold.body_bearing_deg(0.0) is None
+    for t, bearing in ((0.0, 170.0), (0.17, -170.0), (0.34, 180.0)):  # one call, straddling +-180
+        hold.add(t, bearing)
+    assert abs(spec.wrap_deg(hold.world_bearing_deg() - 180.0)) < 1e-9
+    assert hold.body_bearing_deg(170.0) == pytest.approx(10.0)  # the body turned 170 deg left since
+    hold.add(0.51, 90.0)  # still the same call: mean of unit vectors at 170, -170, 180, 90
+    x = math.cos(math.radians(170)) * 2 + math.cos(math.pi) + math.cos(math.radians(90))
+    y = math.sin(math.radians(170)) + math.sin(math.radians(-170)) + math.sin(math.pi) + math.sin(math.radians(90))
+    assert hold.world_bearing_deg() == pytest.approx(math.degrees(math.atan2(y, x)))
+    hold.add(2.0, -45.0)  # after 1.5 s of silence: a new sound replaces the old
+    assert hold.world_bearing_deg() == pytest.approx(-45.0)
+    hold.clear()
+    assert hold.world_bearing_deg() is None
+
+
+def test_malformed_values_are_told_apart_from_absent_and_empty_ones() -> None:
+    stamp = [1_700_000_000, 250_000]
+    assert timestamp_s([stamp, []]) == pytest.approx(1_700_000_000.25)
+    assert timestamp_s([[1, 2_000_000], []]) is None
+    fine = {
+        keys.FACE_DETECTED: [],
+        keys.PEOPLE_DETECTED: [stamp, [], [0] * 6, [0] * 6, 0],
+        keys.SOUND_LOCATED: None,
+        keys.SONAR_FRONT: 1.2,
+    }
+    assert malformed_keys(fine) == []
+    bad = {
+        keys.FACE_DETECTED: [stamp, "garbage"],
+        keys.PEOPLE_DETECTED: [stamp, [[1, 1.0, float("nan"), 0.1]], [], [], 0],
+        keys.SOUND_LOCATED: [stamp, [float("inf"), 0, 0, 0], [0] * 6, [0] * 6],
+        keys.SONAR_FRONT: "far",
+    }
+    assert sorted(malformed_keys(bad)) == sorted(bad)

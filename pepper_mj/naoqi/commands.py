@@ -46,7 +46,8 @@ def serve_command(args: argparse.Namespace) -> int:
     robot = VirtualPepper(cases, config)
     session = serve(robot, args.listen)
     robot.start()
-    print(f"virtual Pepper listening on {', '.join(session.endpoints())} (time factor {config.time_factor:g})", flush=True)
+    endpoints = ", ".join(session.endpoints())
+    print(f"virtual Pepper listening on {endpoints} (time factor {config.time_factor:g})", flush=True)
     stop = threading.Event()
     previous = _on_sigint(stop)
     seen = 0

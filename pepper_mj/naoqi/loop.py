@@ -110,7 +110,8 @@ def run_loop(
             if stale:
                 faults.add(f"watchdog: no fresh percept for {cfg.stale_after_s:g} s, holding")
             if late:
-                faults.add(f"watchdog: percepts took {1000 * read_s:.0f} ms to read (> {1000 * cfg.max_read_s:g}), holding")
+                limit_ms = 1000 * cfg.max_read_s
+                faults.add(f"watchdog: percepts took {1000 * read_s:.0f} ms to read (> {limit_ms:g}), holding")
             if stale or late or reading.faults:
                 hold()
                 action, sent = Action.WAIT, time.perf_counter()

@@ -112,8 +112,10 @@ def malformed_keys(values: dict[str, Any]) -> list[str]:
     unlike a key that is merely absent (None) or a valid "nothing seen"."""
     parsers = {
         keys.SOUND_LOCATED: lambda v: sound_bearing_deg(v) is not None and timestamp_s(v) is not None,
-        keys.FACE_DETECTED: lambda v: _empty_detection(v) or (face_angles(v) is not None and timestamp_s(v) is not None),
-        keys.PEOPLE_DETECTED: lambda v: _empty_detection(v) or (body_angles(v) is not None and timestamp_s(v) is not None),
+        keys.FACE_DETECTED: lambda v: _empty_detection(v)
+        or (face_angles(v) is not None and timestamp_s(v) is not None),
+        keys.PEOPLE_DETECTED: lambda v: _empty_detection(v)
+        or (body_angles(v) is not None and timestamp_s(v) is not None),
         keys.SONAR_FRONT: lambda v: sonar_m(v) is not None,
     }
     return [key for key, ok in parsers.items() if values.get(key) is not None and not ok(values[key])]

@@ -66,7 +66,9 @@ HEAD_RANGE_RAD = {
 class QiRobotConfig:
     head_speed_fraction: float = 0.15
     """ALMotion.setAngles' fractionMaxSpeed for head steps (the MuJoCo world uses the same)."""
-    greeting: str = "^start(animations/Stand/Gestures/Hey_1) Hello! Nice to meet you. ^wait(animations/Stand/Gestures/Hey_1)"
+    greeting: str = (
+        "^start(animations/Stand/Gestures/Hey_1) Hello! Nice to meet you. ^wait(animations/Stand/Gestures/Hey_1)"
+    )
     """What INTERACT says, with ALAnimatedSpeech's animation tags."""
     sound_hold_s: float = 15.0
     """A held sound reading expires after this long (robot clock)."""

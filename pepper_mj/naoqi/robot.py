@@ -108,9 +108,8 @@ class MujocoRobot:
     def execute(self, action: Action) -> None:
         _, _, terminated, truncated, info = self.env.step(int(action))
         if terminated or truncated:
-            self.records.append(
-                {"scene": str(self.cases[self._index].key), "outcome": str(info["outcome"]), "success": info["is_success"]}
-            )
+            scene = str(self.cases[self._index].key)
+            self.records.append({"scene": scene, "outcome": str(info["outcome"]), "success": info["is_success"]})
             self._next_scene()
 
     def stop(self) -> None:

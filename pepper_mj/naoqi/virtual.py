@@ -37,7 +37,7 @@ from pepper_mj.naoqi import keys
 from pepper_mj.scenarios import Scene
 from pepper_mj.task import COMPLETIONS, Outcome, judge, out_of_bounds
 from pepper_mj.worlds import make_world
-from pepper_mj.worlds.mujoco import CONTROL_TICK_S, WAVE, MujocoEnv
+from pepper_mj.worlds.mujoco import CONTROL_TICK_S, MAX_SPEED_RAD_S, WAVE, MujocoEnv
 
 log = logging.getLogger("pepper_mj.virtual")
 
@@ -412,8 +412,7 @@ class ALMotion:
             if not self._r.command("setAngles"):
                 return
             for joint, target in zip(joints, targets, strict=True):
-                speed = fraction * (spec.HEAD_YAW_MAX_SPEED_RAD_S if joint == "HeadYaw" else spec.HEAD_PITCH_MAX_SPEED_RAD_S)
-                self._r.env.set_joint_target(joint, target, speed)
+                self._r.env.set_joint_target(joint, target, fraction * MAX_SPEED_RAD_S[joint])
 
     def angleInterpolationWithSpeed(self, names: Any, targetAngles: Any, maxSpeedFraction: float) -> None:
         self.setAngles(names, targetAngles, maxSpeedFraction)

@@ -264,8 +264,9 @@ class MujocoEnv(gym.Env):
 
     def settled(self) -> bool:
         """Every servo is at its target and nearly still (the end of a motion)."""
-        error = np.abs(self.data.qpos[self._qpos] - self._target)
-        return bool(error.max() < spec.rad(self.config.settle_tolerance_deg) and np.abs(self.data.qvel[self._qvel]).max() < 0.05)
+        error = np.abs(self.data.qpos[self._qpos] - self._target).max()
+        speed = np.abs(self.data.qvel[self._qvel]).max()
+        return bool(error < spec.rad(self.config.settle_tolerance_deg) and speed < 0.05)
 
     def tick(self) -> bool:
         """Advance one 20 ms control tick; False once the physics diverged (see ``fault``)."""
