@@ -88,7 +88,8 @@ def build_parser() -> argparse.ArgumentParser:
         "validate",
         help="sim-to-sim: the policy in the panorama and in MuJoCo, with baselines, as a report",
         description="Evaluate SPEC on the same scenes in the panorama and in the MuJoCo world, and the "
-        "baselines (scripted, basic-awareness, random) in MuJoCo; write DIR/results.json, DIR/report.md, "
+        "baselines (scripted, basic-awareness, random) in MuJoCo; write DIR/results.json, DIR/baselines.json "
+        "(success and time to interaction of each), DIR/report.md, "
         "DIR/report.html and DIR/success.png.",
     )
     va.add_argument("--policy", required=True, metavar="SPEC", help="checkpoint path or builtin:NAME")

@@ -4,7 +4,8 @@ The same policy, the same scenes (paper scenarios or a scene file's
 families, the same episode seeds) in both worlds; beside it the baselines
 (scripted, random, basic-awareness) in MuJoCo. Writes ``results.json``
 (both evaluations in the contract of DESIGN.md section 5, and the gap),
-``report.md``, ``report.html`` and the plots.
+``baselines.json`` (success and time to interaction of the policy and each
+baseline in MuJoCo), ``report.md``, ``report.html`` and the plots.
 """
 
 from __future__ import annotations
@@ -68,12 +69,13 @@ def validate(
     gap = {str(k): panorama.scenarios[k].success_rate - mujoco.scenarios[k].success_rate for k in panorama.scenarios}
     gap["total"] = panorama.success_rate - mujoco.success_rate
     results = {"panorama": panorama.to_json(), "mujoco": mujoco.to_json(), "gap": gap}
-    results["baselines_mujoco"] = {e.policy: _comparison_row(e) for e in [mujoco, *others]}
+    baselines_json = {e.policy: _comparison_row(e) for e in [mujoco, *others]}
     videos = _videos(policy_spec, cases, seed, out)
     figure = _plot(panorama, mujoco, others)
     markdown = _markdown(policy_spec, panorama, mujoco, others, gap, videos)
     atomic_write_bytes(out / "success.png", figure)
     atomic_write_text(out / "results.json", json.dumps(results, indent=2) + "\n")
+    atomic_write_text(out / "baselines.json", json.dumps(baselines_json, indent=2) + "\n")
     atomic_write_text(out / "report.md", markdown)
     atomic_write_text(out / "report.html", _html(markdown))
     return results

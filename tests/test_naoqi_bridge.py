@@ -125,6 +125,21 @@ def test_a_client_written_from_the_naoqi_docs_works_unchanged():
         close_session(session)
 
 
+def test_memory_subscribers_get_events_as_on_naoqi_29():
+    with virtual_pepper() as (robot, url):
+        session = qi.Session()
+        session.connect(url)
+        memory = session.service("ALMemory")
+        got = []
+        subscriber = memory.subscriber("MyApp/Event")
+        link = subscriber.signal.connect(got.append)
+        memory.insertData("MyApp/Event", [1, "two"])
+        assert wait_for(lambda: got == [[1, "two"]], 5.0)
+        assert memory.getData("MyApp/Event") == [1, "two"]
+        subscriber.signal.disconnect(link)
+        close_session(session)
+
+
 # -- the control loop --------------------------------------------------------------------------------
 def test_loop_on_the_in_process_mujoco_backend_completes_scenes():
     robot = MujocoRobot(seed=3)

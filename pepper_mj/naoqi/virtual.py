@@ -643,7 +643,8 @@ def serve(robot: VirtualPepper, listen_url: str) -> Any:
     try:
         session.listenStandalone(listen_url)
     except RuntimeError as err:
-        raise ValueError(f"cannot listen on {listen_url}: {str(err).strip().splitlines()[-1]}") from None
+        reason = str(err).strip().splitlines()[-1].split(" [")[0]  # drop libqi's source location
+        raise ValueError(f"cannot listen on {listen_url}: {reason}") from None
     for name, service in services(robot).items():
         session.registerService(name, service)
     return session
