@@ -155,7 +155,7 @@ def test_loop_on_the_in_process_mujoco_backend_completes_scenes():
 
 def test_one_run_through_the_five_scenarios_over_qi():
     """The fast end-to-end check: QiRobot + loop + builtin:default against the virtual Pepper."""
-    with virtual_pepper(time_factor=5.0, episodes=5, seed=11) as (robot, url):
+    with virtual_pepper(time_factor=5.0, episodes=5, seed=6) as (robot, url):  # 3 of 5 call for a greeting
         with loop_in_thread(QiRobot(url), rate_hz=25.0) as (summary, stop, _):
             assert wait_for(lambda: robot.finished, 120.0), robot.memory[keys.EPISODES]
             stop.set()
@@ -328,20 +328,21 @@ def test_robot_serve_and_run_complete_every_paper_scenario(tmp_path):
     port = free_port()
     url = f"tcp://127.0.0.1:{port}"
     serve_json, run_json = tmp_path / "serve.json", tmp_path / "run.json"
-    server = subprocess.Popen(
-        [*PEPPER_MJ, "robot", "serve", "--listen", url, "--time-factor", "8", "--episodes", "100",
-         "--json", str(serve_json)],
-        stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
-    )
-    assert "listening" in server.stdout.readline()
-    server.stdout.close()
+    log = tmp_path / "serve.log"
+    with open(log, "w") as out:
+        server = subprocess.Popen(
+            [*PEPPER_MJ, "robot", "serve", "--listen", url, "--time-factor", "8", "--episodes", "100",
+             "--json", str(serve_json)],
+            stdout=out, stderr=subprocess.STDOUT,
+        )
+    assert wait_for(lambda: "listening" in log.read_text(), 60.0)
     client = subprocess.Popen(
         [*PEPPER_MJ, "robot", "run", "--url", url, "--policy", "builtin:default", "--rate-hz", "40",
          "--max-seconds", "1500", "--json", str(run_json)],
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )
     try:
-        assert server.wait(timeout=1500) == 0
+        assert server.wait(timeout=1500) == 0, log.read_text()[-2000:]
     finally:
         client.send_signal(signal.SIGINT)
         client.wait(timeout=30)

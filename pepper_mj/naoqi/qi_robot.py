@@ -11,7 +11,7 @@ the held sound is dropped after INTERACT and RESET (the stimulus is
 consumed) and ``sound_hold_s`` of robot time after its last reading.
 
 Commands: head steps through ``setAngles`` at ``head_speed_fraction``,
-clamped to the joint ranges; base steps through ``moveTo(0, 0, theta)``;
+clamped to the joint ranges, then a short wait until the head is there; base steps through ``moveTo(0, 0, theta)``;
 RESET is ``goToPosture("StandInit")`` and a turn back to the heading the
 episode started at; INTERACT is ``ALAnimatedSpeech.say`` with a wave.
 
@@ -56,6 +56,7 @@ HEAD_STEPS_RAD = {
     Action.LOOK_DOWN: ("HeadPitch", spec.rad(HEAD_PITCH_STEP_DEG)),
 }
 BODY_STEPS_RAD = {Action.BODY_LEFT: spec.rad(BODY_STEP_DEG), Action.BODY_RIGHT: -spec.rad(BODY_STEP_DEG)}
+HEAD_SETTLED_RAD = spec.rad(0.5)
 HEAD_RANGE_RAD = {
     "HeadYaw": (-spec.HEAD_YAW_LIMIT_RAD, spec.HEAD_YAW_LIMIT_RAD),
     "HeadPitch": (spec.HEAD_PITCH_MIN_RAD, spec.HEAD_PITCH_MAX_RAD),
@@ -72,6 +73,8 @@ class QiRobotConfig:
     """What INTERACT says, with ALAnimatedSpeech's animation tags."""
     sound_hold_s: float = 15.0
     """A held sound reading expires after this long (robot clock)."""
+    head_settle_timeout_s: float = 0.3
+    """Longest wait for the head to reach a step's target (1 deg at 0.15 of its speed takes ~20 ms)."""
     motion_timeout_s: float = 10.0
     """Longest wait for a blocking motion (moveTo, goToPosture, say)."""
     force: bool = False
@@ -308,8 +311,11 @@ class QiRobot:
             low, high = HEAD_RANGE_RAD[joint]
             self._head[joint] = min(max(self._head[joint] + step, low), high)
             fraction = min(max(self.config.head_speed_fraction, 0.01), 1.0)
-            self._call(motion.setAngles, list(keys.HEAD_JOINTS), [self._head[j] for j in keys.HEAD_JOINTS], fraction)
-            return time.perf_counter()
+            targets = [self._head[j] for j in keys.HEAD_JOINTS]
+            self._call(motion.setAngles, list(keys.HEAD_JOINTS), targets, fraction)
+            sent = time.perf_counter()
+            self._settle_head(targets)
+            return sent
         if action in BODY_STEPS_RAD:
             return self._wait(self._call(motion.moveTo, 0.0, 0.0, BODY_STEPS_RAD[action], _async=True))
         if action is Action.RESET:
@@ -323,6 +329,16 @@ class QiRobot:
         self._forget_sound()
         self._start_heading = self._odometry()
         return sent
+
+    def _settle_head(self, targets: list[float]) -> None:
+        """Wait (briefly) until the head reaches its targets, so that the next percept is taken
+        after the step, as in the worlds the policy was trained and validated in."""
+        deadline = time.monotonic() + self.config.head_settle_timeout_s
+        while time.monotonic() < deadline:
+            angles = self._call(self._s["ALMotion"].getAngles, list(keys.HEAD_JOINTS), True)
+            if max(abs(a - t) for a, t in zip(angles, targets, strict=True)) < HEAD_SETTLED_RAD:
+                return
+            time.sleep(0.005)
 
     def _wait(self, future: Any) -> float:
         sent = time.perf_counter()
