@@ -320,7 +320,6 @@ class QiRobot:
             return self._wait(self._call(motion.moveTo, 0.0, 0.0, BODY_STEPS_RAD[action], _async=True))
         if action is Action.RESET:
             sent = self._wait(self._call(self._s["ALRobotPosture"].goToPosture, "StandInit", 0.5, _async=True))
-            self._head = {"HeadYaw": 0.0, "HeadPitch": 0.0}
             back = math.radians(spec.wrap_deg(math.degrees(self._start_heading - self._odometry())))
             if abs(back) > 1e-3:
                 self._wait(self._call(motion.moveTo, 0.0, 0.0, back, _async=True))
@@ -328,6 +327,9 @@ class QiRobot:
             sent = self._wait(self._call(self._s["ALAnimatedSpeech"].say, self.config.greeting, _async=True))
         self._forget_sound()
         self._start_heading = self._odometry()
+        # the posture and the speech animation moved the head: steps go on from where it is now
+        commanded = self._call(motion.getAngles, list(keys.HEAD_JOINTS), False)
+        self._head = dict(zip(keys.HEAD_JOINTS, (float(a) for a in commanded), strict=True))
         return sent
 
     def _settle_head(self, targets: list[float]) -> None:
