@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# Debian packages for offscreen rendering (Mesa EGL, OSMesa) and the report test (Chromium).
+# Debian packages for offscreen rendering (Mesa EGL, OSMesa), the report test (Chromium) and the
+# certificate of the tcps test (openssl).
 # Run as root on Debian/Ubuntu; elsewhere it prints what to install and exits 0.
 set -u
-packages="libegl1 libgl1-mesa-dri libosmesa6 chromium"
+packages="libegl1 libgl1-mesa-dri libosmesa6 chromium openssl"
 if [ "$(id -u)" != 0 ] || ! command -v apt-get >/dev/null 2>&1; then
   echo "install these system packages for rendering and the browser test: $packages"
   exit 0

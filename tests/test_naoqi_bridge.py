@@ -9,8 +9,11 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 import signal
 import socket
+import ssl
+import struct
 import subprocess
 import sys
 import threading
@@ -241,20 +244,59 @@ def test_collision_protection_off_refuses_to_move_unless_forced():
             assert robot.awake
 
 
-def test_tcps_without_a_password_or_with_a_failed_session_is_a_clean_error(monkeypatch, caplog):
+@contextmanager
+def refusing_tls_peer(tmp_path):
+    """A TLS endpoint that reads the qi client's first message (its authentication request, which
+    carries the user and token) and then refuses the session by closing it. Yields (url, received)."""
+    if shutil.which("openssl") is None:
+        pytest.skip("openssl is needed to make a test certificate")
+    key, cert = tmp_path / "key.pem", tmp_path / "cert.pem"
+    subprocess.run(["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", str(key), "-out",
+                    str(cert), "-days", "1", "-subj", "/CN=localhost"], check=True, capture_output=True)
+    context = ssl.SSLContext(ssl.PROTOCOL_TLS_SERVER)
+    context.load_cert_chain(cert, key)
+    received = bytearray()
+    listener = socket.socket()
+    listener.bind(("127.0.0.1", 0))
+    listener.listen(1)
+
+    def refuse():
+        conn, _ = listener.accept()
+        with context.wrap_socket(conn, server_side=True) as tls:
+            header = tls.recv(28)  # qi's message header: magic, id, size, ...
+            size = struct.unpack("<I", header[8:12])[0]
+            while len(received) < size:
+                chunk = tls.recv(size - len(received))
+                if not chunk:
+                    break
+                received.extend(chunk)
+
+    thread = threading.Thread(target=refuse, daemon=True)
+    thread.start()
+    try:
+        yield f"tcps://127.0.0.1:{listener.getsockname()[1]}", received
+    finally:
+        thread.join(timeout=5)
+        listener.close()
+
+
+def test_tcps_needs_a_password_and_a_refused_authentication_is_a_clean_error(monkeypatch, caplog, tmp_path):
     monkeypatch.delenv("PEPPER_PASSWORD", raising=False)
     with pytest.raises(RobotError, match="PEPPER_PASSWORD"):
         QiRobot("tcps://127.0.0.1:9503", interactive=False)
     secret = "s3cr3t-pepper"
     monkeypatch.setenv("PEPPER_PASSWORD", secret)
-    with virtual_pepper() as (robot, url):
-        port = url.rsplit(":", 1)[1]
-        robot_client = QiRobot(f"tcps://127.0.0.1:{port}")  # the virtual robot speaks plain tcp: no session
+    monkeypatch.setenv("PEPPER_USER", "nao")
+    with refusing_tls_peer(tmp_path) as (url, received):
         with pytest.raises(Disconnected, match="cannot connect") as err:
-            robot_client.connect()
-        assert secret not in str(err.value)
+            QiRobot(url).connect()
+    assert secret.encode() in received and b"nao" in received  # the credentials went out, inside TLS
+    assert secret not in str(err.value) and secret not in caplog.text
+    # the plain-tcp virtual robot cannot speak tcps either: a clean error, and nothing moved
+    with virtual_pepper() as (robot, plain):
+        with pytest.raises(Disconnected, match="cannot connect"):
+            QiRobot(plain.replace("tcp://", "tcps://")).connect()
         assert not robot.awake and robot.motion_log == []
-    assert secret not in caplog.text
 
 
 def test_bad_robot_urls_are_rejected_before_connecting():
