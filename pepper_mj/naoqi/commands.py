@@ -56,7 +56,10 @@ def serve_command(args: argparse.Namespace) -> int:
         records = robot.memory["PepperMJ/Episodes"]
         for rec in records[seen:]:
             verdict = "ok" if rec["success"] else "FAILED"
-            print(f"scene {rec['scene']}: {rec['outcome']} (expected {rec['expected']}) {verdict}", flush=True)
+            try:
+                print(f"scene {rec['scene']}: {rec['outcome']} (expected {rec['expected']}) {verdict}", flush=True)
+            except BrokenPipeError:  # nobody reads our output any more: keep serving
+                pass
         return len(records)
 
     try:
