@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import pepper_mj  # noqa: F401  (registers the environments)
+from pepper_mj import spec
 from pepper_mj.actions import Action
 from pepper_mj.scenarios import Person, Scene, Sound
 from pepper_mj.task import Outcome
@@ -201,3 +202,20 @@ def test_sensor_imperfections_for_training_are_seeded_and_off_by_default() -> No
     assert first[0] != clean[0] and abs(first[0] - clean[0]) < 0.1, "the face offset jitters a little"
     with pytest.raises(ValueError, match="sound_noise_deg"):
         PanoramaConfig(sound_noise_deg=-1.0)
+
+
+def test_random_start_pitch_is_off_by_default_and_in_look_steps_when_on() -> None:
+    neutral = PanoramaEnv()
+    views = set()
+    for i in range(50):
+        neutral.reset(seed=i)
+        views.add(neutral._pose.view_y)
+    assert views == {spec.VIEW_REFERENCE_Y_DEG}
+    env = PanoramaEnv(PanoramaConfig(start_pitch_steps=5))
+    offsets = []
+    for i in range(400):
+        env.reset(seed=i)
+        offsets.append(round((env._pose.view_y - spec.VIEW_REFERENCE_Y_DEG) / env.config.pitch_step_deg, 9))
+    assert set(offsets) <= set(range(-5, 6)) and all(float(o).is_integer() for o in offsets)
+    assert 0.4 < offsets.count(0) / len(offsets) < 0.6  # half of the episodes start neutral
+    assert min(offsets) == -5 and max(offsets) == 5

@@ -68,6 +68,9 @@ class TrainConfig:
     """Beyond the paper: train with a noisy held sound bearing (PanoramaConfig.sound_noise_deg)."""
     detection_jitter: float = 0.0
     """Beyond the paper: train with jittered face and body offsets (PanoramaConfig.detection_jitter)."""
+    start_pitch_steps: int = 0
+    """Beyond the paper: half of the training episodes start with the view pitched 1..N LOOK steps
+    up or down (PanoramaConfig.start_pitch_steps)."""
     min_height_m: float = 1.5
     """Beyond the paper: the shortest person the scene sampler draws (the paper's scenes are adults;
     1.0 adds children). The tallest stays 1.95 m."""
@@ -105,7 +108,8 @@ class TrainConfig:
             raise ValueError("config needs epsilon_decay_steps > 0, learning_rate > 0 and 0 <= gamma <= 1")
         if self.learning_starts < self.batch_size or self.buffer_size < self.batch_size:
             raise ValueError("config needs learning_starts and buffer_size of at least batch_size")
-        for name in ("eval_every", "checkpoint_every", "seed", "max_grad_norm", "sound_noise_deg", "detection_jitter"):
+        for name in ("eval_every", "checkpoint_every", "seed", "max_grad_norm", "sound_noise_deg", "detection_jitter",
+                     "start_pitch_steps"):
             if getattr(self, name) < 0:
                 raise ValueError(f"config {name} must not be negative")
         if not 0.5 <= self.min_height_m <= DEFAULT_SAMPLER.height_m[1]:
@@ -117,6 +121,7 @@ class TrainConfig:
             max_episode_steps=self.max_episode_steps,
             sound_noise_deg=self.sound_noise_deg,
             detection_jitter=self.detection_jitter,
+            start_pitch_steps=self.start_pitch_steps,
             sampler=replace(DEFAULT_SAMPLER, height_m=(self.min_height_m, DEFAULT_SAMPLER.height_m[1])),
         )
 

@@ -75,6 +75,9 @@ class PanoramaConfig:
     drawn once per episode, like the MuJoCo localiser's last reading (0 = the paper's exact sound)."""
     detection_jitter: float = 0.0
     """Beyond the paper: Gaussian noise (normalised image units) on every seen face and body offset."""
+    start_pitch_steps: int = 0
+    """Beyond the paper: half of the episodes start with the view pitched 1..N LOOK steps up or down
+    (a robot may begin looking anywhere, e.g. after tracking someone); 0 = the paper's neutral start."""
     task: TaskConfig = DEFAULT_TASK
     sampler: SamplerConfig = DEFAULT_SAMPLER
 
@@ -83,7 +86,7 @@ class PanoramaConfig:
             value = getattr(self, f.name)
             if not isinstance(value, (int, float)):
                 continue
-            noise = f.name in ("sound_noise_deg", "detection_jitter")
+            noise = f.name in ("sound_noise_deg", "detection_jitter", "start_pitch_steps")
             if not math.isfinite(value) or value < 0 or (value == 0 and not noise):
                 kind = "non-negative" if noise else "positive"
                 raise ValueError(f"PanoramaConfig.{f.name} must be a {kind} finite number, got {value!r}")
@@ -212,6 +215,10 @@ class PanoramaEnv(gym.Env):
         if self._sound_azimuth is not None and self.config.sound_noise_deg > 0:
             self._sound_azimuth += float(self.np_random.normal(0.0, self.config.sound_noise_deg))
         self._pose = Pose()
+        k = self.config.start_pitch_steps
+        if k and self.np_random.random() < 0.5:
+            steps = int(self.np_random.integers(1, k + 1)) * int(self.np_random.choice((-1, 1)))
+            self._pose = Pose(view_y=spec.VIEW_REFERENCE_Y_DEG + steps * self.config.pitch_step_deg)
         self._steps = 0
         self._last_action = None
         self._percept = Percept(self._observe(self._pose), self._pose)
