@@ -122,13 +122,11 @@ class SoundHold:
     def clear(self) -> None:
         self._sum = np.zeros(2)
         self._last_s: float | None = None
-        self.first_s: float | None = None
 
     def add(self, time_s: float, world_bearing_deg: float) -> None:
         if self._last_s is None or time_s - self._last_s > self.gap_s:
             self._sum = np.zeros(2)
-            self.first_s = time_s
-        angle = math.radians(world_bearing_deg)
+        angle = spec.rad(world_bearing_deg)
         self._sum += (math.cos(angle), math.sin(angle))
         self._last_s = time_s
 
@@ -139,7 +137,7 @@ class SoundHold:
     def world_bearing_deg(self) -> float | None:
         if self._last_s is None or not np.any(self._sum):
             return None
-        return math.degrees(math.atan2(self._sum[1], self._sum[0]))
+        return spec.deg(math.atan2(self._sum[1], self._sum[0]))
 
     def body_bearing_deg(self, body_yaw_deg: float) -> float | None:
         """The held sound relative to the body now (None when nothing is held)."""

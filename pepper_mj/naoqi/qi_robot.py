@@ -43,7 +43,7 @@ from pepper_mj.naoqi.percepts import (
     timestamp_s,
 )
 from pepper_mj.naoqi.qi_session import close_session
-from pepper_mj.naoqi.robot import Disconnected, Reading, RobotError
+from pepper_mj.naoqi.robot import Disconnected, Reading, Robot, RobotError
 from pepper_mj.observation import SoundHold, sensed_state
 
 log = logging.getLogger("pepper_mj.robot")
@@ -140,7 +140,7 @@ def _reason(err: BaseException) -> str:
     return lines[-1] if lines else type(err).__name__
 
 
-class QiRobot:
+class QiRobot(Robot):
     """The Robot protocol over a qi session."""
 
     def __init__(self, url: str, config: QiRobotConfig | None = None, interactive: bool | None = None) -> None:
@@ -154,7 +154,7 @@ class QiRobot:
         self._restore: dict[str, Any] = {}
         self._halt_baseline: list[Any] = []
         self._head = {"HeadYaw": 0.0, "HeadPitch": 0.0}
-        self._start_heading = 0.0
+        self._start_heading = 0.0  # degrees, odometry frame
         self._heading = 0.0
         self._sound = SoundHold()
         self._sound_floor = -math.inf
@@ -162,13 +162,6 @@ class QiRobot:
         self._newest_stamp: float | None = None
 
     # -- connection ---------------------------------------------------------------------
-    def __enter__(self) -> QiRobot:
-        self.connect()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
     def connect(self) -> None:
         """Connect, check the safety state, quiet Autonomous Life and BasicAwareness, stand up."""
         import qi
@@ -260,7 +253,8 @@ class QiRobot:
 
     # -- percepts -----------------------------------------------------------------------
     def _odometry(self) -> float:
-        return float(self._call(self._s["ALMotion"].getRobotPosition, True)[2])
+        """The body's heading in the odometry frame, degrees."""
+        return spec.deg(float(self._call(self._s["ALMotion"].getRobotPosition, True)[2]))
 
     def read(self) -> Reading:
         values = dict(zip(READ_KEYS, self._call(self._s["ALMemory"].getListData, list(READ_KEYS)), strict=True))
@@ -276,7 +270,7 @@ class QiRobot:
         obs = sensed_state(
             face_angles(values[keys.FACE_DETECTED]),
             body_angles(values[keys.PEOPLE_DETECTED]),
-            self._sound.body_bearing_deg(math.degrees(self._heading)),
+            self._sound.body_bearing_deg(self._heading),
             sonar_m(values[keys.SONAR_FRONT]),
         )
         halt = None
@@ -291,7 +285,7 @@ class QiRobot:
             self._last_sound_stamp = stamp
             relative = sound_bearing_deg(value)
             if relative is not None:
-                self._sound.add(stamp, relative + math.degrees(self._heading))
+                self._sound.add(stamp, relative + self._heading)
         last = self._sound.last_s
         if last is not None and self._newest_stamp is not None and self._newest_stamp - last > self.config.sound_hold_s:
             self._sound.clear()
@@ -320,7 +314,7 @@ class QiRobot:
             return self._wait(self._call(motion.moveTo, 0.0, 0.0, BODY_STEPS_RAD[action], _async=True))
         if action is Action.RESET:
             sent = self._wait(self._call(self._s["ALRobotPosture"].goToPosture, "StandInit", 0.5, _async=True))
-            back = math.radians(spec.wrap_deg(math.degrees(self._start_heading - self._odometry())))
+            back = spec.rad(spec.wrap_deg(self._start_heading - self._odometry()))
             if abs(back) > 1e-3:
                 self._wait(self._call(motion.moveTo, 0.0, 0.0, back, _async=True))
         else:  # INTERACT

@@ -61,12 +61,16 @@ class Robot(Protocol):
         """Stop every motion now and hold."""
         ...
 
-    def __enter__(self) -> Robot: ...
+    def __enter__(self) -> Robot:
+        """Backends that subclass Robot get connect-on-enter, close-on-exit from here."""
+        self.connect()
+        return self
 
-    def __exit__(self, *exc: object) -> None: ...
+    def __exit__(self, *exc: object) -> None:
+        self.close()
 
 
-class MujocoRobot:
+class MujocoRobot(Robot):
     """The MuJoCo world as a Robot, in process: each action is one world step."""
 
     def __init__(self, cases: list[Case] | None = None, seed: int = 0, env=None) -> None:
@@ -78,13 +82,6 @@ class MujocoRobot:
         self.records: list[dict] = []
         self._index = -1
         self._counts = [0] * len(self.cases)
-
-    def __enter__(self) -> MujocoRobot:
-        self.connect()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
     def connect(self) -> None:
         self._next_scene()

@@ -276,7 +276,7 @@ class VirtualPepper:
         idle = self._clock - self._last_command
         waiting = None
         if idle >= self.config.wait_judge_s or scene_time >= self.config.scene_timeout_s:
-            percept = env.perceive()
+            percept = env.percept  # sensed at most one perception period ago
             waiting = judge(percept, Action.WAIT, percept, env.config.task)
         if waiting is not None and waiting.terminated and waiting.outcome in COMPLETIONS:
             self._end(waiting.outcome)
@@ -303,7 +303,8 @@ class VirtualPepper:
         if self._clock + 1e-9 < self._next_percept:
             return
         self._next_percept = self._clock + PERCEPTION_PERIOD_S
-        face, body = env.detections()
+        env.perceive()  # the percept the waiting judge uses, and the raw values the extractors report
+        face, body, sonar = env.sensed
         stamp = self._timestamp()
         camera = self._camera_poses()
         if self.subscribers["ALFaceDetection"]:
@@ -316,11 +317,10 @@ class VirtualPepper:
         if self.subscribers["ALPeoplePerception"]:
             people = [] if body is None else [[1, 1.5, spec.rad(body[1]), spec.rad(body[0])]]
             self._write(keys.PEOPLE_DETECTED, [stamp, people, *camera, 0])
-        sonar = env.sonar_m()
         self._write(keys.SONAR_FRONT, SONAR_NOTHING_M if sonar is None else round(sonar, 2))
 
     def _sound_located(self, capture_s: float, azimuth_deg: float, head_world_yaw_deg: float) -> list:
-        base, _, pitch = (math.degrees(q) for q in self.env.joint_angles())
+        base, _, pitch = (spec.deg(float(q)) for q in self.env.joint_angles())
         head_yaw = spec.rad(head_world_yaw_deg - base)
         head = [0.0, 0.0, 0.99, 0.0, spec.rad(pitch), head_yaw]
         stamp = self._timestamp(self._scene_start + capture_s)

@@ -153,6 +153,8 @@ class MujocoEnv(gym.Env):
         self._steps = 0
         self._fault: str | None = None
         self._percept = Percept(Observation(), Pose())
+        self.sensed: tuple[Any, Any, float | None] = (None, None, None)
+        """What the last percept was built from: face and body camera angles (deg) and the sonar (m)."""
         self._renderer: Any = None
 
     # -- Gymnasium API ------------------------------------------------------------------
@@ -414,5 +416,7 @@ class MujocoEnv(gym.Env):
     def _perceive(self) -> Percept:
         pose = self.commanded_pose()
         face, body = self.detections()
-        obs = sensed_state(face, body, self.localizer.theta_bearing_deg(pose.body_yaw), self.sonar_m())
+        sonar = self.sonar_m()
+        self.sensed = (face, body, sonar)
+        obs = sensed_state(face, body, self.localizer.theta_bearing_deg(pose.body_yaw), sonar)
         return Percept(obs, pose)
