@@ -263,9 +263,7 @@ class QiRobot(Robot):
         for key in faults:
             values[key] = None
         stamps = [timestamp_s(values[k]) for k in (keys.SOUND_LOCATED, keys.FACE_DETECTED, keys.PEOPLE_DETECTED)]
-        known = [s for s in stamps if s is not None]
-        if known:
-            self._newest_stamp = max(known + ([self._newest_stamp] if self._newest_stamp is not None else []))
+        self._newest_stamp = max((s for s in (*stamps, self._newest_stamp) if s is not None), default=None)
         self._hold_sound(values[keys.SOUND_LOCATED], stamps[0])
         obs = sensed_state(
             face_angles(values[keys.FACE_DETECTED]),
@@ -273,11 +271,9 @@ class QiRobot(Robot):
             self._sound.body_bearing_deg(self._heading),
             sonar_m(values[keys.SONAR_FRONT]),
         )
-        halt = None
-        halts = [values[k] for k in keys.HALT_KEYS]
-        for key, now, before in zip(keys.HALT_KEYS, halts, self._halt_baseline, strict=True):
-            if now != before:
-                halt = f"{key} changed to {now!r}"
+        changed = [(k, values[k]) for k, before in zip(keys.HALT_KEYS, self._halt_baseline, strict=True)
+                   if values[k] != before]
+        halt = f"{changed[0][0]} changed to {changed[0][1]!r}" if changed else None
         return Reading(obs, self._newest_stamp, [f"malformed {k}" for k in faults], halt)
 
     def _hold_sound(self, value: Any, stamp: float | None) -> None:
