@@ -1,57 +1,76 @@
 """Ship trained runs as builtin:default: an ensemble of their policies, configs, curves, evaluation.
 
-    .venv/bin/python scripts/ship_default.py RUN_DIR [RUN_DIR ...] [--checkpoint best.pt] [--seed 2027]
+    .venv/bin/python scripts/ship_default.py SOURCE [SOURCE ...] [--checkpoint best.pt] [--seed 2027] [--out DIR]
 
-Each RUN_DIR/CHECKPOINT (one architecture) becomes a member of
-pepper_mj/policies/default.pt, whose policy averages the members' Q-values;
-RUN_DIR/config.toml and RUN_DIR/curves.png are copied beside it as
-default-N.toml and default-N-curves.png (default-curves.png is the first
-run's). The shipped file is then evaluated over the paper's protocol
-(5 x 200 episodes) on evaluation seed SEED, which neither training nor
-checkpoint selection used, into default.json.
+A SOURCE is a run folder, whose CHECKPOINT becomes one member, or a policy
+file written by this script (a shipped ensemble), whose members are all kept.
+The members (one architecture) make up DIR/default.pt (default: the package's
+pepper_mj/policies/), whose policy averages their Q-values. Each member's
+config and curves go beside it as default-N.toml and default-N-curves.png
+(default-curves.png is the first member's). The file is then evaluated over
+the paper's protocol (5 x 200 episodes) on evaluation seed SEED, which neither
+training nor checkpoint selection used, into default.json.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import shutil
+from dataclasses import dataclass
 from pathlib import Path
 
 from pepper_mj.evaluation import evaluate
-from pepper_mj.files import atomic_write_text
+from pepper_mj.files import atomic_write_bytes, atomic_write_text
 from pepper_mj.policy import SHIPPED, load
 from pepper_mj.qnetwork import load_checkpoint, save_checkpoint
 from pepper_mj.report import table_v
 from pepper_mj.worlds.panorama import PanoramaEnv
+from training.config import config_from_dict, config_to_toml
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("runs", type=Path, nargs="+")
+    parser.add_argument("sources", type=Path, nargs="+", help="run folders or shipped policy files")
     parser.add_argument("--checkpoint", default="best.pt")
     parser.add_argument("--seed", type=int, default=2027)
     parser.add_argument("--out", type=Path, default=SHIPPED, help="where to write (default: the package's policies/)")
     args = parser.parse_args()
+    members = [member for source in args.sources for member in _members(source, args.checkpoint)]
+    if len({json.dumps(m.architecture) for m in members}) != 1:
+        raise SystemExit("the members must share one architecture")
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
-    members, metas = [], []
-    for i, run in enumerate(args.runs, start=1):
-        tensors, meta = load_checkpoint(run / args.checkpoint)
-        members.append(tensors["q"])
-        metas.append({"run": run.name, "checkpoint": args.checkpoint, "episodes": meta["episodes"],
-                      "config": meta["config"]})
-        shutil.copyfile(run / "config.toml", out / f"default-{i}.toml")
-        shutil.copyfile(run / "curves.png", out / f"default-{i}-curves.png")
-    architectures = {json.dumps(load_checkpoint(r / args.checkpoint)[1]["architecture"]) for r in args.runs}
-    if len(architectures) != 1:
-        raise SystemExit("the members must share one architecture")
-    shutil.copyfile(args.runs[0] / "curves.png", out / "default-curves.png")
-    meta = {"kind": "policy", "architecture": json.loads(architectures.pop()), "members": metas}
-    save_checkpoint(out / "default.pt", {"ensemble": members}, meta)
+    for i, member in enumerate(members, start=1):  # written before default.pt: a source may live in out
+        atomic_write_text(out / f"default-{i}.toml", config_to_toml(config_from_dict(member.meta["config"])))
+        atomic_write_bytes(out / f"default-{i}-curves.png", member.curves)
+    atomic_write_bytes(out / "default-curves.png", members[0].curves)
+    meta = {"kind": "policy", "architecture": members[0].architecture, "members": [m.meta for m in members]}
+    save_checkpoint(out / "default.pt", {"ensemble": [m.weights for m in members]}, meta)
     result = evaluate(load(str(out / "default.pt")), PanoramaEnv, "panorama", 200, seed=args.seed, progress=False)
     atomic_write_text(out / "default.json", json.dumps(result.to_json(), indent=2) + "\n")
     print(table_v(result))
+
+
+@dataclass
+class Member:
+    weights: dict
+    architecture: dict
+    meta: dict  # run, checkpoint, episodes, config
+    curves: bytes  # the run's curves.png
+
+
+def _members(source: Path, checkpoint: str) -> list[Member]:
+    if source.is_dir():
+        tensors, meta = load_checkpoint(source / checkpoint)
+        info = {"run": source.name, "checkpoint": checkpoint, "episodes": meta["episodes"], "config": meta["config"]}
+        return [Member(tensors["q"], meta["architecture"], info, (source / "curves.png").read_bytes())]
+    tensors, meta = load_checkpoint(source)
+    if "ensemble" not in tensors:
+        raise SystemExit(f"{source} is neither a run folder nor a policy file written by this script")
+    return [
+        Member(weights, meta["architecture"], info, (source.parent / f"default-{i}-curves.png").read_bytes())
+        for i, (weights, info) in enumerate(zip(tensors["ensemble"], meta["members"], strict=True), start=1)
+    ]
 
 
 if __name__ == "__main__":
