@@ -7,7 +7,7 @@ env step). SB3's DQN target is plain DQN (max over the target net), one fewer
 forward pass per update than Double DQN. Both run with one torch thread and
 one BLAS thread.
 
-Prints, for each: env steps/s while learning, updates/s of the update alone,
+Prints, for each: env steps/s while learning, updates/s of the update alone (a fresh minibatch each),
 and wall time (and env steps) until a greedy evaluation (20 episodes per
 scenario, evaluated every --eval-every env steps, evaluation time excluded)
 reaches 95 % success; then the ratios. Finally the wall time of `paper_best`
@@ -90,11 +90,11 @@ def ours(cfg: TrainConfig, budget: int, eval_every: int) -> dict:
     train_wall = time.perf_counter() - started - clock["eval"]
     learn_wall = train_wall - clock["learn_start"][0]
     learn_steps = trainer.global_step - clock["learn_start"][1]
-    batch = trainer.replay.sample(cfg.batch_size, trainer.rng)
     start = time.perf_counter()
-    for _ in range(500):
-        trainer.learner.update(*batch)
+    for _ in range(500):  # as in training: a fresh minibatch each time, a target sync every 100
+        trainer.update()
     update_rate = 500 / (time.perf_counter() - start)
+    batch = trainer.replay.sample(cfg.batch_size, trainer.rng)[:5]
     return {
         "steps_per_s": learn_steps / learn_wall,
         "updates_per_s": update_rate,
@@ -172,6 +172,33 @@ def torch_autograd_updates_per_s(cfg: TrainConfig, batch) -> float:
     return 500 / (time.perf_counter() - start)
 
 
+PRODUCT = """
+import sys, time
+import numpy as np
+from threadpoolctl import threadpool_limits
+threadpool_limits(1)
+if sys.argv[1] == "warm":
+    from pepper_mj.threads import _warm_up_openblas
+    _warm_up_openblas()
+h, w = np.ones((256, 200), np.float32), np.ones((200, 100), np.float32)
+for _ in range(50):
+    h @ w
+start = time.perf_counter()
+for _ in range(2000):
+    h @ w
+print((time.perf_counter() - start) / 2000 * 1e6)
+"""
+
+
+def openblas_product_us(mode: str) -> float:
+    """The learner's largest product (256 x 200 x 100, float32, one thread) in a fresh process."""
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", PRODUCT, mode], capture_output=True, text=True, check=True)
+    return float(done.stdout)
+
+
 def _reached(r) -> str:
     return "not within budget" if r is None else f"{r[0]:.0f} s wall, {r[1]:,} env steps"
 
@@ -184,6 +211,9 @@ def main() -> None:
     args = parser.parse_args()
     cfg = replace(load_experiment(ROOT / "training/configs/paper_best.toml")[0], eval_every=0, checkpoint_every=0)
     print(f"machine: {machine()}; torch {torch.__version__}, 1 thread")
+    cold, warm = openblas_product_us("cold"), openblas_product_us("warm")
+    print(f"256x200x100 float32 product, fresh process: {cold:.0f} us; after threads._warm_up_openblas: "
+          f"{warm:.0f} us ({cold / warm:.2f}x)")
     mine = ours(cfg, args.budget_steps, args.eval_every)
     print(f"ours (Double DQN):  {mine['steps_per_s']:8.0f} env steps/s learning, "
           f"{mine['updates_per_s']:7.0f} updates/s, to {TARGET:.0%}: {_reached(mine['reached'])}")

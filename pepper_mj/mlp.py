@@ -33,18 +33,18 @@ def activate(z: np.ndarray, activation: str) -> np.ndarray:
 def forward(
     params: Sequence[np.ndarray], activation: str, dueling: bool, x: np.ndarray, cache: list | None = None
 ) -> np.ndarray:
-    """Q-values for a batch ``x`` (N, 6) -> (N, 9); ``cache`` receives (x, z1, h1, z2, h2) for backprop."""
+    """Q-values for a batch ``x`` (N, 6) -> (N, 9); ``cache`` receives (x, h1, h2) for backprop."""
     w1, b1, w2, b2, w3, b3 = params
     z1 = x @ w1.T
     z1 += b1
-    h1 = activate(z1.copy() if cache is not None else z1, activation)
+    h1 = activate(z1, activation)
     z2 = h1 @ w2.T
     z2 += b2
-    h2 = activate(z2.copy() if cache is not None else z2, activation)
+    h2 = activate(z2, activation)
     out = h2 @ w3.T
     out += b3
     if cache is not None:
-        cache[:] = (x, z1, h1, z2, h2)
+        cache[:] = (x, h1, h2)
     if dueling:
         return out[:, :1] + out[:, 1:] - out[:, 1:].mean(axis=1, keepdims=True)
     return out

@@ -10,7 +10,7 @@ import torch
 import torch.nn.functional as F
 
 from pepper_mj.qnetwork import QNetwork
-from training.learner import DoubleDQNLearner
+from training.learner import DoubleDQNLearner, TargetMemo
 
 
 def _batch(seed: int, n: int = 32):
@@ -102,3 +102,49 @@ def test_torch_modules_share_the_learners_weights() -> None:
     assert all(torch.equal(a, b) for a, b in zip(target.state_dict().values(), before.values(), strict=False))
     learner.sync_target()
     assert all(torch.equal(a, b) for a, b in zip(target.state_dict().values(), after.values(), strict=False))
+
+
+def test_target_memo_computes_each_slot_once_per_sync_and_again_when_overwritten() -> None:
+    memo = TargetMemo(slots=4, n_outputs=9)
+    computed: list[np.ndarray] = []
+
+    def compute(rows: np.ndarray) -> np.ndarray:
+        computed.append(rows.copy())
+        return np.repeat(rows.sum(axis=1, keepdims=True), 9, axis=1)  # any function of s'
+
+    stored = np.arange(24, dtype=np.float32).reshape(4, 6)  # what slots 0..3 hold as s'
+    slots = np.array([2, 0, 2, 2])
+    got = memo.lookup(slots, stored[slots], compute)
+    np.testing.assert_array_equal(got[:, 0], stored[slots].sum(axis=1))
+    assert [len(c) for c in computed] == [2], "slot 2, sampled three times, is computed once"
+    memo.lookup(np.array([0, 2]), stored[[0, 2]], compute)
+    assert len(computed) == 1, "remembered"
+    stored[0] = -1.0  # slot 0 overwritten by a new transition
+    got = memo.lookup(np.array([0, 2, 1]), stored[[0, 2, 1]], compute)
+    np.testing.assert_array_equal(computed[-1], stored[[0, 1]])
+    np.testing.assert_array_equal(got[:, 0], stored[[0, 2, 1]].sum(axis=1))
+    memo.forget()  # the target net changed
+    memo.lookup(np.array([2]), stored[[2]], compute)
+    np.testing.assert_array_equal(computed[-1], stored[[2]])
+
+
+def test_learning_with_the_memo_equals_learning_without_it() -> None:
+    """The same updates (overwritten slots, target syncs) give the same losses and weights, to float rounding."""
+    torch.manual_seed(3)
+    base = QNetwork((24, 12))
+    plain = DoubleDQNLearner(copy.deepcopy(base), copy.deepcopy(base), learning_rate=1e-2, gamma=0.9)
+    memo = DoubleDQNLearner(copy.deepcopy(base), copy.deepcopy(base), learning_rate=1e-2, gamma=0.9, memo_slots=50)
+    rng = np.random.default_rng(0)
+    memory = _batch(99, n=50)
+    for step in range(60):
+        if step % 3 == 0:  # a new transition overwrites a slot
+            slot = rng.integers(50)
+            for stored, new in zip(memory, _batch(step, n=1), strict=True):
+                stored[slot] = new[0]
+        slots = rng.integers(0, 50, 16)
+        batch = [a[slots] for a in memory]
+        assert memo.update(*batch, slots=slots) == pytest.approx(plain.update(*batch), rel=1e-5, abs=1e-6)
+        if step % 10 == 9:
+            plain.sync_target()
+            memo.sync_target()
+    np.testing.assert_allclose(memo.flat, plain.flat, atol=1e-5)

@@ -46,8 +46,9 @@ def test_replay_wraps_around_overwriting_the_oldest() -> None:
     assert buffer.obs[:, 0].tolist() == [5, 6, 2, 3, 4]
     assert buffer.rewards.tolist() == [5, 6, 2, 3, 4]
     assert buffer.terminals.tolist() == [0, 1, 0, 0, 0]
-    obs, actions, rewards, next_obs, terminals = buffer.sample(1000, np.random.default_rng(0))
+    obs, actions, rewards, next_obs, terminals, slots = buffer.sample(1000, np.random.default_rng(0))
     assert set(rewards.tolist()) == {2, 3, 4, 5, 6}
+    np.testing.assert_array_equal(buffer.rewards[slots], rewards)
     np.testing.assert_array_equal(next_obs[:, 0], obs[:, 0] + 1)
 
 

@@ -33,11 +33,11 @@ class ReplayBuffer:
         self.size = min(self.size + 1, self.capacity)
 
     def sample(self, batch_size: int, rng: np.random.Generator) -> tuple[np.ndarray, ...]:
-        """A uniform minibatch (with replacement): obs, actions, rewards, next_obs, terminals."""
+        """A uniform minibatch (with replacement): obs, actions, rewards, next_obs, terminals, and the slots."""
         if self.size == 0:
             raise ValueError("cannot sample from an empty replay buffer")
         idx = rng.integers(0, self.size, size=batch_size)
-        return self.obs[idx], self.actions[idx], self.rewards[idx], self.next_obs[idx], self.terminals[idx]
+        return self.obs[idx], self.actions[idx], self.rewards[idx], self.next_obs[idx], self.terminals[idx], idx
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The storage, for checkpoints."""

@@ -56,7 +56,11 @@ class Trainer:
         torch.manual_seed(cfg.seed)
         self.q = QNetwork(cfg.hidden, cfg.activation, cfg.dueling)
         self.target = QNetwork(cfg.hidden, cfg.activation, cfg.dueling)
-        self.learner = DoubleDQNLearner(self.q, self.target, cfg.learning_rate, cfg.gamma, cfg.loss, cfg.max_grad_norm)
+        # the memo of target values pays when fewer slots exist than rows are sampled between syncs
+        memo = cfg.buffer_size if cfg.buffer_size < cfg.batch_size * cfg.target_update else 0
+        self.learner = DoubleDQNLearner(
+            self.q, self.target, cfg.learning_rate, cfg.gamma, cfg.loss, cfg.max_grad_norm, memo_slots=memo
+        )
         self.replay = ReplayBuffer(cfg.buffer_size)
         self.rng = np.random.default_rng(cfg.seed)
         self.env = PanoramaEnv(cfg.world_config())
