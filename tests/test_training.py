@@ -90,6 +90,21 @@ def test_resume_is_bit_identical_to_an_uninterrupted_run(tmp_path: Path) -> None
     assert straight.global_step == resumed.global_step and straight.learner_steps == resumed.learner_steps
 
 
+def test_a_checkpoint_from_before_the_target_memo_resumes(tmp_path: Path) -> None:
+    """Such a checkpoint keeps Adam's moments under "adam" and has no memo: the run goes on, recomputing."""
+    run = tmp_path / "old"
+    Trainer(replace(TINY, episodes=30), run).run(progress=False, tensorboard=False)
+    tensors, meta = load_checkpoint(run / "checkpoint.pt")
+    learner = tensors.pop("learner")
+    tensors["adam"] = {k: learner[k] for k in ("adam_m", "adam_v")}
+    save_checkpoint(run / "checkpoint.pt", tensors, meta)
+    resumed = Trainer.resume(run, episodes=40)
+    np.testing.assert_array_equal(resumed.learner.adam_m, learner["adam_m"].numpy())
+    assert np.isnan(resumed.learner.memo.keys).all()
+    resumed.run(progress=False, tensorboard=False)
+    assert resumed.episode == 40
+
+
 def test_a_tiny_task_is_learned(tmp_path: Path) -> None:
     """Smoke test: a few hundred episodes learn 'nobody, no sound: wait' (random: 1 in 9 per step),
     with Q(s, WAIT) well above every other action's value."""

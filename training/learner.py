@@ -184,7 +184,7 @@ class DoubleDQNLearner:
         self.adam_m[:] = state["adam_m"]
         self.adam_v[:] = state["adam_v"]
         self.adam_step = adam_step
-        if self.memo is not None:
+        if self.memo is not None and "memo_keys" in state:  # absent in checkpoints older than the memo
             self.memo.keys[...] = state["memo_keys"]
             self.memo.values[...] = state["memo_values"]
 

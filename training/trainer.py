@@ -220,7 +220,7 @@ class Trainer:
         tensors = {
             "q": self.q.state_dict(),
             "target": self.target.state_dict(),
-            "adam": {k: torch.from_numpy(v.copy()) for k, v in self.learner.state().items()},
+            "learner": {k: torch.from_numpy(v.copy()) for k, v in self.learner.state().items()},
             "replay": {k: torch.from_numpy(v.copy()) for k, v in self.replay.arrays().items()},
             "torch_rng": torch.get_rng_state(),
         }
@@ -254,7 +254,8 @@ class Trainer:
         self = cls(cfg, out)
         self.q.load_state_dict(tensors["q"])
         self.target.load_state_dict(tensors["target"])
-        self.learner.restore({k: v.numpy() for k, v in tensors["adam"].items()}, meta["adam_step"])
+        learner = tensors["learner"] if "learner" in tensors else tensors["adam"]  # "adam" before the memo
+        self.learner.restore({k: v.numpy() for k, v in learner.items()}, meta["adam_step"])
         self.replay.restore(
             {k: v.numpy() for k, v in tensors["replay"].items()}, meta["replay_position"], meta["replay_size"]
         )
