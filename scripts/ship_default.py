@@ -63,14 +63,20 @@ def _members(source: Path, checkpoint: str) -> list[Member]:
     if source.is_dir():
         tensors, meta = load_checkpoint(source / checkpoint)
         info = {"run": source.name, "checkpoint": checkpoint, "episodes": meta["episodes"], "config": meta["config"]}
-        return [Member(tensors["q"], meta["architecture"], info, (source / "curves.png").read_bytes())]
+        return [Member(tensors["q"], meta["architecture"], info, _curves(source / "curves.png"))]
     tensors, meta = load_checkpoint(source)
     if "ensemble" not in tensors:
         raise SystemExit(f"{source} is neither a run folder nor a policy file written by this script")
     return [
-        Member(weights, meta["architecture"], info, (source.parent / f"default-{i}-curves.png").read_bytes())
+        Member(weights, meta["architecture"], info, _curves(source.parent / f"default-{i}-curves.png"))
         for i, (weights, info) in enumerate(zip(tensors["ensemble"], meta["members"], strict=True), start=1)
     ]
+
+
+def _curves(path: Path) -> bytes:
+    if not path.is_file():
+        raise SystemExit(f"{path} is missing: each member ships with its training curves")
+    return path.read_bytes()
 
 
 if __name__ == "__main__":
