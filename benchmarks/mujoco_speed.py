@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import time
 
 from common import machine
@@ -34,22 +35,29 @@ def episodes_per_second(factory, world: str, n: int) -> tuple[float, float]:
     return 5 * n / (time.perf_counter() - start), result.success_rate
 
 
-def frame_ms(shadows: bool, frames: int = 100) -> float:
+def frame_ms(shadows: bool, camera: str, batches: int = 10, frames: int = 50) -> float:
+    """Median over batches of the mean time per frame (update_scene + render + read back).
+
+    The first frames after a context is made run slower while llvmpipe compiles
+    its shaders; they are rendered, untimed, before the batches.
+    """
     env = MujocoEnv()
     env.reset(seed=0, options={"scenario": 1})
     renderer = mujoco.Renderer(env.model, 240, 320)
     renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = shadows
     renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = shadows
-    for _ in range(10):
-        renderer.update_scene(env.data, camera="overview")
-        renderer.render()
-    start = time.perf_counter()
     for _ in range(frames):
-        renderer.update_scene(env.data, camera="overview")
+        renderer.update_scene(env.data, camera=camera)
         renderer.render()
-    elapsed = time.perf_counter() - start
+    per_frame = []
+    for _ in range(batches):
+        start = time.perf_counter()
+        for _ in range(frames):
+            renderer.update_scene(env.data, camera=camera)
+            renderer.render()
+        per_frame.append(1000 * (time.perf_counter() - start) / frames)
     renderer.close()
-    return 1000 * elapsed / frames
+    return statistics.median(per_frame)
 
 
 def main() -> None:
@@ -61,10 +69,10 @@ def main() -> None:
     flat, _ = episodes_per_second(PanoramaEnv, "panorama", args.episodes_per_scenario)
     print(f"MuJoCo world: {ours:6.1f} episodes/s (target >= 30), scripted success {success:.3f}")
     print(f"panorama:     {flat:6.1f} episodes/s, ratio MuJoCo/panorama {ours / flat:.3f}")
-    off, on = frame_ms(False), frame_ms(True)
-    print(f"320x240 frame: {off:5.2f} ms shadows/reflections off (target <= 5 ms), {on:5.2f} ms on "
-          f"(ratio {on / off:.2f})")
-
+    for camera in ("CameraTop", "overview"):
+        off, on = frame_ms(False, camera), frame_ms(True, camera)
+        print(f"320x240 frame, {camera:9s}: {off:5.2f} ms shadows/reflections off (target <= 5 ms), "
+              f"{on:5.2f} ms on (ratio {on / off:.2f})")
 
 if __name__ == "__main__":
     main()

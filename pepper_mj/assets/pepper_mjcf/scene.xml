@@ -9,7 +9,9 @@
   <visual>
     <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>
     <global azimuth="200" elevation="-25" offwidth="1280" offheight="960"/>
-    <quality shadowsize="2048" offsamples="0"/>
+    <!-- Software rasterisers (llvmpipe) pay per triangle and per pixel: no
+         multisampling, 16 x 8 tessellation of spheres and capsules (default 28 x 16). -->
+    <quality shadowsize="2048" offsamples="0" numslices="16" numstacks="8"/>
   </visual>
 
   <asset>
@@ -22,7 +24,10 @@
   <worldbody>
     <light pos="0 0 4" dir="0 0 -1" directional="true" diffuse="0.5 0.5 0.5"/>
     <!-- group 1: invisible to the sonar and occlusion rays (they look at groups 0 only) -->
-    <geom name="floor" type="plane" size="0 0 0.05" material="floor" group="1"/>
+    <!-- Collision treats every plane as infinite; the size only bounds the drawing.
+         20 m covers every scene the spec allows; a 4 m grid step draws the plane
+         with 100 quads (the look is the same: the texture repeats per metre). -->
+    <geom name="floor" type="plane" size="20 20 4" material="floor" group="1"/>
     <camera name="overview" pos="-2.6 -2.6 3.2" xyaxes="0.707 -0.707 0 0.45 0.45 0.77" fovy="60"/>
   </worldbody>
 </mujoco>
