@@ -9,6 +9,7 @@ import pytest
 import torch
 import torch.nn.functional as F
 
+from pepper_mj.policy import DQNPolicy
 from pepper_mj.qnetwork import QNetwork
 from training.learner import DoubleDQNLearner, TargetMemo
 
@@ -104,28 +105,27 @@ def test_torch_modules_share_the_learners_weights() -> None:
     assert all(torch.equal(a, b) for a, b in zip(target.state_dict().values(), after.values(), strict=False))
 
 
-def test_target_memo_computes_each_slot_once_per_sync_and_again_when_overwritten() -> None:
-    memo = TargetMemo(slots=4, n_outputs=9)
+def test_target_memo_fills_every_slot_at_a_sync_then_recomputes_only_overwritten_ones() -> None:
+    stored = np.arange(24, dtype=np.float32).reshape(4, 6)  # the replay memory's s' column, slots 0..3
+    memo = TargetMemo(stored, n_outputs=9)
     computed: list[np.ndarray] = []
 
     def compute(rows: np.ndarray) -> np.ndarray:
         computed.append(rows.copy())
         return np.repeat(rows.sum(axis=1, keepdims=True), 9, axis=1)  # any function of s'
 
-    stored = np.arange(24, dtype=np.float32).reshape(4, 6)  # what slots 0..3 hold as s'
     slots = np.array([2, 0, 2, 2])
-    got = memo.lookup(slots, stored[slots], compute)
+    got = memo.lookup(slots, stored[slots], compute)  # before any sync nothing is remembered
     np.testing.assert_array_equal(got[:, 0], stored[slots].sum(axis=1))
-    assert [len(c) for c in computed] == [2], "slot 2, sampled three times, is computed once"
-    memo.lookup(np.array([0, 2]), stored[[0, 2]], compute)
-    assert len(computed) == 1, "remembered"
-    stored[0] = -1.0  # slot 0 overwritten by a new transition
-    got = memo.lookup(np.array([0, 2, 1]), stored[[0, 2, 1]], compute)
-    np.testing.assert_array_equal(computed[-1], stored[[0, 1]])
-    np.testing.assert_array_equal(got[:, 0], stored[[0, 2, 1]].sum(axis=1))
-    memo.forget()  # the target net changed
-    memo.lookup(np.array([2]), stored[[2]], compute)
-    np.testing.assert_array_equal(computed[-1], stored[[2]])
+    np.testing.assert_array_equal(computed[-1], stored[[2, 0]])  # slot 2, sampled three times, computed once
+    memo.refill(compute)  # the target net changed: everything, in one batch
+    np.testing.assert_array_equal(computed[-1], stored)
+    memo.lookup(np.array([0, 3, 1]), stored[[0, 3, 1]], compute)
+    assert len(computed) == 2, "remembered"
+    stored[1] = -1.0  # slot 1 overwritten by a new transition
+    got = memo.lookup(np.array([1, 2, 1]), stored[[1, 2, 1]], compute)
+    np.testing.assert_array_equal(computed[-1], stored[[1]])
+    np.testing.assert_array_equal(got[:, 0], stored[[1, 2, 1]].sum(axis=1))
 
 
 def test_learning_with_the_memo_equals_learning_without_it() -> None:
@@ -133,9 +133,11 @@ def test_learning_with_the_memo_equals_learning_without_it() -> None:
     torch.manual_seed(3)
     base = QNetwork((24, 12))
     plain = DoubleDQNLearner(copy.deepcopy(base), copy.deepcopy(base), learning_rate=1e-2, gamma=0.9)
-    memo = DoubleDQNLearner(copy.deepcopy(base), copy.deepcopy(base), learning_rate=1e-2, gamma=0.9, memo_slots=50)
     rng = np.random.default_rng(0)
     memory = _batch(99, n=50)
+    memo = DoubleDQNLearner(
+        copy.deepcopy(base), copy.deepcopy(base), learning_rate=1e-2, gamma=0.9, memo_storage=memory[3]
+    )
     for step in range(60):
         if step % 3 == 0:  # a new transition overwrites a slot
             slot = rng.integers(50)
@@ -148,3 +150,17 @@ def test_learning_with_the_memo_equals_learning_without_it() -> None:
             plain.sync_target()
             memo.sync_target()
     np.testing.assert_allclose(memo.flat, plain.flat, atol=1e-5)
+
+
+@pytest.mark.parametrize("activation", ["sigmoid", "relu", "leaky_relu"])
+@pytest.mark.parametrize("dueling", [False, True])
+def test_the_trainers_compiled_greedy_action_equals_the_policys(activation: str, dueling: bool) -> None:
+    torch.manual_seed(1)
+    online = QNetwork((40, 20), activation, dueling)
+    with torch.no_grad():  # spread the Q-values as after training, so ties are rare
+        for p in online.parameters():
+            p.mul_(4.0)
+    learner = DoubleDQNLearner(online, copy.deepcopy(online), learning_rate=1e-3, gamma=0.9)
+    states = np.random.default_rng(2).uniform(-1, 1, (500, 6)).astype(np.float32)
+    expected = DQNPolicy(online).act_batch(states)
+    np.testing.assert_array_equal([learner.greedy_action(s) for s in states], expected)

@@ -22,6 +22,7 @@ from pepper_mj import mlp
 from pepper_mj.actions import N_ACTIONS
 from pepper_mj.observation import FIELDS
 from pepper_mj.qnetwork import QNetwork, numpy_params
+from training import kernels
 
 
 def bind_flat(net: QNetwork) -> np.ndarray:
@@ -34,18 +35,6 @@ def bind_flat(net: QNetwork) -> np.ndarray:
         p.data = torch.from_numpy(flat[offset : offset + n].reshape(tuple(p.shape)))
         offset += n
     return flat
-
-
-def _activation_grad(dh: np.ndarray, h: np.ndarray, activation: str) -> np.ndarray:
-    """dL/dz from dL/dh through the activation, written in its output h (z > 0 exactly where h > 0)."""
-    if activation == "sigmoid":
-        out = 1.0 - h
-        out *= h
-        out *= dh
-        return out
-    if activation == "relu":
-        return dh * (h > 0)
-    return dh * np.where(h > 0, 1.0, mlp.LEAKY_SLOPE).astype(np.float32)
 
 
 class DoubleDQNLearner:
@@ -62,9 +51,9 @@ class DoubleDQNLearner:
         gamma: float,
         loss: str = "mse",
         max_grad_norm: float = 0.0,
-        memo_slots: int = 0,
+        memo_storage: np.ndarray | None = None,
     ) -> None:
-        """``memo_slots`` > 0: remember the target net's values per replay slot (:class:`TargetMemo`)."""
+        """``memo_storage``: the replay memory's s' array; remember the target net's values on it (:class:`TargetMemo`)."""
         self.online, self.target = online, target
         self.flat = bind_flat(online)
         self.target_flat = bind_flat(target)
@@ -78,14 +67,18 @@ class DoubleDQNLearner:
         self.adam_v = np.zeros_like(self.flat)
         self.adam_step = 0
         self._grad = np.zeros_like(self.flat)
-        self._tmp = np.zeros_like(self.flat)
         self._grad_views = _views_like(self._grad, self.params)
-        self.memo = TargetMemo(memo_slots, N_ACTIONS) if memo_slots else None
+        self.memo = TargetMemo(memo_storage, N_ACTIONS) if memo_storage is not None else None
 
     def sync_target(self) -> None:
         self.target_flat[:] = self.flat
         if self.memo is not None:
-            self.memo.forget()
+            self.memo.refill(self.target_values)
+
+    def greedy_action(self, obs: np.ndarray) -> int:
+        """argmax_a Q_online(obs, a) for one state, as the trainer's epsilon-greedy step needs it."""
+        code = kernels.ACTIVATION_CODES[self.activation]
+        return kernels.greedy_action(*self.params, code, mlp.LEAKY_SLOPE, self.dueling, obs)
 
     def target_values(self, next_obs: np.ndarray) -> np.ndarray:
         return mlp.forward(self.target_params, self.activation, self.dueling, next_obs)
@@ -96,8 +89,7 @@ class DoubleDQNLearner:
         return self._targets(online_next, rewards, self.target_values(next_obs), terminals)
 
     def _targets(self, online_next: np.ndarray, rewards, next_values: np.ndarray, terminals) -> np.ndarray:
-        rows = np.arange(len(rewards))
-        return rewards + self.gamma * (1.0 - terminals) * next_values[rows, online_next.argmax(axis=1)]
+        return kernels.double_dqn_targets(online_next, next_values, rewards, terminals, self.gamma)
 
     def update(self, obs, actions, rewards, next_obs, terminals, slots: np.ndarray | None = None) -> float:
         """One gradient step on a minibatch; returns the loss before the step.
@@ -114,17 +106,8 @@ class DoubleDQNLearner:
         else:
             next_values = self.target_values(next_obs)
         y = self._targets(q_both[n:], rewards, next_values, terminals)
-        rows = np.arange(n)
-        error = q_both[rows, actions] - y
-        if self.loss == "mse":
-            loss = float(np.mean(error * error))
-            d_taken = (2.0 / n) * error
-        else:  # huber (smooth L1, beta 1), as torch.nn.functional.smooth_l1_loss
-            absolute = np.abs(error)
-            loss = float(np.mean(np.where(absolute < 1.0, 0.5 * error * error, absolute - 0.5)))
-            d_taken = np.clip(error, -1.0, 1.0) / n
-        d_q = np.zeros((n, q_both.shape[1]), dtype=np.float32)
-        d_q[rows, actions] = d_taken
+        d_q = np.empty((n, q_both.shape[1]), dtype=np.float32)
+        loss = kernels.td_loss_and_grad(q_both, actions, y, self.loss == "huber", d_q)
         self._backward(d_q, [c[:n] for c in cache])
         self._adam_step()
         return loss
@@ -139,14 +122,10 @@ class DoubleDQNLearner:
             d_out[:, 1:] = d_q - d_q.mean(axis=1, keepdims=True)
         else:
             d_out = d_q
-        np.matmul(d_out.T, h2, out=gw3)
-        gb3[:] = d_out.sum(axis=0)
-        d_z2 = _activation_grad(d_out @ w3, h2, self.activation)
+        code = kernels.ACTIVATION_CODES[self.activation]
+        d_z2 = kernels.output_layer_backward(d_out, h2, w3, code, mlp.LEAKY_SLOPE, gw3, gb3, gb2)
         np.matmul(d_z2.T, h1, out=gw2)
-        gb2[:] = d_z2.sum(axis=0)
-        d_z1 = _activation_grad(d_z2 @ w2, h1, self.activation)
-        np.matmul(d_z1.T, x, out=gw1)
-        gb1[:] = d_z1.sum(axis=0)
+        kernels.first_layer_backward(d_z2 @ w2, h1, x, code, mlp.LEAKY_SLOPE, gw1, gb1)
 
     def _adam_step(self) -> None:
         """torch.optim.Adam's update (no weight decay, no amsgrad), on the flat vector."""
@@ -155,23 +134,10 @@ class DoubleDQNLearner:
             norm = float(np.sqrt(np.dot(g, g)))
             if norm > self.max_grad_norm:
                 g *= self.max_grad_norm / (norm + 1e-6)
-        beta1, beta2 = self.BETAS
         self.adam_step += 1
-        tmp = self._tmp
-        self.adam_m *= beta1
-        np.multiply(g, 1.0 - beta1, out=tmp)
-        self.adam_m += tmp
-        self.adam_v *= beta2
-        np.multiply(g, g, out=tmp)
-        tmp *= 1.0 - beta2
-        self.adam_v += tmp
-        step_size = self.learning_rate / (1.0 - beta1**self.adam_step)
-        np.sqrt(self.adam_v, out=tmp)
-        tmp *= 1.0 / np.sqrt(1.0 - beta2**self.adam_step)
-        tmp += self.EPS
-        np.divide(self.adam_m, tmp, out=tmp)
-        tmp *= step_size
-        self.flat -= tmp
+        beta1, beta2 = self.BETAS
+        kernels.adam_step(self.flat, g, self.adam_m, self.adam_v, self.learning_rate, beta1, beta2, self.EPS,
+                          self.adam_step)
 
     def state(self) -> dict[str, np.ndarray]:
         """Adam's moments and the memo: what a resumed run needs to continue bit-identically."""
@@ -190,32 +156,33 @@ class DoubleDQNLearner:
 
 
 class TargetMemo:
-    """Q_target(s', .) per replay slot, valid until the target net next changes.
+    """Q_target(s', .) for every replay slot, valid until the target net next changes.
 
     The target net changes only at a sync, so between syncs its values on a
     stored s' are fixed. With the paper's settings 100 updates sample 12 800
-    rows from 3 000 slots: remembering each slot's values, computed the first
-    time the slot is sampled after a sync or after it was overwritten, does
-    less than a quarter of the target net's work and gives the same numbers up
-    to the float rounding of a matrix product. An entry is valid while the s'
-    it was computed for is still what the slot holds.
+    rows from 3 000 slots: computing all 3 000 at the sync in one batch, and
+    afterwards only the slots overwritten since, does less than a quarter of
+    the target net's work and gives the same numbers up to the float rounding
+    of a matrix product. An entry is valid while the s' it was computed for is
+    still what its slot holds (the key).
     """
 
-    def __init__(self, slots: int, n_outputs: int) -> None:
-        self.keys = np.full((slots, len(FIELDS)), np.nan, dtype=np.float32)  # NaN equals nothing
-        self.values = np.zeros((slots, n_outputs), dtype=np.float32)
+    def __init__(self, storage: np.ndarray, n_outputs: int) -> None:
+        """``storage``: the replay memory's s' array (slots, 6), read at each refill."""
+        self.storage = storage
+        self.keys = np.full(storage.shape, np.nan, dtype=np.float32)  # NaN equals nothing
+        self.values = np.zeros((len(storage), n_outputs), dtype=np.float32)
 
-    def forget(self) -> None:
-        self.keys.fill(np.nan)
+    def refill(self, compute) -> None:
+        """After a sync: the new target net's values on everything the memory holds."""
+        self.keys[...] = self.storage
+        self.values[...] = compute(self.keys)
 
     def lookup(self, slots: np.ndarray, next_obs: np.ndarray, compute) -> np.ndarray:
         """The values of ``next_obs`` (stored in ``slots``), computing the ones not remembered."""
-        stale = (self.keys[slots] != next_obs).any(axis=1)
-        if stale.any():
-            new_slots, first = np.unique(slots[stale], return_index=True)
-            rows = next_obs[stale][first]
-            self.values[new_slots] = compute(rows)
-            self.keys[new_slots] = rows
+        stale = kernels.stale_memo_rows(self.keys, slots, next_obs)
+        if len(stale):
+            self.values[slots[stale]] = compute(next_obs[stale])
         return self.values[slots]
 
 

@@ -57,11 +57,11 @@ class Trainer:
         self.q = QNetwork(cfg.hidden, cfg.activation, cfg.dueling)
         self.target = QNetwork(cfg.hidden, cfg.activation, cfg.dueling)
         # the memo of target values pays when fewer slots exist than rows are sampled between syncs
-        memo = cfg.buffer_size if cfg.buffer_size < cfg.batch_size * cfg.target_update else 0
-        self.learner = DoubleDQNLearner(
-            self.q, self.target, cfg.learning_rate, cfg.gamma, cfg.loss, cfg.max_grad_norm, memo_slots=memo
-        )
         self.replay = ReplayBuffer(cfg.buffer_size)
+        memo = self.replay.next_obs if cfg.buffer_size < cfg.batch_size * cfg.target_update else None
+        self.learner = DoubleDQNLearner(
+            self.q, self.target, cfg.learning_rate, cfg.gamma, cfg.loss, cfg.max_grad_norm, memo_storage=memo
+        )
         self.rng = np.random.default_rng(cfg.seed)
         self.env = PanoramaEnv(cfg.world_config())
         self.env.reset(seed=cfg.seed)  # seeds the scene stream; every episode below resets unseeded
@@ -107,7 +107,7 @@ class Trainer:
                     if self.rng.random() < eps:
                         action = int(self.rng.integers(N_ACTIONS))
                     else:
-                        action = self.policy.act(obs)
+                        action = self.learner.greedy_action(obs)
                     next_obs, reward, terminated, truncated, info = self.env.step(action)
                     self.replay.add(obs, action, reward, next_obs, terminated)
                     self.global_step += 1
