@@ -3,8 +3,10 @@
 Why not ``loss.backward()`` and ``torch.optim.Adam``: for a 6-200-100-9 MLP
 and a batch of 128 the arithmetic is small (3 forward passes and one backward
 pass), and autograd's bookkeeping plus the optimizer's Python cost about as
-much again; the same update on flat numpy arrays is twice as fast
-(``benchmarks/train_speed.py`` prints both, docs/benchmarks.md explains). The maths is checked against
+much again; the same update on flat numpy arrays, with BLAS for the matrix
+products and compiled loops (``training/kernels.py``) for the element-wise
+rest, is three times as fast (``benchmarks/train_speed.py`` prints both,
+docs/benchmarks.md explains). The maths is checked against
 torch autograd and ``torch.optim.Adam`` in ``tests/test_learner.py`` (same
 loss and gradients to 1e-4, parameters to 5 % of one Adam step).
 
