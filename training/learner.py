@@ -22,7 +22,6 @@ import torch
 
 from pepper_mj import mlp
 from pepper_mj.actions import N_ACTIONS
-from pepper_mj.observation import FIELDS
 from pepper_mj.qnetwork import QNetwork, numpy_params
 from training import kernels
 
@@ -55,7 +54,7 @@ class DoubleDQNLearner:
         max_grad_norm: float = 0.0,
         memo_storage: np.ndarray | None = None,
     ) -> None:
-        """``memo_storage``: the replay memory's s' array; remember the target net's values on it (:class:`TargetMemo`)."""
+        """``memo_storage``: the replay memory's s' array; the target net's values on it are memoised (TargetMemo)."""
         self.online, self.target = online, target
         self.flat = bind_flat(online)
         self.target_flat = bind_flat(target)
@@ -138,8 +137,9 @@ class DoubleDQNLearner:
                 g *= self.max_grad_norm / (norm + 1e-6)
         self.adam_step += 1
         beta1, beta2 = self.BETAS
-        kernels.adam_step(self.flat, g, self.adam_m, self.adam_v, self.learning_rate, beta1, beta2, self.EPS,
-                          self.adam_step)
+        kernels.adam_step(
+            self.flat, g, self.adam_m, self.adam_v, self.learning_rate, beta1, beta2, self.EPS, self.adam_step
+        )
 
     def state(self) -> dict[str, np.ndarray]:
         """Adam's moments and the memo: what a resumed run needs to continue bit-identically."""

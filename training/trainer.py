@@ -56,8 +56,8 @@ class Trainer:
         torch.manual_seed(cfg.seed)
         self.q = QNetwork(cfg.hidden, cfg.activation, cfg.dueling)
         self.target = QNetwork(cfg.hidden, cfg.activation, cfg.dueling)
-        # the memo of target values pays when fewer slots exist than rows are sampled between syncs
         self.replay = ReplayBuffer(cfg.buffer_size)
+        # the memo of target values pays when fewer slots exist than rows are sampled between syncs
         memo = self.replay.next_obs if cfg.buffer_size < cfg.batch_size * cfg.target_update else None
         self.learner = DoubleDQNLearner(
             self.q, self.target, cfg.learning_rate, cfg.gamma, cfg.loss, cfg.max_grad_norm, memo_storage=memo
