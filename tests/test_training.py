@@ -229,6 +229,25 @@ def test_configs_load_and_name_bad_keys(tmp_path: Path) -> None:
         load_experiment(bad)
 
 
+def test_the_range_edge_options_reach_the_interaction_edge_in_training_only() -> None:
+    """Paper-faithful configs keep the sampler's 0.15 m margins; the options draw up to the d = 0.5 edge."""
+    from pepper_mj.scenarios import DEFAULT_SAMPLER, sample_scene
+    from pepper_mj.task import Outcome
+
+    assert TrainConfig().world_config().sampler == DEFAULT_SAMPLER
+    edge = TrainConfig(near_range_max_m=1.48, far_range_min_m=1.52, min_height_m=1.0).world_config().sampler
+    rng = np.random.default_rng(0)
+    ranges = {True: [], False: []}
+    for _ in range(3000):
+        scene = sample_scene(4, rng, edge)
+        person = scene.people[0]
+        ranges[scene.expected is Outcome.INTERACTED].append(person.sonar_range_m)
+    assert 1.45 < max(ranges[True]) <= 1.48 and 1.52 <= min(ranges[False]) < 1.55
+    for bad in ({"near_range_max_m": 1.5}, {"far_range_min_m": 1.4}, {"near_range_max_m": 0.5}):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            TrainConfig(**bad)
+
+
 def test_sweep_runs_each_distinct_run_once_and_resumes(tmp_path: Path) -> None:
     base = ("episodes = 20\nhidden = [16, 8]\nbuffer_size = 200\nlearning_starts = 64\nbatch_size = 32\n"
             "eval_every = 0\ncheckpoint_every = 0\n")

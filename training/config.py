@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
+from pepper_mj import spec
 from pepper_mj.qnetwork import ACTIVATIONS
 from pepper_mj.scenarios import DEFAULT_SAMPLER
 from pepper_mj.worlds.panorama import PanoramaConfig
@@ -74,6 +75,12 @@ class TrainConfig:
     min_height_m: float = 1.5
     """Beyond the paper: the shortest person the scene sampler draws (the paper's scenes are adults;
     1.0 adds children). The tallest stays 1.95 m."""
+    near_range_max_m: float = DEFAULT_SAMPLER.near_range_m[1]
+    """Beyond the paper: the farthest sonar range of a person drawn within interaction range. The
+    paper-faithful sampler keeps 0.15 m clear of the 1.5 m edge on both sides; drawing up to it
+    teaches the d <= 0.5 boundary where only the distance tells near from far (a child at 1.45 m)."""
+    far_range_min_m: float = DEFAULT_SAMPLER.far_range_m[0]
+    """Beyond the paper: the nearest sonar range of a person drawn beyond interaction range."""
     eval_every: int = 1000
     """Greedy evaluation every this many episodes (0 = never)."""
     eval_episodes_per_scenario: int = 20
@@ -114,6 +121,11 @@ class TrainConfig:
                 raise ValueError(f"config {name} must not be negative")
         if not 0.5 <= self.min_height_m <= DEFAULT_SAMPLER.height_m[1]:
             raise ValueError(f"config min_height_m must be within [0.5, {DEFAULT_SAMPLER.height_m[1]}] m")
+        edge = spec.INTERACTION_DISTANCE * spec.SONAR_NORMALISER_M
+        if not DEFAULT_SAMPLER.near_range_m[0] < self.near_range_max_m < edge:
+            raise ValueError(f"config near_range_max_m must be within ({DEFAULT_SAMPLER.near_range_m[0]}, {edge}) m")
+        if not edge < self.far_range_min_m < DEFAULT_SAMPLER.far_range_m[1]:
+            raise ValueError(f"config far_range_min_m must be within ({edge}, {DEFAULT_SAMPLER.far_range_m[1]}) m")
 
     def world_config(self) -> PanoramaConfig:
         """The panorama this run trains and is periodically evaluated in."""
@@ -122,7 +134,12 @@ class TrainConfig:
             sound_noise_deg=self.sound_noise_deg,
             detection_jitter=self.detection_jitter,
             start_pitch_steps=self.start_pitch_steps,
-            sampler=replace(DEFAULT_SAMPLER, height_m=(self.min_height_m, DEFAULT_SAMPLER.height_m[1])),
+            sampler=replace(
+                DEFAULT_SAMPLER,
+                height_m=(self.min_height_m, DEFAULT_SAMPLER.height_m[1]),
+                near_range_m=(DEFAULT_SAMPLER.near_range_m[0], self.near_range_max_m),
+                far_range_m=(self.far_range_min_m, DEFAULT_SAMPLER.far_range_m[1]),
+            ),
         )
 
     def to_dict(self) -> dict[str, Any]:
