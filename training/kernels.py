@@ -1,16 +1,20 @@
-"""The learner's element-wise work as compiled loops (numba), one pass each.
+"""The learner's small work as compiled loops (numba), one pass each.
 
-Why: after the matrix products and the sigmoid, an update of the paper's
-6-200-100-9 net is about sixty small numpy calls (Adam's thirteen passes over
+Why: after the big matrix products and the sigmoid, an update of the paper's
+6-200-100-9 net was about sixty small numpy calls (Adam's thirteen passes over
 the parameters, the TD target, the loss and its gradient, the activations'
-derivatives, the bias gradients), each costing 2-6 µs of call and memory
-traffic for microseconds of arithmetic. Here each is one loop that reads its
-inputs once. Matrix products stay with BLAS and the sigmoid with torch
-(a scalar ``exp`` in a loop is slower than torch's vectorised one).
+derivatives, the bias gradients, the 9-output and 6-input layers' products),
+each costing 2-6 µs of call and memory traffic for microseconds of
+arithmetic; and the trainer's greedy action on one state cost 50-85 µs of
+numpy calls. Here each is one loop that reads its inputs once. The
+200 x 100 layer's products stay with BLAS and the sigmoid with torch (a
+scalar ``exp`` in a loop is slower than torch's vectorised one).
 
-Every kernel is checked against the numpy/torch formula it replaces in
-``tests/test_learner.py``. ``cache=True`` keeps the compiled code in
-``__pycache__``, so only the first run on a machine pays the compile time.
+``tests/test_learner.py`` checks them: whole updates against torch autograd
+and ``torch.optim.Adam`` (every activation, Dueling, Huber, clipping), the
+greedy action against ``DQNPolicy``, and the memo's stale-row search through
+``TargetMemo``. ``cache=True`` keeps the compiled code in ``__pycache__``, so
+only the first run on a machine pays the compile time (about 8 s).
 """
 
 from __future__ import annotations
