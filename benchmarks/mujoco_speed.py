@@ -74,5 +74,6 @@ def main() -> None:
         print(f"320x240 frame, {camera:9s}: {off:5.2f} ms shadows/reflections off (target <= 5 ms), "
               f"{on:5.2f} ms on (ratio {on / off:.2f})")
 
+
 if __name__ == "__main__":
     main()

@@ -14,9 +14,10 @@ from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
-from pepper_mj import spec
+from pepper_mj.observation import sonar_state
 from pepper_mj.qnetwork import ACTIVATIONS
 from pepper_mj.scenarios import DEFAULT_SAMPLER
+from pepper_mj.task import DEFAULT_TASK
 from pepper_mj.worlds.panorama import PanoramaConfig
 
 
@@ -121,11 +122,12 @@ class TrainConfig:
                 raise ValueError(f"config {name} must not be negative")
         if not 0.5 <= self.min_height_m <= DEFAULT_SAMPLER.height_m[1]:
             raise ValueError(f"config min_height_m must be within [0.5, {DEFAULT_SAMPLER.height_m[1]}] m")
-        edge = spec.INTERACTION_DISTANCE * spec.SONAR_NORMALISER_M
-        if not DEFAULT_SAMPLER.near_range_m[0] < self.near_range_max_m < edge:
-            raise ValueError(f"config near_range_max_m must be within ({DEFAULT_SAMPLER.near_range_m[0]}, {edge}) m")
-        if not edge < self.far_range_min_m < DEFAULT_SAMPLER.far_range_m[1]:
-            raise ValueError(f"config far_range_min_m must be within ({edge}, {DEFAULT_SAMPLER.far_range_m[1]}) m")
+        edge = DEFAULT_TASK.interaction_distance  # Eq. 7, on d = sonar_state(range)
+        low, high = DEFAULT_SAMPLER.near_range_m[0], DEFAULT_SAMPLER.far_range_m[1]
+        if not (low < self.near_range_max_m and sonar_state(self.near_range_max_m) < edge):
+            raise ValueError(f"config near_range_max_m must be above {low} m and keep d below {edge}")
+        if not (sonar_state(self.far_range_min_m) > edge and self.far_range_min_m < high):
+            raise ValueError(f"config far_range_min_m must give d above {edge} and stay below {high} m")
 
     def world_config(self) -> PanoramaConfig:
         """The panorama this run trains and is periodically evaluated in."""

@@ -62,6 +62,7 @@ class DoubleDQNLearner:
         self.params = numpy_params(online)
         self.target_params = numpy_params(target)
         self.activation, self.dueling = online.activation, online.dueling
+        self._activation_code = kernels.ACTIVATION_CODES[self.activation]
         self.learning_rate, self.gamma = learning_rate, gamma
         self.loss, self.max_grad_norm = loss, max_grad_norm
         self.adam_m = np.zeros_like(self.flat)
@@ -78,8 +79,7 @@ class DoubleDQNLearner:
 
     def greedy_action(self, obs: np.ndarray) -> int:
         """argmax_a Q_online(obs, a) for one state, as the trainer's epsilon-greedy step needs it."""
-        code = kernels.ACTIVATION_CODES[self.activation]
-        return kernels.greedy_action(*self.params, code, mlp.LEAKY_SLOPE, self.dueling, obs)
+        return kernels.greedy_action(*self.params, self._activation_code, mlp.LEAKY_SLOPE, self.dueling, obs)
 
     def target_values(self, next_obs: np.ndarray) -> np.ndarray:
         return mlp.forward(self.target_params, self.activation, self.dueling, next_obs)
@@ -123,7 +123,7 @@ class DoubleDQNLearner:
             d_out[:, 1:] = d_q - d_q.mean(axis=1, keepdims=True)
         else:
             d_out = d_q
-        code = kernels.ACTIVATION_CODES[self.activation]
+        code = self._activation_code
         d_z2 = kernels.output_layer_backward(d_out, h2, w3, code, mlp.LEAKY_SLOPE, gw3, gb3, gb2)
         np.matmul(d_z2.T, h1, out=gw2)
         kernels.first_layer_backward(d_z2 @ w2, h1, x, code, mlp.LEAKY_SLOPE, gw1, gb1)
