@@ -5,6 +5,8 @@ from __future__ import annotations
 from enum import IntEnum
 from typing import NamedTuple
 
+from pepper_mj import spec
+
 BODY_STEP_DEG = 5.0
 HEAD_YAW_STEP_DEG = 1.0
 HEAD_PITCH_STEP_DEG = 3.0
@@ -55,6 +57,25 @@ def pose_delta(
     """How one action moves the robot (RESET's return to the start is the world's job)."""
     body, head, up = _DIRECTIONS.get(action, (0, 0, 0))
     return PoseDelta(body * body_step_deg, head * head_yaw_step_deg, up * pitch_step_deg)
+
+
+def joint_step(
+    action: Action,
+    body_step_deg: float = BODY_STEP_DEG,
+    head_yaw_step_deg: float = HEAD_YAW_STEP_DEG,
+    pitch_step_deg: float = HEAD_PITCH_STEP_DEG,
+) -> tuple[str, float] | None:
+    """The NAOqi joint an action steps and by how many radians, in NAOqi's signs (positive
+    ``HeadPitch`` looks down, so LOOK_UP is a negative step); None for WAIT, RESET and INTERACT.
+    The MuJoCo world and the qi bridge both command their steps from here."""
+    delta = pose_delta(action, body_step_deg, head_yaw_step_deg, pitch_step_deg)
+    if delta.body_yaw:
+        return "BaseYaw", spec.rad(delta.body_yaw)
+    if delta.head_yaw:
+        return "HeadYaw", spec.rad(delta.head_yaw)
+    if delta.look_up:
+        return "HeadPitch", spec.rad(-delta.look_up)
+    return None
 
 
 _BY_INDEX = tuple(Action)

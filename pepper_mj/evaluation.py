@@ -71,7 +71,7 @@ class ScenarioStats:
 
 @dataclass
 class Evaluation:
-    """Results of one evaluation; ``to_json`` gives the contract of DESIGN.md section 5."""
+    """Results of one evaluation; ``to_json`` gives the evaluation JSON (docs/architecture.md, "Contracts")."""
 
     world: str
     policy: str

@@ -88,11 +88,22 @@ def image_offsets(alpha_deg: float | None, beta_deg: float | None) -> tuple[floa
     return min(max(x, -OFFSET_LIMIT), OFFSET_LIMIT), min(max(y, -OFFSET_LIMIT), OFFSET_LIMIT)
 
 
+def offset_angles(x: float, y: float) -> tuple[float, float]:
+    """The inverse of Eq. 1-2 (before clipping): camera angles (alpha left+, beta down+, deg) of the
+    normalised offsets (x, y)."""
+    return -x * spec.OFFSET_NORMALISER_X_DEG, y * spec.OFFSET_NORMALISER_Y_DEG
+
+
 def sound_state(bearing_deg: float | None) -> float:
     """theta = body-relative sound bearing / 180 (positive = left); None gives -2."""
     if bearing_deg is None or not math.isfinite(bearing_deg):
         return NO_SOUND
     return spec.wrap_deg(bearing_deg) / 180.0
+
+
+def theta_bearing_deg(theta: float) -> float:
+    """The inverse of ``sound_state``: the body-relative sound bearing (deg, left +) theta stands for."""
+    return theta * 180.0
 
 
 def sonar_state(range_m: float | None) -> float:

@@ -13,9 +13,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from pepper_mj import spec
 from pepper_mj.actions import BODY_STEP_DEG, N_ACTIONS, Action
-from pepper_mj.observation import NO_SOUND, NOT_SEEN
+from pepper_mj.observation import Observation, offset_angles, theta_bearing_deg
 from pepper_mj.task import DEFAULT_TASK, TaskConfig
 
 
@@ -70,17 +69,18 @@ class ScriptedPolicy(_OneAtATime):
         self.task = task
 
     def act(self, obs: np.ndarray) -> int:
-        fx, fy, bx, by, theta, d = (float(v) for v in obs)
-        if fx != NOT_SEEN or fy != NOT_SEEN:
+        state = Observation(*(float(v) for v in obs))
+        fx, fy, d = state.fx, state.fy, state.d
+        if state.face_seen:
             if math.hypot(fx, fy) < self.task.centred_threshold:
                 return int(Action.INTERACT if d <= self.task.interaction_distance else Action.WAIT)
             if abs(fx) >= abs(fy):
-                return int(self._turn_towards(-fx * spec.OFFSET_NORMALISER_X_DEG))
+                return int(self._turn_towards(offset_angles(fx, fy)[0]))
             return int(Action.LOOK_UP if fy < 0 else Action.LOOK_DOWN)
-        if bx != NOT_SEEN or by != NOT_SEEN:
+        if state.body_seen:
             return int(Action.LOOK_UP)
-        if theta != NO_SOUND:
-            bearing = theta * 180.0
+        if state.sound_heard:
+            bearing = theta_bearing_deg(state.theta)
             if abs(bearing) > BODY_STEP_DEG / 2:  # face the sound squarely before giving up on it
                 return int(Action.BODY_LEFT if bearing > 0 else Action.BODY_RIGHT)
             return int(Action.RESET)
@@ -188,9 +188,10 @@ class BasicAwarenessPolicy(_OneAtATime):
         return self._do(Action.BODY_LEFT if left else Action.BODY_RIGHT)
 
     def act(self, obs: np.ndarray) -> int:
-        fx, fy, bx, by, theta, d = (float(v) for v in obs)
-        if fx != NOT_SEEN or fy != NOT_SEEN:  # a person: track and engage
-            error_x = -fx * spec.OFFSET_NORMALISER_X_DEG  # face bearing from the view centre, left +
+        state = Observation(*(float(v) for v in obs))
+        fx, fy, d = state.fx, state.fy, state.d
+        if state.face_seen:  # a person: track and engage
+            error_x = offset_angles(fx, fy)[0]  # face bearing from the view centre, left +
             if abs(self.head_yaw) > BODY_STEP_DEG / 2 and abs(error_x) < 2.0:
                 # BodyRotation: turn the base towards where the head looks; the face then moves
                 # across the view and the head follows it on the next steps
@@ -200,10 +201,10 @@ class BasicAwarenessPolicy(_OneAtATime):
             if math.hypot(fx, fy) >= self.task.centred_threshold:
                 return self._do(Action.LOOK_UP if fy < 0 else Action.LOOK_DOWN)
             return self._do(Action.INTERACT if d <= self.task.interaction_distance else Action.WAIT)
-        if bx != NOT_SEEN or by != NOT_SEEN:  # a body: look up at where the face must be
+        if state.body_seen:  # a body: look up at where the face must be
             return self._do(Action.LOOK_UP)
-        if theta != NO_SOUND:  # a sound: look at it, head first
-            gaze_error = theta * 180.0 - self.head_yaw
+        if state.sound_heard:  # a sound: look at it, head first
+            gaze_error = theta_bearing_deg(state.theta) - self.head_yaw
             if abs(gaze_error) > 2.0:
                 return self._look(left=gaze_error > 0)
             return self._do(Action.RESET)  # looked at the source: nobody there, go back

@@ -7,11 +7,17 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from pepper_mj import spec
 from pepper_mj.evaluation import Evaluation, episode_seed
 from pepper_mj.policy import Policy
 from pepper_mj.scenarios import SCENARIO_NAMES
 
-PAPER_TABLE_V = {1: 0.930, 2: 0.920, 3: 0.920, 4: 0.820, 5: 1.000, "total": 0.918, "positive_reward_rate": 0.905}
+_SCENARIO_RATES, _TOTAL, _POSITIVE = spec.PAPER_TABLE_V
+PAPER_TABLE_V = {
+    **{k: rate / 100 for k, rate in enumerate(_SCENARIO_RATES, start=1)},
+    "total": _TOTAL / 100,
+    "positive_reward_rate": _POSITIVE / 100,
+}
 
 
 def table_v(evaluation: Evaluation) -> str:

@@ -17,6 +17,8 @@ HEAD_PITCH_MIN_RAD = -0.706858  # looking up
 HEAD_PITCH_MAX_RAD = 0.637045  # looking down
 HEAD_PITCH_MAX_SPEED_RAD_S = 9.22756
 HEAD_YAW_AXIS_HEIGHT_M = 0.99
+HEAD_JOINT_MAX_TORQUE_NM = 5.428  # ALMotion.getLimits' fourth value for HeadYaw and HeadPitch
+HEAD_SPEED_FRACTION = 0.15  # fractionMaxSpeed of the head steps, on the robot and in MuJoCo
 
 # --- Pepper: top camera (OV5640)
 CAMERA_OFFSET_IN_HEAD_M = (0.0868, 0.0, 0.1631)
@@ -34,6 +36,7 @@ SONAR_MIN_RANGE_M = 0.15
 SONAR_MAX_RANGE_M = 2.5  # "operational" range
 SONAR_TOO_CLOSE_READING_M = 0.3  # what an object closer than the minimum reads
 SONAR_NORMALISER_M = 3.0  # d = clip(r / 3.0, 0, 1); nothing in range reads d = 1
+SONAR_NOTHING_READING_M = 5.0  # what the sonar memory key holds when nothing is in range
 
 # --- Pepper: base rotation
 BASE_ANGULAR_SPEED_DEFAULT_RAD_S = 1.0
@@ -56,6 +59,9 @@ PAPER_HEAD_YAW_LIMIT_DEG = 90.0  # the paper restricts the head to +-90 (Eq. 3)
 BODY_TURN_LIMIT_DEG = 180.0  # Eq. 3
 INTERACTION_DISTANCE = 0.5  # normalised sonar d (= 1.5 m)
 MAX_EPISODE_STEPS = 300
+
+# --- Paper: Table V, the best network's test results (percent): scenarios 1-5, total, positive reward rate
+PAPER_TABLE_V = ((93.0, 92.0, 92.0, 82.0, 100.0), 91.8, 90.5)
 
 # --- People (anthropometry shared by the panorama projection and the 3-D figures)
 FACE_HEIGHT_FRACTION = 0.93  # face centre height / stature

@@ -18,11 +18,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 from pepper_mj import spec
 from pepper_mj.actions import BODY_STEP_DEG, BODY_TURNS, Action
-from pepper_mj.observation import Observation
+from pepper_mj.observation import Observation, offset_angles, theta_bearing_deg
 
 
 class Outcome(StrEnum):
@@ -41,6 +41,7 @@ class Outcome(StrEnum):
 
 
 COMPLETIONS = frozenset({Outcome.INTERACTED, Outcome.WATCHING, Outcome.RETURNED, Outcome.IDLE})
+WAITING = frozenset({Outcome.WATCHING, Outcome.IDLE})
 MODES = ("boundary", "face", "body", "sound", "idle")
 _NO_TERMS = {f"reward_{m}": 0.0 for m in MODES}
 
@@ -142,7 +143,7 @@ def face_centred(percept: Percept, cfg: TaskConfig = DEFAULT_TASK) -> bool:
     obs = percept.obs
     if not obs.face_seen or face_distance(obs) >= cfg.centred_threshold:
         return False
-    bearing = percept.pose.head_yaw - obs.fx * spec.OFFSET_NORMALISER_X_DEG
+    bearing = percept.pose.head_yaw + offset_angles(obs.fx, obs.fy)[0]
     return abs(bearing) <= cfg.facing_limit_deg
 
 
@@ -207,14 +208,14 @@ def _body_search(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig) -
 
 def _sound_search(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig) -> StepResult:
     """Eq. 4: turn the body to the sound; return if nobody is there."""
-    bearing = abs(prev.obs.theta) * 180.0
+    bearing = abs(theta_bearing_deg(prev.obs.theta))
     if action is Action.RESET and bearing <= cfg.reset_sound_threshold_deg:
         return StepResult(cfg.completion_reward, True, Outcome.RETURNED, "sound")
     wrong = _wrong_terminal(action, "sound", cfg)
     if wrong is not None:
         return wrong
     if action in BODY_TURNS and cur.obs.sound_heard:
-        if bearing - abs(cur.obs.theta) * 180.0 >= cfg.sound_turn_min_decrease_deg:
+        if bearing - abs(theta_bearing_deg(cur.obs.theta)) >= cfg.sound_turn_min_decrease_deg:
             return StepResult(cfg.sound_turn_reward, False, Outcome.NONE, "sound")
     return StepResult(cfg.step_penalty, False, Outcome.NONE, "sound")
 
@@ -232,3 +233,22 @@ def _idle(action: Action, cfg: TaskConfig) -> StepResult:
 def is_success(outcome: Outcome, expected: Outcome) -> bool:
     """Section IV.B.3: the episode ended the way its scenario calls for."""
     return outcome in COMPLETIONS and outcome is expected
+
+
+def end_step(
+    result: StepResult, steps: int, max_steps: int, scenario: int | None, expected: Outcome
+) -> tuple[bool, dict[str, Any]]:
+    """Truncation and the ``info`` of one judged step, for every world: the one place an episode ends.
+
+    ``info`` carries the reward terms, the scenario, the outcome and the reward mode, and at the
+    end of an episode ``is_success``. Time running out (``steps`` reaching ``max_steps``) truncates
+    the episode; its outcome is TIMEOUT unless the robot was rightly waiting then (scenes where
+    waiting does not end the episode).
+    """
+    truncated = not result.terminated and steps >= max_steps
+    outcome = Outcome.TIMEOUT if truncated and result.outcome not in WAITING else result.outcome
+    info: dict[str, Any] = result.reward_terms()
+    info.update(scenario=scenario, outcome=outcome, mode=result.mode)  # the outcome compares as its str value
+    if result.terminated or truncated:
+        info["is_success"] = is_success(outcome, expected)
+    return truncated, info

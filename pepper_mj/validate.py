@@ -3,7 +3,7 @@
 The same policy, the same scenes (paper scenarios or a scene file's
 families, the same episode seeds) in both worlds; beside it the baselines
 (scripted, random, basic-awareness) in MuJoCo. Writes ``results.json``
-(both evaluations in the contract of DESIGN.md section 5, and the gap),
+(both evaluations as evaluation JSON, docs/architecture.md, and the gap),
 ``baselines.json`` (success and time to interaction of the policy and each
 baseline in MuJoCo), ``report.md``, ``report.html`` and the plots.
 """

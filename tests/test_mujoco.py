@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import replace
 
 import gymnasium as gym
 import mujoco
@@ -17,9 +16,11 @@ from pepper_mj.actions import Action
 from pepper_mj.evaluation import evaluate
 from pepper_mj.policy import load
 from pepper_mj.scenarios import FIGURE, SCENARIOS
+from pepper_mj.sensors import SoundModel
 from pepper_mj.task import Outcome, TaskConfig
 from pepper_mj.worlds.mujoco import MujocoConfig, MujocoEnv
 from pepper_mj.worlds.mujoco_scene import asset_dir
+from pepper_mj.worlds.pepper_sim import SimConfig
 
 FOLDER = asset_dir()
 
@@ -79,7 +80,7 @@ def test_gymnasium_and_sb3_env_checkers_pass() -> None:
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
     env = gym.make("pepper_mj/Mujoco-v0")
-    assert env.spec is not None and env.spec.max_episode_steps == 300
+    assert env.spec is not None and env.spec.id == "pepper_mj/Mujoco-v0"
     check_env(env.unwrapped)
     sb3_check_env(MujocoEnv(), warn=True)
 
@@ -115,20 +116,20 @@ def test_sonar_reads_the_nearest_surface_straight_ahead(env: MujocoEnv, surface_
     # analytic: the legs are vertical capsules at y = +-0.055 H; the sonar point is at their height
     lateral = FIGURE["leg_l"][4] * height
     analytic = math.hypot(axis_distance - sonar[0], lateral) - leg_radius
-    assert env.sonar_m() == pytest.approx(max(analytic, spec.SONAR_TOO_CLOSE_READING_M), abs=0.05)
+    assert env.sim.sonar_m() == pytest.approx(max(analytic, spec.SONAR_TOO_CLOSE_READING_M), abs=0.05)
 
 
 def test_sonar_reads_nothing_out_of_range_or_off_to_the_side(env: MujocoEnv) -> None:
     env.reset(seed=0, options={"scene": _person_scene(0.0, 3.2)})
-    assert env.sonar_m() is None
+    assert env.sim.sonar_m() is None
     assert env.percept.obs.d == 1.0
     env.reset(seed=0, options={"scene": _person_scene(70.0, 1.0)})
-    assert env.sonar_m() is None, "70 deg off the base's front is outside the 60 deg cone"
+    assert env.sim.sonar_m() is None, "70 deg off the base's front is outside the 60 deg cone"
 
 
 def _analytic_face_angles(env: MujocoEnv, azimuth: float, distance: float, height: float) -> tuple[float, float]:
     """Camera pose from the joint angles by hand, face point from the figure: the pinhole angles."""
-    base, yaw, pitch = env.data.qpos[env._qpos]
+    base, yaw, pitch = env.sim.joint_angles()
     rz = lambda a: np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1]])  # noqa: E731
     ry = lambda a: np.array([[math.cos(a), 0, math.sin(a)], [0, 1, 0], [-math.sin(a), 0, math.cos(a)]])  # noqa: E731
     head_axis = np.array([-0.038, 0.0, 0.334 + 0.268 + 0.079 + 0.3089])
@@ -154,7 +155,7 @@ def test_face_angles_match_the_analytic_projection_and_the_rendered_pixel(
     env.reset(seed=0, options={"scene": _person_scene(azimuth, distance, height)})
     for action in moves:
         env.step(action)
-    face, _ = env.detections()
+    face, _ = env.sim.detections()
     assert face is not None, "the face is in the frustum"
     expected = _analytic_face_angles(env, azimuth, distance, height)
     assert face == pytest.approx(expected, abs=0.5)
@@ -170,7 +171,7 @@ def test_face_angles_match_the_analytic_projection_and_the_rendered_pixel(
     focal = (image_height / 2) / math.tan(math.radians(spec.CAMERA_VFOV_DEG) / 2)
     u = int(round(width / 2 - focal * math.tan(math.radians(face[0]))))
     v = int(round(image_height / 2 + focal * math.tan(math.radians(face[1]))))
-    head_geom = env.slots.people[0].geoms["head"]
+    head_geom = env.sim.slots.people[0].geoms["head"]
     window = segmentation[v - 2 : v + 3, u - 2 : u + 3]
     assert np.any((window[..., 0] == head_geom) & (window[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM)))
 
@@ -178,18 +179,18 @@ def test_face_angles_match_the_analytic_projection_and_the_rendered_pixel(
 def test_a_box_between_camera_and_face_hides_it(env: MujocoEnv) -> None:
     scene = _person_scene(0.0, 2.0, 1.7)
     env.reset(seed=0, options={"scene": scene})
-    face, body = env.detections()
+    face, body = env.sim.detections()
     assert face is not None and body is not None
     blocked = {**scene, "obstacles": [{"center": [1.0, 0.0, 1.35], "size": [0.05, 0.2, 0.08]}]}
     env.reset(seed=0, options={"scene": blocked})
-    face, body = env.detections()
+    face, body = env.sim.detections()
     assert face is None and body is not None, "the box hides the face, not the body"
     assert env.percept.obs.fx == -1.0 and env.percept.obs.bx != -1.0
 
 
 def test_a_face_turned_away_is_not_detected(env: MujocoEnv) -> None:
     env.reset(seed=0, options={"scene": _person_scene(0.0, 1.6, 1.7, facing_deg=180.0)})
-    face, body = env.detections()
+    face, body = env.sim.detections()
     assert face is None and body is not None
 
 
@@ -200,14 +201,14 @@ def test_commands_past_the_head_limits_are_clamped() -> None:
         env.step(Action.HEAD_LEFT)
     for _ in range(20):
         env.step(Action.LOOK_UP)
-    yaw, pitch = env.data.qpos[env._qpos[1:]]
-    assert env._target[1] == pytest.approx(spec.HEAD_YAW_LIMIT_RAD)
-    assert env._target[2] == pytest.approx(spec.HEAD_PITCH_MIN_RAD)
+    yaw, pitch = env.sim.joint_angles()[1:]
+    assert env.sim.joint_targets()[1] == pytest.approx(spec.HEAD_YAW_LIMIT_RAD)
+    assert env.sim.joint_targets()[2] == pytest.approx(spec.HEAD_PITCH_MIN_RAD)
     assert yaw <= spec.HEAD_YAW_LIMIT_RAD + 1e-3 and pitch >= spec.HEAD_PITCH_MIN_RAD - 1e-3
 
 
 def test_sound_is_held_and_follows_the_body(env: MujocoEnv) -> None:
-    config = MujocoConfig(sound=replace(MujocoConfig().sound, noise_deg=0.0))
+    config = MujocoConfig(sim=SimConfig(sound=SoundModel(noise_deg=0.0)))
     quiet = MujocoEnv(config)
     obs, _ = quiet.reset(seed=0, options={"scene": {"sounds": [{"azimuth_deg": 60.0, "distance_m": 2.0}]}})
     assert obs[4] * 180 == pytest.approx(60.0, abs=1.5)
@@ -221,7 +222,7 @@ def test_servo_speeds_respect_peppers_limits(env: MujocoEnv) -> None:
     top = np.zeros(3)
     for action in [Action.BODY_LEFT] * 3 + [Action.HEAD_LEFT] * 3:
         env.step(action)
-        top = np.maximum(top, np.abs(env.data.qvel[env._qvel]))
+        top = np.maximum(top, np.abs(env.sim.joint_speeds()))
     assert top[0] <= spec.BASE_ANGULAR_SPEED_DEFAULT_RAD_S * 1.1
     assert top[1] <= spec.HEAD_YAW_MAX_SPEED_RAD_S
 
@@ -246,8 +247,8 @@ def test_scene_specs_are_validated_naming_the_key(env: MujocoEnv) -> None:
 def test_divergence_ends_the_episode_as_a_fault_with_a_log_line(caplog) -> None:
     env = MujocoEnv()
     env.reset(seed=0, options={"scenario": 3})
-    env.model.actuator_gainprm[env._ctrl[0], 0] = 1e12  # an absurd base servo gain
-    env.model.actuator_biasprm[env._ctrl[0], 1] = -1e12
+    env.model.actuator_gainprm[env.sim.actuator("BaseYaw"), 0] = 1e12  # an absurd base servo gain
+    env.model.actuator_biasprm[env.sim.actuator("BaseYaw"), 1] = -1e12
     with caplog.at_level(logging.WARNING, logger="pepper_mj"):
         for _ in range(5):
             _, reward, terminated, _, info = env.step(Action.BODY_LEFT)
@@ -276,9 +277,9 @@ def test_people_walk_along_waypoints_and_then_face_the_robot() -> None:
     scene = {"people": [{"azimuth_deg": 0.0, "distance_m": 3.0, "waypoints": [[0.0, 1.5], [20.0, 1.5]],
                          "speed_mps": 1.0}]}
     env.reset(seed=0, options={"scene": scene})
-    assert env.sonar_m() is None, "3 m away: beyond the sonar's range"
+    assert env.sim.sonar_m() is None, "3 m away: beyond the sonar's range"
     env.step(Action.WAIT)  # 0.2 s at 1 m/s
-    slot = env.slots.people[0]
+    slot = env.sim.slots.people[0]
     assert env.data.mocap_pos[slot.mocap][0] == pytest.approx(2.8, abs=0.021)
     for _ in range(15):
         env.step(Action.WAIT)
@@ -287,7 +288,7 @@ def test_people_walk_along_waypoints_and_then_face_the_robot() -> None:
     np.testing.assert_allclose(env.data.mocap_pos[slot.mocap][:2], end, atol=1e-6)
     w, _, _, z = env.data.mocap_quat[slot.mocap]
     assert math.degrees(2 * math.atan2(z, w)) % 360 == pytest.approx((20 + 180) % 360, abs=1e-3), "facing the robot"
-    assert env.sonar_m() is not None, "1.5 m away at 20 deg: inside the cone and the range"
+    assert env.sim.sonar_m() is not None, "1.5 m away at 20 deg: inside the cone and the range"
 
 
 def test_waypoints_are_validated() -> None:

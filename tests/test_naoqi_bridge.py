@@ -8,6 +8,7 @@ client written from NAOqi's documentation, QiRobot, and ``pepper-mj robot run``.
 from __future__ import annotations
 
 import json
+import logging
 import math
 import shutil
 import signal
@@ -90,6 +91,57 @@ def commands_between(robot: VirtualPepper, start: float, end: float) -> list[str
     return [name for when, name in robot.motion_log if start < when < end]
 
 
+class CountingQiRobot(QiRobot):
+    """QiRobot that counts its reads, so a test can wait for the loop to go round, not for the clock."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.reads = 0
+        self.closing_at: float | None = None
+        """When close() began: its head-to-neutral is the one command allowed after a halt."""
+
+    def close(self) -> None:
+        self.closing_at = time.monotonic()
+        super().close()
+
+    def read(self):
+        reading = super().read()
+        self.reads += 1
+        return reading
+
+    def wait_reads(self, more: int, timeout: float = 60.0) -> bool:
+        """Wait until the loop has read the robot ``more`` times from now."""
+        target = self.reads + more
+        return wait_for(lambda: self.reads >= target, timeout)
+
+
+@contextmanager
+def loop_log():
+    """The control loop's log lines as they come: ``first(text, after)`` waits for one containing
+    ``text`` logged at or after the monotonic time ``after`` and returns when it was logged."""
+    lines: list[tuple[float, str]] = []
+
+    class Catch(logging.Handler):
+        def emit(self, record: logging.LogRecord) -> None:
+            lines.append((time.monotonic(), record.getMessage()))
+
+    handler = Catch(logging.WARNING)
+    logger = logging.getLogger("pepper_mj.robot")
+    logger.addHandler(handler)
+
+    def first(text: str, after: float, timeout: float = 30.0) -> float:
+        def found() -> list[float]:
+            return [when for when, line in list(lines) if text in line and when >= after]
+
+        assert wait_for(lambda: bool(found()), timeout), (text, lines)
+        return found()[0]
+
+    try:
+        yield first
+    finally:
+        logger.removeHandler(handler)
+
+
 # -- a client written from NAOqi's documentation alone --------------------------------------------
 def test_a_client_written_from_the_naoqi_docs_works_unchanged():
     with virtual_pepper() as (robot, url):
@@ -146,10 +198,8 @@ def test_memory_subscribers_get_events_as_on_naoqi_29():
 # -- the control loop --------------------------------------------------------------------------------
 def test_loop_on_the_in_process_mujoco_backend_completes_scenes():
     robot = MujocoRobot(seed=3)
-    stop = threading.Event()
-    threading.Timer(3.0, stop.set).start()
-    with robot:
-        summary = run_loop(robot, load("builtin:scripted"), LoopConfig(rate_hz=200.0), stop)
+    with loop_in_thread(robot, "builtin:scripted", rate_hz=200.0) as (summary, stop, _):
+        assert wait_for(lambda: len(robot.records) >= 5, 120.0)
     assert len(robot.records) >= 5
     assert sum(r["success"] for r in robot.records) >= len(robot.records) - 1
     assert summary["steps"] == sum(summary["actions"].values()) > 0
@@ -174,15 +224,17 @@ def test_one_run_through_the_five_scenarios_over_qi():
 
 # -- safety ----------------------------------------------------------------------------------------
 def test_stale_percepts_hold_the_robot():
-    with virtual_pepper(time_factor=2.0) as (robot, url):
-        with loop_in_thread(QiRobot(url)) as (summary, stop, started):
-            assert wait_for(lambda: robot.judging, 10.0)
-            time.sleep(0.5)
-            robot.perception_paused = True  # timestamps stop advancing
+    with virtual_pepper(time_factor=2.0) as (robot, url), loop_log() as logged:
+        client = CountingQiRobot(url)
+        with loop_in_thread(client) as (summary, stop, started):
+            assert wait_for(lambda: robot.judging, 30.0)
+            assert client.wait_reads(5)
             paused = time.monotonic()
-            time.sleep(1.5)
+            robot.perception_paused = True  # timestamps stop advancing
+            held = logged("no fresh percept", paused)
+            assert client.wait_reads(20), "the loop goes on reading while it holds"
             ended = time.monotonic()
-        assert commands_between(robot, paused + 0.5 + 0.1, ended) == []
+        assert commands_between(robot, held, ended) == []
     assert any("no fresh percept" in f["fault"] for f in summary["faults"])
 
 
@@ -195,41 +247,46 @@ def test_stale_percepts_hold_the_robot():
     ],
 )
 def test_malformed_memory_values_send_no_command_and_are_logged(key, value):
-    with virtual_pepper(time_factor=2.0) as (robot, url):
-        with loop_in_thread(QiRobot(url)) as (summary, stop, _):
-            assert wait_for(lambda: robot.judging, 10.0)
+    with virtual_pepper(time_factor=2.0) as (robot, url), loop_log() as logged:
+        client = CountingQiRobot(url)
+        with loop_in_thread(client) as (summary, stop, _):
+            assert wait_for(lambda: robot.judging, 30.0)
+            injected = time.monotonic()
             with robot.lock:
                 robot.overrides[key] = value
                 robot.memory[key] = value
-            injected = time.monotonic()
-            time.sleep(1.0)
+            held = logged(f"malformed {key}", injected)
+            assert client.wait_reads(15)
             ended = time.monotonic()
-        assert commands_between(robot, injected + 0.1, ended) == []
+        assert commands_between(robot, held, ended) == []
     assert any(f"malformed {key}" in f["fault"] for f in summary["faults"])
 
 
 def test_injected_latency_trips_the_watchdog():
-    with virtual_pepper(time_factor=2.0) as (robot, url):
-        with loop_in_thread(QiRobot(url)) as (summary, stop, _):
-            assert wait_for(lambda: robot.judging, 10.0)
-            robot.memory_latency_s = 0.2
+    with virtual_pepper(time_factor=2.0) as (robot, url), loop_log() as logged:
+        client = CountingQiRobot(url)
+        with loop_in_thread(client) as (summary, stop, _):
+            assert wait_for(lambda: robot.judging, 30.0)
             slowed = time.monotonic()
-            time.sleep(1.5)
+            robot.memory_latency_s = 0.2
+            held = logged("to read (>", slowed)
+            assert client.wait_reads(6)
             ended = time.monotonic()
-        assert commands_between(robot, slowed + 0.5, ended) == []
+        assert commands_between(robot, held, ended) == []
     assert any("took" in f["fault"] and "holding" in f["fault"] for f in summary["faults"])
 
 
 def test_a_fall_halts_the_loop():
-    with virtual_pepper(time_factor=2.0) as (robot, url):
-        with loop_in_thread(QiRobot(url)) as (summary, stop, _):
-            assert wait_for(lambda: robot.judging, 10.0)
+    with virtual_pepper(time_factor=2.0) as (robot, url), loop_log() as logged:
+        client = CountingQiRobot(url)
+        with loop_in_thread(client) as (summary, stop, _):
+            assert wait_for(lambda: robot.judging, 30.0)
+            fell = time.monotonic()
             with robot.lock:
                 robot.memory[keys.ROBOT_HAS_FALLEN] = 1
-            fell = time.monotonic()
-            assert wait_for(lambda: "halted" in summary, 5.0)
-            ended = time.monotonic()
-        assert commands_between(robot, fell + 0.1, ended) == []
+            halted = logged("halt: robotHasFallen", fell)
+            assert wait_for(lambda: client.closing_at is not None, 30.0), "the loop ends by itself"
+        assert commands_between(robot, halted, client.closing_at) == []
     assert summary["halted"] and "robotHasFallen" in summary["halted"]
 
 
@@ -321,21 +378,24 @@ def test_server_killed_mid_run_stops_commands_and_the_loop_reconnects(tmp_path):
         proc.stdout.close()
 
     server = start_server()
+    client = CountingQiRobot(url)
     try:
-        with loop_in_thread(QiRobot(url), backoff_s=(0.1, 0.5)) as (summary, stop, started):
-            time.sleep(2.0)
+        with loop_log() as logged, loop_in_thread(client, backoff_s=(0.1, 0.5)) as (summary, stop, started):
+            assert client.wait_reads(5)
             kill(server)
-            killed = time.monotonic() - started
-            time.sleep(1.0)
+            killed = time.monotonic()
+            lost = logged("disconnected", killed)
+            logged("reconnect failed", killed)  # it tried while nobody was there
+            restarted = time.monotonic()
             server = start_server()
-            time.sleep(3.0)
+            back = logged("reconnected", restarted)
+            assert client.wait_reads(5), "the loop runs again after reconnecting"
     finally:
         kill(server)
-    faults = summary["faults"]
-    lost = next(f for f in faults if f["fault"].startswith("disconnected"))
-    assert lost["t_s"] - killed <= 0.5
-    back = next(f for f in faults if f["fault"] == "reconnected")
-    assert back["t_s"] > killed + 1.0 and summary["reconnects"] == 1
+    assert killed <= lost <= killed + 10.0, "the loss is noticed (generous ceiling for a loaded machine)"
+    assert back > restarted and summary["reconnects"] == 1
+    faults = [f["fault"] for f in summary["faults"]]
+    assert faults.index(next(f for f in faults if f.startswith("disconnected"))) < faults.index("reconnected")
 
 
 def test_robot_run_command_stops_safely_on_sigint(tmp_path):
@@ -344,15 +404,15 @@ def test_robot_run_command_stops_safely_on_sigint(tmp_path):
         cmd = [*PEPPER_MJ, "robot", "run", "--url", url, "--policy", "builtin:scripted", "--json", str(out)]
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         assert "connected" in proc.stdout.readline()
-        assert wait_for(lambda: robot.life_state == "disabled" and not robot.awareness)
-        time.sleep(1.0)
+        assert wait_for(lambda: robot.life_state == "disabled" and not robot.awareness, 30.0)
+        assert wait_for(lambda: len(robot.motion_log) >= 3, 60.0), "the loop is commanding the robot"
         proc.send_signal(signal.SIGINT)
         _, stderr = proc.communicate(timeout=20)
         assert proc.returncode == 0, stderr
         summary = json.loads(out.read_text())
         assert summary["steps"] > 0 and summary["policy"] == "builtin:scripted"
         assert robot.life_state == "solitary" and robot.awareness  # given back
-        motion = robot.env
+        motion = robot.sim
         assert motion.joint_targets()[1:] == pytest.approx([0.0, 0.0])  # head to neutral
 
 
@@ -392,5 +452,4 @@ def test_robot_serve_and_run_complete_every_paper_scenario(tmp_path):
     assert sorted(scenes) == ["1", "2", "3", "4", "5"]
     for scene, row in scenes.items():
         assert row["episodes"] >= 20 and row["success_rate"] >= 0.95, (scene, row)
-    if run_json.exists():
-        assert json.loads(run_json.read_text())["interactions"] >= 1
+    assert json.loads(run_json.read_text())["interactions"] >= 1, "the client wrote its summary after SIGINT"

@@ -13,6 +13,7 @@ from pepper_mj import spec
 from pepper_mj.actions import Action
 from pepper_mj.scenarios import Person, Scene, Sound
 from pepper_mj.task import Outcome
+from pepper_mj.worlds.mujoco import MujocoConfig, MujocoEnv
 from pepper_mj.worlds.panorama import PanoramaConfig, PanoramaEnv
 
 
@@ -29,10 +30,25 @@ def test_sb3_env_checker_passes_with_warnings_as_errors() -> None:
     check_env(PanoramaEnv(), warn=True)
 
 
-def test_registration_has_the_papers_step_limit() -> None:
-    env = gym.make("pepper_mj/Panorama-v0")
-    assert env.spec is not None and env.spec.max_episode_steps == 300
-    assert isinstance(env.unwrapped, PanoramaEnv)
+def _steps_until_truncated(env: gym.Env) -> int:
+    """Look left and right in an empty room (never an ending action) until time runs out."""
+    env.reset(seed=0, options={"scene": {}})
+    for step in range(1, 10_000):
+        _, _, terminated, truncated, info = env.step(Action.HEAD_LEFT if step % 2 else Action.HEAD_RIGHT)
+        assert not terminated
+        if truncated:
+            assert info["outcome"] == Outcome.TIMEOUT and info["is_success"] is False
+            return step
+    raise AssertionError("never truncated")
+
+
+@pytest.mark.parametrize("world, config", [("Panorama", PanoramaConfig), ("Mujoco", MujocoConfig)])
+def test_the_worlds_config_owns_the_step_limit_through_gym_make(world: str, config: type) -> None:
+    default = gym.make(f"pepper_mj/{world}-v0")
+    assert isinstance(default.unwrapped, PanoramaEnv if world == "Panorama" else MujocoEnv)
+    assert _steps_until_truncated(default) == spec.MAX_EPISODE_STEPS == 300, "the paper's limit by default"
+    longer = gym.make(f"pepper_mj/{world}-v0", config=config(max_episode_steps=500))
+    assert _steps_until_truncated(longer) == 500
 
 
 def _rollout(env: gym.Env, seed: int, steps: int = 400) -> list[tuple]:
@@ -209,13 +225,13 @@ def test_random_start_pitch_is_off_by_default_and_in_look_steps_when_on() -> Non
     views = set()
     for i in range(50):
         neutral.reset(seed=i)
-        views.add(neutral._pose.view_y)
+        views.add(neutral.percept.pose.view_y)
     assert views == {spec.VIEW_REFERENCE_Y_DEG}
     env = PanoramaEnv(PanoramaConfig(start_pitch_steps=5))
     offsets = []
     for i in range(400):
         env.reset(seed=i)
-        offsets.append(round((env._pose.view_y - spec.VIEW_REFERENCE_Y_DEG) / env.config.pitch_step_deg, 9))
+        offsets.append(round((env.percept.pose.view_y - spec.VIEW_REFERENCE_Y_DEG) / env.config.pitch_step_deg, 9))
     assert set(offsets) <= set(range(-5, 6)) and all(float(o).is_integer() for o in offsets)
     assert 0.4 < offsets.count(0) / len(offsets) < 0.6  # half of the episodes start neutral
     assert min(offsets) == -5 and max(offsets) == 5

@@ -1,1 +1,1 @@
-"""The robot side: NAOqi memory values to the 6-D state (more of the bridge to come)."""
+"""The robot side: the Robot protocol, the qi backend, the control loop, and a virtual Pepper."""

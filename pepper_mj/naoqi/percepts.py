@@ -18,6 +18,10 @@ Inputs are the raw values of ``ALMemory.getData`` (documented formats in
 
 Anything malformed, non-finite or out of range counts as absent: the state
 is always finite and inside the observation space.
+
+The encoders at the end write the same formats: the virtual robot fills its
+ALMemory with them, so each format is written down once, decoder beside
+encoder (``tests/test_naoqi_percepts.py`` round-trips them).
 """
 
 from __future__ import annotations
@@ -126,3 +130,41 @@ def state_from_memory(sound_located: Any, face_detected: Any, people_detected: A
     return sensed_state(
         face_angles(face_detected), body_angles(people_detected), sound_bearing_deg(sound_located), sonar_m(sonar)
     )
+
+
+# -- encoders: what the extractors write (the virtual robot's side) ------------------------------
+Stamp = list[int]
+Pose6D = list[float]
+FACE_SIZE_RAD = 0.12  # ShapeInfo sizeX, sizeY of a face about 1.5 m away
+PERSON_DISTANCE_M = 1.5  # PeopleDetected's distance field (unused by the bridge)
+
+
+def stamp_value(seconds: float) -> Stamp:
+    """NAOqi's ``[sec, usec]`` timestamp."""
+    return [int(seconds), int((seconds - int(seconds)) * 1e6)]
+
+
+def face_detected_value(stamp: Stamp, face_deg: tuple[float, float] | None, camera: Pose6D) -> list:
+    """FaceDetected for one face at camera angles (alpha, beta) in degrees, or ``[]`` for none."""
+    if face_deg is None:
+        return []
+    shape = [0, spec.rad(face_deg[0]), spec.rad(face_deg[1]), FACE_SIZE_RAD, FACE_SIZE_RAD]
+    faces = [[shape, [0, [], [], [], []]], [4, []]]  # one FaceInfo, then Time_Filtered_Reco_Info
+    return [stamp, faces, camera, camera, 0]
+
+
+def people_detected_value(stamp: Stamp, body_deg: tuple[float, float] | None, camera: Pose6D) -> list:
+    """PeoplePerception/PeopleDetected for one person at image angles (yaw, pitch) in degrees."""
+    people = [] if body_deg is None else [[1, PERSON_DISTANCE_M, spec.rad(body_deg[1]), spec.rad(body_deg[0])]]
+    return [stamp, people, camera, camera, 0]
+
+
+def sound_located_value(stamp: Stamp, azimuth_deg: float, head: Pose6D) -> list:
+    """ALSoundLocalization/SoundLocated: a source at ``azimuth_deg`` in the head frame, heard with
+    the head at ``head`` (Position6D in the torso and the robot frame alike: no torso motion)."""
+    return [stamp, [spec.rad(azimuth_deg), 0.0, 0.7, 0.5], head, head]
+
+
+def sonar_value(range_m: float | None) -> float:
+    """The front sonar key: metres to two decimals, or what it holds when nothing is in range."""
+    return spec.SONAR_NOTHING_READING_M if range_m is None else round(range_m, 2)

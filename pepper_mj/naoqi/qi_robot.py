@@ -32,7 +32,7 @@ from typing import Any
 from urllib.parse import urlsplit
 
 from pepper_mj import spec
-from pepper_mj.actions import BODY_STEP_DEG, HEAD_PITCH_STEP_DEG, HEAD_YAW_STEP_DEG, Action
+from pepper_mj.actions import Action, joint_step
 from pepper_mj.naoqi import keys
 from pepper_mj.naoqi.percepts import (
     body_angles,
@@ -49,13 +49,6 @@ from pepper_mj.observation import SoundHold, sensed_state
 log = logging.getLogger("pepper_mj.robot")
 CLIENT_NAME = "pepper_mj"
 READ_KEYS = (*keys.PERCEPT_KEYS, *keys.HALT_KEYS)
-HEAD_STEPS_RAD = {
-    Action.HEAD_LEFT: ("HeadYaw", spec.rad(HEAD_YAW_STEP_DEG)),
-    Action.HEAD_RIGHT: ("HeadYaw", -spec.rad(HEAD_YAW_STEP_DEG)),
-    Action.LOOK_UP: ("HeadPitch", -spec.rad(HEAD_PITCH_STEP_DEG)),  # NAOqi: positive pitch looks down
-    Action.LOOK_DOWN: ("HeadPitch", spec.rad(HEAD_PITCH_STEP_DEG)),
-}
-BODY_STEPS_RAD = {Action.BODY_LEFT: spec.rad(BODY_STEP_DEG), Action.BODY_RIGHT: -spec.rad(BODY_STEP_DEG)}
 HEAD_SETTLED_RAD = spec.rad(0.5)
 HEAD_RANGE_RAD = {
     "HeadYaw": (-spec.HEAD_YAW_LIMIT_RAD, spec.HEAD_YAW_LIMIT_RAD),
@@ -65,7 +58,7 @@ HEAD_RANGE_RAD = {
 
 @dataclass(frozen=True)
 class QiRobotConfig:
-    head_speed_fraction: float = 0.15
+    head_speed_fraction: float = spec.HEAD_SPEED_FRACTION
     """ALMotion.setAngles' fractionMaxSpeed for head steps (the MuJoCo world uses the same)."""
     greeting: str = (
         "^start(animations/Stand/Gestures/Hey_1) Hello! Nice to meet you. ^wait(animations/Stand/Gestures/Hey_1)"
@@ -296,8 +289,9 @@ class QiRobot(Robot):
         motion = self._s["ALMotion"]
         if action is Action.WAIT:
             return None
-        if action in HEAD_STEPS_RAD:
-            joint, step = HEAD_STEPS_RAD[action]
+        step_of = joint_step(action)
+        if step_of is not None and step_of[0] in keys.HEAD_JOINTS:
+            joint, step = step_of
             low, high = HEAD_RANGE_RAD[joint]
             self._head[joint] = min(max(self._head[joint] + step, low), high)
             fraction = min(max(self.config.head_speed_fraction, 0.01), 1.0)
@@ -306,8 +300,8 @@ class QiRobot(Robot):
             sent = time.perf_counter()
             self._settle_head(targets)
             return sent
-        if action in BODY_STEPS_RAD:
-            return self._wait(self._call(motion.moveTo, 0.0, 0.0, BODY_STEPS_RAD[action], _async=True))
+        if step_of is not None:  # the base: BaseYaw stands for the omni base's rotation
+            return self._wait(self._call(motion.moveTo, 0.0, 0.0, step_of[1], _async=True))
         if action is Action.RESET:
             sent = self._wait(self._call(self._s["ALRobotPosture"].goToPosture, "StandInit", 0.5, _async=True))
             back = spec.rad(spec.wrap_deg(self._start_heading - self._odometry()))

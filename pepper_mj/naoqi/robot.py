@@ -100,7 +100,7 @@ class MujocoRobot(Robot):
         self.env.reset(seed=seed, options=case.options(seed))
 
     def read(self) -> Reading:
-        return Reading(self.env.percept.obs, float(self.env.data.time))
+        return Reading(self.env.percept.obs, self.env.sim.time)
 
     def execute(self, action: Action) -> None:
         _, _, terminated, truncated, info = self.env.step(int(action))

@@ -26,6 +26,6 @@ def make_world(name: str, family: Any = None, **kwargs: Any) -> gym.Env:
         if family is not None:
             base = kwargs.pop("config", None) or MujocoConfig()
             task = replace(base.task, wait_ends_episode=not family.keep_waiting)
-            kwargs["config"] = replace(base, sound=family.sound, task=task)
+            kwargs["config"] = replace(base, sim=replace(base.sim, sound=family.sound), task=task)
         return MujocoEnv(**kwargs)
     raise ValueError(f"unknown world {name!r}: use one of {', '.join(WORLDS)}")

@@ -38,6 +38,7 @@ from pepper_mj.observation import (
     Observation,
     image_offsets,
     observation_space,
+    offset_angles,
     sonar_state,
     sound_state,
 )
@@ -51,7 +52,7 @@ from pepper_mj.scenarios import (
     scene_from_options,
 )
 from pepper_mj.sensors import sonar_reading_m
-from pepper_mj.task import DEFAULT_TASK, Outcome, Percept, Pose, TaskConfig, is_success, judge
+from pepper_mj.task import DEFAULT_TASK, Percept, Pose, TaskConfig, end_step, judge
 
 _wrap = spec.wrap_deg
 
@@ -153,16 +154,9 @@ class PanoramaEnv(gym.Env):
         self._steps += 1
         self._last_action = action
         result = judge(prev, action, self._percept, self.config.task)
-        truncated = not result.terminated and self._steps >= self.config.max_episode_steps
-        # time ran out while the robot was still rightly waiting (scenes with keep_waiting): that is its outcome
-        waiting = result.outcome in (Outcome.WATCHING, Outcome.IDLE)
-        outcome = Outcome.TIMEOUT if truncated and not waiting else result.outcome
-        info: dict[str, Any] = result.reward_terms()
-        info["scenario"] = self.scene.scenario
-        info["outcome"] = outcome  # a str enum: compares and serialises as its value
-        info["mode"] = result.mode
-        if result.terminated or truncated:
-            info["is_success"] = is_success(outcome, self.scene.expected)
+        truncated, info = end_step(
+            result, self._steps, self.config.max_episode_steps, self.scene.scenario, self.scene.expected
+        )
         if self.render_mode == "human":
             self.render()
         return self._percept.obs.to_array(), result.reward, result.terminated, truncated, info
@@ -228,8 +222,9 @@ class PanoramaEnv(gym.Env):
         jitter = self.config.detection_jitter
         if jitter > 0:
             dx, dy = self.np_random.normal(0.0, jitter, 2)
-            alpha -= dx * spec.OFFSET_NORMALISER_X_DEG
-            beta += dy * spec.OFFSET_NORMALISER_Y_DEG
+            d_alpha, d_beta = offset_angles(dx, dy)
+            alpha += d_alpha
+            beta += d_beta
         return image_offsets(alpha, beta)
 
     def _observe(self, pose: Pose) -> Observation:

@@ -1,0 +1,218 @@
+"""Which scene the virtual Pepper shows, and how each one ends: staging and judging.
+
+Scenes are staged one after another (the paper's five scenarios in turn, or
+the families of a scene file), each in a :class:`PepperSim` of its family.
+A scene ends when the robot speaks (INTERACT), stands up again (RESET:
+``goToPosture``), has waited ``wait_judge_s`` without moving where waiting
+completes the scene, runs out of time or leaves the task's bounds; the
+outcome is judged by the shared task module on the simulator's own percepts.
+Judging starts once a client has woken the robot and stood it up, as every
+NAOqi program does; the scene is restaged at that moment. After a scene that
+did not end in INTERACT or RESET an empty room follows for
+``intermission_s``, so a sound held by the client from the last scene cannot
+leak into the next.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from pepper_mj.actions import Action
+from pepper_mj.evaluation import Case, episode_seed
+from pepper_mj.scenarios import Scene, scene_from_options
+from pepper_mj.task import COMPLETIONS, DEFAULT_TASK, Outcome, Percept, TaskConfig, is_success, judge, out_of_bounds
+from pepper_mj.worlds.pepper_sim import PepperSim, SimConfig
+
+log = logging.getLogger("pepper_mj.virtual")
+ENDS_THE_SCENE = frozenset({Outcome.INTERACTED, Outcome.WRONG_INTERACT, Outcome.RETURNED, Outcome.WRONG_RESET})
+
+
+@dataclass(frozen=True)
+class VirtualConfig:
+    """How scenes are staged and judged (robot seconds, i.e. simulated time)."""
+
+    seed: int = 0
+    time_factor: float = 1.0
+    """Robot seconds per wall second."""
+    wait_judge_s: float = 3.0
+    """A scene that waiting completes ends after this long without a motion command."""
+    scene_timeout_s: float = 90.0
+    intermission_s: float = 15.0
+    episodes: int = 0
+    """Stop staging after this many judged scenes (0 = forever)."""
+
+    def __post_init__(self) -> None:
+        for name in ("time_factor", "wait_judge_s", "scene_timeout_s"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+        if not (math.isfinite(self.intermission_s) and self.intermission_s >= 0) or self.episodes < 0:
+            raise ValueError("intermission_s and episodes must not be negative")
+
+
+class Stager:
+    """The staged scene, its simulator, and the record of every judged scene.
+
+    ``on_stage`` is called after every (re)staging, so the robot can reset what
+    belongs to a scene (base velocity, the wave, the percept schedule), and
+    ``on_record`` with all the records after each judged scene.
+    """
+
+    def __init__(
+        self,
+        cases: Sequence[Case],
+        config: VirtualConfig,
+        on_stage: Callable[[], None],
+        on_record: Callable[[list[dict[str, Any]]], None],
+    ) -> None:
+        self.cases = list(cases)
+        self.config = config
+        self.records: list[dict[str, Any]] = []
+        self.judging = False
+        self.serial = 0
+        """Counts stagings, so a blocking call can tell that its scene is gone."""
+        self._on_stage = on_stage
+        self._on_record = on_record
+        self._sims: dict[str | None, tuple[PepperSim, TaskConfig]] = {}
+        self._case_index = -1
+        self._episode_counts = [0] * len(self.cases)
+        self._scene_start = 0.0
+        self._intermission_until: float | None = None
+        self._pending: tuple[Outcome, float] | None = None  # outcome, robot time it takes effect
+        self.sim, self.task = self._sim(None)
+
+    @property
+    def finished(self) -> bool:
+        n = self.config.episodes
+        return n > 0 and len(self.records) >= n
+
+    @property
+    def scene_start(self) -> float:
+        return self._scene_start
+
+    def _sim(self, case: Case | None) -> tuple[PepperSim, TaskConfig]:
+        family = None if case is None else case.family
+        key = None if family is None else family.name
+        if key not in self._sims:
+            if family is None:
+                self._sims[key] = (PepperSim(), DEFAULT_TASK)
+            else:
+                task = TaskConfig(wait_ends_episode=not family.keep_waiting)
+                self._sims[key] = (PepperSim(SimConfig(sound=family.sound)), task)
+        return self._sims[key]
+
+    def _stage(self, sim_task: tuple[PepperSim, TaskConfig], seed: int, options: dict[str, Any], clock: float) -> None:
+        """Stage the scene ``options`` asks for, drawn and then heard with one generator seeded
+        ``seed``, as the MuJoCo env's ``reset(seed=seed, options=options)`` does."""
+        self.sim, self.task = sim_task
+        rng = np.random.default_rng(seed)
+        self.sim.stage(scene_from_options(options, rng), rng)
+        self._scene_start = clock
+        self._pending = None
+        self.serial += 1
+        self._on_stage()
+
+    def _stage_empty(self, clock: float) -> None:
+        self._stage(self._sim(None), 0, {"scene": Scene()}, clock)
+
+    def stage_next(self, clock: float) -> None:
+        if self.finished:
+            self._stage_empty(clock)
+            self._case_index = -2
+            return
+        self._case_index = (self._case_index + 1) % len(self.cases)
+        self.restage(clock)
+
+    def restage(self, clock: float) -> None:
+        """Stage the current case's next episode again (the run starts now)."""
+        case = self.cases[self._case_index]
+        index = self._episode_counts[self._case_index]
+        seed = episode_seed(self.config.seed, case.seed_key, index)
+        self._stage(self._sim(case), seed, case.options(seed), clock)
+        log.info("staged %s (episode %d), expecting %s", case.key, index, self.sim.scene.expected.value)
+
+    def staged_case(self) -> Case | None:
+        return self.cases[self._case_index] if self._case_index >= 0 and self._intermission_until is None else None
+
+    def start_judging(self, clock: float) -> None:
+        """The first stand-up after wakeUp: judging begins, on a freshly staged scene."""
+        self.judging = True
+        if self.staged_case() is not None:
+            self.restage(clock)
+
+    # -- judging ------------------------------------------------------------------------
+    def end(self, outcome: Outcome, clock: float, note: str | None = None) -> None:
+        case = self.staged_case()
+        if case is None or not self.judging:
+            return
+        expected = self.sim.scene.expected
+        record = {
+            "scene": str(case.key),
+            "expected": expected.value,
+            "outcome": outcome.value,
+            "success": is_success(outcome, expected),
+            "robot_seconds": round(clock - self._scene_start, 3),
+        }
+        if note:
+            record["note"] = note
+        self._episode_counts[self._case_index] += 1
+        self.records.append(record)
+        self._on_record(self.records)
+        log.info("scene %s: %s (expected %s)", case.key, outcome.value, expected.value)
+        if outcome in ENDS_THE_SCENE:
+            self.stage_next(clock)
+        else:
+            self._stage_empty(clock)
+            self._intermission_until = clock + self.config.intermission_s
+
+    def judge_time(self, clock: float, idle_s: float, percept: Percept) -> None:
+        """Once per tick: a pending terminal outcome, the intermission, bounds, waiting, time-outs."""
+        if self._pending is not None and clock >= self._pending[1]:
+            outcome, _ = self._pending
+            self._pending = None
+            self.end(outcome, clock)
+            return
+        if self._intermission_until is not None:
+            if clock >= self._intermission_until:
+                self._intermission_until = None
+                self.stage_next(clock)
+            return
+        if not self.judging or self._pending is not None or self.staged_case() is None:
+            return
+        if out_of_bounds(self.sim.commanded_pose(), self.task):
+            self.end(Outcome.BOUNDARY, clock)
+            return
+        scene_time = clock - self._scene_start
+        waiting = None
+        if idle_s >= self.config.wait_judge_s or scene_time >= self.config.scene_timeout_s:
+            waiting = judge(percept, Action.WAIT, percept, self.task)  # sensed at most one period ago
+        if waiting is not None and waiting.terminated and waiting.outcome in COMPLETIONS:
+            self.end(waiting.outcome, clock)
+        elif scene_time >= self.config.scene_timeout_s:
+            done = waiting is not None and waiting.outcome in COMPLETIONS
+            self.end(waiting.outcome if done else Outcome.TIMEOUT, clock)
+
+    def judge_terminal(self, action: Action, percept: Percept, effective_at: float) -> None:
+        """INTERACT or RESET: judged on the percept at the moment of the call, effective after it."""
+        if not self.judging or self._pending is not None or self.staged_case() is None:
+            return
+        result = judge(percept, action, percept, self.task)
+        self._pending = (result.outcome, effective_at)
+
+
+def episode_summary(records: Sequence[dict[str, Any]]) -> dict[str, dict[str, float]]:
+    """Success per scene over the judged episodes."""
+    out: dict[str, dict[str, float]] = {}
+    for rec in records:
+        row = out.setdefault(rec["scene"], {"episodes": 0, "successes": 0})
+        row["episodes"] += 1
+        row["successes"] += int(rec["success"])
+    for row in out.values():
+        row["success_rate"] = row["successes"] / row["episodes"]
+    return out

@@ -1,0 +1,330 @@
+"""Pepper in MuJoCo, without a task: the model, the servos, the control tick and the sensing.
+
+This is dm_control's Physics half. :class:`PepperSim` owns the compiled scene
+(Pepper plus the people, sound and obstacle slots of
+:mod:`pepper_mj.worlds.mujoco_scene`), moves the servo commands towards their
+targets at Pepper's speeds every 20 ms tick (ALMotion runs at 50 Hz), walks
+the people, and senses: camera frustum plus occlusion rays for faces and
+bodies, a ray fan for the front sonar, a noisy held bearing for sound (all
+from :mod:`pepper_mj.sensors`). Two drivers hold one:
+
+* :class:`pepper_mj.worlds.mujoco.MujocoEnv` turns the nine discrete actions
+  into joint steps and judges each step with :mod:`pepper_mj.task`;
+* the virtual NAOqi robot (:mod:`pepper_mj.naoqi.virtual`) turns ALMotion calls
+  into servo targets tick by tick and writes what is sensed into ALMemory.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from typing import NamedTuple
+
+import numpy as np
+
+from pepper_mj import spec
+from pepper_mj.observation import Angles, sensed_state
+from pepper_mj.scenarios import Scene
+from pepper_mj.sensors import (
+    SoundLocalizer,
+    SoundModel,
+    camera_angles,
+    cone_directions,
+    horizontal_fov_deg,
+    in_frustum,
+    line_of_sight,
+    sonar_range_m,
+    sonar_reading_m,
+)
+from pepper_mj.task import Percept, Pose
+from pepper_mj.worlds.mujoco_scene import RAY_GROUPS, SceneSlots, build_model, mujoco, walk_people
+
+JOINTS = ("BaseYaw", "HeadYaw", "HeadPitch")
+"""The joints the task moves, in NAOqi's names and signs (positive pitch looks down)."""
+ARM_JOINTS = ("RShoulderPitch", "RShoulderRoll", "RElbowRoll")
+MAX_SPEED_RAD_S = {
+    "BaseYaw": spec.BASE_ANGULAR_SPEED_MAX_RAD_S,
+    "HeadYaw": spec.HEAD_YAW_MAX_SPEED_RAD_S,
+    "HeadPitch": spec.HEAD_PITCH_MAX_SPEED_RAD_S,
+}
+CONTROL_TICK_S = 0.02
+# INTERACT's wave: (right-arm targets ShoulderPitch, ShoulderRoll, ElbowRoll in rad, seconds)
+WAVE = ((-0.9, -0.6, 0.4, 0.5), (-0.9, -0.6, 1.3, 0.35), (-0.9, -0.6, 0.4, 0.35), (-0.9, -0.6, 1.3, 0.35),
+        (-0.9, -0.6, 0.4, 0.35), (1.55, -0.12, 0.15, 0.6))
+WAVE_S = sum(step[-1] for step in WAVE)
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """The simulated robot's physical parameters."""
+
+    sound: SoundModel = field(default_factory=SoundModel)
+    base_speed_rad_s: float = spec.BASE_ANGULAR_SPEED_DEFAULT_RAD_S
+    """Base rotation speed (ALMotion's default 1 rad/s)."""
+    head_speed_fraction: float = spec.HEAD_SPEED_FRACTION
+    """Head speed as a fraction of the joints' maximum (as ALMotion.setAngles' fractionMaxSpeed)."""
+    settle_tolerance_deg: float = 0.3
+    """A motion ends when every servo is this close to its target and nearly still."""
+    face_max_turn_deg: float = 70.0
+    """A face turned further than this from the camera is not detected (frontal face detector)."""
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, (int, float)) and not (math.isfinite(value) and value > 0):
+                raise ValueError(f"SimConfig.{f.name} must be a positive finite number, got {value!r}")
+
+
+class Sensed(NamedTuple):
+    """What the robot's sensors report at one moment, before it becomes the 6-D state."""
+
+    face: Angles | None
+    """Camera angles (alpha left+, beta down+, deg) of the face nearest the image centre."""
+    body: Angles | None
+    """Camera angles of that person's body centre."""
+    sonar_m: float | None
+    """The front sonar's report (None: nothing within its range)."""
+    sound_bearing_deg: float | None
+    """The held sound bearing relative to the commanded body heading."""
+    pose: Pose
+    """The commanded pose, in the panorama's terms."""
+
+    def percept(self) -> Percept:
+        return Percept(sensed_state(self.face, self.body, self.sound_bearing_deg, self.sonar_m), self.pose)
+
+
+class PepperSim:
+    """One MuJoCo Pepper scene: stage a :class:`Scene`, aim the joints, tick, sense."""
+
+    def __init__(self, config: SimConfig | None = None) -> None:
+        self.config = config or SimConfig()
+        self.model = build_model()
+        self.data = mujoco.MjData(self.model)
+        self.slots = SceneSlots(self.model)
+        m = self.model
+        joints = [m.joint(n) for n in JOINTS]
+        self._qpos = np.array([j.qposadr[0] for j in joints])
+        self._qvel = np.array([j.dofadr[0] for j in joints])
+        self._ctrl = np.array([m.actuator(n).id for n in JOINTS])
+        self._arm_ctrl = np.array([m.actuator(n).id for n in ARM_JOINTS])
+        self._low = m.actuator_ctrlrange[self._ctrl, 0].copy()
+        self._high = m.actuator_ctrlrange[self._ctrl, 1].copy()
+        self._speed = np.array(
+            [
+                self.config.base_speed_rad_s,
+                self.config.head_speed_fraction * spec.HEAD_YAW_MAX_SPEED_RAD_S,
+                self.config.head_speed_fraction * spec.HEAD_PITCH_MAX_SPEED_RAD_S,
+            ]
+        )
+        self._camera = m.camera("CameraTop").id
+        self._vfov = float(m.cam_fovy[self._camera])
+        width, height = m.cam_resolution[self._camera]
+        self._hfov = horizontal_fov_deg(self._vfov, width / height)
+        self._sonar = m.site("SonarFront").id
+        self._head_body = m.body("Head").id
+        self._sonar_directions = cone_directions(spec.SONAR_CONE_DEG / 2)
+        self._home = m.key("home").id
+        self._substeps = max(1, round(CONTROL_TICK_S / m.opt.timestep))
+        self.localizer = SoundLocalizer(self.config.sound, np.random.default_rng(0))
+        self.scene = Scene()
+        self._target = np.zeros(3)
+        self._waypoint_progress: list[int] = []
+        self._fault: str | None = None
+
+    # -- staging --------------------------------------------------------------------------
+    def stage(self, scene: Scene, rng: np.random.Generator) -> None:
+        """Start ``scene``: the home pose, the people, sounds and obstacles in their slots, a fresh
+        sound localiser drawing from ``rng``."""
+        self.scene = scene
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self._home)
+        self.slots.apply(scene, self.data)
+        mujoco.mj_forward(self.model, self.data)
+        self._target = self.data.qpos[self._qpos].copy()
+        self._waypoint_progress = [0] * len(scene.people)
+        self._fault = None
+        self.localizer.reset(rng)
+        self._listen()
+
+    @property
+    def time(self) -> float:
+        """Simulated robot seconds since the scene was staged."""
+        return float(self.data.time)
+
+    @property
+    def fault(self) -> str | None:
+        """Why the physics can no longer go on (None while it can)."""
+        return self._fault
+
+    # -- joints ---------------------------------------------------------------------------
+    def set_joint_target(self, joint: str, radians: float, speed_rad_s: float | None = None) -> float:
+        """Aim one of JOINTS at ``radians`` (clamped to its range, as Pepper clamps) at ``speed_rad_s``
+        (clamped to the joint's maximum; None keeps the current speed); returns the clamped target."""
+        i = JOINTS.index(joint)
+        self._target[i] = float(np.clip(radians, self._low[i], self._high[i]))
+        if speed_rad_s is not None:
+            self._speed[i] = float(np.clip(speed_rad_s, 1e-3, MAX_SPEED_RAD_S[joint]))
+        return float(self._target[i])
+
+    def joint_targets(self) -> np.ndarray:
+        """Commanded (BaseYaw, HeadYaw, HeadPitch) in radians."""
+        return self._target.copy()
+
+    def joint_angles(self) -> np.ndarray:
+        """Measured (BaseYaw, HeadYaw, HeadPitch) in radians."""
+        return self.data.qpos[self._qpos].copy()
+
+    def joint_speeds(self) -> np.ndarray:
+        """Measured joint velocities in rad/s."""
+        return self.data.qvel[self._qvel].copy()
+
+    def actuator(self, joint: str) -> int:
+        """The actuator id of one of JOINTS (for tests that tamper with a servo)."""
+        return int(self._ctrl[JOINTS.index(joint)])
+
+    def set_arm_targets(self, targets: tuple[float, float, float]) -> None:
+        """Right-arm servo targets (ShoulderPitch, ShoulderRoll, ElbowRoll), for the wave."""
+        self.data.ctrl[self._arm_ctrl] = targets
+
+    def settled(self) -> bool:
+        """Every servo is at its target and nearly still (the end of a motion)."""
+        error = np.abs(self.data.qpos[self._qpos] - self._target).max()
+        speed = np.abs(self.data.qvel[self._qvel]).max()
+        return bool(error < spec.rad(self.config.settle_tolerance_deg) and speed < 0.05)
+
+    def pose(self) -> Pose:
+        """The measured pose (joint angles), in the panorama's terms."""
+        return _as_pose(self.data.qpos[self._qpos])
+
+    def commanded_pose(self) -> Pose:
+        """The commanded pose: what the task judges (Eq. 3's turning angle is counted from the
+        commands, as the paper's robot "records the number of rotations"), so that a servo
+        settling 0.05 deg past 180 is not a boundary violation."""
+        return _as_pose(self._target)
+
+    # -- time -----------------------------------------------------------------------------
+    def tick(self) -> bool:
+        """One 20 ms control tick: move the servo commands towards the targets at their speeds,
+        walk the people, step the physics, listen. False once the physics diverged (see ``fault``)."""
+        if self._fault is not None:
+            return False
+        ctrl = self.data.ctrl[self._ctrl]
+        limit = self._speed * CONTROL_TICK_S
+        self.data.ctrl[self._ctrl] = ctrl + np.clip(self._target - ctrl, -limit, limit)
+        time = self.data.time
+        walk_people(self.scene, self.slots, self.data, self._waypoint_progress, CONTROL_TICK_S)
+        mujoco.mj_step(self.model, self.data, nstep=self._substeps)
+        counts = self.data.warning.number
+        if counts.any() or not np.isfinite(self.data.qpos).all():
+            # MuJoCo resets the state after a bad acceleration: the scene cannot go on
+            names = [mujoco.mjtWarning(i).name for i in np.flatnonzero(counts)] or ["non-finite state"]
+            self._fault = f"physics diverged near t={time:.3f}s ({', '.join(names)})"
+            return False
+        self._listen()
+        return True
+
+    def run(self, seconds: float) -> None:
+        """Tick for ``seconds`` of robot time (or until a fault)."""
+        deadline = self.data.time + seconds - 1e-9
+        while self.data.time < deadline and self.tick():
+            pass
+
+    def move(self, max_seconds: float) -> None:
+        """Tick until the servos settle, at most ``max_seconds``."""
+        deadline = self.data.time + max_seconds
+        while self.data.time < deadline and self.tick():
+            if self.settled():
+                break
+
+    def wave(self) -> None:
+        """INTERACT's wave of the right arm, played to its end."""
+        for *targets, seconds in WAVE:
+            self.set_arm_targets(tuple(targets))
+            self.run(seconds)
+
+    # -- sensing --------------------------------------------------------------------------
+    def _listen(self) -> None:
+        """Feed the sound localiser the true bearing of the active source, seen from the head."""
+        head = self.data.xpos[self._head_body]
+        source = self._sound_source_position()
+        bearing = None if source is None else math.degrees(math.atan2(source[1] - head[1], source[0] - head[0]))
+        head_yaw = math.degrees(self.data.qpos[self._qpos[0]] + self.data.qpos[self._qpos[1]])
+        self.localizer.update(self.data.time, bearing, head_yaw)
+
+    def _sound_source_position(self) -> np.ndarray | None:
+        for i, person in enumerate(self.scene.people):
+            if person.speaking:
+                return self.data.site_xpos[self.slots.people[i].mouth_site]
+        if self.scene.sounds:
+            return self.data.site_xpos[self.slots.sounds[0][1]]
+        return None
+
+    @property
+    def sound_readings(self) -> int:
+        """How many sound readings the localiser has taken since the scene was staged."""
+        return self.localizer.readings
+
+    @property
+    def sound_capture(self) -> tuple[float, float, float] | None:
+        """The newest reading as the robot reports it: (capture time s, azimuth in the head frame deg,
+        head world yaw at capture deg)."""
+        return self.localizer.capture
+
+    def detections(self) -> tuple[Angles | None, Angles | None]:
+        """Camera angles (alpha, beta) in degrees of the face and body the robot sees, if any.
+
+        Of several people, the one nearest the image centre is reported, as the
+        paper's state holds one face and one body.
+        """
+        m, d = self.model, self.data
+        cam_pos, cam_mat = d.cam_xpos[self._camera], d.cam_xmat[self._camera]
+        best: tuple[float, Angles | None, Angles | None] | None = None
+        for slot in self.slots.people[: len(self.scene.people)]:
+            face_point, body_point = d.site_xpos[slot.face_site], d.site_xpos[slot.body_site]
+            face = camera_angles(face_point, cam_pos, cam_mat)
+            body = camera_angles(body_point, cam_pos, cam_mat)
+            face_ok = (
+                in_frustum(face, self._hfov, self._vfov)
+                and self._faces_camera(slot.mocap, face_point, cam_pos)
+                and line_of_sight(m, d, cam_pos, face_point, slot.body, RAY_GROUPS)
+            )
+            body_ok = in_frustum(body, self._hfov, self._vfov) and line_of_sight(
+                m, d, cam_pos, body_point, slot.body, RAY_GROUPS
+            )
+            if not (face_ok or body_ok):
+                continue
+            centre = abs((face if face_ok else body)[0])
+            if best is None or centre < best[0]:
+                best = (centre, face if face_ok else None, body if body_ok else None)
+        return (None, None) if best is None else (best[1], best[2])
+
+    def _faces_camera(self, mocap: int, face_point: np.ndarray, cam_pos: np.ndarray) -> bool:
+        w, _, _, z = self.data.mocap_quat[mocap]
+        yaw = 2.0 * math.atan2(z, w)
+        to_camera = math.atan2(cam_pos[1] - face_point[1], cam_pos[0] - face_point[0])
+        return abs(spec.wrap_deg(math.degrees(to_camera - yaw))) <= self.config.face_max_turn_deg
+
+    def sonar_m(self) -> float | None:
+        """The front sonar's report in metres (None: nothing within its range)."""
+        true_range = sonar_range_m(self.model, self.data, self._sonar, self._sonar_directions, RAY_GROUPS)
+        return sonar_reading_m(true_range)
+
+    def sense(self) -> Sensed:
+        """Everything the sensors report now."""
+        pose = self.commanded_pose()
+        face, body = self.detections()
+        sonar = self.sonar_m()
+        return Sensed(face, body, sonar, self.localizer.theta_bearing_deg(pose.body_yaw), pose)
+
+    # -- for drawings ---------------------------------------------------------------------
+    def camera_height_m(self) -> float:
+        return float(self.data.cam_xpos[self._camera][2])
+
+    def people_points(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """World (face centre, body centre) of every person in the scene."""
+        d, slots = self.data, self.slots.people[: len(self.scene.people)]
+        return [(d.site_xpos[s.face_site], d.site_xpos[s.body_site]) for s in slots]
+
+
+def _as_pose(joints: np.ndarray) -> Pose:
+    base, yaw, pitch = (math.degrees(q) for q in joints)
+    return Pose(body_yaw=base, head_yaw=yaw, view_y=spec.VIEW_REFERENCE_Y_DEG - pitch)
