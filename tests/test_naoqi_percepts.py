@@ -11,8 +11,21 @@ from hypothesis import strategies as st
 
 from pepper_mj import spec
 from pepper_mj.naoqi import keys
-from pepper_mj.naoqi.percepts import malformed_keys, state_from_memory, timestamp_s
-from pepper_mj.observation import SoundHold, observation_space
+from pepper_mj.naoqi.percepts import (
+    body_angles,
+    face_angles,
+    face_detected_value,
+    malformed_keys,
+    people_detected_value,
+    sonar_m,
+    sonar_value,
+    sound_bearing_deg,
+    sound_located_value,
+    stamp_value,
+    state_from_memory,
+    timestamp_s,
+)
+from pepper_mj.observation import SoundHold, observation_space, sonar_state
 
 SPACE = observation_space()
 
@@ -90,3 +103,39 @@ def test_malformed_values_are_told_apart_from_absent_and_empty_ones() -> None:
         keys.SONAR_FRONT: "far",
     }
     assert sorted(malformed_keys(bad)) == sorted(bad)
+
+
+ANGLE = st.floats(-60.0, 60.0, allow_nan=False)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    seconds=st.floats(1.0, 2e9, allow_nan=False),
+    face=st.none() | st.tuples(ANGLE, ANGLE),
+    body=st.none() | st.tuples(ANGLE, ANGLE),
+    azimuth=st.floats(-179.0, 179.0, allow_nan=False),
+    head_yaw=st.floats(-119.0, 119.0, allow_nan=False),
+    sonar=st.none() | st.floats(0.3, 2.5, allow_nan=False),
+)
+def test_the_virtual_robots_encoders_round_trip_through_the_bridges_decoders(
+    seconds, face, body, azimuth, head_yaw, sonar
+) -> None:
+    """What the virtual robot writes into ALMemory is read back by the bridge as what was sensed."""
+    stamp = stamp_value(seconds)
+    assert timestamp_s([stamp]) == pytest.approx(seconds, abs=1.5e-6), "truncated to the microsecond"
+    camera = [0.09, 0.0, 1.15, 0.0, 0.1, 0.2]
+    face_value = face_detected_value(stamp, face, camera)
+    people_value = people_detected_value(stamp, body, camera)
+    if face is None:
+        assert face_value == [] and face_angles(face_value) is None
+    else:
+        assert face_angles(face_value) == pytest.approx(face, abs=1e-9)
+        assert timestamp_s(face_value) == timestamp_s([stamp])
+    assert body_angles(people_value) == (None if body is None else pytest.approx(body, abs=1e-9))
+    head = [0.0, 0.0, spec.HEAD_YAW_AXIS_HEIGHT_M, 0.0, 0.0, math.radians(head_yaw)]
+    sound_value = sound_located_value(stamp, azimuth, head)
+    assert sound_bearing_deg(sound_value) == pytest.approx(spec.wrap_deg(azimuth + head_yaw), abs=1e-6)
+    decoded = sonar_m(sonar_value(sonar))
+    assert sonar_state(decoded) == pytest.approx(sonar_state(None if sonar is None else round(sonar, 2)))
+    assert malformed_keys({keys.FACE_DETECTED: face_value, keys.PEOPLE_DETECTED: people_value,
+                           keys.SOUND_LOCATED: sound_value, keys.SONAR_FRONT: sonar_value(sonar)}) == []
