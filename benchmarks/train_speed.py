@@ -33,11 +33,11 @@ single_thread()
 
 import gymnasium as gym  # noqa: E402
 import torch  # noqa: E402
+from pepper_mj_training.config import TrainConfig, load_experiment  # noqa: E402
+from pepper_mj_training.trainer import Trainer  # noqa: E402
 
 from pepper_mj.evaluation import evaluate  # noqa: E402
 from pepper_mj.worlds.panorama import PanoramaEnv  # noqa: E402
-from training.config import TrainConfig, load_experiment  # noqa: E402
-from training.trainer import Trainer  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 TARGET = 0.95

@@ -232,9 +232,20 @@ def _validate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _trainer_modules() -> None:
+    """The trainer needs the ``train`` extra (numba, tensorboard); a robot install has neither."""
+    try:
+        import numba  # noqa: F401
+        import pepper_mj_training  # noqa: F401
+    except ModuleNotFoundError as err:
+        raise ValueError(f"training needs the train extra ({err.name} is missing): "
+                         "pip install -c constraints.txt 'pepper_mj[train]'") from None
+
+
 def _train(args: argparse.Namespace) -> int:
-    from training.config import load_experiment
-    from training.trainer import Trainer
+    _trainer_modules()
+    from pepper_mj_training.config import load_experiment
+    from pepper_mj_training.trainer import Trainer
 
     if args.resume is not None:
         if args.config is not None or args.seed is not None:
@@ -262,7 +273,8 @@ def _train(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from training.sweep import run_sweep
+    _trainer_modules()
+    from pepper_mj_training.sweep import run_sweep
 
     run_sweep(args.config, args.seeds, args.workers, args.out, args.episodes_per_scenario)
     return 0

@@ -19,13 +19,14 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
+from pepper_mj_training.config import config_from_dict, config_to_toml
+
 from pepper_mj.evaluation import evaluate
 from pepper_mj.files import atomic_write_bytes, atomic_write_text
 from pepper_mj.policy import SHIPPED, load
 from pepper_mj.qnetwork import load_checkpoint, save_checkpoint
 from pepper_mj.report import table_v
 from pepper_mj.worlds.panorama import PanoramaEnv
-from training.config import config_from_dict, config_to_toml
 
 
 def main() -> None:

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 import torch
 import torch.nn.functional as F
+from pepper_mj_training.learner import DoubleDQNLearner, TargetMemo
 
 from pepper_mj.policy import DQNPolicy
 from pepper_mj.qnetwork import QNetwork
-from training.learner import DoubleDQNLearner, TargetMemo
 
 
 def _batch(seed: int, n: int = 32):

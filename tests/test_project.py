@@ -31,9 +31,12 @@ def test_torch_is_pinned_to_the_cpu_build() -> None:
     assert "torch==2.13.0" in pins
 
 
-def test_the_wheel_carries_the_model_the_policies_and_the_configs(tmp_path: Path) -> None:
+def test_the_wheel_installed_in_a_fresh_venv_loads_the_scene_and_has_no_generic_top_level(tmp_path: Path) -> None:
+    """``pip wheel .``, installed into a new venv (its dependencies borrowed from this one through a
+    path entry, so nothing is downloaded), loads the MJCF scene from site-packages, not from here."""
     import subprocess
     import sys
+    import sysconfig
     import zipfile
 
     proc = subprocess.run(
@@ -45,6 +48,31 @@ def test_the_wheel_carries_the_model_the_policies_and_the_configs(tmp_path: Path
     (wheel,) = tmp_path.glob("pepper_mj-*.whl")
     names = set(zipfile.ZipFile(wheel).namelist())
     for name in ("pepper_mj/assets/pepper_mjcf/scene.xml", "pepper_mj/assets/pepper_mjcf/pepper.xml",
-                 "pepper_mj/assets/pepper_mjcf/README.md", "pepper_mj/policies/default.pt",
-                 "training/configs/paper_best.toml"):
+                 "pepper_mj/assets/pepper_mjcf/README.md", "pepper_mj/assets/pepper_mjcf/LICENSE",
+                 "pepper_mj/policies/default.pt", "pepper_mj_training/configs/paper_best.toml"):
         assert name in names, name
+    top_level = {name.split("/")[0] for name in names if not name.split("/")[0].endswith((".dist-info", ".data"))}
+    assert top_level == {"pepper_mj", "pepper_mj_training"}, top_level
+
+    venv = tmp_path / "fresh"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=300)
+    python = venv / "bin" / "python"
+    site = subprocess.run([python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                          capture_output=True, text=True, check=True).stdout.strip()
+    # this venv's packages (numpy, mujoco, ...) as a plain path entry: its .pth files, the editable
+    # install of this checkout among them, are not processed from there
+    (Path(site) / "borrowed.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    subprocess.run([python, "-m", "pip", "install", "-q", "--no-deps", "--no-index", str(wheel)],
+                   check=True, timeout=300)
+    check = (
+        "import pepper_mj, importlib.util as u\n"
+        "from pepper_mj.worlds.mujoco_scene import asset_dir, build_model\n"
+        "assert build_model().nbody > 10\n"
+        "print(pepper_mj.__file__, asset_dir(), u.find_spec('training'), u.find_spec('pepper_mj_training').origin)\n"
+    )
+    done = subprocess.run([python, "-c", check], capture_output=True, text=True, cwd=tmp_path, timeout=300,
+                          env={"PATH": "/usr/bin:/bin", "MUJOCO_GL": "egl"})
+    assert done.returncode == 0, done.stderr
+    package, folder, training, trainer = done.stdout.split()
+    assert package.startswith(site) and folder.startswith(site) and trainer.startswith(site), done.stdout
+    assert training == "None", "no top-level 'training' module is installed"

@@ -13,14 +13,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from pepper_mj_training.config import TrainConfig, config_from_dict, load_experiment
+from pepper_mj_training.replay import ReplayBuffer
+from pepper_mj_training.trainer import Trainer, epsilon
 
 from pepper_mj.evaluation import evaluate
 from pepper_mj.policy import load
 from pepper_mj.qnetwork import FORMAT, CheckpointError, load_checkpoint, save_checkpoint
 from pepper_mj.worlds.panorama import PanoramaEnv
-from training.config import TrainConfig, config_from_dict, load_experiment
-from training.replay import ReplayBuffer
-from training.trainer import Trainer, epsilon
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIGS = ROOT / "training" / "configs"

@@ -19,11 +19,11 @@ from __future__ import annotations
 
 import numpy as np
 import torch
+from pepper_mj_training import kernels
 
 from pepper_mj import mlp
 from pepper_mj.actions import N_ACTIONS
 from pepper_mj.qnetwork import QNetwork, numpy_params
-from training import kernels
 
 
 def bind_flat(net: QNetwork) -> np.ndarray:

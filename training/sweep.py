@@ -18,18 +18,20 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
+from pepper_mj_training.config import TrainConfig, load_experiment
+
 from pepper_mj.files import atomic_write_text
-from training.config import TrainConfig, load_experiment
 
 EVAL_SEED_BASE = 10_000
 
 
 def train_and_evaluate(cfg: TrainConfig, out: Path, episodes_per_scenario: int) -> dict[str, Any]:
     """Train one run in ``out`` and evaluate its final policy; returns the summary row."""
+    from pepper_mj_training.trainer import Trainer
+
     from pepper_mj.evaluation import evaluate
     from pepper_mj.policy import load
     from pepper_mj.worlds.panorama import PanoramaEnv
-    from training.trainer import Trainer
 
     started = time.perf_counter()
     trainer = Trainer.resume(out, cfg.episodes) if (out / "checkpoint.pt").exists() else Trainer(cfg, out)

@@ -25,6 +25,9 @@ from typing import Any
 
 import numpy as np
 import torch
+from pepper_mj_training.config import TrainConfig, config_from_dict, config_to_toml
+from pepper_mj_training.learner import DoubleDQNLearner
+from pepper_mj_training.replay import ReplayBuffer
 
 from pepper_mj.actions import N_ACTIONS
 from pepper_mj.evaluation import evaluate
@@ -33,9 +36,6 @@ from pepper_mj.policy import DQNPolicy
 from pepper_mj.qnetwork import QNetwork, load_checkpoint, save_checkpoint
 from pepper_mj.threads import single_thread
 from pepper_mj.worlds.panorama import PanoramaEnv
-from training.config import TrainConfig, config_from_dict, config_to_toml
-from training.learner import DoubleDQNLearner
-from training.replay import ReplayBuffer
 
 CSV_COLUMNS = ("episode", "global_step", "scenario", "return", "steps", "success", "outcome", "epsilon", "loss")
 EVAL_SEED_OFFSET = 1_000_003  # periodic evaluations use scenes the training stream never draws
@@ -156,7 +156,7 @@ class Trainer:
             if board is not None:
                 board.close()
         self.save_policy(self.out / "policy.pt")
-        from training.curves import plot_curves
+        from pepper_mj_training.curves import plot_curves
 
         plot_curves(self.out / "metrics.csv", self.out / "curves.png", title=cfg.name)
         return self.out / "policy.pt"

@@ -36,8 +36,14 @@ SKIN = (0.87, 0.72, 0.6, 1)
 TROUSERS = (0.22, 0.22, 0.28, 1)
 
 def asset_dir() -> Path:
-    """The MJCF folder, found from a checkout or an installed wheel alike."""
-    return Path(str(resources.files("pepper_mj") / "assets" / "pepper_mjcf"))
+    """The MJCF folder: inside the package in an installed wheel, ``assets/pepper_mjcf`` at the top
+    of a checkout (and of an editable install)."""
+    package = Path(str(resources.files("pepper_mj")))
+    for folder in (package / "assets" / "pepper_mjcf", package.parent / "assets" / "pepper_mjcf"):
+        if (folder / "scene.xml").is_file():
+            return folder
+    raise FileNotFoundError(f"the Pepper MJCF folder is missing: looked in {package / 'assets'} and "
+                            f"{package.parent / 'assets'} (reinstall pepper_mj)")
 
 
 def build_model() -> mujoco.MjModel:

@@ -101,15 +101,15 @@
   </worldbody>
 
   <actuator>
-    <position name="BaseYaw" class="pepper" joint="BaseYaw" kp="3000" ctrlrange="-6.2832 6.2832"/>
-    <position name="HeadYaw" class="head" joint="HeadYaw" ctrlrange="-2.08567 2.08567"/>
-    <position name="HeadPitch" class="head" joint="HeadPitch" ctrlrange="-0.706858 0.637045"/>
-    <position name="RShoulderPitch" class="arm" joint="RShoulderPitch" ctrlrange="-2.0857 2.0857"/>
-    <position name="RShoulderRoll" class="arm" joint="RShoulderRoll" ctrlrange="-1.5621 -0.0087"/>
-    <position name="RElbowRoll" class="arm" joint="RElbowRoll" ctrlrange="0.0087 1.5621"/>
-    <position name="LShoulderPitch" class="arm" joint="LShoulderPitch" ctrlrange="-2.0857 2.0857"/>
-    <position name="LShoulderRoll" class="arm" joint="LShoulderRoll" ctrlrange="0.0087 1.5621"/>
-    <position name="LElbowRoll" class="arm" joint="LElbowRoll" ctrlrange="-1.5621 -0.0087"/>
+    <position name="BaseYaw" class="pepper" joint="BaseYaw" kp="3000" inheritrange="1"/>
+    <position name="HeadYaw" class="head" joint="HeadYaw" inheritrange="1"/>
+    <position name="HeadPitch" class="head" joint="HeadPitch" inheritrange="1"/>
+    <position name="RShoulderPitch" class="arm" joint="RShoulderPitch" inheritrange="1"/>
+    <position name="RShoulderRoll" class="arm" joint="RShoulderRoll" inheritrange="1"/>
+    <position name="RElbowRoll" class="arm" joint="RElbowRoll" inheritrange="1"/>
+    <position name="LShoulderPitch" class="arm" joint="LShoulderPitch" inheritrange="1"/>
+    <position name="LShoulderRoll" class="arm" joint="LShoulderRoll" inheritrange="1"/>
+    <position name="LElbowRoll" class="arm" joint="LElbowRoll" inheritrange="1"/>
   </actuator>
 
   <keyframe>
