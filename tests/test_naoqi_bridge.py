@@ -223,18 +223,29 @@ def test_one_run_through_the_five_scenarios_over_qi():
 
 
 # -- safety ----------------------------------------------------------------------------------------
-def test_stale_percepts_hold_the_robot():
+def loop_holds_after(inject, fault_text: str, reads: int = 15) -> dict:
+    """Run the loop against a virtual Pepper, ``inject(robot)`` a fault once scenes are judged, and
+    check that no motion command reaches the robot from the moment the loop logs ``fault_text``
+    until it has read the robot ``reads`` more times (it goes on reading while it holds)."""
     with virtual_pepper(time_factor=2.0) as (robot, url), loop_log() as logged:
         client = CountingQiRobot(url)
-        with loop_in_thread(client) as (summary, stop, started):
+        with loop_in_thread(client) as (summary, stop, _):
             assert wait_for(lambda: robot.judging, 30.0)
             assert client.wait_reads(5)
-            paused = time.monotonic()
-            robot.perception_paused = True  # timestamps stop advancing
-            held = logged("no fresh percept", paused)
-            assert client.wait_reads(20), "the loop goes on reading while it holds"
+            injected = time.monotonic()
+            inject(robot)
+            held = logged(fault_text, injected)
+            assert client.wait_reads(reads)
             ended = time.monotonic()
         assert commands_between(robot, held, ended) == []
+    return summary
+
+
+def test_stale_percepts_hold_the_robot():
+    def pause(robot: VirtualPepper) -> None:
+        robot.perception_paused = True  # timestamps stop advancing
+
+    summary = loop_holds_after(pause, "no fresh percept", reads=20)
     assert any("no fresh percept" in f["fault"] for f in summary["faults"])
 
 
@@ -247,32 +258,20 @@ def test_stale_percepts_hold_the_robot():
     ],
 )
 def test_malformed_memory_values_send_no_command_and_are_logged(key, value):
-    with virtual_pepper(time_factor=2.0) as (robot, url), loop_log() as logged:
-        client = CountingQiRobot(url)
-        with loop_in_thread(client) as (summary, stop, _):
-            assert wait_for(lambda: robot.judging, 30.0)
-            injected = time.monotonic()
-            with robot.lock:
-                robot.overrides[key] = value
-                robot.memory[key] = value
-            held = logged(f"malformed {key}", injected)
-            assert client.wait_reads(15)
-            ended = time.monotonic()
-        assert commands_between(robot, held, ended) == []
+    def corrupt(robot: VirtualPepper) -> None:
+        with robot.lock:
+            robot.overrides[key] = value
+            robot.memory[key] = value
+
+    summary = loop_holds_after(corrupt, f"malformed {key}")
     assert any(f"malformed {key}" in f["fault"] for f in summary["faults"])
 
 
 def test_injected_latency_trips_the_watchdog():
-    with virtual_pepper(time_factor=2.0) as (robot, url), loop_log() as logged:
-        client = CountingQiRobot(url)
-        with loop_in_thread(client) as (summary, stop, _):
-            assert wait_for(lambda: robot.judging, 30.0)
-            slowed = time.monotonic()
-            robot.memory_latency_s = 0.2
-            held = logged("to read (>", slowed)
-            assert client.wait_reads(6)
-            ended = time.monotonic()
-        assert commands_between(robot, held, ended) == []
+    def slow_down(robot: VirtualPepper) -> None:
+        robot.memory_latency_s = 0.2
+
+    summary = loop_holds_after(slow_down, "to read (>", reads=6)
     assert any("took" in f["fault"] and "holding" in f["fault"] for f in summary["faults"])
 
 
