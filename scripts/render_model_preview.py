@@ -22,7 +22,7 @@ def main() -> None:
         {"azimuth_deg": 25, "distance_m": 1.4, "height_m": 1.75, "speaking": True},
         {"azimuth_deg": -40, "distance_m": 2.4, "height_m": 1.15},
     ]}})
-    env.data.ctrl[env._arm_ctrl] = (-0.9, -0.6, 0.9)  # mid-wave
+    env.sim.set_arm_targets((-0.9, -0.6, 0.9))  # mid-wave
     for _ in range(200):
         mujoco.mj_step(env.model, env.data)
     renderer = mujoco.Renderer(env.model, 480, 480)

@@ -101,6 +101,38 @@ def test_same_seed_same_episode_different_seed_differs(env: MujocoEnv) -> None:
     assert rollout(3) != rollout(4)
 
 
+SHELLS = {"base": "base_shell", "torso": "torso_shell", "head": "head_shell"}
+
+
+def test_the_lathed_shells_carry_trimeshs_mass_and_inertia() -> None:
+    """pepper.xml's shell inertials are trimesh's mass properties of the committed meshes (solid,
+    300 kg/m^3): scripts/make_shell_meshes.py wrote them, and editing one without the other fails."""
+    trimesh = pytest.importorskip("trimesh")
+    model = mujoco.MjModel.from_xml_path(str(FOLDER / "pepper.xml"))
+    for name, body in SHELLS.items():
+        mesh = trimesh.load(FOLDER / "meshes" / f"{name}_shell.obj", force="mesh", process=False)
+        assert mesh.is_watertight, name
+        mesh.density = 300.0
+        b = model.body(body)
+        assert b.mass[0] == pytest.approx(mesh.mass, rel=1e-5), name
+        np.testing.assert_allclose(b.ipos, mesh.center_mass, atol=1e-6)
+        principal = np.sort(np.linalg.eigvalsh(mesh.moment_inertia))
+        np.testing.assert_allclose(np.sort(b.inertia), principal, rtol=1e-4)
+    assert 26.0 <= model.body_subtreemass[0] <= 34.0, "Pepper weighs about 28 kg"
+
+
+def test_the_head_camera_and_the_sonar_sit_just_outside_the_shells() -> None:
+    """The camera must not look out from inside the head, nor the sonar from inside the skirt."""
+    trimesh = pytest.importorskip("trimesh")
+    for shell, point in (("head", spec.CAMERA_OFFSET_IN_HEAD_M), ("base", (spec.SONAR_FORWARD_M, 0.0,
+                                                                             spec.SONAR_HEIGHT_M))):
+        mesh = trimesh.load(FOLDER / "meshes" / f"{shell}_shell.obj", force="mesh", process=False)
+        assert not mesh.contains([point])[0], shell
+        locations, _, _ = mesh.ray.intersects_location([point], [(-1.0, 0.0, 0.0)])  # towards the axis
+        distance = np.linalg.norm(locations - np.asarray(point), axis=1).min()
+        assert distance < 0.01, (shell, distance)
+
+
 # -- sensors against geometry ------------------------------------------------------------------
 def _person_scene(azimuth: float, distance: float, height: float = 1.7, **extra) -> dict:
     return {"people": [{"azimuth_deg": azimuth, "distance_m": distance, "height_m": height, **extra}]}

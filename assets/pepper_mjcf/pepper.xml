@@ -1,5 +1,5 @@
 <!--
-  Pepper (SoftBank / Aldebaran) for MuJoCo, built from primitive geoms.
+  Pepper (SoftBank / Aldebaran) for MuJoCo: primitive geoms and three lathed shells of our own.
 
   Kinematics follow the public URDF (ros-naoqi pepper_description, Apache-2.0);
   SoftBank's meshes are CC BY-NC-ND and are not used. Every number and its
@@ -32,6 +32,10 @@
   </default>
 
   <asset>
+    <!-- lathed shells: scripts/make_shell_meshes.py (trimesh) writes the meshes and their inertials -->
+    <mesh name="base_shell" file="meshes/base_shell.obj"/>
+    <mesh name="torso_shell" file="meshes/torso_shell.obj"/>
+    <mesh name="head_shell" file="meshes/head_shell.obj"/>
     <material name="white" rgba="0.93 0.93 0.92 1"/>
     <material name="grey" rgba="0.35 0.36 0.38 1"/>
     <material name="dark" rgba="0.08 0.08 0.1 1"/>
@@ -41,19 +45,26 @@
   <worldbody>
     <body name="base_footprint" childclass="pepper" gravcomp="1">
       <joint name="BaseYaw" axis="0 0 1" range="-6.2832 6.2832" damping="0" armature="0.5"/>
-      <geom name="base_skirt" class="visual" type="cylinder" size="0.22 0.15" pos="0 0 0.15" material="white"/>
+      <body name="base_shell" gravcomp="1">
+        <!-- shell:base -->
+        <inertial pos="2.60209e-18 -3.03577e-18 0.234242" mass="21.4344" fullinertia="0.771397 0.771397 0.466544 -1.27055e-18 5.0822e-18 -6.09864e-18"/>
+        <geom name="base_skirt" class="visual" type="mesh" mesh="base_shell" density="0"/>
+      </body>
       <geom name="base_ring" class="visual" type="cylinder" size="0.225 0.012" pos="0 0 0.012" material="grey"/>
       <geom name="sonar_window" class="visual" type="box" size="0.01 0.05 0.02" pos="0.214 0 0.23" material="dark"/>
       <geom class="collision" type="cylinder" size="0.22 0.15" pos="0 0 0.15"/>
       <site name="SonarFront" pos="0.225 0 0.23" euler="0 -0.32289 0" size="0.015" rgba="1 0.4 0 1" group="4"/>
       <site name="SonarBack" pos="-0.225 0 0.23" euler="0 -0.32289 3.14159" size="0.015" rgba="1 0.4 0 1" group="4"/>
       <body name="Tibia" pos="0 0 0.334" gravcomp="1">
-        <geom class="visual" type="capsule" size="0.11 0.15" pos="0 0 0.12"/>
         <geom class="collision" type="capsule" size="0.11 0.15" pos="0 0 0.12"/>
         <body name="Hip" pos="0 0 0.268" gravcomp="1">
           <geom class="visual" type="sphere" size="0.1" material="grey"/>
           <body name="torso" pos="0 0 0.079" gravcomp="1">
-            <geom name="torso" class="visual" type="capsule" size="0.12 0.1" pos="-0.02 0 0.12"/>
+            <body name="torso_shell" gravcomp="1">
+              <!-- shell:torso -->
+              <inertial pos="-0.02 -8.67362e-19 0.0900382" mass="4.49418" fullinertia="0.059099 0.059099 0.0293291 -7.94093e-20 2.5411e-19 -1.90582e-19"/>
+              <geom name="torso" class="visual" type="mesh" mesh="torso_shell" density="0"/>
+            </body>
             <geom name="tablet" class="visual" type="box" size="0.012 0.125 0.085" pos="0.105 0 0.1" material="dark"/>
             <geom class="collision" type="capsule" size="0.12 0.1" pos="-0.02 0 0.12"/>
             <body name="Head" pos="-0.038 0 0.3089" gravcomp="1">
@@ -61,7 +72,11 @@
               <geom class="visual" type="capsule" size="0.04 0.03" pos="0 0 0.0" material="grey"/>
               <body name="HeadPitchLink" gravcomp="1">
                 <joint name="HeadPitch" class="head" axis="0 1 0" range="-0.706858 0.637045"/>
-                <geom name="head" class="visual" type="sphere" size="0.09" pos="0 0 0.13"/>
+                <body name="head_shell" gravcomp="1">
+                  <!-- shell:head -->
+                  <inertial pos="-1.73472e-18 2.81893e-18 0.128191" mass="1.07938" fullinertia="0.00411579 0.00411579 0.00359791 -3.3749e-20 -4.76456e-20 2.77933e-20"/>
+                  <geom name="head" class="visual" type="mesh" mesh="head_shell" density="0"/>
+                </body>
                 <geom name="eye_left" class="visual" type="sphere" size="0.018" pos="0.078 0.035 0.12" material="eye"/>
                 <geom name="eye_right" class="visual" type="sphere" size="0.018" pos="0.078 -0.035 0.12" material="eye"/>
                 <geom class="collision" type="sphere" size="0.09" pos="0 0 0.13"/>
