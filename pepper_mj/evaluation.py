@@ -19,9 +19,11 @@ import numpy as np
 
 from pepper_mj.policy import Policy
 from pepper_mj.scenarios import SCENARIOS
+from pepper_mj.task import wrong_person
 
 EnvFactory = Callable[..., gym.Env]
-Record = tuple[int, int, str, bool, float]  # steps, positive steps, outcome, success, robot seconds
+Record = tuple[int, int, str, bool, float, bool]  # steps, positive steps, outcome, success, robot seconds,
+# wrong person (the right outcome with someone other than the target)
 LOCKSTEP_BATCH = 200
 
 
@@ -37,10 +39,21 @@ class ScenarioStats:
     interactions: int = 0
     """Episodes that rightly ended in an interaction."""
     interaction_seconds: float = 0.0
+    wrong_person: int = 0
+    """Episodes that ended the way the scene calls for, but with someone other than its target."""
     outcomes: Counter = field(default_factory=Counter)
 
-    def add(self, steps: int, positive_steps: int, outcome: str, success: bool, robot_seconds: float = 0.0) -> None:
+    def add(
+        self,
+        steps: int,
+        positive_steps: int,
+        outcome: str,
+        success: bool,
+        robot_seconds: float = 0.0,
+        wrong_person: bool = False,
+    ) -> None:
         self.episodes += 1
+        self.wrong_person += int(wrong_person)
         self.successes += int(success)
         self.steps += steps
         self.positive_steps += positive_steps
@@ -108,10 +121,16 @@ class Evaluation:
                     "successes": s.successes,
                     "success_rate": s.success_rate,
                     "mean_steps": s.mean_steps,
+                    "wrong_person": s.wrong_person,
                 }
                 for k, s in self.scenarios.items()
             },
-            "total": {"episodes": self.episodes, "successes": self.successes, "success_rate": self.success_rate},
+            "total": {
+                "episodes": self.episodes,
+                "successes": self.successes,
+                "success_rate": self.success_rate,
+                "wrong_person": sum(s.wrong_person for s in self.scenarios.values()),
+            },
             "positive_reward_rate": self.positive_reward_rate,
         }
 
@@ -195,8 +214,13 @@ def evaluate(
     return Evaluation(world, policy.name, seed, episodes_per_scenario, stats)
 
 
+def _record(steps: int, positive: int, info: dict, expected: str) -> Record:
+    return (steps, positive, info["outcome"], bool(info["is_success"]), float(info.get("robot_time_s", 0.0)),
+            wrong_person(info, expected))
+
+
 def _run_episode(env: gym.Env, policy: Policy, seed: int, options: dict) -> Record:
-    obs, _ = env.reset(seed=seed, options=options)
+    obs, start = env.reset(seed=seed, options=options)
     policy.reset(seed)
     steps = positive = 0
     while True:
@@ -204,14 +228,15 @@ def _run_episode(env: gym.Env, policy: Policy, seed: int, options: dict) -> Reco
         steps += 1
         positive += reward > 0
         if terminated or truncated:
-            return steps, positive, info["outcome"], bool(info["is_success"]), float(info.get("robot_time_s", 0.0))
+            return _record(steps, positive, info, start["expected"])
 
 
 def _run_lockstep(
     envs: list[gym.Env], policy: Policy, seeds: list[int], options: list[dict]
 ) -> list[Record]:
     """Run one episode per env side by side, asking the policy for a batch of actions each step."""
-    obs = np.stack([env.reset(seed=s, options=o)[0] for env, s, o in zip(envs, seeds, options, strict=True)])
+    starts = [env.reset(seed=s, options=o) for env, s, o in zip(envs, seeds, options, strict=True)]
+    obs = np.stack([o for o, _ in starts])
     records: list[Record | None] = [None] * len(envs)
     steps = np.zeros(len(envs), dtype=np.int64)
     positive = np.zeros(len(envs), dtype=np.int64)
@@ -224,13 +249,7 @@ def _run_lockstep(
             steps[i] += 1
             positive[i] += reward > 0
             if terminated or truncated:
-                records[i] = (
-                    int(steps[i]),
-                    int(positive[i]),
-                    info["outcome"],
-                    bool(info["is_success"]),
-                    float(info.get("robot_time_s", 0.0)),
-                )
+                records[i] = _record(int(steps[i]), int(positive[i]), info, starts[i][1]["expected"])
             else:
                 obs[i] = o
                 still.append(i)

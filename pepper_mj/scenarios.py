@@ -106,6 +106,9 @@ class Scene:
     obstacles: tuple[Obstacle, ...] = ()
     expected: Outcome = Outcome.IDLE
     scenario: int = 0  # 1..5 for the paper's scenarios, 0 for any other scene
+    target: int | None = None
+    """Index of the person the episode concerns (who must be greeted or watched); None for a
+    return or a wait. :func:`who_to_greet` gives it unless a scene names it."""
 
     @property
     def sound_azimuth_deg(self) -> float | None:
@@ -197,17 +200,17 @@ def sample_scene(scenario: int, rng: np.random.Generator, cfg: SamplerConfig = D
     """Draw one episode's scene for paper scenario 1..5."""
     if scenario == 1:
         person = _person(rng, _bearing_outside(rng, 0.0, cfg.off_view_deg), cfg, speaking=True)
-        return Scene(people=(person,), expected=expected_outcome(person), scenario=1)
+        return Scene(people=(person,), expected=expected_outcome(person), scenario=1, target=0)
     if scenario == 2:
         person = _person(rng, _uniform(rng, (-cfg.front_bearing_deg, cfg.front_bearing_deg)), cfg, speaking=False)
         sound = Sound(_bearing_outside(rng, person.azimuth_deg, cfg.off_view_deg))
-        return Scene(people=(person,), sounds=(sound,), expected=expected_outcome(person), scenario=2)
+        return Scene(people=(person,), sounds=(sound,), expected=expected_outcome(person), scenario=2, target=0)
     if scenario == 3:
         sound = Sound(_uniform(rng, (-180.0, 180.0)))
         return Scene(sounds=(sound,), expected=Outcome.RETURNED, scenario=3)
     if scenario == 4:
         person = _person(rng, _uniform(rng, (-cfg.front_bearing_deg, cfg.front_bearing_deg)), cfg, speaking=False)
-        return Scene(people=(person,), expected=expected_outcome(person), scenario=4)
+        return Scene(people=(person,), expected=expected_outcome(person), scenario=4, target=0)
     if scenario == 5:
         return Scene(expected=Outcome.IDLE, scenario=5)
     raise ValueError(f"unknown scenario {scenario!r}: the paper's scenarios are 1..5")
@@ -275,9 +278,10 @@ def scene_from_dict(spec_: dict, where: str = "scene") -> Scene:
     """
     if not isinstance(spec_, dict):
         raise ValueError(f"{where} must be a table, got {type(spec_).__name__}")
-    unknown = set(spec_) - {"people", "sounds", "obstacles", "expected"}
+    unknown = set(spec_) - {"people", "sounds", "obstacles", "expected", "target"}
     if unknown:
-        raise ValueError(f"{where}: unknown key {sorted(unknown)[0]!r} (known: people, sounds, obstacles, expected)")
+        known = "people, sounds, obstacles, expected, target"
+        raise ValueError(f"{where}: unknown key {sorted(unknown)[0]!r} (known: {known})")
     lists = {}
     for key in ("people", "sounds", "obstacles"):
         value = spec_.get(key, [])
@@ -310,27 +314,62 @@ def scene_from_dict(spec_: dict, where: str = "scene") -> Scene:
         obstacles.append(Obstacle(_vector(entry["center"], f"{where}.obstacles[{i}].center", False),
                                   _vector(entry["size"], f"{where}.obstacles[{i}].size", True)))
     scene = Scene(people=tuple(people), sounds=tuple(sounds), obstacles=tuple(obstacles))
+    target, expected = who_to_greet(scene)
+    if "target" in spec_:
+        target = _target(spec_["target"], len(people), where)
+        if "expected" not in spec_:
+            expected = expected_outcome(people[target]) if target is not None else expected
     if "expected" in spec_:
         names = {o.value: o for o in (Outcome.INTERACTED, Outcome.WATCHING, Outcome.RETURNED, Outcome.IDLE)}
         if spec_["expected"] not in names:
             raise ValueError(f"{where}.expected must be one of {', '.join(names)}, got {spec_['expected']!r}")
         expected = names[spec_["expected"]]
-    else:
-        expected = infer_expected(scene)
-    return Scene(scene.people, scene.sounds, scene.obstacles, expected=expected, scenario=0)
+        if expected in (Outcome.RETURNED, Outcome.IDLE) and "target" not in spec_:
+            target = None  # a return or a wait concerns nobody
+    return Scene(scene.people, scene.sounds, scene.obstacles, expected=expected, scenario=0, target=target)
 
 
-def infer_expected(scene: Scene, front_deg: float = 30.0) -> Outcome:
-    """What the paper's rules ask of a scene: attend the speaker, else the nearest person in
-    front; with nobody to attend, return from a sound or wait."""
-    speakers = [p for p in scene.people if p.speaking]
-    in_front = sorted((p for p in scene.people if abs(spec.wrap_deg(p.azimuth_deg)) <= front_deg),
-                      key=lambda p: p.distance_m)
-    if speakers:
-        return expected_outcome(speakers[0])
-    if in_front:
-        return expected_outcome(in_front[0])
-    return Outcome.RETURNED if scene.sounds else Outcome.IDLE
+def _target(value: object, people: int, where: str) -> int | None:
+    """A scene's ``target``: the index of one of its people (or ``false`` for nobody)."""
+    if value is False:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"{where}.target must be a person index (0 for the first), got {value!r}")
+    if people == 0:
+        raise ValueError(f"{where}.target names person {value}, but the scene has no people")
+    if not 0 <= int(value) < people:
+        raise ValueError(f"{where}.target must be a person index 0..{people - 1}, got {value!r}")
+    return int(value)
+
+
+def in_view_at_start(person: Person) -> bool:
+    """The robot can see this person from where it stands: within the camera's width of its start
+    heading, and facing it closely enough for a face detector (a turned back shows no face)."""
+    return (
+        abs(spec.wrap_deg(person.azimuth_deg)) <= spec.VIEW_WIDTH_DEG / 2
+        and abs(spec.wrap_deg(person.facing_deg)) <= spec.FACE_DETECTION_MAX_TURN_DEG
+    )
+
+
+def who_to_greet(scene: Scene) -> tuple[int | None, Outcome]:
+    """The one written who-to-greet rule (docs/paper-interpretation.md): the person an episode
+    concerns and the outcome it calls for.
+
+    1. Someone speaking comes first: they are calling for the robot.
+    2. Otherwise the nearest person the robot can see from where it stands (``in_view_at_start``).
+    3. That person is greeted (INTERACT) within the interaction range and watched (WAIT while
+       centred) beyond it.
+    4. With nobody to attend, a sound with nobody at it means return (RESET), and nothing at all
+       means wait.
+    """
+    for i, person in enumerate(scene.people):
+        if person.speaking:
+            return i, expected_outcome(person)
+    seen = [i for i, person in enumerate(scene.people) if in_view_at_start(person)]
+    if seen:
+        nearest = min(seen, key=lambda i: scene.people[i].distance_m)
+        return nearest, expected_outcome(scene.people[nearest])
+    return None, Outcome.RETURNED if scene.sounds else Outcome.IDLE
 
 
 def scene_from_options(options: dict | None, rng: np.random.Generator, cfg: SamplerConfig = DEFAULT_SAMPLER) -> Scene:

@@ -27,6 +27,8 @@ CAMERA_RESOLUTION = (640, 480)
 CAMERA_HFOV_DEG = 56.3
 CAMERA_VFOV_DEG = 43.7
 
+FACE_DETECTION_MAX_TURN_DEG = 70.0  # a face turned further from the camera is not detected (frontal detector)
+
 # --- Pepper: front sonar
 SONAR_HEIGHT_M = 0.23
 SONAR_FORWARD_M = 0.225  # in front of the base's axis

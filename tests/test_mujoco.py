@@ -187,7 +187,7 @@ def test_face_angles_match_the_analytic_projection_and_the_rendered_pixel(
     env.reset(seed=0, options={"scene": _person_scene(azimuth, distance, height)})
     for action in moves:
         env.step(action)
-    face, _ = env.sim.detections()
+    face, _, _ = env.sim.detections()
     assert face is not None, "the face is in the frustum"
     expected = _analytic_face_angles(env, azimuth, distance, height)
     assert face == pytest.approx(expected, abs=0.5)
@@ -211,18 +211,18 @@ def test_face_angles_match_the_analytic_projection_and_the_rendered_pixel(
 def test_a_box_between_camera_and_face_hides_it(env: MujocoEnv) -> None:
     scene = _person_scene(0.0, 2.0, 1.7)
     env.reset(seed=0, options={"scene": scene})
-    face, body = env.sim.detections()
+    face, body, _ = env.sim.detections()
     assert face is not None and body is not None
     blocked = {**scene, "obstacles": [{"center": [1.0, 0.0, 1.35], "size": [0.05, 0.2, 0.08]}]}
     env.reset(seed=0, options={"scene": blocked})
-    face, body = env.sim.detections()
+    face, body, _ = env.sim.detections()
     assert face is None and body is not None, "the box hides the face, not the body"
     assert env.percept.obs.fx == -1.0 and env.percept.obs.bx != -1.0
 
 
 def test_a_face_turned_away_is_not_detected(env: MujocoEnv) -> None:
     env.reset(seed=0, options={"scene": _person_scene(0.0, 1.6, 1.7, facing_deg=180.0)})
-    face, body = env.sim.detections()
+    face, body, _ = env.sim.detections()
     assert face is None and body is not None
 
 

@@ -47,9 +47,14 @@ def test_documented_formats_give_the_papers_state() -> None:
     assert tuple(nothing) == (-1, -1, -1, -1, -2, 1)
 
 
-def test_the_face_nearest_the_centre_is_reported() -> None:
-    faces = [[[0, 0.3, 0.0, 0.1, 0.1], []], [[0, -0.05, 0.02, 0.1, 0.1], []], []]
-    obs = state_from_memory(None, [0, faces, [], [], 0], None, None)
+def test_the_nearest_face_and_person_are_reported() -> None:
+    faces = [[[0, 0.3, 0.0, 0.25, 0.25], []], [[0, -0.05, 0.02, 0.1, 0.1], []], []]  # the first is larger
+    people = [0, [[1, 2.5, 0.0, 0.0], [2, 1.1, 0.1, -0.2]], [], [], 0]  # the second is nearer
+    obs = state_from_memory(None, [0, faces, [], [], 0], people, None)
+    assert math.isclose(obs.fx, -math.degrees(0.3) / 56), "the larger face, though further from the centre"
+    assert math.isclose(obs.bx, math.degrees(0.2) / 56) and math.isclose(obs.by, math.degrees(0.1) / 44)
+    equal = [[[0, 0.3, 0.0, 0.1, 0.1], []], [[0, -0.05, 0.02, 0.1, 0.1], []], []]  # equal size: the central one
+    obs = state_from_memory(None, [0, equal, [], [], 0], None, None)
     assert math.isclose(obs.fx, math.degrees(0.05) / 56)
 
 

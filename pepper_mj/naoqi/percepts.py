@@ -50,26 +50,37 @@ def _angles(alpha: Any, beta: Any) -> tuple[float, float] | None:
     return spec.deg(a), spec.deg(b)
 
 
+def _nearest(candidates: list[tuple[tuple[float, float] | None, float]], far_first: bool) -> tuple[float, float] | None:
+    """The angles of the nearest candidate: candidates are (angles, key), the key a distance
+    (``far_first``: smallest wins) or an apparent size (largest wins); ties go to the centre."""
+    seen = [(angles, key) for angles, key in candidates if angles is not None]
+    if not seen:
+        return None
+    return min(seen, key=lambda c: (c[1] if far_first else -c[1], abs(c[0][0])))[0]
+
+
 def face_angles(face_detected: Any) -> tuple[float, float] | None:
-    """(alpha, beta) in degrees of the face nearest the image centre, or None."""
+    """(alpha, beta) in degrees of the nearest face (the largest in the image; of equal ones the
+    nearest the centre), or None: the who-to-greet rule attends the nearest person in view."""
     try:
         faces = face_detected[1][:-1]  # the last entry is Time_Filtered_Reco_Info
-        candidates = [_angles(f[0][1], f[0][2]) for f in faces if isinstance(f, (list, tuple))]
+        candidates = [(_angles(f[0][1], f[0][2]), _number(f[0][3]) or 0.0) for f in faces
+                      if isinstance(f, (list, tuple))]
     except (TypeError, IndexError, KeyError):
         return None
-    seen = [c for c in candidates if c is not None]
-    return min(seen, key=lambda c: abs(c[0])) if seen else None
+    return _nearest(candidates, far_first=False)
 
 
 def body_angles(people_detected: Any) -> tuple[float, float] | None:
-    """(yaw, pitch) image angles in degrees of the person nearest the image centre, or None."""
+    """(yaw, pitch) image angles in degrees of the nearest person (PeopleDetected's distance; of
+    equal ones the nearest the centre), or None."""
     try:
         people = people_detected[1]
-        candidates = [_angles(p[3], p[2]) for p in people if isinstance(p, (list, tuple))]
+        candidates = [(_angles(p[3], p[2]), _number(p[1]) or math.inf) for p in people
+                      if isinstance(p, (list, tuple))]
     except (TypeError, IndexError, KeyError):
         return None
-    seen = [c for c in candidates if c is not None]
-    return min(seen, key=lambda c: abs(c[0])) if seen else None
+    return _nearest(candidates, far_first=True)
 
 
 def sound_bearing_deg(sound_located: Any) -> float | None:

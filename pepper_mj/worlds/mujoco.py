@@ -83,6 +83,8 @@ class MujocoEnv(gym.Env):
         self._steps = 0
         self._last_action: Action | None = None
         self._percept = Percept(Observation(), Pose())
+        self._seen: int | None = None
+        """Index of the person whose face or body the latest state holds."""
         self._renderer: Any = None
 
     @property
@@ -105,8 +107,12 @@ class MujocoEnv(gym.Env):
         self.sim.stage(scene, self.np_random)
         self._last_action = None
         self._steps = 0
-        self._percept = self.sim.sense().percept()
+        self._sense()
         return self._percept.obs.to_array(), {"scenario": scene.scenario, "expected": scene.expected.value}
+
+    def _sense(self) -> None:
+        sensed = self.sim.sense()
+        self._percept, self._seen = sensed.percept(), sensed.person
 
     def step(self, action: Any):
         action = to_action(action)
@@ -125,16 +131,19 @@ class MujocoEnv(gym.Env):
             joint, delta = joint_step(action)
             sim.set_joint_target(joint, sim.joint_targets()[JOINTS.index(joint)] + delta)
             sim.move(self.config.max_motion_s)
-        prev = self._percept
+        prev, prev_seen = self._percept, self._seen
         self._steps += 1
         if sim.fault is None:
-            self._percept = sim.sense().percept()
+            self._sense()
             result = judge(prev, action, self._percept, self.config.task)
         else:
             log.warning("MuJoCo world fault, episode ended: %s", sim.fault)
             result = StepResult(0.0, True, Outcome.FAULT, "boundary")
         scene = sim.scene
-        truncated, info = end_step(result, self._steps, self.config.max_episode_steps, scene.scenario, scene.expected)
+        greeted = prev_seen if prev.obs.face_seen else None
+        truncated, info = end_step(
+            result, self._steps, self.config.max_episode_steps, scene.scenario, scene.expected, greeted, scene.target
+        )
         info.update(step_time_s=sim.time - start_time, robot_time_s=sim.time)
         if sim.fault is not None:
             info["fault"] = sim.fault

@@ -99,6 +99,8 @@ class _Target:
     face_y: float
     body_y: float
     sonar_range: float
+    shows_face: bool
+    """Facing the robot closely enough for a face detector (a turned back shows none)."""
 
 
 class PanoramaEnv(gym.Env):
@@ -127,6 +129,8 @@ class PanoramaEnv(gym.Env):
         self._sound_azimuth: float | None = None
         self._pose = Pose()
         self._percept = Percept(Observation(), self._pose)
+        self._seen: int | None = None
+        """Index of the person whose face or body the latest state holds."""
         self._steps = 0
         self._last_action: Action | None = None
         self._figure: Any = None
@@ -148,14 +152,17 @@ class PanoramaEnv(gym.Env):
             pose = self._pose
             body, head, up = self._deltas[action]
             new_pose = Pose(pose.body_yaw + body, pose.head_yaw + head, pose.view_y + up)
-        prev = self._percept
+        prev, prev_seen = self._percept, self._seen
         self._pose = new_pose
-        self._percept = Percept(self._observe(new_pose), new_pose)
+        obs, self._seen = self._observe(new_pose)
+        self._percept = Percept(obs, new_pose)
         self._steps += 1
         self._last_action = action
         result = judge(prev, action, self._percept, self.config.task)
+        scene = self.scene
+        greeted = prev_seen if prev.obs.face_seen else None
         truncated, info = end_step(
-            result, self._steps, self.config.max_episode_steps, self.scene.scenario, self.scene.expected
+            result, self._steps, self.config.max_episode_steps, scene.scenario, scene.expected, greeted, scene.target
         )
         if self.render_mode == "human":
             self.render()
@@ -203,7 +210,9 @@ class PanoramaEnv(gym.Env):
     def _load(self, scene: Scene) -> None:
         self.scene = scene
         self._targets = tuple(
-            _Target(p.azimuth_deg, panorama_face(p)[1], panorama_body(p)[1], p.sonar_range_m) for p in scene.people
+            _Target(p.azimuth_deg, panorama_face(p)[1], panorama_body(p)[1], p.sonar_range_m,
+                    abs(spec.wrap_deg(p.facing_deg)) <= spec.FACE_DETECTION_MAX_TURN_DEG)
+            for p in scene.people
         )
         self._sound_azimuth = scene.sound_azimuth_deg
         if self._sound_azimuth is not None and self.config.sound_noise_deg > 0:
@@ -215,7 +224,8 @@ class PanoramaEnv(gym.Env):
             self._pose = Pose(view_y=spec.VIEW_REFERENCE_Y_DEG + steps * self.config.pitch_step_deg)
         self._steps = 0
         self._last_action = None
-        self._percept = Percept(self._observe(self._pose), self._pose)
+        obs, self._seen = self._observe(self._pose)
+        self._percept = Percept(obs, self._pose)
 
     def _offsets(self, alpha: float, beta: float) -> tuple[float, float]:
         """Eq. 1-2 offsets of a seen target, with the configured detection jitter."""
@@ -227,29 +237,31 @@ class PanoramaEnv(gym.Env):
             beta += d_beta
         return image_offsets(alpha, beta)
 
-    def _observe(self, pose: Pose) -> Observation:
-        """Project the scene into the view, the sonar cone and the sound bearing."""
+    def _observe(self, pose: Pose) -> tuple[Observation, int | None]:
+        """Project the scene into the view, the sonar cone and the sound bearing. Of several people
+        in view the state holds the nearest (as the who-to-greet rule asks); returns its index."""
         cfg = self.config
         half_w = 0.5 * cfg.view_width_deg
         half_h = 0.5 * cfg.view_height_deg
         face = body = (NOT_SEEN, NOT_SEEN)
-        best_alpha = math.inf
+        seen: int | None = None
+        nearest = math.inf
         sonar_range = math.inf
-        for t in self._targets:
+        for i, t in enumerate(self._targets):
             bearing = _wrap(t.azimuth - pose.body_yaw)
             if abs(bearing) <= cfg.sonar_half_cone_deg and t.sonar_range < sonar_range:
                 sonar_range = t.sonar_range
             alpha = _wrap(bearing - pose.head_yaw)
-            if abs(alpha) > half_w or abs(alpha) >= best_alpha:
+            if abs(alpha) > half_w or t.sonar_range >= nearest:
                 continue
             face_beta = pose.view_y - t.face_y
             body_beta = pose.view_y - t.body_y
-            face_seen = abs(face_beta) <= half_h
+            face_seen = t.shows_face and abs(face_beta) <= half_h
             body_seen = abs(body_beta) <= half_h
             if face_seen or body_seen:
-                best_alpha = abs(alpha)
+                nearest, seen = t.sonar_range, i
                 face = self._offsets(alpha, face_beta) if face_seen else (NOT_SEEN, NOT_SEEN)
                 body = self._offsets(alpha, body_beta) if body_seen else (NOT_SEEN, NOT_SEEN)
         sound = NO_SOUND if self._sound_azimuth is None else sound_state(self._sound_azimuth - pose.body_yaw)
         d = sonar_state(sonar_reading_m(sonar_range if sonar_range < math.inf else None))
-        return Observation(face[0], face[1], body[0], body[1], sound, d)
+        return Observation(face[0], face[1], body[0], body[1], sound, d), seen

@@ -65,7 +65,7 @@ class SimConfig:
     """Head speed as a fraction of the joints' maximum (as ALMotion.setAngles' fractionMaxSpeed)."""
     settle_tolerance_deg: float = 0.3
     """A motion ends when every servo is this close to its target and nearly still."""
-    face_max_turn_deg: float = 70.0
+    face_max_turn_deg: float = spec.FACE_DETECTION_MAX_TURN_DEG
     """A face turned further than this from the camera is not detected (frontal face detector)."""
 
     def __post_init__(self) -> None:
@@ -88,6 +88,8 @@ class Sensed(NamedTuple):
     """The held sound bearing relative to the commanded body heading."""
     pose: Pose
     """The commanded pose, in the panorama's terms."""
+    person: int | None = None
+    """Index of the person whose face or body is reported."""
 
     def percept(self) -> Percept:
         return Percept(sensed_state(self.face, self.body, self.sound_bearing_deg, self.sonar_m), self.pose)
@@ -269,16 +271,17 @@ class PepperSim:
         head world yaw at capture deg)."""
         return self.localizer.capture
 
-    def detections(self) -> tuple[Angles | None, Angles | None]:
-        """Camera angles (alpha, beta) in degrees of the face and body the robot sees, if any.
+    def detections(self) -> tuple[Angles | None, Angles | None, int | None]:
+        """Camera angles (alpha, beta) in degrees of the face and body the robot sees, if any, and
+        the index of their person.
 
-        Of several people, the one nearest the image centre is reported, as the
-        paper's state holds one face and one body.
+        Of several people, the nearest to the camera is reported (the paper's state holds one face
+        and one body; the who-to-greet rule attends the nearest person in view).
         """
         m, d = self.model, self.data
         cam_pos, cam_mat = d.cam_xpos[self._camera], d.cam_xmat[self._camera]
-        best: tuple[float, Angles | None, Angles | None] | None = None
-        for slot in self.slots.people[: len(self.scene.people)]:
+        best: tuple[float, Angles | None, Angles | None, int] | None = None
+        for i, slot in enumerate(self.slots.people[: len(self.scene.people)]):
             face_point, body_point = d.site_xpos[slot.face_site], d.site_xpos[slot.body_site]
             face = camera_angles(face_point, cam_pos, cam_mat)
             body = camera_angles(body_point, cam_pos, cam_mat)
@@ -292,10 +295,10 @@ class PepperSim:
             )
             if not (face_ok or body_ok):
                 continue
-            centre = abs((face if face_ok else body)[0])
-            if best is None or centre < best[0]:
-                best = (centre, face if face_ok else None, body if body_ok else None)
-        return (None, None) if best is None else (best[1], best[2])
+            distance = float(np.linalg.norm((face_point if face_ok else body_point) - cam_pos))
+            if best is None or distance < best[0]:
+                best = (distance, face if face_ok else None, body if body_ok else None, i)
+        return (None, None, None) if best is None else best[1:]
 
     def _faces_camera(self, mocap: int, face_point: np.ndarray, cam_pos: np.ndarray) -> bool:
         w, _, _, z = self.data.mocap_quat[mocap]
@@ -311,9 +314,9 @@ class PepperSim:
     def sense(self) -> Sensed:
         """Everything the sensors report now."""
         pose = self.commanded_pose()
-        face, body = self.detections()
+        face, body, person = self.detections()
         sonar = self.sonar_m()
-        return Sensed(face, body, sonar, self.localizer.theta_bearing_deg(pose.body_yaw), pose)
+        return Sensed(face, body, sonar, self.localizer.theta_bearing_deg(pose.body_yaw), pose, person)
 
     # -- for drawings ---------------------------------------------------------------------
     def camera_height_m(self) -> float:

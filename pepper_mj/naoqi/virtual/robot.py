@@ -30,7 +30,7 @@ from pepper_mj.naoqi.percepts import (
 )
 from pepper_mj.naoqi.virtual.staging import Stager, VirtualConfig
 from pepper_mj.task import Outcome, Percept
-from pepper_mj.worlds.pepper_sim import CONTROL_TICK_S, JOINTS, WAVE, WAVE_S
+from pepper_mj.worlds.pepper_sim import CONTROL_TICK_S, JOINTS, WAVE, WAVE_S, Sensed
 
 log = logging.getLogger("pepper_mj.virtual")
 
@@ -64,6 +64,7 @@ class VirtualPepper:
         self._next_percept = 0.0
         self._readings = 0
         self._percept: Percept  # the percept the waiting judge uses: sensed at most one period ago
+        self._seen: int | None = None  # whose face or body it holds
         self._clock = 0.0  # robot time across scenes
         self._epoch = time.time()
         self._running = False
@@ -133,7 +134,7 @@ class VirtualPepper:
         self._clock += CONTROL_TICK_S
         if not self.perception_paused:
             self._publish()
-        self.stager.judge_time(self._clock, self._clock - self._last_command, self._percept)
+        self.stager.judge_time(self._clock, self._clock - self._last_command, self._percept, self._seen)
 
     def now(self) -> float:
         """Robot time in seconds since the virtual robot started."""
@@ -149,10 +150,15 @@ class VirtualPepper:
         self._base_velocity = 0.0
         self._wave_start = None
         self._readings = 0
-        self._percept = self.sim.sense().percept()
+        self._sense()
         self._next_percept = self._clock
         if not self.perception_paused:
             self._publish()
+
+    def _sense(self) -> Sensed:
+        sensed = self.sim.sense()
+        self._percept, self._seen = sensed.percept(), sensed.person
+        return sensed
 
     def _on_record(self, records: list[dict[str, Any]]) -> None:
         self.memory[keys.EPISODES] = list(records)  # a new list: readers keep the snapshot they got
@@ -167,8 +173,7 @@ class VirtualPepper:
         if self._clock + 1e-9 < self._next_percept:
             return
         self._next_percept = self._clock + PERCEPTION_PERIOD_S
-        sensed = sim.sense()  # the percept the waiting judge uses, and the raw values the extractors report
-        self._percept = sensed.percept()
+        sensed = self._sense()  # the percept the waiting judge uses, and the raw values the extractors report
         stamp = self._timestamp()
         camera = self._camera_pose()
         if self.subscribers["ALFaceDetection"]:
@@ -270,8 +275,8 @@ class VirtualPepper:
 
     def judge_terminal(self, action: Action, takes_s: float) -> None:
         """INTERACT or RESET, judged on what the robot senses now, effective ``takes_s`` later."""
-        self._percept = self.sim.sense().percept()
-        self.stager.judge_terminal(action, self._percept, self._clock + takes_s)
+        self._sense()
+        self.stager.judge_terminal(action, self._percept, self._seen, self._clock + takes_s)
 
     def say(self, text: str, animated: bool) -> float:
         """ALTextToSpeech/ALAnimatedSpeech.say: record the text (animated speech also waves), judge

@@ -84,7 +84,7 @@ class Stager:
         self._episode_counts = [0] * len(self.cases)
         self._scene_start = 0.0
         self._intermission_until: float | None = None
-        self._pending: tuple[Outcome, float] | None = None  # outcome, robot time it takes effect
+        self._pending: tuple[Outcome, int | None, float] | None = None  # outcome, greeted, robot time
         self.sim, self.task = self._sim(None)
 
     @property
@@ -147,16 +147,19 @@ class Stager:
             self.restage(clock)
 
     # -- judging ------------------------------------------------------------------------
-    def end(self, outcome: Outcome, clock: float, note: str | None = None) -> None:
+    def end(self, outcome: Outcome, clock: float, greeted: int | None = None, note: str | None = None) -> None:
+        """Record how the staged scene ended (``greeted``: whose face the deciding percept held)."""
         case = self.staged_case()
         if case is None or not self.judging:
             return
-        expected = self.sim.scene.expected
+        scene = self.sim.scene
         record = {
             "scene": str(case.key),
-            "expected": expected.value,
+            "expected": scene.expected.value,
             "outcome": outcome.value,
-            "success": is_success(outcome, expected),
+            "greeted": greeted,
+            "target": scene.target,
+            "success": is_success(outcome, scene.expected) and greeted == scene.target,
             "robot_seconds": round(clock - self._scene_start, 3),
         }
         if note:
@@ -164,19 +167,21 @@ class Stager:
         self._episode_counts[self._case_index] += 1
         self.records.append(record)
         self._on_record(self.records)
-        log.info("scene %s: %s (expected %s)", case.key, outcome.value, expected.value)
+        log.info("scene %s: %s with %s (expected %s with %s)", case.key, outcome.value, greeted,
+                 scene.expected.value, scene.target)
         if outcome in ENDS_THE_SCENE:
             self.stage_next(clock)
         else:
             self._stage_empty(clock)
             self._intermission_until = clock + self.config.intermission_s
 
-    def judge_time(self, clock: float, idle_s: float, percept: Percept) -> None:
-        """Once per tick: a pending terminal outcome, the intermission, bounds, waiting, time-outs."""
-        if self._pending is not None and clock >= self._pending[1]:
-            outcome, _ = self._pending
+    def judge_time(self, clock: float, idle_s: float, percept: Percept, seen: int | None) -> None:
+        """Once per tick: a pending terminal outcome, the intermission, bounds, waiting, time-outs
+        (``percept`` sensed at most one period ago; ``seen``: whose face or body it holds)."""
+        if self._pending is not None and clock >= self._pending[2]:
+            outcome, greeted, _ = self._pending
             self._pending = None
-            self.end(outcome, clock)
+            self.end(outcome, clock, greeted)
             return
         if self._intermission_until is not None:
             if clock >= self._intermission_until:
@@ -192,18 +197,19 @@ class Stager:
         waiting = None
         if idle_s >= self.config.wait_judge_s or scene_time >= self.config.scene_timeout_s:
             waiting = judge(percept, Action.WAIT, percept, self.task)  # sensed at most one period ago
+        greeted = seen if percept.obs.face_seen else None
         if waiting is not None and waiting.terminated and waiting.outcome in COMPLETIONS:
-            self.end(waiting.outcome, clock)
+            self.end(waiting.outcome, clock, greeted)
         elif scene_time >= self.config.scene_timeout_s:
             done = waiting is not None and waiting.outcome in COMPLETIONS
-            self.end(waiting.outcome if done else Outcome.TIMEOUT, clock)
+            self.end(waiting.outcome if done else Outcome.TIMEOUT, clock, greeted)
 
-    def judge_terminal(self, action: Action, percept: Percept, effective_at: float) -> None:
+    def judge_terminal(self, action: Action, percept: Percept, seen: int | None, effective_at: float) -> None:
         """INTERACT or RESET: judged on the percept at the moment of the call, effective after it."""
         if not self.judging or self._pending is not None or self.staged_case() is None:
             return
         result = judge(percept, action, percept, self.task)
-        self._pending = (result.outcome, effective_at)
+        self._pending = (result.outcome, seen if percept.obs.face_seen else None, effective_at)
 
 
 def episode_summary(records: Sequence[dict[str, Any]]) -> dict[str, dict[str, float]]:
