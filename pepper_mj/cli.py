@@ -45,6 +45,11 @@ def _seed(text: str) -> int:
     return value
 
 
+SCENES_HELP = ("a scene file (docs/scene-files.md) or the name of a bundled one: lobby, harder, "
+               "sensor-sweeps, paper")
+FAMILY_HELP = "only this family of --scenes (repeat for more; default all)"
+
+
 def build_parser() -> argparse.ArgumentParser:
     from pepper_mj.worlds import WORLDS
 
@@ -79,8 +84,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--seed", type=_seed, default=0, help="evaluation seed (default 0)")
     ev.add_argument("--json", type=Path, metavar="FILE", help="write the evaluation JSON here")
     ev.add_argument("--scenes", type=Path, metavar="FILE",
-                    help="a scene file (docs/scene-files.md, e.g. scenarios/harder.toml): evaluate its families "
-                    "instead of the paper's five scenarios")
+                    help=SCENES_HELP + ": evaluate its families instead of the paper's five scenarios")
+    ev.add_argument("--family", action="append", metavar="NAME", help=FAMILY_HELP)
     ev.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     ev.set_defaults(func=_evaluate)
 
@@ -96,7 +101,8 @@ def build_parser() -> argparse.ArgumentParser:
     va.add_argument("--out", type=Path, default=Path("out/validate"), help="report folder (default out/validate)")
     va.add_argument("--episodes-per-scenario", type=_positive_int, default=100, metavar="N", help="default 100")
     va.add_argument("--seed", type=_seed, default=0, help="evaluation seed (default 0)")
-    va.add_argument("--scenes", type=Path, metavar="FILE", help="a scene file instead of the paper's scenarios")
+    va.add_argument("--scenes", type=Path, metavar="FILE", help=SCENES_HELP + " instead of the paper's scenarios")
+    va.add_argument("--family", action="append", metavar="NAME", help=FAMILY_HELP)
     va.add_argument("--no-progress", action="store_true", help="hide progress bars")
     va.set_defaults(func=_validate)
 
@@ -149,7 +155,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--episodes scenes are judged.",
     )
     rs.add_argument("--listen", default="tcp://127.0.0.1:9559", metavar="URL", help="default tcp://127.0.0.1:9559")
-    rs.add_argument("--scenes", type=Path, metavar="FILE", help="a scene file instead of the paper's scenarios")
+    rs.add_argument("--scenes", type=Path, metavar="FILE", help=SCENES_HELP + " instead of the paper's scenarios")
+    rs.add_argument("--family", action="append", metavar="NAME", help=FAMILY_HELP)
     rs.add_argument("--time-factor", type=float, default=1.0, metavar="X", help="robot seconds per second (default 1)")
     rs.add_argument("--seed", type=_seed, default=0, help="scene seed (default 0)")
     rs.add_argument("--episodes", type=int, default=0, metavar="N", help="stop after N judged scenes (default: never)")
@@ -198,11 +205,13 @@ def _evaluate(args: argparse.Namespace) -> int:
         from pepper_mj.evaluation import family_cases
         from pepper_mj.scene_files import load_scene_file
 
-        cases = family_cases(load_scene_file(args.scenes))
+        cases = family_cases(load_scene_file(args.scenes, args.family))
+    elif args.family:
+        raise ValueError("--family picks families of a scene file: give --scenes too")
     policy = load(args.policy)
     result = evaluate(
         policy,
-        lambda family=None: make_world(args.world, family),
+        lambda: make_world(args.world),
         args.world,
         episodes_per_scenario=args.episodes_per_scenario,
         seed=args.seed,
@@ -224,9 +233,11 @@ def _validate(args: argparse.Namespace) -> int:
     if args.scenes is not None:
         from pepper_mj.scene_files import load_scene_file
 
-        load_scene_file(args.scenes)
+        load_scene_file(args.scenes, args.family)
+    elif args.family:
+        raise ValueError("--family picks families of a scene file: give --scenes too")
     results = validate(args.policy, args.out, args.episodes_per_scenario, args.seed, args.scenes,
-                       progress=not args.no_progress)
+                       progress=not args.no_progress, families=args.family)
     print(f"panorama {100 * results['panorama']['total']['success_rate']:.1f} %, "
           f"MuJoCo {100 * results['mujoco']['total']['success_rate']:.1f} %; wrote {args.out / 'report.md'}")
     return 0

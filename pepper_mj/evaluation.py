@@ -173,8 +173,8 @@ def evaluate(
     progress: bool = True,
     cases: Sequence[Case] | None = None,
 ) -> Evaluation:
-    """Run the test protocol; ``env_factory()`` makes one (unwrapped) world instance, and
-    ``env_factory(family)`` one configured for a scene-file family (``cases``)."""
+    """Run the test protocol; ``env_factory()`` makes one (unwrapped) world instance (scenes bring
+    their own sensors and waiting rule, so the instances serve every case)."""
     if episodes_per_scenario < 1:
         raise ValueError(f"episodes per scenario must be at least 1, got {episodes_per_scenario}")
     from tqdm.auto import tqdm
@@ -189,13 +189,9 @@ def evaluate(
         leave=False,
     )
     width = min(episodes_per_scenario, LOCKSTEP_BATCH) if policy.batched else 1
-    envs: list[gym.Env] = []
+    envs = [env_factory() for _ in range(width)]
     try:
         for case in cases:
-            if case.family is not None or not envs:
-                for env in envs:
-                    env.close()
-                envs = [env_factory(case.family) if case.family is not None else env_factory() for _ in range(width)]
             seeds = [episode_seed(seed, case.seed_key, i) for i in range(episodes_per_scenario)]
             for start in range(0, len(seeds), width):
                 block = seeds[start : start + width]

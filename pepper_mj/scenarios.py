@@ -15,13 +15,14 @@ is present with a sound is aligned with it.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from pepper_mj import spec
 from pepper_mj.observation import sonar_state
-from pepper_mj.task import DEFAULT_TASK, Outcome
+from pepper_mj.sensors import SoundModel
+from pepper_mj.task import DEFAULT_TASK, Outcome, TaskConfig
 
 SCENARIOS = (1, 2, 3, 4, 5)
 SCENARIO_NAMES = {
@@ -109,6 +110,16 @@ class Scene:
     target: int | None = None
     """Index of the person the episode concerns (who must be greeted or watched); None for a
     return or a wait. :func:`who_to_greet` gives it unless a scene names it."""
+    sound: SoundModel | None = None
+    """The sound localiser's errors in this scene (None: the world's own); the MuJoCo world and
+    the virtual robot use it, the panorama keeps its exact (or configured) bearing."""
+    keep_waiting: bool = False
+    """Waiting does not end the episode (people walk in, sounds drop out): the robot keeps
+    waiting until time runs out."""
+
+    def task(self, base: TaskConfig) -> TaskConfig:
+        """The task a world judges this scene by."""
+        return replace(base, wait_ends_episode=False) if self.keep_waiting else base
 
     @property
     def sound_azimuth_deg(self) -> float | None:
@@ -370,20 +381,3 @@ def who_to_greet(scene: Scene) -> tuple[int | None, Outcome]:
         nearest = min(seen, key=lambda i: scene.people[i].distance_m)
         return nearest, expected_outcome(scene.people[nearest])
     return None, Outcome.RETURNED if scene.sounds else Outcome.IDLE
-
-
-def scene_from_options(options: dict | None, rng: np.random.Generator, cfg: SamplerConfig = DEFAULT_SAMPLER) -> Scene:
-    """The scene a world's ``reset(options=...)`` asks for: ``{"scenario": k}`` (paper scenario k,
-    sampled), ``{"scene": Scene | dict}`` (explicit), or nothing (a scenario drawn uniformly, as in
-    the paper's training)."""
-    options = dict(options or {})
-    unknown = set(options) - {"scenario", "scene"}
-    if unknown:
-        raise ValueError(f"unknown reset option(s) {sorted(unknown)}: use 'scenario' or 'scene'")
-    if "scene" in options:
-        scene = options["scene"]
-        return scene if isinstance(scene, Scene) else scene_from_dict(scene)
-    scenario = options.get("scenario")
-    if scenario is None:
-        scenario = int(rng.choice(SCENARIOS))
-    return sample_scene(check_scenario(scenario), rng, cfg)

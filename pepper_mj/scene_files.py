@@ -13,16 +13,24 @@ from __future__ import annotations
 import math
 import re
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from pepper_mj.scenarios import SamplerConfig, Scene, check_scenario, sample_scene, scene_from_dict
+from pepper_mj.scenarios import (
+    DEFAULT_SAMPLER,
+    SCENARIOS,
+    SamplerConfig,
+    Scene,
+    check_scenario,
+    sample_scene,
+    scene_from_dict,
+)
 from pepper_mj.sensors import SoundModel
 
-SCENE_KEYS = {"name", "expected", "keep_waiting", "scenario", "sensors", "people", "sounds", "obstacles"}
+SCENE_KEYS = {"name", "expected", "target", "keep_waiting", "scenario", "sensors", "people", "sounds", "obstacles"}
 SENSOR_KEYS = {"sound_noise_deg": "noise_deg", "front_back_confusion": "front_back_confusion",
                "sound_dropout": "dropout", "speech_s": "speech_s"}
 VECTOR_KEYS = {"center", "size"}
@@ -43,16 +51,31 @@ class SceneFamily:
     scenario: int | None = None
     expected: str | None = None
     keep_waiting: bool = False
-    sound: SoundModel = field(default_factory=SoundModel)
+    sensors: dict[str, Any] = field(default_factory=dict)
+    """The family's sensors table (numbers or [low, high] ranges; empty: the world's own)."""
+    target: int | bool | None = None
+    where: str = ""
 
     def sample(self, rng: np.random.Generator) -> Scene:
-        """Draw one episode's scene (ranges resolved with ``rng``)."""
+        """Draw one episode's scene (ranges resolved with ``rng``), with the family's sensors and
+        waiting rule."""
         if self.scenario is not None:
-            return sample_scene(self.scenario, rng, SamplerConfig())
-        spec = _resolve(self.spec, rng)
-        if self.expected is not None:
-            spec["expected"] = self.expected
-        return scene_from_dict(spec, f"scene[{self.index}]")
+            scene = sample_scene(self.scenario, rng, SamplerConfig())
+        else:
+            spec = _resolve(self.spec, rng)
+            if self.expected is not None:
+                spec["expected"] = self.expected
+            if self.target is not None:
+                spec["target"] = self.target
+            scene = scene_from_dict(spec, self.where or f"scene[{self.index}]")
+        return replace(scene, sound=self.sound(rng), keep_waiting=self.keep_waiting)
+
+    def sound(self, rng: np.random.Generator | None = None) -> SoundModel | None:
+        """The sound model of one episode (ranges drawn with ``rng``; None: no sensors table)."""
+        if not self.sensors:
+            return None
+        values = _resolve(self.sensors, rng) if rng is not None else self.sensors
+        return SoundModel(**{SENSOR_KEYS[k]: float(v) for k, v in values.items()})
 
 
 def _resolve(value: Any, rng: np.random.Generator, key: str = "") -> Any:
@@ -111,11 +134,34 @@ def _check_ranges(value: Any, path: str, key: str = "") -> None:
                 raise ValueError(f"{where} range must be [low, high] with low <= high, got {component!r}")
 
 
-def load_scene_file(path: str | Path) -> list[SceneFamily]:
-    """Every family of a scene file, validated as a whole (one bad key refuses the file)."""
-    file = Path(path)
-    if not file.is_file():
-        raise SceneFileError(f"{file}: no such scene file")
+def bundled_scene_files() -> dict[str, Path]:
+    """The scene files that come with pepper_mj, by name: ``scenarios/*.toml`` of a checkout, or
+    the copy inside an installed wheel."""
+    package = Path(__file__).resolve().parent
+    for folder in (package / "scenes", package.parent / "scenarios"):
+        files = sorted(folder.glob("*.toml"))
+        if files:
+            return {f.stem: f for f in files}
+    return {}
+
+
+def scene_file_path(value: str | Path) -> Path:
+    """A scene file's path: an existing file, or the name of a bundled one (``lobby``, ``harder``)."""
+    file = Path(value)
+    if file.is_file():
+        return file
+    bundled = bundled_scene_files()
+    if file.suffix == "" and len(file.parts) == 1:
+        if file.name in bundled:
+            return bundled[file.name]
+        raise SceneFileError(f"unknown scene file {str(value)!r}: give a path or one of {', '.join(bundled)}")
+    raise SceneFileError(f"{file}: no such scene file")
+
+
+def load_scene_file(path: str | Path, only: list[str] | None = None) -> list[SceneFamily]:
+    """Every family of a scene file (a path or a bundled name), validated as a whole (one bad key
+    refuses the file); ``only`` keeps the named families, in the file's order."""
+    file = scene_file_path(path)
     text = file.read_text()
     try:
         data = tomllib.loads(text)
@@ -141,15 +187,23 @@ def load_scene_file(path: str | Path) -> list[SceneFamily]:
             raise SceneFileError(f"{file}:{_locate(text, index, message)}: {message}")
         names.add(family.name)
         families.append(family)
+    if only:
+        unknown = [name for name in only if name not in names]
+        if unknown:
+            raise SceneFileError(f"{file}: unknown family {unknown[0]!r} (--family): it has {', '.join(sorted(names))}")
+        families = [f for f in families if f.name in only]
     return families
 
 
-def _family(table: dict[str, Any], index: int) -> SceneFamily:
-    where = f"scene[{index}]"
+def _family(table: dict[str, Any], index: int, where: str | None = None, named: bool = True) -> SceneFamily:
+    """One family from a ``[[scene]]`` table (or a scene dict, ``named=False``: ``name`` optional)."""
+    where = where or f"scene[{index}]"
+    if not isinstance(table, dict):
+        raise ValueError(f"{where} must be a table of keys, got {type(table).__name__}")
     unknown = set(table) - SCENE_KEYS
     if unknown:
         raise ValueError(f"{where}: unknown key {sorted(unknown)[0]!r} (known: {', '.join(sorted(SCENE_KEYS))})")
-    name = table.get("name")
+    name = table.get("name", None if named else "scene")
     if not isinstance(name, str) or not name:
         raise ValueError(f"{where}.name must be a non-empty string")
     expected = table.get("expected")
@@ -162,18 +216,22 @@ def _family(table: dict[str, Any], index: int) -> SceneFamily:
     if not isinstance(sensors, dict) or set(sensors) - set(SENSOR_KEYS):
         bad = sorted(set(sensors) - set(SENSOR_KEYS))[0] if isinstance(sensors, dict) else sensors
         raise ValueError(f"{where}.sensors: unknown key {bad!r} (known: {', '.join(SENSOR_KEYS)})")
-    try:
-        sound = SoundModel(**{SENSOR_KEYS[k]: float(v) for k, v in sensors.items()})
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{where}.sensors: {exc}") from None
+    _check_ranges(sensors, f"{where}.sensors")
+    for end in (0, 1):  # both ends of every range make a valid sound model
+        try:
+            SoundModel(**{SENSOR_KEYS[k]: float(v[end] if _is_range(v) else v) for k, v in sensors.items()})
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{where}.sensors: {exc}") from None
     scenario = table.get("scenario")
     spec = {k: table[k] for k in ("people", "sounds", "obstacles") if k in table}
+    target = table.get("target")
     if scenario is not None:
-        if spec:
-            raise ValueError(f"{where}.scenario draws the paper's scene; it cannot be combined with people/sounds")
+        if spec or target is not None:
+            raise ValueError(f"{where}.scenario draws the paper's scene; it cannot be combined with "
+                             "people, sounds, obstacles or target")
         scenario = check_scenario(scenario)
     _check_ranges(spec, where)
-    return SceneFamily(name, index, spec, scenario, expected, keep_waiting, sound)
+    return SceneFamily(name, index, spec, scenario, expected, keep_waiting, dict(sensors), target, where)
 
 
 _ARRAY_HEADER = re.compile(r"^\s*\[\[\s*([A-Za-z0-9_.]+)\s*\]\]")
@@ -225,3 +283,22 @@ def _locate(text: str, scene_index: int, message: str) -> int:
             if scene_seen == scene_index:
                 return number
     return 1
+
+
+def scene_from_options(options: dict | None, rng: np.random.Generator, cfg: SamplerConfig = DEFAULT_SAMPLER) -> Scene:
+    """The scene a world's ``reset(options=...)`` asks for: ``{"scenario": k}`` (paper scenario k,
+    sampled), ``{"scene": Scene | dict}`` (explicit), or nothing (a scenario drawn uniformly, as in
+    the paper's training)."""
+    options = dict(options or {})
+    unknown = set(options) - {"scenario", "scene"}
+    if unknown:
+        raise ValueError(f"unknown reset option(s) {sorted(unknown)}: use 'scenario' or 'scene'")
+    if "scene" in options:
+        scene = options["scene"]
+        if isinstance(scene, Scene):
+            return scene
+        return _family(scene, 0, where="scene", named=False).sample(rng)  # the keys of a scene file
+    scenario = options.get("scenario")
+    if scenario is None:
+        scenario = int(rng.choice(SCENARIOS))
+    return sample_scene(check_scenario(scenario), rng, cfg)

@@ -50,17 +50,19 @@ def validate(
     scenes: Path | None = None,
     baselines: tuple[str, ...] = BASELINES,
     progress: bool = True,
+    families: list[str] | None = None,
 ) -> dict[str, Any]:
-    """Run the validation and write its files into ``out``; returns results.json's content."""
+    """Run the validation and write its files into ``out``; returns results.json's content.
+    ``scenes`` is a scene file or a bundled name; ``families`` keeps some of its families."""
     if scenes is not None:
         from pepper_mj.scene_files import load_scene_file
 
-        cases = family_cases(load_scene_file(scenes))
+        cases = family_cases(load_scene_file(scenes, families))
     else:
         cases = paper_cases()
 
     def run(spec: str, world: str) -> Evaluation:
-        return evaluate(load(spec), lambda family=None: make_world(world, family), world, episodes_per_scenario,
+        return evaluate(load(spec), lambda: make_world(world), world, episodes_per_scenario,
                         seed, progress=progress, cases=cases)
 
     panorama = run(policy_spec, "panorama")
@@ -94,7 +96,7 @@ def _videos(spec: str, cases, seed: int, out: Path) -> dict[Any, tuple[str, int]
     videos = {}
     policy = load(spec)
     for case in cases:
-        env = make_world("mujoco", case.family, render_mode="rgb_array")
+        env = make_world("mujoco", render_mode="rgb_array")
         try:
             s = episode_seed(seed, case.seed_key, 0)
             path = out / f"episode-{case.key}.mp4"

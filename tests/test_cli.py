@@ -29,9 +29,9 @@ def test_evaluate_writes_the_contract_json(tmp_path: Path) -> None:
         "panorama", "builtin:scripted", 4, 20)
     assert set(data["scenarios"]) == {"1", "2", "3", "4", "5"}
     for s in data["scenarios"].values():
-        assert set(s) == {"episodes", "successes", "success_rate", "mean_steps"}
-        assert s["episodes"] == 20 and s["success_rate"] == s["successes"] / 20
-    assert set(data["total"]) == {"episodes", "successes", "success_rate"}
+        assert set(s) == {"episodes", "successes", "success_rate", "mean_steps", "wrong_person"}  # contract + 1
+        assert s["episodes"] == 20 and s["success_rate"] == s["successes"] / 20 and s["wrong_person"] == 0
+    assert set(data["total"]) == {"episodes", "successes", "success_rate", "wrong_person"}
     assert data["total"]["episodes"] == 100
     assert data["total"]["successes"] == sum(s["successes"] for s in data["scenarios"].values())
     assert 0.0 <= data["positive_reward_rate"] <= 1.0

@@ -17,7 +17,7 @@ def test_the_scenario_library_loads() -> None:
     paper = load_scene_file(ROOT / "scenarios/paper.toml")
     assert [f.scenario for f in paper] == [1, 2, 3, 4, 5]
     harder = {f.name: f for f in load_scene_file(ROOT / "scenarios/harder.toml")}
-    assert harder["walk-in"].keep_waiting and harder["calling-noisy-20deg"].sound.noise_deg == 20.0
+    assert harder["walk-in"].keep_waiting and harder["calling-noisy-20deg"].sound().noise_deg == 20.0
     rng = np.random.default_rng(0)
     for _ in range(200):
         scene = harder["walk-in"].sample(rng)

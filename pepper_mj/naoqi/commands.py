@@ -39,7 +39,7 @@ def serve_command(args: argparse.Namespace) -> int:
     if args.scenes is not None:
         from pepper_mj.scene_files import load_scene_file
 
-        cases = family_cases(load_scene_file(args.scenes))
+        cases = family_cases(load_scene_file(args.scenes, args.family))
     else:
         cases = paper_cases()
     quiet_qi_logs()

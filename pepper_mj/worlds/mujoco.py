@@ -24,7 +24,8 @@ import numpy as np
 from pepper_mj import spec
 from pepper_mj.actions import N_ACTIONS, Action, joint_step, to_action
 from pepper_mj.observation import Observation, observation_space
-from pepper_mj.scenarios import DEFAULT_SAMPLER, SCENARIO_NAMES, SamplerConfig, scene_from_options
+from pepper_mj.scenarios import DEFAULT_SAMPLER, SCENARIO_NAMES, SamplerConfig
+from pepper_mj.scene_files import scene_from_options
 from pepper_mj.task import DEFAULT_TASK, Outcome, Percept, Pose, StepResult, TaskConfig, end_step, judge
 from pepper_mj.worlds.mujoco_scene import mujoco
 from pepper_mj.worlds.pepper_sim import JOINTS, PepperSim, SimConfig
@@ -80,6 +81,7 @@ class MujocoEnv(gym.Env):
         self.observation_space = observation_space()
         self.action_space = gym.spaces.Discrete(N_ACTIONS)
         self.sim = PepperSim(self.config.sim)
+        self._task = self.config.task
         self._steps = 0
         self._last_action: Action | None = None
         self._percept = Percept(Observation(), Pose())
@@ -105,6 +107,7 @@ class MujocoEnv(gym.Env):
         super().reset(seed=seed)
         scene = scene_from_options(options, self.np_random, self.config.sampler)
         self.sim.stage(scene, self.np_random)
+        self._task = scene.task(self.config.task)
         self._last_action = None
         self._steps = 0
         self._sense()
@@ -135,7 +138,7 @@ class MujocoEnv(gym.Env):
         self._steps += 1
         if sim.fault is None:
             self._sense()
-            result = judge(prev, action, self._percept, self.config.task)
+            result = judge(prev, action, self._percept, self._task)
         else:
             log.warning("MuJoCo world fault, episode ended: %s", sim.fault)
             result = StepResult(0.0, True, Outcome.FAULT, "boundary")

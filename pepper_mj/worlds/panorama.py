@@ -49,8 +49,8 @@ from pepper_mj.scenarios import (
     Scene,
     panorama_body,
     panorama_face,
-    scene_from_options,
 )
+from pepper_mj.scene_files import scene_from_options
 from pepper_mj.sensors import sonar_reading_m
 from pepper_mj.task import DEFAULT_TASK, Percept, Pose, TaskConfig, end_step, judge
 
@@ -125,6 +125,7 @@ class PanoramaEnv(gym.Env):
         self.observation_space = observation_space()
         self.action_space = gym.spaces.Discrete(N_ACTIONS)
         self.scene = Scene()
+        self._task = self.config.task
         self._targets: tuple[_Target, ...] = ()
         self._sound_azimuth: float | None = None
         self._pose = Pose()
@@ -158,8 +159,8 @@ class PanoramaEnv(gym.Env):
         self._percept = Percept(obs, new_pose)
         self._steps += 1
         self._last_action = action
-        result = judge(prev, action, self._percept, self.config.task)
         scene = self.scene
+        result = judge(prev, action, self._percept, self._task)
         greeted = prev_seen if prev.obs.face_seen else None
         truncated, info = end_step(
             result, self._steps, self.config.max_episode_steps, scene.scenario, scene.expected, greeted, scene.target
@@ -209,6 +210,7 @@ class PanoramaEnv(gym.Env):
 
     def _load(self, scene: Scene) -> None:
         self.scene = scene
+        self._task = scene.task(self.config.task)
         self._targets = tuple(
             _Target(p.azimuth_deg, panorama_face(p)[1], panorama_body(p)[1], p.sonar_range_m,
                     abs(spec.wrap_deg(p.facing_deg)) <= spec.FACE_DETECTION_MAX_TURN_DEG)

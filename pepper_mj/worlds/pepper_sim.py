@@ -136,8 +136,9 @@ class PepperSim:
     # -- staging --------------------------------------------------------------------------
     def stage(self, scene: Scene, rng: np.random.Generator) -> None:
         """Start ``scene``: the home pose, the people, sounds and obstacles in their slots, a fresh
-        sound localiser drawing from ``rng``."""
+        sound localiser drawing from ``rng`` (with the scene's sound model, if it has one)."""
         self.scene = scene
+        self.localizer.model = scene.sound or self.config.sound
         mujoco.mj_resetDataKeyframe(self.model, self.data, self._home)
         self.slots.apply(scene, self.data)
         mujoco.mj_forward(self.model, self.data)

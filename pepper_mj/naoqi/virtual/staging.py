@@ -25,9 +25,10 @@ import numpy as np
 
 from pepper_mj.actions import Action
 from pepper_mj.evaluation import Case, episode_seed
-from pepper_mj.scenarios import Scene, scene_from_options
-from pepper_mj.task import COMPLETIONS, DEFAULT_TASK, Outcome, Percept, TaskConfig, is_success, judge, out_of_bounds
-from pepper_mj.worlds.pepper_sim import PepperSim, SimConfig
+from pepper_mj.scenarios import Scene
+from pepper_mj.scene_files import scene_from_options
+from pepper_mj.task import COMPLETIONS, DEFAULT_TASK, Outcome, Percept, is_success, judge, out_of_bounds
+from pepper_mj.worlds.pepper_sim import PepperSim
 
 log = logging.getLogger("pepper_mj.virtual")
 ENDS_THE_SCENE = frozenset({Outcome.INTERACTED, Outcome.WRONG_INTERACT, Outcome.RETURNED, Outcome.WRONG_RESET})
@@ -79,13 +80,13 @@ class Stager:
         """Counts stagings, so a blocking call can tell that its scene is gone."""
         self._on_stage = on_stage
         self._on_record = on_record
-        self._sims: dict[str | None, tuple[PepperSim, TaskConfig]] = {}
+        self.sim = PepperSim()
+        self.task = DEFAULT_TASK
         self._case_index = -1
         self._episode_counts = [0] * len(self.cases)
         self._scene_start = 0.0
         self._intermission_until: float | None = None
         self._pending: tuple[Outcome, int | None, float] | None = None  # outcome, greeted, robot time
-        self.sim, self.task = self._sim(None)
 
     @property
     def finished(self) -> bool:
@@ -96,30 +97,20 @@ class Stager:
     def scene_start(self) -> float:
         return self._scene_start
 
-    def _sim(self, case: Case | None) -> tuple[PepperSim, TaskConfig]:
-        family = None if case is None else case.family
-        key = None if family is None else family.name
-        if key not in self._sims:
-            if family is None:
-                self._sims[key] = (PepperSim(), DEFAULT_TASK)
-            else:
-                task = TaskConfig(wait_ends_episode=not family.keep_waiting)
-                self._sims[key] = (PepperSim(SimConfig(sound=family.sound)), task)
-        return self._sims[key]
-
-    def _stage(self, sim_task: tuple[PepperSim, TaskConfig], seed: int, options: dict[str, Any], clock: float) -> None:
+    def _stage(self, seed: int, options: dict[str, Any], clock: float) -> None:
         """Stage the scene ``options`` asks for, drawn and then heard with one generator seeded
         ``seed``, as the MuJoCo env's ``reset(seed=seed, options=options)`` does."""
-        self.sim, self.task = sim_task
         rng = np.random.default_rng(seed)
-        self.sim.stage(scene_from_options(options, rng), rng)
+        scene = scene_from_options(options, rng)
+        self.sim.stage(scene, rng)
+        self.task = scene.task(DEFAULT_TASK)
         self._scene_start = clock
         self._pending = None
         self.serial += 1
         self._on_stage()
 
     def _stage_empty(self, clock: float) -> None:
-        self._stage(self._sim(None), 0, {"scene": Scene()}, clock)
+        self._stage(0, {"scene": Scene()}, clock)
 
     def stage_next(self, clock: float) -> None:
         if self.finished:
@@ -134,7 +125,7 @@ class Stager:
         case = self.cases[self._case_index]
         index = self._episode_counts[self._case_index]
         seed = episode_seed(self.config.seed, case.seed_key, index)
-        self._stage(self._sim(case), seed, case.options(seed), clock)
+        self._stage(seed, case.options(seed), clock)
         log.info("staged %s (episode %d), expecting %s", case.key, index, self.sim.scene.expected.value)
 
     def staged_case(self) -> Case | None:
