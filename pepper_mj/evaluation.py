@@ -23,7 +23,7 @@ from pepper_mj.task import wrong_person
 
 EnvFactory = Callable[..., gym.Env]
 Record = tuple[int, int, str, bool, float, bool]  # steps, positive steps, outcome, success, robot seconds,
-# wrong person (the right outcome with someone other than the target)
+# wrong person (greeted or watched someone other than the target)
 LOCKSTEP_BATCH = 200
 
 
@@ -40,7 +40,7 @@ class ScenarioStats:
     """Episodes that rightly ended in an interaction."""
     interaction_seconds: float = 0.0
     wrong_person: int = 0
-    """Episodes that ended the way the scene calls for, but with someone other than its target."""
+    """Episodes that ended greeting or watching someone other than the scene's target."""
     outcomes: Counter = field(default_factory=Counter)
 
     def add(
@@ -210,13 +210,13 @@ def evaluate(
     return Evaluation(world, policy.name, seed, episodes_per_scenario, stats)
 
 
-def _record(steps: int, positive: int, info: dict, expected: str) -> Record:
+def _record(steps: int, positive: int, info: dict) -> Record:
     return (steps, positive, info["outcome"], bool(info["is_success"]), float(info.get("robot_time_s", 0.0)),
-            wrong_person(info, expected))
+            wrong_person(info))
 
 
 def _run_episode(env: gym.Env, policy: Policy, seed: int, options: dict) -> Record:
-    obs, start = env.reset(seed=seed, options=options)
+    obs, _ = env.reset(seed=seed, options=options)
     policy.reset(seed)
     steps = positive = 0
     while True:
@@ -224,15 +224,14 @@ def _run_episode(env: gym.Env, policy: Policy, seed: int, options: dict) -> Reco
         steps += 1
         positive += reward > 0
         if terminated or truncated:
-            return _record(steps, positive, info, start["expected"])
+            return _record(steps, positive, info)
 
 
 def _run_lockstep(
     envs: list[gym.Env], policy: Policy, seeds: list[int], options: list[dict]
 ) -> list[Record]:
     """Run one episode per env side by side, asking the policy for a batch of actions each step."""
-    starts = [env.reset(seed=s, options=o) for env, s, o in zip(envs, seeds, options, strict=True)]
-    obs = np.stack([o for o, _ in starts])
+    obs = np.stack([env.reset(seed=s, options=o)[0] for env, s, o in zip(envs, seeds, options, strict=True)])
     records: list[Record | None] = [None] * len(envs)
     steps = np.zeros(len(envs), dtype=np.int64)
     positive = np.zeros(len(envs), dtype=np.int64)
@@ -245,7 +244,7 @@ def _run_lockstep(
             steps[i] += 1
             positive[i] += reward > 0
             if terminated or truncated:
-                records[i] = _record(int(steps[i]), int(positive[i]), info, starts[i][1]["expected"])
+                records[i] = _record(int(steps[i]), int(positive[i]), info)
             else:
                 obs[i] = o
                 still.append(i)

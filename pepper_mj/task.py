@@ -262,6 +262,9 @@ def end_step(
     return truncated, info
 
 
-def wrong_person(info: dict[str, Any], expected: Outcome | str) -> bool:
-    """The episode ended the way its scene calls for, but with someone other than the target."""
-    return info["outcome"] == expected and info["outcome"] in COMPLETIONS and info["greeted"] != info["target"]
+ATTENDING = frozenset({Outcome.INTERACTED, Outcome.WATCHING})
+
+
+def wrong_person(info: dict[str, Any]) -> bool:
+    """The episode ended greeting or watching someone other than the scene's target."""
+    return info["outcome"] in ATTENDING and info["greeted"] is not None and info["greeted"] != info["target"]

@@ -68,13 +68,13 @@ def world(request):
 def test_greeting_the_silent_person_while_another_calls_is_a_wrong_person_failure(world) -> None:
     info = play(world, SILENT_IN_FRONT_CALLER_LEFT, [])
     assert info["outcome"] == Outcome.INTERACTED and info["greeted"] == 0 and info["target"] == 1
-    assert info["is_success"] is False and wrong_person(info, info["expected"])
+    assert info["is_success"] is False and wrong_person(info)
 
 
 def test_turning_to_the_caller_and_greeting_them_is_a_success(world) -> None:
     info = play(world, SILENT_IN_FRONT_CALLER_LEFT, TURN_TO_CALLER)
     assert info["outcome"] == Outcome.INTERACTED and info["greeted"] == info["target"] == 1
-    assert info["is_success"] is True and not wrong_person(info, info["expected"])
+    assert info["is_success"] is True and not wrong_person(info)
 
 
 def test_a_far_person_is_watched_not_greeted(world) -> None:

@@ -52,3 +52,53 @@ def test_malformed_files_name_the_line_and_key(tmp_path: Path, text: str, line: 
     error = str(caught.value)
     assert error.startswith(f"{path}:") and message in error
     assert f"{path}:{line}:" in error or f"line {line}" in error, error
+
+
+def test_a_scene_dict_takes_the_keys_of_a_scene_file() -> None:
+    from pepper_mj.worlds.mujoco import MujocoEnv
+
+    env = MujocoEnv()
+    scene = {"name": "quiet caller", "keep_waiting": True, "target": 0, "sensors": {"sound_noise_deg": 0.0},
+             "people": [{"azimuth_deg": [60, 60], "distance_m": 1.2, "speaking": True}]}
+    obs, info = env.reset(seed=0, options={"scene": scene})
+    assert env.sim.scene.sound.noise_deg == 0.0 and env.sim.scene.keep_waiting and env.sim.scene.target == 0
+    head = env.data.xpos[env.model.body("Head").id]
+    mouth = env.data.site_xpos[env.sim.slots.people[0].mouth_site]
+    true_bearing = np.degrees(np.arctan2(mouth[1] - head[1], mouth[0] - head[0]))  # seen from the head
+    assert obs[4] * 180 == pytest.approx(true_bearing, abs=1e-3), "no localisation error, as the sensors table says"
+    assert info["expected"] == "interacted"
+
+
+@pytest.mark.parametrize("scene, message", [
+    ({"people": [{"azimuth_deg": 0, "distance_m": 1.2}], "target": 1}, r"scene.target must be a person index 0..0"),
+    ({"sounds": [{"azimuth_deg": 40}], "target": 0}, r"scene.target names person 0, but the scene has no people"),
+    ({"people": [{"azimuth_deg": 0, "distance_m": 1.2}], "target": "her"}, r"scene.target must be a person index"),
+    ({"scenario": 2, "target": 0}, r"scene.scenario .* cannot be combined"),
+    ({"sensors": {"sound_noise_deg": [10, 5]}}, r"scene.sensors.sound_noise_deg range"),
+])
+def test_bad_targets_in_a_scene_dict_name_the_key(scene: dict, message: str) -> None:
+    from pepper_mj.worlds.panorama import PanoramaEnv
+
+    with pytest.raises(ValueError, match=message):
+        PanoramaEnv().reset(seed=0, options={"scene": scene})
+
+
+def test_bad_targets_and_families_are_one_line_errors_with_nothing_run(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[[scene]]\nname = "a"\ntarget = 3\n[[scene.people]]\nazimuth_deg = 0\ndistance_m = 1.2\n')
+    empty = tmp_path / "empty.toml"
+    empty.write_text('[[scene]]\nname = "a"\ntarget = 0\n[[scene.sounds]]\nazimuth_deg = 40\n')
+    out = tmp_path / "out.json"
+    for args, text in (
+        (["--scenes", str(bad)], "bad.toml:3: scene[0].target must be a person index 0..0, got 3"),
+        (["--scenes", str(empty)], "empty.toml:3: scene[0].target names person 0, but the scene has no people"),
+        (["--scenes", "lobby", "--family", "ballroom"], "unknown family 'ballroom'"),
+        (["--scenes", "lobbby"], "unknown scene file 'lobbby'"),
+    ):
+        done = subprocess.run([sys.executable, "-m", "pepper_mj.cli", "evaluate", "--policy", "builtin:scripted",
+                               "--json", str(out), *args], capture_output=True, text=True, timeout=120)
+        assert done.returncode == 2 and done.stderr.count("\n") == 1 and text in done.stderr, done.stderr
+        assert not out.exists()
