@@ -50,6 +50,25 @@ SCENES_HELP = ("a scene file (docs/scene-files.md) or the name of a bundled one:
 FAMILY_HELP = "only this family of --scenes (repeat for more; default all)"
 
 
+def _engine_arguments(parser: argparse.ArgumentParser, default: str) -> None:
+    from pepper_mj.engines import ENGINES
+
+    parser.add_argument("--engine", choices=ENGINES, default=default,
+                        help=f"where the work runs: here (serial), a process pool (local) or Ray (ray); "
+                        f"default {default} (docs/cluster.md)")
+    parser.add_argument("--workers", type=_positive_int, default=os.cpu_count() or 1, metavar="N",
+                        help="processes or Ray CPUs (default: this machine's cores)")
+    parser.add_argument("--address", metavar="ADDR",
+                        help="with --engine ray: join the cluster at HOST:PORT (default: start a local Ray)")
+
+
+def _engine(args: argparse.Namespace):
+    """The engine the flags ask for; checked (Ray installed, the cluster reachable) before any work."""
+    from pepper_mj.engines import make_engine
+
+    return make_engine(args.engine, args.workers, args.address)
+
+
 def build_parser() -> argparse.ArgumentParser:
     from pepper_mj.worlds import WORLDS
 
@@ -86,6 +105,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--scenes", type=Path, metavar="FILE",
                     help=SCENES_HELP + ": evaluate its families instead of the paper's five scenarios")
     ev.add_argument("--family", action="append", metavar="NAME", help=FAMILY_HELP)
+    _engine_arguments(ev, "serial")
     ev.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     ev.set_defaults(func=_evaluate)
 
@@ -103,6 +123,7 @@ def build_parser() -> argparse.ArgumentParser:
     va.add_argument("--seed", type=_seed, default=0, help="evaluation seed (default 0)")
     va.add_argument("--scenes", type=Path, metavar="FILE", help=SCENES_HELP + " instead of the paper's scenarios")
     va.add_argument("--family", action="append", metavar="NAME", help=FAMILY_HELP)
+    _engine_arguments(va, "serial")
     va.add_argument("--no-progress", action="store_true", help="hide progress bars")
     va.set_defaults(func=_validate)
 
@@ -132,7 +153,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--config", type=Path, required=True, nargs="+", metavar="FILE",
                     help="experiment TOMLs (each may hold a [grid]); equal runs are trained once")
     sw.add_argument("--seeds", type=_seed, nargs="+", default=[0, 1, 2], metavar="S", help="default 0 1 2")
-    sw.add_argument("--workers", type=_positive_int, default=os.cpu_count() or 1, help="processes (default: cores)")
+    _engine_arguments(sw, "local")
     sw.add_argument("--out", type=Path, metavar="DIR", help="sweep folder (default results/NAME)")
     sw.add_argument("--episodes-per-scenario", type=_positive_int, default=200, metavar="N",
                     help="final evaluation episodes per scenario (default 200)")
@@ -209,15 +230,17 @@ def _evaluate(args: argparse.Namespace) -> int:
     elif args.family:
         raise ValueError("--family picks families of a scene file: give --scenes too")
     policy = load(args.policy)
-    result = evaluate(
-        policy,
-        lambda: make_world(args.world),
-        args.world,
-        episodes_per_scenario=args.episodes_per_scenario,
-        seed=args.seed,
-        progress=not args.no_progress,
-        cases=cases,
-    )
+    with _engine(args) as engine:
+        result = evaluate(
+            policy,
+            lambda: make_world(args.world),
+            args.world,
+            episodes_per_scenario=args.episodes_per_scenario,
+            seed=args.seed,
+            progress=not args.no_progress,
+            cases=cases,
+            engine=engine,
+        )
     print(table_v(result))
     if args.json is not None:
         atomic_write_text(args.json, json.dumps(result.to_json(), indent=2) + "\n")
@@ -236,8 +259,9 @@ def _validate(args: argparse.Namespace) -> int:
         load_scene_file(args.scenes, args.family)
     elif args.family:
         raise ValueError("--family picks families of a scene file: give --scenes too")
-    results = validate(args.policy, args.out, args.episodes_per_scenario, args.seed, args.scenes,
-                       progress=not args.no_progress, families=args.family)
+    with _engine(args) as engine:
+        results = validate(args.policy, args.out, args.episodes_per_scenario, args.seed, args.scenes,
+                           progress=not args.no_progress, families=args.family, engine=engine)
     print(f"panorama {100 * results['panorama']['total']['success_rate']:.1f} %, "
           f"MuJoCo {100 * results['mujoco']['total']['success_rate']:.1f} %; wrote {args.out / 'report.md'}")
     return 0
@@ -285,9 +309,13 @@ def _train(args: argparse.Namespace) -> int:
 
 def _sweep(args: argparse.Namespace) -> int:
     _trainer_modules()
+    from pepper_mj_training.config import load_experiment
     from pepper_mj_training.sweep import run_sweep
 
-    run_sweep(args.config, args.seeds, args.workers, args.out, args.episodes_per_scenario)
+    for config in args.config:  # a bad config fails here, before any engine starts
+        load_experiment(config)
+    with _engine(args) as engine:
+        run_sweep(args.config, args.seeds, engine, args.out, args.episodes_per_scenario)
     return 0
 
 

@@ -17,6 +17,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from pepper_mj.engines import Engine
 from pepper_mj.policy import Policy
 from pepper_mj.scenarios import SCENARIOS
 from pepper_mj.task import wrong_person
@@ -172,42 +173,99 @@ def evaluate(
     scenarios: Sequence[int] = SCENARIOS,
     progress: bool = True,
     cases: Sequence[Case] | None = None,
+    engine: Engine | None = None,
 ) -> Evaluation:
     """Run the test protocol; ``env_factory()`` makes one (unwrapped) world instance (scenes bring
-    their own sensors and waiting rule, so the instances serve every case)."""
+    their own sensors and waiting rule, so the instances serve every case).
+
+    The episodes are cut into blocks (one lockstep batch of a batched policy, one episode
+    otherwise). Without an ``engine`` (or with the serial one) the blocks run here on
+    ``env_factory``'s worlds; with a local or Ray engine they run in its workers, which rebuild
+    the world by name and the policy from ``policy.name``. Each episode is seeded by its index
+    and the tallies are summed in case and episode order, so every engine gives the same JSON.
+    """
     if episodes_per_scenario < 1:
         raise ValueError(f"episodes per scenario must be at least 1, got {episodes_per_scenario}")
     from tqdm.auto import tqdm
 
     cases = list(cases) if cases is not None else paper_cases(scenarios)
-    stats = {c.key: ScenarioStats() for c in cases}
+    width = min(episodes_per_scenario, LOCKSTEP_BATCH) if policy.batched else 1
+    blocks = [
+        Block(world, policy.name, case, seed, start, min(start + width, episodes_per_scenario), width)
+        for case in cases
+        for start in range(0, episodes_per_scenario, width)
+    ]
     bar = tqdm(
         total=episodes_per_scenario * len(cases),
-        desc=f"evaluate {policy.name} in {world}",
+        desc=f"evaluate {policy.name} in {world}" + (f" ({engine.name}, {engine.workers} workers)" if engine else ""),
         unit="ep",
         disable=None if progress else True,  # None: off when stderr is not a terminal
         leave=False,
     )
-    width = min(episodes_per_scenario, LOCKSTEP_BATCH) if policy.batched else 1
-    envs = [env_factory() for _ in range(width)]
+    results: dict[tuple[int | str, int], list[Record]] = {}
     try:
-        for case in cases:
-            seeds = [episode_seed(seed, case.seed_key, i) for i in range(episodes_per_scenario)]
-            for start in range(0, len(seeds), width):
-                block = seeds[start : start + width]
-                options = [case.options(s) for s in block]
-                if policy.batched:
-                    records = _run_lockstep(envs[: len(block)], policy, block, options)
-                else:
-                    records = [_run_episode(envs[0], policy, s, o) for s, o in zip(block, options, strict=True)]
-                for record in records:
-                    stats[case.key].add(*record)
-                    bar.update()
+        if engine is None or engine.name == "serial":
+            envs = [env_factory() for _ in range(width)]
+            try:
+                for block in blocks:
+                    results[block.key] = block.run(envs, policy)
+                    bar.update(len(results[block.key]))
+            finally:
+                for env in envs:
+                    env.close()
+        else:
+            for key, records in engine.map_unordered(run_block, blocks):
+                results[key] = records
+                bar.update(len(records))
     finally:
         bar.close()
-        for env in envs:
-            env.close()
+    stats = {c.key: ScenarioStats() for c in cases}
+    for block in blocks:  # canonical order, whatever order the blocks finished in
+        for record in results[block.key]:
+            stats[block.case.key].add(*record)
     return Evaluation(world, policy.name, seed, episodes_per_scenario, stats)
+
+
+@dataclass(frozen=True)
+class Block:
+    """Episodes ``start``..``stop`` of one case: the unit a worker evaluates."""
+
+    world: str
+    policy: str
+    case: Case
+    seed: int
+    start: int
+    stop: int
+    width: int
+
+    @property
+    def key(self) -> tuple[int | str, int]:
+        return self.case.key, self.start
+
+    def run(self, envs: list[gym.Env], policy: Policy) -> list[Record]:
+        seeds = [episode_seed(self.seed, self.case.seed_key, i) for i in range(self.start, self.stop)]
+        options = [self.case.options(s) for s in seeds]
+        if policy.batched:
+            return _run_lockstep(envs[: len(seeds)], policy, seeds, options)
+        return [_run_episode(envs[0], policy, s, o) for s, o in zip(seeds, options, strict=True)]
+
+
+_WORKER_CACHE: dict[str, Any] = {}
+
+
+def run_block(block: Block) -> tuple[tuple[int | str, int], list[Record]]:
+    """A worker's side of a sharded evaluation: the block's policy and worlds, built once per process."""
+    from pepper_mj.policy import load
+    from pepper_mj.worlds import make_world
+
+    if _WORKER_CACHE.get("policy_spec") != block.policy:
+        _WORKER_CACHE.update(policy_spec=block.policy, policy=load(block.policy))
+    if _WORKER_CACHE.get("world") != (block.world, block.width):
+        for env in _WORKER_CACHE.get("envs", []):
+            env.close()
+        _WORKER_CACHE.update(world=(block.world, block.width),
+                             envs=[make_world(block.world) for _ in range(block.width)])
+    return block.key, block.run(_WORKER_CACHE["envs"], _WORKER_CACHE["policy"])
 
 
 def _record(steps: int, positive: int, info: dict) -> Record:

@@ -17,6 +17,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+from pepper_mj.engines import Engine
 from pepper_mj.evaluation import Evaluation, evaluate, family_cases, paper_cases
 from pepper_mj.files import atomic_write_bytes, atomic_write_text
 from pepper_mj.policy import load
@@ -51,6 +52,7 @@ def validate(
     baselines: tuple[str, ...] = BASELINES,
     progress: bool = True,
     families: list[str] | None = None,
+    engine: Engine | None = None,
 ) -> dict[str, Any]:
     """Run the validation and write its files into ``out``; returns results.json's content.
     ``scenes`` is a scene file or a bundled name; ``families`` keeps some of its families."""
@@ -63,7 +65,7 @@ def validate(
 
     def run(spec: str, world: str) -> Evaluation:
         return evaluate(load(spec), lambda: make_world(world), world, episodes_per_scenario,
-                        seed, progress=progress, cases=cases)
+                        seed, progress=progress, cases=cases, engine=engine)
 
     panorama = run(policy_spec, "panorama")
     mujoco = run(policy_spec, "mujoco")

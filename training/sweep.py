@@ -1,32 +1,37 @@
-"""Sweeps: every run of a config for several seeds on a local process pool, each evaluated.
+"""Sweeps: every run of a config for several seeds on an engine (a local process pool by default,
+or Ray), each evaluated.
 
-Each worker trains one (run, seed) with one compute thread, then evaluates the
+Each task trains one (run, seed) with one compute thread, then evaluates the
 final greedy policy over the paper's protocol (5 x N episodes) with evaluation
 seed ``EVAL_SEED_BASE + seed``: scenes the training stream never drew. A run
 whose ``evaluation.json`` exists is not repeated, so an interrupted sweep
-resumes where it stopped. Sweeps go to ``results/NAME`` by default; the small
-files (evaluation.json, curves.png, config.toml) are meant to be committed.
+resumes where it stopped; a run that had begun resumes from its last
+checkpoint (bit-identically), which is also what a Ray retry of a task whose
+worker died does. Every file of a run is written atomically. Sweeps go to
+``results/NAME`` by default; the small files (evaluation.json, curves.png,
+config.toml) are meant to be committed.
 """
 
 from __future__ import annotations
 
 import json
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import replace
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
 from pepper_mj_training.config import TrainConfig, load_experiment
 
+from pepper_mj.engines import Engine
 from pepper_mj.files import atomic_write_text
 
 EVAL_SEED_BASE = 10_000
 
 
-def train_and_evaluate(cfg: TrainConfig, out: Path, episodes_per_scenario: int) -> dict[str, Any]:
-    """Train one run in ``out`` and evaluate its final policy; returns the summary row."""
+def train_and_evaluate(job: tuple[TrainConfig, Path, int]) -> dict[str, Any]:
+    """Train one run ``(config, folder, episodes per scenario)`` and evaluate its final policy;
+    returns the summary row (also written to ``folder/evaluation.json``)."""
+    cfg, out, episodes_per_scenario = job
     from pepper_mj_training.trainer import Trainer
 
     from pepper_mj.evaluation import evaluate
@@ -54,7 +59,7 @@ def train_and_evaluate(cfg: TrainConfig, out: Path, episodes_per_scenario: int) 
 
 
 def run_sweep(
-    configs: list[Path], seeds: list[int], workers: int, out: Path | None, episodes_per_scenario: int
+    configs: list[Path], seeds: list[int], engine: Engine, out: Path | None, episodes_per_scenario: int
 ) -> Path:
     """Train and evaluate every run of ``configs`` for every seed.
 
@@ -83,15 +88,14 @@ def run_sweep(
         else:
             todo.append((cfg, folder))
     names = ", ".join(str(c) for c in configs)
-    print(f"sweep {names}: {len(jobs)} runs ({len(rows)} already done), {workers} workers, folder {out}")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn")) as pool:
-        futures = [pool.submit(train_and_evaluate, cfg, folder, episodes_per_scenario) for cfg, folder in todo]
-        with tqdm(total=len(futures), desc="sweep", unit="run", disable=None) as bar:
-            for future in as_completed(futures):
-                row = future.result()
-                rows.append(row)
-                bar.set_postfix(last=f"{row['name']} s{row['seed']}: {row['evaluation']['total']['success_rate']:.3f}")
-                bar.update()
+    print(f"sweep {names}: {len(jobs)} runs ({len(rows)} already done) on {engine.name} with {engine.workers} "
+          f"workers, folder {out}")
+    with tqdm(total=len(todo), desc="sweep", unit="run", disable=None) as bar:
+        for row in engine.map_unordered(train_and_evaluate, [(cfg, folder, episodes_per_scenario)
+                                                             for cfg, folder in todo]):
+            rows.append(row)
+            bar.set_postfix(last=f"{row['name']} s{row['seed']}: {row['evaluation']['total']['success_rate']:.3f}")
+            bar.update()
     rows.sort(key=lambda r: (r["name"], r["seed"]))
     summary = out / "summary.json"
     atomic_write_text(summary, json.dumps({"configs": [str(c) for c in configs], "runs": rows}, indent=2) + "\n")

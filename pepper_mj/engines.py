@@ -1,0 +1,160 @@
+"""Where independent pieces of work run: in this process, on a local process pool, or on Ray.
+
+Sweeps (one training run per task) and sharded evaluations (one block of
+episodes per task) hand their tasks to an engine and collect the results as
+they finish; results carry their own keys, so nothing depends on the order
+in which they come back.
+
+* ``serial``: one after the other, here.
+* ``local`` (the default for sweeps): a process pool on this machine, one
+  process per worker, each with one torch/BLAS thread.
+* ``ray``: Ray tasks of one CPU each, on a local Ray instance started here
+  (``--workers`` CPUs) or on the cluster at ``--address``. A task whose worker
+  dies is retried (``max_retries``); tasks are written so that a retry
+  resumes instead of redoing or duplicating work. Workers import
+  ``pepper_mj`` from their own Python environment, so every node needs the
+  same install (docs/cluster.md).
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from multiprocessing import get_context
+from typing import Any
+from urllib.parse import urlsplit
+
+ENGINES = ("serial", "local", "ray")
+ONE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
+RAY_RETRIES = 3
+CLUSTER_INSTALL = "pip install -c constraints.txt 'pepper_mj[cluster]'"
+
+
+def _one_thread_call(fn: Callable[[Any], Any], item: Any) -> Any:
+    """Run ``fn(item)`` with one compute thread (the worker side of every engine)."""
+    from pepper_mj.threads import single_thread
+
+    single_thread()
+    return fn(item)
+
+
+class Engine:
+    """Runs ``fn`` over items; ``map_unordered`` yields ``fn(item)`` as each one finishes."""
+
+    name = "serial"
+
+    def __init__(self, workers: int = 1) -> None:
+        if workers < 1:
+            raise ValueError(f"--workers must be at least 1, got {workers}")
+        self.workers = workers
+
+    def map_unordered(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[Any]:
+        for item in items:
+            yield fn(item)
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self) -> Engine:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class LocalEngine(Engine):
+    """A process pool (spawned processes: no state inherited from the driver)."""
+
+    name = "local"
+
+    def __init__(self, workers: int) -> None:
+        super().__init__(workers)
+        self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
+
+    def map_unordered(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[Any]:
+        futures = [self._pool.submit(_one_thread_call, fn, item) for item in items]
+        for future in as_completed(futures):
+            yield future.result()
+
+    def close(self) -> None:
+        self._pool.shutdown(cancel_futures=True)
+
+
+class RayEngine(Engine):
+    """Ray tasks of one CPU each; a local instance of ``workers`` CPUs, or the cluster at ``address``."""
+
+    name = "ray"
+
+    def __init__(self, workers: int, address: str | None = None, retries: int = RAY_RETRIES) -> None:
+        super().__init__(workers)
+        try:
+            import ray
+        except ImportError:
+            raise ValueError(f"--engine ray needs Ray: {CLUSTER_INSTALL}") from None
+        if address is not None:
+            check_reachable(address)
+        self._ray = ray
+        self._started = not ray.is_initialized()
+        if self._started:
+            options: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False,
+                                       "configure_logging": False,
+                                       "runtime_env": {"env_vars": dict(ONE_THREAD)}}
+            if address is None:
+                ray.init(num_cpus=workers, **options)
+            else:
+                ray.init(address=address, **options)
+        self.retries = retries
+
+    def map_unordered(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[Any]:
+        ray = self._ray
+        task = ray.remote(num_cpus=1, max_retries=self.retries)(_one_thread_call)
+        pending = [task.remote(fn, item) for item in items]
+        try:
+            while pending:
+                done, pending = ray.wait(pending, num_returns=1)
+                yield ray.get(done[0])
+        finally:
+            for ref in pending:  # the driver stopped listening (an error, Ctrl-C): stop the rest
+                ray.cancel(ref, force=True)
+
+    def close(self) -> None:
+        if self._started and self._ray.is_initialized():
+            self._ray.shutdown()
+
+
+def check_reachable(address: str, timeout_s: float = 3.0) -> None:
+    """A one-line error, before Ray tries (and retries) for minutes, when nothing answers at ``address``
+    (``HOST:PORT`` of the head's GCS, ``ray://HOST:PORT`` of a Ray client server, or ``auto``)."""
+    if address == "auto":
+        return
+    parts = urlsplit(address if "://" in address else f"tcp://{address}")
+    try:
+        port = parts.port
+    except ValueError:
+        port = None
+    if not parts.hostname or port is None:
+        raise ValueError(f"--address must be HOST:PORT (the head's GCS, 6379) or ray://HOST:PORT, got {address!r}")
+    try:
+        with socket.create_connection((parts.hostname, port), timeout=timeout_s):
+            pass
+    except OSError as err:
+        raise ValueError(f"cannot reach the Ray cluster at {address}: {err.strerror or err}") from None
+
+
+def make_engine(name: str, workers: int | None = None, address: str | None = None) -> Engine:
+    """The engine called ``name`` with ``workers`` (default: this machine's cores)."""
+    workers = workers if workers is not None else (os.cpu_count() or 1)
+    if name == "serial":
+        if address is not None:
+            raise ValueError("--address is for --engine ray")
+        return Engine(workers)
+    if name == "local":
+        if address is not None:
+            raise ValueError("--address is for --engine ray")
+        return LocalEngine(workers)
+    if name == "ray":
+        return RayEngine(workers, address)
+    raise ValueError(f"unknown engine {name!r}: use one of {', '.join(ENGINES)}")
+
