@@ -34,6 +34,14 @@ class CheckpointError(ValueError):
     """A checkpoint that cannot be trusted or read."""
 
 
+MAX_LAYER = 4096  # the largest hidden layer a checkpoint may ask for
+
+
+def all_finite(net: nn.Module) -> bool:
+    """Every weight is a finite number (a diverged training leaves NaN or inf)."""
+    return all(bool(torch.isfinite(p).all()) for p in net.parameters())
+
+
 class QNetwork(nn.Module):
     """Q(s, .) for the nine actions; optionally a dueling head (value + advantages)."""
 
@@ -61,11 +69,20 @@ class QNetwork(nn.Module):
         return {"hidden": list(self.hidden), "activation": self.activation, "dueling": self.dueling}
 
     @classmethod
-    def from_architecture(cls, arch: dict[str, Any]) -> QNetwork:
-        try:
-            return cls(tuple(arch["hidden"]), str(arch["activation"]), bool(arch.get("dueling", False)))
-        except (KeyError, TypeError) as exc:
-            raise CheckpointError(f"checkpoint architecture is malformed: {arch!r}") from exc
+    def from_architecture(cls, arch: Any) -> QNetwork:
+        """The network a checkpoint describes, after checking the description (a crafted one must not
+        allocate 160 GB or pass booleans as layer sizes)."""
+        hidden = arch.get("hidden") if isinstance(arch, dict) else None
+        if (
+            not isinstance(hidden, list)
+            or len(hidden) != 2
+            or not all(type(n) is int and 1 <= n <= MAX_LAYER for n in hidden)
+            or arch.get("activation") not in ACTIVATIONS
+            or not isinstance(arch.get("dueling", False), bool)
+        ):
+            raise CheckpointError(f"checkpoint architecture is malformed: {arch!r} (two layer sizes 1..{MAX_LAYER}, "
+                                  f"an activation of {', '.join(ACTIVATIONS)})")
+        return cls(tuple(hidden), arch["activation"], arch.get("dueling", False))
 
 
 def _digest(tensors: dict[str, Any], meta_json: str) -> str:
@@ -132,16 +149,19 @@ def networks_from_checkpoint(path: str | os.PathLike[str]) -> tuple[list[QNetwor
     ("ensemble", a list of weights of one architecture whose Q-values a policy averages)."""
     tensors, meta = load_checkpoint(path)
     members = tensors.get("ensemble", [tensors["q"]] if "q" in tensors else None)
-    if not members or "architecture" not in meta:
+    if not isinstance(meta, dict) or not isinstance(members, list) or not members or "architecture" not in meta:
         raise CheckpointError(f"checkpoint {path} holds no Q-network")
     nets = []
     for weights in members:
         net = QNetwork.from_architecture(meta["architecture"])
         try:
             net.load_state_dict(weights)
-        except (RuntimeError, TypeError) as exc:
+        except (RuntimeError, TypeError, AttributeError, KeyError) as exc:
             arch = meta["architecture"]
             raise CheckpointError(f"checkpoint {path}: weights do not fit the architecture {arch}") from exc
+        if not all_finite(net):
+            raise CheckpointError(f"checkpoint {path} holds weights that are NaN or infinite (a diverged training); "
+                                  "refused")
         net.eval()
         nets.append(net)
     return nets, meta

@@ -33,12 +33,16 @@ from pepper_mj.actions import N_ACTIONS
 from pepper_mj.evaluation import evaluate
 from pepper_mj.files import atomic_write_text
 from pepper_mj.policy import DQNPolicy
-from pepper_mj.qnetwork import QNetwork, load_checkpoint, save_checkpoint
+from pepper_mj.qnetwork import QNetwork, all_finite, load_checkpoint, save_checkpoint
 from pepper_mj.threads import single_thread
 from pepper_mj.worlds.panorama import PanoramaEnv
 
 CSV_COLUMNS = ("episode", "global_step", "scenario", "return", "steps", "success", "outcome", "epsilon", "loss")
 EVAL_SEED_OFFSET = 1_000_003  # periodic evaluations use scenes the training stream never draws
+
+
+class TrainingDiverged(ValueError):
+    """The weights or the loss stopped being finite: the run cannot produce a policy."""
 
 
 def epsilon(cfg: TrainConfig, step: int) -> float:
@@ -118,6 +122,10 @@ class Trainer:
                     steps += 1
                     if terminated or truncated:
                         break
+                if losses and not math.isfinite(sum(losses)):
+                    raise TrainingDiverged(f"training diverged in episode {self.episode}: the loss is "
+                                           f"{sum(losses) / len(losses)} (try a lower learning_rate); {self.out} "
+                                           "keeps the last checkpoint written before it")
                 self.episode += 1
                 success = bool(info["is_success"])
                 recent[self.episode % 100] = success
@@ -204,8 +212,14 @@ class Trainer:
         writer.writerows(rows)
         return handle, writer
 
+    def _refuse_non_finite(self) -> None:
+        if not all_finite(self.q):
+            raise TrainingDiverged(f"training diverged by episode {self.episode}: the Q-network's weights are "
+                                   "not finite (try a lower learning_rate); nothing was written")
+
     def save_policy(self, path: Path) -> None:
         """The greedy policy alone: weights, architecture and the config that trained it."""
+        self._refuse_non_finite()
         meta = {
             "kind": "policy",
             "architecture": self.q.architecture(),
@@ -217,6 +231,7 @@ class Trainer:
 
     def save(self) -> None:
         """Everything needed to continue this run bit-identically."""
+        self._refuse_non_finite()
         tensors = {
             "q": self.q.state_dict(),
             "target": self.target.state_dict(),

@@ -1,0 +1,62 @@
+"""Policies that cannot be trusted are refused: NaN weights at save and at load, crafted architectures."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+
+from pepper_mj.policy import load
+from pepper_mj.qnetwork import CheckpointError, QNetwork, save_checkpoint
+
+PEPPER_MJ = [sys.executable, "-m", "pepper_mj"]
+
+
+def _checkpoint(path: Path, architecture: dict, poison: float | None = None) -> Path:
+    net = QNetwork((16, 8), "sigmoid")
+    if poison is not None:
+        with torch.no_grad():
+            net.head.weight[0, 0] = poison
+    save_checkpoint(path, {"q": net.state_dict()}, {"kind": "policy", "architecture": architecture})
+    return path
+
+
+@pytest.mark.parametrize("poison", [float("nan"), float("inf")])
+def test_a_non_finite_checkpoint_is_refused_by_load_evaluate_and_robot_run(tmp_path: Path, poison: float) -> None:
+    bad = _checkpoint(tmp_path / "bad.pt", {"hidden": [16, 8], "activation": "sigmoid"}, poison)
+    with pytest.raises(CheckpointError, match="NaN or infinite"):
+        load(str(bad))
+    for command in (["evaluate", "--policy", str(bad), "--episodes-per-scenario", "1"],
+                    ["robot", "run", "--url", "tcp://127.0.0.1:9", "--policy", str(bad)]):
+        done = subprocess.run([*PEPPER_MJ, *command], capture_output=True, text=True, timeout=120)
+        assert done.returncode == 2 and done.stderr.count("\n") == 1 and "NaN or infinite" in done.stderr, done.stderr
+
+
+@pytest.mark.parametrize("architecture", [
+    {"hidden": [200000, 200000], "activation": "sigmoid"},  # would allocate 160 GB
+    {"hidden": [True, True], "activation": "sigmoid"},
+    {"hidden": [16], "activation": "sigmoid"},
+    {"hidden": [16, 8], "activation": "tanh"},
+    ["not", "a", "dict"],
+])
+def test_a_crafted_architecture_with_a_valid_digest_is_a_clear_error(tmp_path: Path, architecture) -> None:
+    path = _checkpoint(tmp_path / "crafted.pt", {"hidden": [16, 8], "activation": "sigmoid"})
+    net = QNetwork((16, 8), "sigmoid")
+    save_checkpoint(path, {"q": net.state_dict()}, {"kind": "policy", "architecture": architecture})
+    with pytest.raises(CheckpointError, match="architecture is malformed|no Q-network"):
+        load(str(path))
+
+
+def test_a_diverging_training_stops_with_a_one_line_error_and_writes_no_policy(tmp_path: Path) -> None:
+    config = tmp_path / "diverge.toml"
+    config.write_text('name = "diverge"\nepisodes = 60\nhidden = [16, 8]\nbuffer_size = 200\nlearning_starts = 64\n'
+                      'batch_size = 32\neval_every = 0\ncheckpoint_every = 0\nlearning_rate = 1e30\n')
+    out = tmp_path / "run"
+    done = subprocess.run([*PEPPER_MJ, "train", "--config", str(config), "--out", str(out), "--no-progress",
+                           "--no-tensorboard"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+    assert "training diverged in episode" in done.stderr and "learning_rate" in done.stderr
+    assert not (out / "policy.pt").exists()
