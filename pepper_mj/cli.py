@@ -282,9 +282,12 @@ def _train(args: argparse.Namespace) -> int:
     from pepper_mj_training.config import load_experiment
     from pepper_mj_training.trainer import Trainer
 
+    from pepper_mj.files import check_unlocked
+
     if args.resume is not None:
         if args.config is not None or args.seed is not None:
             raise ValueError("--resume continues a run as it was configured; drop --config and --seed")
+        check_unlocked(args.resume)
         trainer = Trainer.resume(args.resume, episodes=args.episodes)
     else:
         if args.config is None:
@@ -299,6 +302,7 @@ def _train(args: argparse.Namespace) -> int:
 
             cfg = replace(cfg, **overrides)
         out = args.out or Path("runs") / f"{cfg.name}-seed{cfg.seed}"
+        check_unlocked(out)
         if (out / "checkpoint.pt").exists():
             raise ValueError(f"{out} already holds a run; use --resume {out} or another --out")
         trainer = Trainer(cfg, out)

@@ -65,3 +65,54 @@ def _write_through(target: Path, data: bytes) -> None:
 
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
     atomic_write_bytes(path, text.encode("utf-8"))
+
+
+LOCK_NAME = ".lock"
+
+
+class FolderLocked(ValueError):
+    """Another process holds a run folder."""
+
+
+class FolderLock:
+    """An OS lock (``flock``) on ``folder/.lock`` for as long as a process writes into the folder; the
+    file names its holder (pid, host, command), and the lock ends with the process, however it ends."""
+
+    def __init__(self, folder: str | os.PathLike[str]) -> None:
+        self.folder = Path(folder)
+        self._fd: int | None = None
+
+    def acquire(self) -> FolderLock:
+        self.folder.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.folder / LOCK_NAME, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.read(fd, 4096).decode("utf-8", "replace").strip() or "another process"
+            os.close(fd)
+            raise FolderLocked(f"{self.folder} is in use by {holder} (lock {self.folder / LOCK_NAME}); wait for it "
+                               "to finish or use another folder") from None
+        import socket
+        import sys
+
+        os.ftruncate(fd, 0)
+        os.write(fd, f"pid {os.getpid()} on {socket.gethostname()}: {' '.join(sys.argv)}\n".encode())
+        self._fd = fd
+        return self
+
+    def release(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)  # closing the descriptor drops the flock
+            self._fd = None
+
+    def __enter__(self) -> FolderLock:
+        return self.acquire()
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
+
+def check_unlocked(folder: str | os.PathLike[str]) -> None:
+    """Raise :class:`FolderLocked` if a process holds ``folder`` now (a probe: nothing is kept)."""
+    if (Path(folder) / LOCK_NAME).exists():
+        FolderLock(folder).acquire().release()

@@ -60,3 +60,35 @@ def test_a_diverging_training_stops_with_a_one_line_error_and_writes_no_policy(t
     assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
     assert "training diverged in episode" in done.stderr and "learning_rate" in done.stderr
     assert not (out / "policy.pt").exists()
+
+
+def test_two_trainings_into_one_folder_one_runs_the_other_stops_at_once(tmp_path: Path) -> None:
+    import time
+
+    config = tmp_path / "long.toml"
+    config.write_text('name = "long"\nepisodes = 5000\nhidden = [16, 8]\nbuffer_size = 200\nlearning_starts = 64\n'
+                      'batch_size = 32\neval_every = 0\ncheckpoint_every = 20\n')
+    out = tmp_path / "run"
+    command = [*PEPPER_MJ, "train", "--config", str(config), "--out", str(out), "--no-progress", "--no-tensorboard"]
+    first = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120
+        while not (out / "checkpoint.pt").exists():
+            assert time.monotonic() < deadline and first.poll() is None, "the first run did not start"
+            time.sleep(0.05)
+        second = subprocess.run([*command, "--seed", "7"], capture_output=True, text=True, timeout=120)
+        assert second.returncode == 2 and second.stderr.count("\n") == 1, second.stderr
+        assert "is in use by pid" in second.stderr and ".lock" in second.stderr
+        assert first.poll() is None, "the first run goes on"
+    finally:
+        first.kill()  # as kill -9: the lock goes with the process
+        first.wait()
+    assert "seed = 0" in (out / "config.toml").read_text(), "the second run wrote nothing"
+    from pepper_mj.qnetwork import load_checkpoint
+
+    done = load_checkpoint(out / "checkpoint.pt")[1]["episode"]
+    more = subprocess.run([*PEPPER_MJ, "train", "--resume", str(out), "--episodes", str(done + 10), "--no-progress",
+                           "--no-tensorboard"], capture_output=True, text=True, timeout=300)
+    assert more.returncode == 0, more.stderr
+    rows = (out / "metrics.csv").read_text().splitlines()[1:]
+    assert [int(r.split(",")[0]) for r in rows] == list(range(1, done + 11)), "one row per episode, none twice"

@@ -23,7 +23,7 @@ from typing import Any
 from pepper_mj_training.config import TrainConfig, load_experiment
 
 from pepper_mj.engines import Engine
-from pepper_mj.files import atomic_write_text
+from pepper_mj.files import FolderLock, atomic_write_text
 
 EVAL_SEED_BASE = 10_000
 
@@ -66,9 +66,14 @@ def run_sweep(
     Runs are queued config by config (cheapest first within a config); a run equal
     to one already queued (same hyper-parameters and seed, another name) runs once.
     """
+    out = out or Path("results") / Path(configs[0]).stem
+    with FolderLock(out):  # one driver per sweep folder
+        return _run_sweep(configs, seeds, engine, out, episodes_per_scenario)
+
+
+def _run_sweep(configs: list[Path], seeds: list[int], engine: Engine, out: Path, episodes_per_scenario: int) -> Path:
     from tqdm.auto import tqdm
 
-    out = out or Path("results") / Path(configs[0]).stem
     jobs, queued = [], set()
     for config in configs:
         runs = sorted(load_experiment(config), key=lambda c: c.episodes)

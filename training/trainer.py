@@ -31,7 +31,7 @@ from pepper_mj_training.replay import ReplayBuffer
 
 from pepper_mj.actions import N_ACTIONS
 from pepper_mj.evaluation import evaluate
-from pepper_mj.files import atomic_write_text
+from pepper_mj.files import FolderLock, atomic_write_text
 from pepper_mj.policy import DQNPolicy
 from pepper_mj.qnetwork import QNetwork, all_finite, load_checkpoint, save_checkpoint
 from pepper_mj.threads import single_thread
@@ -84,10 +84,13 @@ class Trainer:
 
         Returns the path of ``policy.pt``.
         """
+        with FolderLock(self.out):  # one writer per run folder (a second run into it stops at once)
+            return self._run(progress, tensorboard, callback)
+
+    def _run(self, progress: bool, tensorboard: bool, callback: Callable[[Trainer], bool] | None) -> Path:
         from tqdm.auto import tqdm
 
         cfg = self.cfg
-        self.out.mkdir(parents=True, exist_ok=True)
         atomic_write_text(self.out / "config.toml", config_to_toml(cfg))
         csv_file, writer = self._open_csv()
         board = _tensorboard(self.out) if tensorboard else None
