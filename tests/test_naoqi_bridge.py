@@ -452,3 +452,15 @@ def test_robot_serve_and_run_complete_every_paper_scenario(tmp_path):
     for scene, row in scenes.items():
         assert row["episodes"] >= 20 and row["success_rate"] >= 0.95, (scene, row)
     assert json.loads(run_json.read_text())["interactions"] >= 1, "the client wrote its summary after SIGINT"
+
+
+def test_a_failed_wake_up_gives_everything_back_and_reports_the_robots_message(tmp_path):
+    with virtual_pepper() as (robot, url):
+        robot.failures["ALMotion.wakeUp"] = "motors too hot, let them cool down"
+        done = subprocess.run([*PEPPER_MJ, "robot", "run", "--url", url, "--policy", "builtin:scripted"],
+                              capture_output=True, text=True, timeout=120)
+        assert done.returncode == 1 and "motors too hot, let them cool down" in done.stderr, done.stderr
+        assert done.stderr.count("\n") == 1, done.stderr
+        assert robot.life_state == "solitary" and robot.awareness, "Life and BasicAwareness given back"
+        assert all(not names for names in robot.subscribers.values()), "the extractors unsubscribed"
+        assert robot.motion_log == []

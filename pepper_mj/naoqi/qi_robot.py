@@ -129,8 +129,15 @@ def credentials(interactive: bool | None = None) -> tuple[str, str]:
 
 
 def _reason(err: BaseException) -> str:
-    lines = [line.strip() for line in str(err).strip().splitlines() if line.strip()]
-    return lines[-1] if lines else type(err).__name__
+    """The robot's own message in a qi error: the text before the remote traceback ("At: file(line)"),
+    without the remote exception's type name."""
+    lines = [line.strip() for line in str(err).strip().splitlines()]
+    if "At:" in lines:
+        lines = lines[: lines.index("At:")]
+    lines = [line for line in lines if line]
+    if not lines:
+        return type(err).__name__
+    return lines[-1].removeprefix("RuntimeError: ")
 
 
 class QiRobot(Robot):

@@ -62,8 +62,13 @@ class Robot(Protocol):
         ...
 
     def __enter__(self) -> Robot:
-        """Backends that subclass Robot get connect-on-enter, close-on-exit from here."""
-        self.connect()
+        """Backends that subclass Robot get connect-on-enter, close-on-exit from here; a start that
+        fails half-way is closed too, so whatever it had changed on the robot is given back."""
+        try:
+            self.connect()
+        except BaseException:
+            self.close()
+            raise
         return self
 
     def __exit__(self, *exc: object) -> None:

@@ -51,6 +51,8 @@ class VirtualPepper:
         # fault injection, for tests of the bridge's safety behaviour
         self.overrides: dict[str, Any] = {}
         self.memory_latency_s = 0.0
+        self.failures: dict[str, str] = {}
+        """Service calls ("ALMotion.wakeUp") that raise the given message, as a faulty robot's would."""
         self.perception_paused = False
         self.subscribers: dict[str, set[str]] = {name: set() for name in keys.EXTRACTORS}
         self.awake = False

@@ -55,6 +55,8 @@ class ALMotion:
         self._r = robot
 
     def wakeUp(self) -> None:
+        if "ALMotion.wakeUp" in self._r.failures:
+            raise RuntimeError(self._r.failures["ALMotion.wakeUp"])
         with self._r.lock:
             self._r.awake = True
 
