@@ -35,13 +35,24 @@ def _positive_int(text: str) -> int:
     return value
 
 
+MAX_SEED = 2**63 - 1  # what torch and numpy take as a seed
+MAX_EPISODES = 10_000_000
+
+
 def _seed(text: str) -> int:
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a non-negative integer seed, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a non-negative integer seed, got {text!r}")
+    if not 0 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"expected a seed in 0..2**63-1, got {text!r}")
+    return value
+
+
+def _episodes(text: str) -> int:
+    value = _positive_int(text)
+    if value > MAX_EPISODES:
+        raise argparse.ArgumentTypeError(f"expected at most {MAX_EPISODES:,} episodes, got {text!r}")
     return value
 
 
@@ -86,7 +97,7 @@ def build_parser() -> argparse.ArgumentParser:
         "one episode.",
     )
     demo.add_argument("--out", type=Path, default=Path("out/demo"), help="report folder (default: out/demo)")
-    demo.add_argument("--episodes-per-scenario", type=_positive_int, default=200, metavar="N", help="default 200")
+    demo.add_argument("--episodes-per-scenario", type=_episodes, default=200, metavar="N", help="default 200")
     demo.add_argument("--seed", type=_seed, default=0, help="evaluation seed (default 0)")
     demo.add_argument("--no-progress", action="store_true", help="hide progress bars")
     demo.set_defaults(func=_demo)
@@ -99,7 +110,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ev.add_argument("--policy", required=True, metavar="SPEC", help="checkpoint path or builtin:NAME")
     ev.add_argument("--world", choices=WORLDS, default="panorama", help="default panorama")
-    ev.add_argument("--episodes-per-scenario", type=_positive_int, default=200, metavar="N", help="default 200")
+    ev.add_argument("--episodes-per-scenario", type=_episodes, default=200, metavar="N", help="default 200")
     ev.add_argument("--seed", type=_seed, default=0, help="evaluation seed (default 0)")
     ev.add_argument("--json", type=Path, metavar="FILE", help="write the evaluation JSON here")
     ev.add_argument("--scenes", type=Path, metavar="FILE",
@@ -119,7 +130,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     va.add_argument("--policy", required=True, metavar="SPEC", help="checkpoint path or builtin:NAME")
     va.add_argument("--out", type=Path, default=Path("out/validate"), help="report folder (default out/validate)")
-    va.add_argument("--episodes-per-scenario", type=_positive_int, default=100, metavar="N", help="default 100")
+    va.add_argument("--episodes-per-scenario", type=_episodes, default=100, metavar="N", help="default 100")
     va.add_argument("--seed", type=_seed, default=0, help="evaluation seed (default 0)")
     va.add_argument("--scenes", type=Path, metavar="FILE", help=SCENES_HELP + " instead of the paper's scenarios")
     va.add_argument("--family", action="append", metavar="NAME", help=FAMILY_HELP)
@@ -155,7 +166,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--seeds", type=_seed, nargs="+", default=[0, 1, 2], metavar="S", help="default 0 1 2")
     _engine_arguments(sw, "local")
     sw.add_argument("--out", type=Path, metavar="DIR", help="sweep folder (default results/NAME)")
-    sw.add_argument("--episodes-per-scenario", type=_positive_int, default=200, metavar="N",
+    sw.add_argument("--episodes-per-scenario", type=_episodes, default=200, metavar="N",
                     help="final evaluation episodes per scenario (default 200)")
     sw.set_defaults(func=_sweep)
 

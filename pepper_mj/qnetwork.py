@@ -132,7 +132,8 @@ def load_checkpoint(path: str | os.PathLike[str]) -> tuple[dict[str, Any], dict[
         payload = torch.load(file, map_location="cpu", weights_only=True)
     except pickle.UnpicklingError as exc:
         raise CheckpointError(f"checkpoint {file} holds something other than tensors and plain data; refused") from exc
-    except (RuntimeError, EOFError, BadZipFile, OSError, ValueError) as exc:
+    except (RuntimeError, EOFError, BadZipFile, OSError, ValueError, KeyError, IndexError, TypeError,
+            AttributeError, UnicodeDecodeError) as exc:  # what torch's unpickler raises on arbitrary bytes
         raise CheckpointError(f"checkpoint {file} is truncated or not a checkpoint ({type(exc).__name__})") from exc
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise CheckpointError(f"{file} is not a pepper_mj checkpoint")

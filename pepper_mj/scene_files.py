@@ -41,6 +41,22 @@ class SceneFileError(ValueError):
     """A scene file that cannot be used; the message names the file, line and key."""
 
 
+LARGEST_NUMBER = 1e15  # no scene or training number is anywhere near; a 400-digit integer is a mistake
+
+
+def check_magnitudes(value: Any, where: str) -> None:
+    """Refuse numbers no float can hold (a 400-digit TOML integer), naming the key, before any
+    arithmetic on them overflows somewhere without a name."""
+    if isinstance(value, dict):
+        for key, item in value.items():
+            check_magnitudes(item, f"{where}.{key}" if where else str(key))
+    elif isinstance(value, list):
+        for i, item in enumerate(value):
+            check_magnitudes(item, f"{where}[{i}]")
+    elif isinstance(value, int) and not isinstance(value, bool) and abs(value) > LARGEST_NUMBER:
+        raise ValueError(f"{where} must be a number of ordinary size, got a {len(str(abs(value)))}-digit integer")
+
+
 @dataclass(frozen=True)
 class SceneFamily:
     """One ``[[scene]]`` table: how to draw an episode's scene, with its sensors and task options."""
@@ -200,6 +216,7 @@ def _family(table: dict[str, Any], index: int, where: str | None = None, named: 
     where = where or f"scene[{index}]"
     if not isinstance(table, dict):
         raise ValueError(f"{where} must be a table of keys, got {type(table).__name__}")
+    check_magnitudes(table, where)
     unknown = set(table) - SCENE_KEYS
     if unknown:
         raise ValueError(f"{where}: unknown key {sorted(unknown)[0]!r} (known: {', '.join(sorted(SCENE_KEYS))})")

@@ -92,3 +92,46 @@ def test_two_trainings_into_one_folder_one_runs_the_other_stops_at_once(tmp_path
     assert more.returncode == 0, more.stderr
     rows = (out / "metrics.csv").read_text().splitlines()[1:]
     assert [int(r.split(",")[0]) for r in rows] == list(range(1, done + 11)), "one row per episode, none twice"
+
+
+def test_bad_input_is_one_line_naming_what_is_wrong(tmp_path: Path) -> None:
+    text = tmp_path / "notes.pt"
+    text.write_text("hello, this is not a checkpoint\n")
+    huge = "1" + "0" * 400
+    scene = tmp_path / "huge.toml"
+    scene.write_text(f'[[scene]]\nname = "a"\n[[scene.people]]\nazimuth_deg = {huge}\ndistance_m = 1\n')
+    config = tmp_path / "huge_config.toml"
+    config.write_text(f'name = "huge"\nepisodes = {huge}\n')
+    for command, expected in (
+        (["evaluate", "--policy", str(text)], "not a checkpoint"),
+        (["evaluate", "--policy", "builtin:scripted", "--scenes", str(scene)],
+         "huge.toml:4: scene[0].people[0].azimuth_deg must be a number of ordinary size"),
+        (["train", "--config", str(config), "--out", str(tmp_path / "run")], "episodes must be a number of ordinary"),
+        (["evaluate", "--policy", "builtin:scripted", "--seed", "9" * 30], "argument --seed"),
+        (["evaluate", "--policy", "builtin:scripted", "--episodes-per-scenario", "9" * 20],
+         "argument --episodes-per-scenario"),
+    ):
+        done = subprocess.run([*PEPPER_MJ, *command], capture_output=True, text=True, timeout=120)
+        last = done.stderr.strip().splitlines()[-1]  # argparse's usage lines come before its error line
+        assert done.returncode == 2 and expected in last and "Traceback" not in done.stderr, done.stderr
+    assert not (tmp_path / "run").exists()
+    from pepper_mj.worlds.panorama import PanoramaEnv
+
+    with pytest.raises(ValueError, match=r"scene.people\[0\].distance_m must be a number of ordinary size"):
+        PanoramaEnv().reset(options={"scene": {"people": [{"azimuth_deg": 0, "distance_m": int(huge)}]}})
+
+
+@pytest.mark.parametrize("key", [EOFError, KeyboardInterrupt])
+def test_ctrl_d_or_ctrl_c_at_the_password_prompt_is_a_robot_error(monkeypatch, key) -> None:
+    import getpass
+
+    from pepper_mj.naoqi.qi_robot import credentials
+    from pepper_mj.naoqi.robot import RobotError
+
+    def interrupted(prompt: str) -> str:
+        raise key
+
+    monkeypatch.delenv("PEPPER_PASSWORD", raising=False)
+    monkeypatch.setattr(getpass, "getpass", interrupted)
+    with pytest.raises(RobotError, match="no password given"):
+        credentials(interactive=True)

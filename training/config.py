@@ -17,6 +17,7 @@ from typing import Any
 from pepper_mj.observation import sonar_state
 from pepper_mj.qnetwork import ACTIVATIONS
 from pepper_mj.scenarios import DEFAULT_SAMPLER
+from pepper_mj.scene_files import check_magnitudes
 from pepper_mj.task import DEFAULT_TASK
 from pepper_mj.worlds.panorama import PanoramaConfig
 
@@ -206,6 +207,10 @@ def load_experiment(path: str | Path) -> list[TrainConfig]:
     try:
         data = tomllib.loads(file.read_text())
     except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{file}: {exc}") from None
+    try:
+        check_magnitudes(data, "")
+    except ValueError as exc:
         raise ValueError(f"{file}: {exc}") from None
     grid = data.pop("grid", None)
     data.setdefault("name", file.stem)

@@ -124,7 +124,10 @@ def credentials(interactive: bool | None = None) -> tuple[str, str]:
     if password is None:
         if not (sys.stdin.isatty() if interactive is None else interactive):
             raise RobotError("tcps:// needs a password: set PEPPER_PASSWORD (and PEPPER_USER, default nao)")
-        password = getpass.getpass(f"password for {user} on the robot: ")
+        try:
+            password = getpass.getpass(f"password for {user} on the robot: ")
+        except (EOFError, KeyboardInterrupt):  # Ctrl-D or Ctrl-C at the prompt
+            raise RobotError("no password given; nothing was sent to the robot") from None
     return user, password
 
 
