@@ -229,9 +229,12 @@ def _evaluate(args: argparse.Namespace) -> int:
     from pepper_mj.evaluation import evaluate
     from pepper_mj.files import atomic_write_text
     from pepper_mj.policy import load
+    from pepper_mj.rendering import check_mujoco
     from pepper_mj.report import table_v
     from pepper_mj.worlds import make_world
 
+    if args.world == "mujoco":
+        check_mujoco(render=False)
     cases = None
     if args.scenes is not None:
         from pepper_mj.evaluation import family_cases
@@ -261,8 +264,10 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 def _validate(args: argparse.Namespace) -> int:
     from pepper_mj.policy import load
+    from pepper_mj.rendering import check_mujoco
     from pepper_mj.validate import validate
 
+    check_mujoco(render=True)  # the report's videos: fail now, not after every evaluation has run
     load(args.policy)  # a bad SPEC fails here, before any work
     if args.scenes is not None:
         from pepper_mj.scene_files import load_scene_file
@@ -336,7 +341,9 @@ def _sweep(args: argparse.Namespace) -> int:
 
 def _demo(args: argparse.Namespace) -> int:
     from pepper_mj.demo import run_demo
+    from pepper_mj.rendering import check_mujoco
 
+    check_mujoco(render=True)
     run_demo(args.out, episodes_per_scenario=args.episodes_per_scenario, seed=args.seed, progress=not args.no_progress)
     return 0
 

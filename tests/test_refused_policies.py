@@ -135,3 +135,17 @@ def test_ctrl_d_or_ctrl_c_at_the_password_prompt_is_a_robot_error(monkeypatch, k
     monkeypatch.setattr(getpass, "getpass", interrupted)
     with pytest.raises(RobotError, match="no password given"):
         credentials(interactive=True)
+
+
+@pytest.mark.parametrize("backend", ["bogus", "glx"])
+def test_an_unusable_gl_backend_is_one_line_before_any_evaluation(tmp_path: Path, backend: str) -> None:
+    import os
+
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    env["MUJOCO_GL"] = backend
+    out = tmp_path / "report"
+    done = subprocess.run([*PEPPER_MJ, "validate", "--policy", "builtin:scripted", "--episodes-per-scenario", "1",
+                           "--out", str(out)], capture_output=True, text=True, timeout=120, env=env)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+    assert f"MUJOCO_GL='{backend}'" in done.stderr and "MUJOCO_GL=egl" in done.stderr
+    assert not out.exists(), "nothing was run or written"

@@ -29,6 +29,9 @@ def _restore(previous: dict) -> None:
 
 
 def serve_command(args: argparse.Namespace) -> int:
+    from pepper_mj.rendering import check_mujoco
+
+    check_mujoco(render=False)
     from pepper_mj.evaluation import family_cases, paper_cases
     from pepper_mj.naoqi.qi_session import close_session, quiet_qi_logs
     from pepper_mj.naoqi.virtual import VirtualConfig, VirtualPepper, episode_summary, serve
