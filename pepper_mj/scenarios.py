@@ -15,6 +15,7 @@ is present with a sound is aligned with it.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -248,11 +249,12 @@ _SOUND_FIELDS = {"azimuth_deg": (None, -1e9, 1e9), "distance_m": (2.0, 0.3, 20.0
 
 
 def _number(value: object, where: str, low: float, high: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+    """A finite number (numpy's scalars too) within [low, high]."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real) or not math.isfinite(value):
         raise ValueError(f"{where} must be a finite number, got {value!r}")
     if not low <= value <= high:
         raise ValueError(f"{where} must be within [{low:g}, {high:g}], got {value!r}")
-    return float(value)
+    return float(value)  # type: ignore[arg-type]
 
 
 def _fields(entry: object, where: str, fields: dict, extra: tuple[str, ...] = ()) -> dict:
@@ -273,6 +275,8 @@ def _fields(entry: object, where: str, fields: dict, extra: tuple[str, ...] = ()
 
 
 def _vector(value: object, where: str, positive: bool) -> tuple[float, float, float]:
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
     if not isinstance(value, (list, tuple)) or len(value) != 3:
         raise ValueError(f"{where} must be three numbers, got {value!r}")
     low = 1e-3 if positive else -1e3
@@ -332,7 +336,7 @@ def scene_from_dict(spec_: dict, where: str = "scene") -> Scene:
             expected = expected_outcome(people[target]) if target is not None else expected
     if "expected" in spec_:
         names = {o.value: o for o in (Outcome.INTERACTED, Outcome.WATCHING, Outcome.RETURNED, Outcome.IDLE)}
-        if spec_["expected"] not in names:
+        if not isinstance(spec_["expected"], str) or spec_["expected"] not in names:
             raise ValueError(f"{where}.expected must be one of {', '.join(names)}, got {spec_['expected']!r}")
         expected = names[spec_["expected"]]
         if expected in (Outcome.RETURNED, Outcome.IDLE) and "target" not in spec_:

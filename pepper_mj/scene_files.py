@@ -224,7 +224,7 @@ def _family(table: dict[str, Any], index: int, where: str | None = None, named: 
     if not isinstance(name, str) or not name:
         raise ValueError(f"{where}.name must be a non-empty string")
     expected = table.get("expected")
-    if expected is not None and expected not in OUTCOMES:
+    if expected is not None and (not isinstance(expected, str) or expected not in OUTCOMES):
         raise ValueError(f"{where}.expected must be one of {', '.join(OUTCOMES)}, got {expected!r}")
     keep_waiting = table.get("keep_waiting", False)
     if not isinstance(keep_waiting, bool):

@@ -306,7 +306,8 @@ def test_scripted_oracle_in_mujoco_with_default_noise() -> None:
 
 def test_people_walk_along_waypoints_and_then_face_the_robot() -> None:
     env = MujocoEnv()
-    scene = {"people": [{"azimuth_deg": 0.0, "distance_m": 3.0, "waypoints": [[0.0, 1.5], [20.0, 1.5]],
+    scene = {"keep_waiting": True,  # waiting while they walk does not end the episode
+             "people": [{"azimuth_deg": 0.0, "distance_m": 3.0, "waypoints": [[0.0, 1.5], [20.0, 1.5]],
                          "speed_mps": 1.0}]}
     env.reset(seed=0, options={"scene": scene})
     assert env.sim.sonar_m() is None, "3 m away: beyond the sonar's range"

@@ -235,3 +235,14 @@ def test_random_start_pitch_is_off_by_default_and_in_look_steps_when_on() -> Non
     assert set(offsets) <= set(range(-5, 6)) and all(float(o).is_integer() for o in offsets)
     assert 0.4 < offsets.count(0) / len(offsets) < 0.6  # half of the episodes start neutral
     assert min(offsets) == -5 and max(offsets) == 5
+
+
+def test_stepping_after_the_end_of_an_episode_raises_instead_of_paying_again() -> None:
+    env = PanoramaEnv()
+    with pytest.raises(gym.error.ResetNeeded):
+        env.step(Action.WAIT)
+    env.reset(seed=0, options={"scenario": 5})
+    _, reward, terminated, _, _ = env.step(Action.WAIT)
+    assert terminated and reward == 100.0
+    with pytest.raises(gym.error.ResetNeeded, match="call reset"):
+        env.step(Action.WAIT)

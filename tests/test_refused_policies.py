@@ -149,3 +149,21 @@ def test_an_unusable_gl_backend_is_one_line_before_any_evaluation(tmp_path: Path
     assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
     assert f"MUJOCO_GL='{backend}'" in done.stderr and "MUJOCO_GL=egl" in done.stderr
     assert not out.exists(), "nothing was run or written"
+
+
+@pytest.mark.parametrize("key, value, message", [
+    ("hidden", (True, True), "hidden must be two positive sizes"),
+    ("eval_episodes_per_scenario", 0, "eval_episodes_per_scenario must be at least 1"),
+])
+def test_odd_training_configs_are_refused(key: str, value, message: str) -> None:
+    from pepper_mj_training.config import TrainConfig
+
+    with pytest.raises(ValueError, match=message):
+        TrainConfig(**{key: value})
+
+
+@pytest.mark.parametrize("url", ["tcp://127.0.0.1:99999", "tcp://127.0.0.1:abc", "http://127.0.0.1:9559"])
+def test_robot_serve_refuses_a_listen_url_it_cannot_honour(url: str) -> None:
+    pytest.importorskip("qi")
+    done = subprocess.run([*PEPPER_MJ, "robot", "serve", "--listen", url], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1 and "--listen must be" in done.stderr, done.stderr

@@ -102,3 +102,15 @@ def test_bad_targets_and_families_are_one_line_errors_with_nothing_run(tmp_path:
                                "--json", str(out), *args], capture_output=True, text=True, timeout=120)
         assert done.returncode == 2 and done.stderr.count("\n") == 1 and text in done.stderr, done.stderr
         assert not out.exists()
+
+
+def test_numpy_numbers_are_numbers_and_odd_values_are_errors() -> None:
+    from pepper_mj.scenarios import scene_from_dict
+
+    scene = scene_from_dict({"people": [{"azimuth_deg": np.float32(10.0), "distance_m": np.int64(2)}],
+                             "obstacles": [{"center": np.array([1.0, 0.0, 0.5]), "size": [0.1, 0.1, 0.1]}]})
+    assert scene.people[0].azimuth_deg == 10.0 and scene.obstacles[0].center == (1.0, 0.0, 0.5)
+    for bad, message in (({"expected": []}, "expected must be one of"),
+                         ({"people": [{"azimuth_deg": np.bool_(True), "distance_m": 1}]}, "finite number")):
+        with pytest.raises(ValueError, match=message):
+            scene_from_dict(bad)

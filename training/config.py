@@ -101,7 +101,8 @@ class TrainConfig:
             value = getattr(self, f.name)
             if isinstance(value, float) and not math.isfinite(value):
                 raise ValueError(f"config {f.name} must be finite, got {value!r}")
-        positive = ("episodes", "buffer_size", "batch_size", "target_update", "train_frequency", "max_episode_steps")
+        positive = ("episodes", "buffer_size", "batch_size", "target_update", "train_frequency", "max_episode_steps",
+                    "eval_episodes_per_scenario")
         for name in positive:
             if getattr(self, name) < 1:
                 raise ValueError(f"config {name} must be at least 1, got {getattr(self, name)!r}")
@@ -109,7 +110,7 @@ class TrainConfig:
             raise ValueError(f"config activation must be one of {', '.join(ACTIVATIONS)}, got {self.activation!r}")
         if self.loss not in ("mse", "huber"):
             raise ValueError(f"config loss must be mse or huber, got {self.loss!r}")
-        if len(self.hidden) != 2 or min(self.hidden) < 1:
+        if len(self.hidden) != 2 or not all(type(n) is int for n in self.hidden) or min(self.hidden) < 1:
             raise ValueError(f"config hidden must be two positive sizes, got {self.hidden!r}")
         if not 0 <= self.epsilon_end <= self.epsilon_start <= 1:
             raise ValueError("config needs 0 <= epsilon_end <= epsilon_start <= 1")

@@ -87,6 +87,7 @@ class MujocoEnv(gym.Env):
         self._percept = Percept(Observation(), Pose())
         self._seen: int | None = None
         """Index of the person whose face or body the latest state holds."""
+        self._ended = True  # no episode yet: reset() first
         self._renderer: Any = None
 
     @property
@@ -110,6 +111,7 @@ class MujocoEnv(gym.Env):
         self._task = scene.task(self.config.task)
         self._last_action = None
         self._steps = 0
+        self._ended = False
         self._sense()
         return self._percept.obs.to_array(), {"scenario": scene.scenario, "expected": scene.expected.value}
 
@@ -118,6 +120,8 @@ class MujocoEnv(gym.Env):
         self._percept, self._seen = sensed.percept(), sensed.person
 
     def step(self, action: Any):
+        if self._ended:
+            raise gym.error.ResetNeeded("the episode has ended (or not begun): call reset() before step()")
         action = to_action(action)
         self._last_action = action
         sim = self.sim
@@ -148,6 +152,7 @@ class MujocoEnv(gym.Env):
             result, self._steps, self.config.max_episode_steps, scene.scenario, scene.expected, greeted, scene.target
         )
         info.update(step_time_s=sim.time - start_time, robot_time_s=sim.time)
+        self._ended = result.terminated or truncated
         if sim.fault is not None:
             info["fault"] = sim.fault
         return self._percept.obs.to_array(), result.reward, result.terminated, truncated, info

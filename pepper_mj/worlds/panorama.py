@@ -132,6 +132,7 @@ class PanoramaEnv(gym.Env):
         self._percept = Percept(Observation(), self._pose)
         self._seen: int | None = None
         """Index of the person whose face or body the latest state holds."""
+        self._ended = True  # no episode yet: reset() first
         self._steps = 0
         self._last_action: Action | None = None
         self._figure: Any = None
@@ -146,6 +147,8 @@ class PanoramaEnv(gym.Env):
         return self._percept.obs.to_array(), {"scenario": scene.scenario, "expected": scene.expected.value}
 
     def step(self, action: Any):
+        if self._ended:
+            raise gym.error.ResetNeeded("the episode has ended (or not begun): call reset() before step()")
         action = to_action(action)
         if action is Action.RESET:
             new_pose = Pose()
@@ -165,6 +168,7 @@ class PanoramaEnv(gym.Env):
         truncated, info = end_step(
             result, self._steps, self.config.max_episode_steps, scene.scenario, scene.expected, greeted, scene.target
         )
+        self._ended = result.terminated or truncated
         if self.render_mode == "human":
             self.render()
         return self._percept.obs.to_array(), result.reward, result.terminated, truncated, info
@@ -225,6 +229,7 @@ class PanoramaEnv(gym.Env):
             steps = int(self.np_random.integers(1, k + 1)) * int(self.np_random.choice((-1, 1)))
             self._pose = Pose(view_y=spec.VIEW_REFERENCE_Y_DEG + steps * self.config.pitch_step_deg)
         self._steps = 0
+        self._ended = False
         self._last_action = None
         obs, self._seen = self._observe(self._pose)
         self._percept = Percept(obs, self._pose)

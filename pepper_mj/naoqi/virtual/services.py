@@ -12,6 +12,7 @@ from __future__ import annotations
 import logging
 import math
 from typing import Any
+from urllib.parse import urlsplit
 
 from pepper_mj import spec
 from pepper_mj.naoqi import keys
@@ -283,6 +284,13 @@ def serve(robot: VirtualPepper, listen_url: str) -> Any:
     """Host ``robot`` on a qi standalone session listening at ``listen_url``; returns the session."""
     import qi
 
+    parts = urlsplit(listen_url)
+    try:
+        port = parts.port
+    except ValueError:
+        port = None
+    if parts.scheme not in ("tcp", "tcps") or not parts.hostname or port is None:
+        raise ValueError(f"--listen must be tcp://HOST:PORT with a port 0..65535 (0: any free one), got {listen_url!r}")
     session = qi.Session()
     try:
         session.listenStandalone(listen_url)
