@@ -58,6 +58,24 @@ def train_and_evaluate(job: tuple[TrainConfig, Path, int]) -> dict[str, Any]:
     return row
 
 
+def _run_key(cfg: TrainConfig) -> str:
+    """What makes two runs the same run: every setting but the name."""
+    return json.dumps({**cfg.to_dict(), "name": None}, sort_keys=True)
+
+
+def _finished_runs(out: Path) -> dict[str, Path]:
+    """Runs already finished in ``out`` (an evaluation.json beside its config.toml), by run key, so
+    that a run another sweep stored under another name is not trained again."""
+    finished = {}
+    for done in sorted(out.glob("*/evaluation.json")):
+        try:
+            (cfg,) = load_experiment(done.parent / "config.toml")
+        except (ValueError, OSError):
+            continue  # not a run folder of ours: leave it alone
+        finished.setdefault(_run_key(cfg), done.parent)
+    return finished
+
+
 def run_sweep(
     configs: list[Path], seeds: list[int], engine: Engine, out: Path | None, episodes_per_scenario: int
 ) -> Path:
@@ -74,16 +92,17 @@ def run_sweep(
 def _run_sweep(configs: list[Path], seeds: list[int], engine: Engine, out: Path, episodes_per_scenario: int) -> Path:
     from tqdm.auto import tqdm
 
+    finished = _finished_runs(out)
     jobs, queued = [], set()
     for config in configs:
         runs = sorted(load_experiment(config), key=lambda c: c.episodes)
         for cfg in runs:
             for seed in seeds:
                 run = replace(cfg, seed=seed)
-                key = json.dumps({**run.to_dict(), "name": None}, sort_keys=True)
+                key = _run_key(run)
                 if key not in queued:
                     queued.add(key)
-                    jobs.append((run, out / f"{run.name}-seed{seed}"))
+                    jobs.append((run, finished.get(key, out / f"{run.name}-seed{seed}")))
     rows: list[dict[str, Any]] = []
     todo = []
     for cfg, folder in jobs:
