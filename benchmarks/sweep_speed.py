@@ -1,6 +1,6 @@
 """Engines side by side: one small sweep and one MuJoCo evaluation on each engine, in one run.
 
-The sweep is 4 runs of ``paper_best`` at reduced episodes (seeds 0-3), each
+The sweep is 4 runs of ``paper_best`` at 3 000 episodes (seeds 0-3), each
 trained and then evaluated over 5 x 50 panorama episodes, run serially, on the
 local process pool with 2 workers and on a local Ray instance with 2 workers
 (Ray's start-up counted). The evaluation is ``builtin:default`` in MuJoCo over
@@ -9,7 +9,7 @@ local process pool with 2 workers and on a local Ray instance with 2 workers
 Also printed: Ray's start-up and its per-task overhead on empty tasks, the
 inputs of the cost model in docs/cluster.md.
 
-    .venv/bin/python benchmarks/sweep_speed.py [--episodes 600] [--skip-evaluation]
+    .venv/bin/python benchmarks/sweep_speed.py [--episodes 3000] [--skip-evaluation]
 """
 
 from __future__ import annotations
@@ -68,7 +68,7 @@ def evaluation_wall(engine_name: str) -> tuple[float, dict]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--episodes", type=int, default=600, help="training episodes per run (default 600)")
+    parser.add_argument("--episodes", type=int, default=3000, help="training episodes per run (default 3000)")
     parser.add_argument("--skip-evaluation", action="store_true")
     args = parser.parse_args()
     print(f"machine: {machine()}")

@@ -149,7 +149,8 @@ def make_engine(name: str, workers: int | None = None, address: str | None = Non
     if name == "serial":
         if address is not None:
             raise ValueError("--address is for --engine ray")
-        return Engine(workers)
+        Engine(workers)  # the same check of --workers as the others
+        return Engine(1)
     if name == "local":
         if address is not None:
             raise ValueError("--address is for --engine ray")

@@ -15,6 +15,8 @@ so sonar and occlusion rays, which look at group 0 only, never see them.
 
 from __future__ import annotations
 
+import copy
+import functools
 import math
 from dataclasses import dataclass
 from importlib import resources
@@ -47,7 +49,13 @@ def asset_dir() -> Path:
 
 
 def build_model() -> mujoco.MjModel:
-    """Compile scene.xml with the people, sound and obstacle slots."""
+    """scene.xml with the people, sound and obstacle slots: a copy of the model compiled once per
+    process (a copy takes about 1 ms, a compile about 25 ms; a lockstep evaluation builds 200)."""
+    return copy.copy(_compiled_model())
+
+
+@functools.cache
+def _compiled_model() -> mujoco.MjModel:
     scene = mujoco.MjSpec.from_file(str(asset_dir() / "scene.xml"))
     world = scene.worldbody
     for i in range(MAX_PEOPLE):
