@@ -26,6 +26,7 @@ EnvFactory = Callable[..., gym.Env]
 Record = tuple[int, int, str, bool, float, bool]  # steps, positive steps, outcome, success, robot seconds,
 # wrong person (greeted or watched someone other than the target)
 LOCKSTEP_BATCH = 200
+EPISODES_PER_SHARE = 25  # a worker's task for a one-at-a-time policy: enough to dwarf the task's overhead
 
 
 @dataclass
@@ -189,11 +190,14 @@ def evaluate(
     from tqdm.auto import tqdm
 
     cases = list(cases) if cases is not None else paper_cases(scenarios)
+    # a batched policy's block is one lockstep batch (its numbers may depend on the batch, so every
+    # engine batches alike); other policies play their episodes one by one, a block is just a share
     width = min(episodes_per_scenario, LOCKSTEP_BATCH) if policy.batched else 1
+    size = width if policy.batched else min(episodes_per_scenario, EPISODES_PER_SHARE)
     blocks = [
-        Block(world, policy.name, case, seed, start, min(start + width, episodes_per_scenario), width)
+        Block(world, policy.name, case, seed, start, min(start + size, episodes_per_scenario), width)
         for case in cases
-        for start in range(0, episodes_per_scenario, width)
+        for start in range(0, episodes_per_scenario, size)
     ]
     bar = tqdm(
         total=episodes_per_scenario * len(cases),
