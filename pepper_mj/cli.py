@@ -227,12 +227,13 @@ def _robot_run(args: argparse.Namespace) -> int:
 
 def _evaluate(args: argparse.Namespace) -> int:
     from pepper_mj.evaluation import evaluate
-    from pepper_mj.files import atomic_write_text
+    from pepper_mj.files import atomic_write_text, check_output
     from pepper_mj.policy import load
     from pepper_mj.rendering import check_mujoco
     from pepper_mj.report import table_v
     from pepper_mj.worlds import make_world
 
+    check_output(args.json, "--json")
     if args.world == "mujoco":
         check_mujoco(render=False)
     cases = None
@@ -263,10 +264,12 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 
 def _validate(args: argparse.Namespace) -> int:
+    from pepper_mj.files import check_output
     from pepper_mj.policy import load
     from pepper_mj.rendering import check_mujoco
     from pepper_mj.validate import validate
 
+    check_output(args.out, "--out", folder=True)
     check_mujoco(render=True)  # the report's videos: fail now, not after every evaluation has run
     load(args.policy)  # a bad SPEC fails here, before any work
     if args.scenes is not None:
@@ -298,7 +301,9 @@ def _train(args: argparse.Namespace) -> int:
     from pepper_mj_training.config import load_experiment
     from pepper_mj_training.trainer import Trainer
 
-    from pepper_mj.files import check_unlocked
+    from pepper_mj.files import check_output, check_unlocked
+
+    check_output(args.out, "--out", folder=True)
 
     if args.resume is not None:
         if args.config is not None or args.seed is not None:
@@ -332,6 +337,9 @@ def _sweep(args: argparse.Namespace) -> int:
     from pepper_mj_training.config import load_experiment
     from pepper_mj_training.sweep import run_sweep
 
+    from pepper_mj.files import check_output
+
+    check_output(args.out, "--out", folder=True)
     for config in args.config:  # a bad config fails here, before any engine starts
         load_experiment(config)
     with _engine(args) as engine:
@@ -341,8 +349,10 @@ def _sweep(args: argparse.Namespace) -> int:
 
 def _demo(args: argparse.Namespace) -> int:
     from pepper_mj.demo import run_demo
+    from pepper_mj.files import check_output
     from pepper_mj.rendering import check_mujoco
 
+    check_output(args.out, "--out", folder=True)
     check_mujoco(render=True)
     run_demo(args.out, episodes_per_scenario=args.episodes_per_scenario, seed=args.seed, progress=not args.no_progress)
     return 0

@@ -116,3 +116,23 @@ def check_unlocked(folder: str | os.PathLike[str]) -> None:
     """Raise :class:`FolderLocked` if a process holds ``folder`` now (a probe: nothing is kept)."""
     if (Path(folder) / LOCK_NAME).exists():
         FolderLock(folder).acquire().release()
+
+
+def check_output(path: str | os.PathLike[str] | None, flag: str, folder: bool = False) -> None:
+    """Refuse an output path that cannot be written, before any work is done: a file where a folder
+    is needed (or the reverse), a parent that is a file, or a place this user cannot write."""
+    if path is None:
+        return
+    target = Path(path)
+    if target.exists():
+        if folder and not target.is_dir():
+            raise ValueError(f"{flag} {target} exists and is not a folder")
+        if not folder and target.is_dir():
+            raise ValueError(f"{flag} {target} is a folder; give a file name")
+    ancestor = target if folder else target.parent
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise ValueError(f"{flag} {target}: {ancestor} is a file, not a folder")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise ValueError(f"{flag} {target}: cannot write in {ancestor}")

@@ -76,3 +76,25 @@ def test_evaluate_json_through_a_symlink_keeps_the_link(tmp_path: Path) -> None:
 def test_a_directory_is_refused(tmp_path: Path) -> None:
     with pytest.raises(IsADirectoryError, match="is a directory"):
         atomic_write_text(tmp_path, "x")
+
+
+def test_output_paths_are_checked_before_any_work(tmp_path: Path) -> None:
+    import time
+
+    afile = tmp_path / "afile"
+    afile.write_text("in the way")
+    commands = (
+        (["validate", "--policy", "builtin:scripted", "--out", str(afile / "sub")], "is a file, not a folder"),
+        (["demo", "--out", str(afile / "d")], "is a file, not a folder"),
+        (["evaluate", "--policy", "builtin:scripted", "--json", str(tmp_path)], "is a folder; give a file name"),
+        (["robot", "run", "--url", "tcp://127.0.0.1:9", "--policy", "builtin:scripted", "--json",
+          str(afile / "x.json")], "is a file, not a folder"),
+        (["train", "--config", "training/configs/paper_best.toml", "--out", str(afile)], "is not a folder"),
+    )
+    for command, text in commands:
+        started = time.monotonic()
+        done = subprocess.run([sys.executable, "-m", "pepper_mj", *command], capture_output=True, text=True,
+                              timeout=120, cwd=Path(__file__).resolve().parents[1])
+        assert done.returncode == 2 and done.stderr.count("\n") == 1 and text in done.stderr, done.stderr
+        assert time.monotonic() - started < 30, "refused before any work"
+    assert afile.read_text() == "in the way"

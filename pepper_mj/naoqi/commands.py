@@ -12,7 +12,7 @@ import time
 from dataclasses import replace
 from typing import Any
 
-from pepper_mj.files import atomic_write_text
+from pepper_mj.files import atomic_write_text, check_output
 
 
 def _on_sigint(stop: threading.Event) -> Any:
@@ -32,6 +32,7 @@ def serve_command(args: argparse.Namespace) -> int:
     from pepper_mj.rendering import check_mujoco
 
     check_mujoco(render=False)
+    check_output(args.json, "--json")
     from pepper_mj.evaluation import family_cases, paper_cases
     from pepper_mj.naoqi.qi_session import close_session, quiet_qi_logs
     from pepper_mj.naoqi.virtual import VirtualConfig, VirtualPepper, episode_summary, serve
@@ -100,6 +101,7 @@ def run_command(args: argparse.Namespace) -> int:
     from pepper_mj.naoqi.robot import RobotError
     from pepper_mj.policy import load
 
+    check_output(args.json, "--json")  # before anything connects: the summary must have a place to go
     loop_config = LoopConfig(rate_hz=args.rate_hz, max_seconds=args.max_seconds)
     policy = load(args.policy)  # a bad SPEC fails here, before anything connects
     config = QiRobotConfig(force=args.force)
