@@ -298,10 +298,14 @@ def scene_from_dict(spec_: dict, where: str = "scene") -> Scene:
         known = "people, sounds, obstacles, expected, target"
         raise ValueError(f"{where}: unknown key {sorted(unknown)[0]!r} (known: {known})")
     lists = {}
-    for key in ("people", "sounds", "obstacles"):
+    limits = {"people": spec.MAX_PEOPLE, "sounds": spec.MAX_SOUNDS, "obstacles": spec.MAX_OBSTACLES}
+    for key, most in limits.items():
         value = spec_.get(key, [])
         if not isinstance(value, (list, tuple)):
             raise ValueError(f"{where}.{key} must be a list, got {value!r}")
+        if len(value) > most:
+            raise ValueError(f"{where}.{key}: a scene holds at most {most} {key} (the MuJoCo scene's slots), "
+                             f"got {len(value)}")
         lists[key] = value
     people = []
     for i, entry in enumerate(lists["people"]):

@@ -108,6 +108,19 @@ def _resolve(value: Any, rng: np.random.Generator, key: str = "") -> Any:
     return value
 
 
+def _resolve_end(value: Any, end: int, key: str = "") -> Any:
+    """``value`` with every ``[low, high]`` range replaced by its low (``end`` 0) or high (1) end."""
+    if isinstance(value, dict):
+        return {k: _resolve_end(v, end, k) for k, v in value.items()}
+    if key in VECTOR_KEYS and isinstance(value, list):
+        return [v[end] if _is_range(v) else v for v in value]
+    if key == "waypoints" and isinstance(value, list):
+        return [[c[end] if _is_range(c) else c for c in pair] if isinstance(pair, list) else pair for pair in value]
+    if isinstance(value, list):
+        return value[end] if _is_range(value) else [_resolve_end(v, end) for v in value]
+    return value
+
+
 def _draw(value: Any, rng: np.random.Generator) -> Any:
     return float(rng.uniform(value[0], value[1])) if _is_range(value) else value
 
@@ -194,8 +207,8 @@ def load_scene_file(path: str | Path, only: list[str] | None = None) -> list[Sce
     for index, table in enumerate(tables):
         try:
             family = _family(table, index)
-            for probe in range(3):  # validate the ranges' ends as the worlds will see them
-                family.sample(np.random.default_rng(probe))
+            for end in (0, 1):  # every range at its low end, then at its high end: the bounds the worlds may see
+                replace(family, spec=_resolve_end(family.spec, end)).sample(np.random.default_rng(0))
         except ValueError as exc:
             raise SceneFileError(f"{file}:{_locate(text, index, str(exc))}: {exc}") from None
         if family.name in names:

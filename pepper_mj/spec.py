@@ -65,6 +65,11 @@ MAX_EPISODE_STEPS = 300
 # --- Paper: Table V, the best network's test results (percent): scenarios 1-5, total, positive reward rate
 PAPER_TABLE_V = ((93.0, 92.0, 92.0, 82.0, 100.0), 91.8, 90.5)
 
+# --- What one scene may hold (the MuJoCo scene's slots; every world keeps to them, so a scene runs in both)
+MAX_PEOPLE = 4
+MAX_SOUNDS = 2
+MAX_OBSTACLES = 4
+
 # --- People (anthropometry shared by the panorama projection and the 3-D figures)
 FACE_HEIGHT_FRACTION = 0.93  # face centre height / stature
 BODY_HEIGHT_FRACTION = 0.60  # torso centre height / stature

@@ -114,3 +114,18 @@ def test_numpy_numbers_are_numbers_and_odd_values_are_errors() -> None:
                          ({"people": [{"azimuth_deg": np.bool_(True), "distance_m": 1}]}, "finite number")):
         with pytest.raises(ValueError, match=message):
             scene_from_dict(bad)
+
+
+@pytest.mark.parametrize("text, line, message", [
+    ('[[scene]]\nname = "a"\n[[scene.people]]\nazimuth_deg = 0\ndistance_m = [0.1, 3.0]\n', 5,
+     "distance_m must be within [0.3, 20], got 0.1"),  # a random draw would pass most of the time
+    ('[[scene]]\nname = "a"\n' + '[[scene.sounds]]\nazimuth_deg = 0\n' * 3, 1, "at most 2 sounds"),
+])
+def test_ranges_are_checked_by_their_bounds_and_scene_sizes_at_load(tmp_path: Path, text: str, line: int,
+                                                                     message: str) -> None:
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    import re
+
+    with pytest.raises(SceneFileError, match=rf"s.toml:{line}: .*{re.escape(message)}"):
+        load_scene_file(path)

@@ -30,9 +30,7 @@ from pepper_mj.scenarios import FIGURE, Obstacle, Person, Scene
 
 PARKED = np.array([0.0, 0.0, -50.0])
 RAY_GROUPS = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)  # sensor rays see group 0 only
-MAX_PEOPLE = 4
-MAX_SOUNDS = 2
-MAX_OBSTACLES = 4
+MAX_PEOPLE, MAX_SOUNDS, MAX_OBSTACLES = spec.MAX_PEOPLE, spec.MAX_SOUNDS, spec.MAX_OBSTACLES
 SHIRTS = ((0.75, 0.25, 0.2, 1), (0.2, 0.45, 0.75, 1), (0.3, 0.6, 0.35, 1), (0.6, 0.45, 0.7, 1))
 SKIN = (0.87, 0.72, 0.6, 1)
 TROUSERS = (0.22, 0.22, 0.28, 1)
