@@ -105,9 +105,10 @@ class CountingQiRobot(QiRobot):
         super().close()
 
     def read(self):
-        reading = super().read()
-        self.reads += 1
-        return reading
+        try:
+            return super().read()
+        finally:
+            self.reads += 1  # every attempt: a faulty robot's reads raise
 
     def wait_reads(self, more: int, timeout: float = 60.0) -> bool:
         """Wait until the loop has read the robot ``more`` times from now."""
@@ -464,3 +465,15 @@ def test_a_failed_wake_up_gives_everything_back_and_reports_the_robots_message(t
         assert robot.life_state == "solitary" and robot.awareness, "Life and BasicAwareness given back"
         assert all(not names for names in robot.subscribers.values()), "the extractors unsubscribed"
         assert robot.motion_log == []
+
+
+@pytest.mark.parametrize("call, tamper, fault", [
+    ("ALMemory.getListData", lambda reply: reply[:-1], "getListData answered 5 values for 6 keys"),
+    ("ALMotion.getRobotPosition", lambda reply: [0.0, 0.0, float("nan")], "no finite heading"),
+])
+def test_a_short_memory_reply_or_a_nan_heading_is_a_fault_and_no_command(call, tamper, fault):
+    def corrupt(robot: VirtualPepper) -> None:
+        robot.tampered[call] = tamper
+
+    summary = loop_holds_after(corrupt, fault)
+    assert any(fault in f["fault"] for f in summary["faults"]), summary["faults"]

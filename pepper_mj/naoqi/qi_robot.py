@@ -256,11 +256,22 @@ class QiRobot(Robot):
 
     # -- percepts -----------------------------------------------------------------------
     def _odometry(self) -> float:
-        """The body's heading in the odometry frame, degrees."""
-        return spec.deg(float(self._call(self._s["ALMotion"].getRobotPosition, True)[2]))
+        """The body's heading in the odometry frame, degrees (a fault, not a guess, when it is not a number)."""
+        position = self._call(self._s["ALMotion"].getRobotPosition, True)
+        try:
+            heading = float(position[2])
+        except (TypeError, ValueError, IndexError):
+            heading = math.nan
+        if not math.isfinite(heading):
+            raise RobotError(f"ALMotion.getRobotPosition answered {position!r}: no finite heading")
+        return spec.deg(heading)
 
     def read(self) -> Reading:
-        values = dict(zip(READ_KEYS, self._call(self._s["ALMemory"].getListData, list(READ_KEYS)), strict=True))
+        reply = self._call(self._s["ALMemory"].getListData, list(READ_KEYS))
+        if not isinstance(reply, (list, tuple)) or len(reply) != len(READ_KEYS):
+            count = len(reply) if isinstance(reply, (list, tuple)) else type(reply).__name__
+            raise RobotError(f"ALMemory.getListData answered {count} values for {len(READ_KEYS)} keys")
+        values = dict(zip(READ_KEYS, reply, strict=True))
         self._heading = self._odometry()
         faults = malformed_keys(values)
         for key in faults:

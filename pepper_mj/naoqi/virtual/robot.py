@@ -53,6 +53,9 @@ class VirtualPepper:
         self.memory_latency_s = 0.0
         self.failures: dict[str, str] = {}
         """Service calls ("ALMotion.wakeUp") that raise the given message, as a faulty robot's would."""
+        self.tampered: dict[str, Callable[[Any], Any]] = {}
+        """Service calls ("ALMemory.getListData") whose reply passes through the function, as a faulty
+        robot's would (a short list, a NaN)."""
         self.perception_paused = False
         self.subscribers: dict[str, set[str]] = {name: set() for name in keys.EXTRACTORS}
         self.awake = False

@@ -28,6 +28,10 @@ HEAD_LIMITS = {
 }
 
 
+def _same(reply: Any) -> Any:
+    return reply
+
+
 def _names(names: Any) -> list[str]:
     """ALMotion's joint argument: a name, a list of names, or the chain name "Head"."""
     listed = [names] if isinstance(names, str) else list(names)
@@ -122,7 +126,7 @@ class ALMotion:
         with self._r.lock:
             sim = self._r.sim
             base = (sim.joint_angles() if useSensors else sim.joint_targets())[0]
-            return [0.0, 0.0, float(base)]
+        return self._r.tampered.get("ALMotion.getRobotPosition", _same)([0.0, 0.0, float(base)])
 
     def getExternalCollisionProtectionEnabled(self, name: str) -> bool:
         return self._r.collision_protection
@@ -151,7 +155,8 @@ class ALMemory:
     def getListData(self, keyList: list[str]) -> list[Any]:
         self._r.delay_memory()
         with self._r.lock:
-            return [self._r.memory.get(k) for k in keyList]
+            reply = [self._r.memory.get(k) for k in keyList]
+        return self._r.tampered.get("ALMemory.getListData", _same)(reply)
 
     def insertData(self, key: str, value: Any) -> None:
         with self._r.lock:
