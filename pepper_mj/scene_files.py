@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import re
 import tomllib
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -78,7 +79,7 @@ class SceneFamily:
         if self.scenario is not None:
             scene = sample_scene(self.scenario, rng, SamplerConfig())
         else:
-            spec = _resolve(self.spec, rng)
+            spec = _resolve(self.spec, _uniform(rng))
             if self.expected is not None:
                 spec["expected"] = self.expected
             if self.target is not None:
@@ -90,39 +91,26 @@ class SceneFamily:
         """The sound model of one episode (ranges drawn with ``rng``; None: no sensors table)."""
         if not self.sensors:
             return None
-        values = _resolve(self.sensors, rng) if rng is not None else self.sensors
+        values = _resolve(self.sensors, _uniform(rng)) if rng is not None else self.sensors
         return SoundModel(**{SENSOR_KEYS[k]: float(v) for k, v in values.items()})
 
 
-def _resolve(value: Any, rng: np.random.Generator, key: str = "") -> Any:
-    """Replace every ``[low, high]`` range by a uniform draw; vectors (center, size) and waypoint
-    pairs are lists whose components may each be a range."""
+def _resolve(value: Any, pick: Callable[[list], float], key: str = "") -> Any:
+    """Replace every ``[low, high]`` range by ``pick(range)`` (a uniform draw, or one of its ends);
+    vectors (center, size) and waypoint pairs are lists whose components may each be a range."""
     if isinstance(value, dict):
-        return {k: _resolve(v, rng, k) for k, v in value.items()}
+        return {k: _resolve(v, pick, k) for k, v in value.items()}
     if key in VECTOR_KEYS and isinstance(value, list):
-        return [_draw(v, rng) for v in value]
+        return [pick(v) if _is_range(v) else v for v in value]
     if key == "waypoints" and isinstance(value, list):
-        return [[_draw(c, rng) for c in pair] if isinstance(pair, list) else pair for pair in value]
+        return [[pick(c) if _is_range(c) else c for c in pair] if isinstance(pair, list) else pair for pair in value]
     if isinstance(value, list):
-        return [_resolve(v, rng) for v in value] if not _is_range(value) else _draw(value, rng)
+        return pick(value) if _is_range(value) else [_resolve(v, pick) for v in value]
     return value
 
 
-def _resolve_end(value: Any, end: int, key: str = "") -> Any:
-    """``value`` with every ``[low, high]`` range replaced by its low (``end`` 0) or high (1) end."""
-    if isinstance(value, dict):
-        return {k: _resolve_end(v, end, k) for k, v in value.items()}
-    if key in VECTOR_KEYS and isinstance(value, list):
-        return [v[end] if _is_range(v) else v for v in value]
-    if key == "waypoints" and isinstance(value, list):
-        return [[c[end] if _is_range(c) else c for c in pair] if isinstance(pair, list) else pair for pair in value]
-    if isinstance(value, list):
-        return value[end] if _is_range(value) else [_resolve_end(v, end) for v in value]
-    return value
-
-
-def _draw(value: Any, rng: np.random.Generator) -> Any:
-    return float(rng.uniform(value[0], value[1])) if _is_range(value) else value
+def _uniform(rng: np.random.Generator) -> Callable[[list], float]:
+    return lambda bounds: float(rng.uniform(bounds[0], bounds[1]))
 
 
 def _is_range(value: Any) -> bool:
@@ -208,7 +196,8 @@ def load_scene_file(path: str | Path, only: list[str] | None = None) -> list[Sce
         try:
             family = _family(table, index)
             for end in (0, 1):  # every range at its low end, then at its high end: the bounds the worlds may see
-                replace(family, spec=_resolve_end(family.spec, end)).sample(np.random.default_rng(0))
+                ends = replace(family, spec=_resolve(family.spec, lambda bounds, end=end: bounds[end]))
+                ends.sample(np.random.default_rng(0))
         except ValueError as exc:
             raise SceneFileError(f"{file}:{_locate(text, index, str(exc))}: {exc}") from None
         if family.name in names:

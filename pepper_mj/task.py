@@ -265,6 +265,12 @@ def end_step(
 ATTENDING = frozenset({Outcome.INTERACTED, Outcome.WATCHING})
 
 
+def greeted(deciding: Percept, seen: int | None) -> int | None:
+    """Whom the robot faced when it decided: the person whose face the deciding state held
+    (``seen``, the world's index of the person in that state), None if it held no face."""
+    return seen if deciding.obs.face_seen else None
+
+
 def wrong_person(info: dict[str, Any]) -> bool:
     """The episode ended greeting or watching someone other than the scene's target."""
     return info["outcome"] in ATTENDING and info["greeted"] is not None and info["greeted"] != info["target"]

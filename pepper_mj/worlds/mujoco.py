@@ -26,7 +26,7 @@ from pepper_mj.actions import N_ACTIONS, Action, joint_step, to_action
 from pepper_mj.observation import Observation, observation_space
 from pepper_mj.scenarios import DEFAULT_SAMPLER, SCENARIO_NAMES, SamplerConfig
 from pepper_mj.scene_files import scene_from_options
-from pepper_mj.task import DEFAULT_TASK, Outcome, Percept, Pose, StepResult, TaskConfig, end_step, judge
+from pepper_mj.task import DEFAULT_TASK, Outcome, Percept, Pose, StepResult, TaskConfig, end_step, greeted, judge
 from pepper_mj.worlds.mujoco_scene import mujoco
 from pepper_mj.worlds.pepper_sim import JOINTS, PepperSim, SimConfig
 
@@ -147,10 +147,8 @@ class MujocoEnv(gym.Env):
             log.warning("MuJoCo world fault, episode ended: %s", sim.fault)
             result = StepResult(0.0, True, Outcome.FAULT, "boundary")
         scene = sim.scene
-        greeted = prev_seen if prev.obs.face_seen else None
-        truncated, info = end_step(
-            result, self._steps, self.config.max_episode_steps, scene.scenario, scene.expected, greeted, scene.target
-        )
+        truncated, info = end_step(result, self._steps, self.config.max_episode_steps, scene.scenario,
+                                   scene.expected, greeted(prev, prev_seen), scene.target)
         info.update(step_time_s=sim.time - start_time, robot_time_s=sim.time)
         self._ended = result.terminated or truncated
         if sim.fault is not None:

@@ -52,7 +52,7 @@ from pepper_mj.scenarios import (
 )
 from pepper_mj.scene_files import scene_from_options
 from pepper_mj.sensors import sonar_reading_m
-from pepper_mj.task import DEFAULT_TASK, Percept, Pose, TaskConfig, end_step, judge
+from pepper_mj.task import DEFAULT_TASK, Percept, Pose, TaskConfig, end_step, greeted, judge
 
 _wrap = spec.wrap_deg
 
@@ -164,10 +164,8 @@ class PanoramaEnv(gym.Env):
         self._last_action = action
         scene = self.scene
         result = judge(prev, action, self._percept, self._task)
-        greeted = prev_seen if prev.obs.face_seen else None
-        truncated, info = end_step(
-            result, self._steps, self.config.max_episode_steps, scene.scenario, scene.expected, greeted, scene.target
-        )
+        truncated, info = end_step(result, self._steps, self.config.max_episode_steps, scene.scenario,
+                                   scene.expected, greeted(prev, prev_seen), scene.target)
         self._ended = result.terminated or truncated
         if self.render_mode == "human":
             self.render()

@@ -27,7 +27,7 @@ from pepper_mj.actions import Action
 from pepper_mj.evaluation import Case, episode_seed
 from pepper_mj.scenarios import Scene
 from pepper_mj.scene_files import scene_from_options
-from pepper_mj.task import COMPLETIONS, DEFAULT_TASK, Outcome, Percept, is_success, judge, out_of_bounds
+from pepper_mj.task import COMPLETIONS, DEFAULT_TASK, Outcome, Percept, greeted, is_success, judge, out_of_bounds
 from pepper_mj.worlds.pepper_sim import PepperSim
 
 log = logging.getLogger("pepper_mj.virtual")
@@ -138,8 +138,8 @@ class Stager:
             self.restage(clock)
 
     # -- judging ------------------------------------------------------------------------
-    def end(self, outcome: Outcome, clock: float, greeted: int | None = None, note: str | None = None) -> None:
-        """Record how the staged scene ended (``greeted``: whose face the deciding percept held)."""
+    def end(self, outcome: Outcome, clock: float, faced: int | None = None, note: str | None = None) -> None:
+        """Record how the staged scene ended (``faced``: whose face the deciding percept held)."""
         case = self.staged_case()
         if case is None or not self.judging:
             return
@@ -148,9 +148,9 @@ class Stager:
             "scene": str(case.key),
             "expected": scene.expected.value,
             "outcome": outcome.value,
-            "greeted": greeted,
+            "greeted": faced,
             "target": scene.target,
-            "success": is_success(outcome, scene.expected) and greeted == scene.target,
+            "success": is_success(outcome, scene.expected) and faced == scene.target,
             "robot_seconds": round(clock - self._scene_start, 3),
         }
         if note:
@@ -158,7 +158,7 @@ class Stager:
         self._episode_counts[self._case_index] += 1
         self.records.append(record)
         self._on_record(self.records)
-        log.info("scene %s: %s with %s (expected %s with %s)", case.key, outcome.value, greeted,
+        log.info("scene %s: %s with %s (expected %s with %s)", case.key, outcome.value, faced,
                  scene.expected.value, scene.target)
         if outcome in ENDS_THE_SCENE:
             self.stage_next(clock)
@@ -170,9 +170,9 @@ class Stager:
         """Once per tick: a pending terminal outcome, the intermission, bounds, waiting, time-outs
         (``percept`` sensed at most one period ago; ``seen``: whose face or body it holds)."""
         if self._pending is not None and clock >= self._pending[2]:
-            outcome, greeted, _ = self._pending
+            outcome, faced, _ = self._pending
             self._pending = None
-            self.end(outcome, clock, greeted)
+            self.end(outcome, clock, faced)
             return
         if self._intermission_until is not None:
             if clock >= self._intermission_until:
@@ -188,19 +188,19 @@ class Stager:
         waiting = None
         if idle_s >= self.config.wait_judge_s or scene_time >= self.config.scene_timeout_s:
             waiting = judge(percept, Action.WAIT, percept, self.task)  # sensed at most one period ago
-        greeted = seen if percept.obs.face_seen else None
+        faced = greeted(percept, seen)
         if waiting is not None and waiting.terminated and waiting.outcome in COMPLETIONS:
-            self.end(waiting.outcome, clock, greeted)
+            self.end(waiting.outcome, clock, faced)
         elif scene_time >= self.config.scene_timeout_s:
             done = waiting is not None and waiting.outcome in COMPLETIONS
-            self.end(waiting.outcome if done else Outcome.TIMEOUT, clock, greeted)
+            self.end(waiting.outcome if done else Outcome.TIMEOUT, clock, faced)
 
     def judge_terminal(self, action: Action, percept: Percept, seen: int | None, effective_at: float) -> None:
         """INTERACT or RESET: judged on the percept at the moment of the call, effective after it."""
         if not self.judging or self._pending is not None or self.staged_case() is None:
             return
         result = judge(percept, action, percept, self.task)
-        self._pending = (result.outcome, seen if percept.obs.face_seen else None, effective_at)
+        self._pending = (result.outcome, greeted(percept, seen), effective_at)
 
 
 def episode_summary(records: Sequence[dict[str, Any]]) -> dict[str, dict[str, float]]:
