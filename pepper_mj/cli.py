@@ -200,11 +200,13 @@ def build_parser() -> argparse.ArgumentParser:
         description="Connect to a Pepper (or a virtual one), quiet Autonomous Life and BasicAwareness, stand up, "
         "and act at --rate-hz; continue with the next stimulus after each INTERACT or RESET. For tcps:// the "
         "user and password come from PEPPER_USER (default nao) and PEPPER_PASSWORD, or a prompt. Ctrl-C stops "
-        "the robot, turns the head to neutral and gives Autonomous Life back.",
+        "the robot, turns the head to neutral and gives Autonomous Life back, within 2 s; every call to the robot "
+        "has a deadline. Exit status: 0 after --max-seconds, 1 fault (start failed, robot unreachable), 3 a fall "
+        "or a failed move, 128+N after signal N.",
     )
     rr.add_argument("--url", required=True, metavar="URL", help="tcp://HOST:9559 (NAOqi 2.5) or tcps://HOST:9503 (2.9)")
     rr.add_argument("--policy", default="builtin:default", metavar="SPEC", help="default builtin:default")
-    rr.add_argument("--max-seconds", type=float, default=0.0, metavar="N", help="stop after N seconds (default: never)")
+    rr.add_argument("--max-seconds", type=float, default=0.0, metavar="N", help="end the run after N seconds, the start included (default: never)")
     rr.add_argument("--rate-hz", type=float, default=5.0, metavar="HZ", help="decisions per second (default 5)")
     rr.add_argument("--json", type=Path, metavar="FILE", help="write the run summary here")
     rr.add_argument("--greeting", metavar="TEXT", help="what INTERACT says (ALAnimatedSpeech text)")

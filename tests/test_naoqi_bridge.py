@@ -8,7 +8,6 @@ client written from NAOqi's documentation, QiRobot, and ``pepper-mj robot run``.
 from __future__ import annotations
 
 import json
-import logging
 import math
 import shutil
 import signal
@@ -16,7 +15,6 @@ import socket
 import ssl
 import struct
 import subprocess
-import sys
 import threading
 import time
 from contextlib import contextmanager
@@ -25,122 +23,23 @@ import pytest
 
 qi = pytest.importorskip("qi")
 
+from qi_peers import (  # noqa: E402
+    PEPPER_MJ,
+    CountingQiRobot,
+    commands_between,
+    free_port,
+    loop_in_thread,
+    loop_log,
+    virtual_pepper,
+    wait_for,
+)
+
 from pepper_mj import spec  # noqa: E402
 from pepper_mj.naoqi import keys  # noqa: E402
-from pepper_mj.naoqi.loop import LoopConfig, run_loop  # noqa: E402
 from pepper_mj.naoqi.qi_robot import QiRobot, QiRobotConfig  # noqa: E402
-from pepper_mj.naoqi.qi_session import close_session, quiet_qi_logs  # noqa: E402
+from pepper_mj.naoqi.qi_session import close_session  # noqa: E402
 from pepper_mj.naoqi.robot import Disconnected, MujocoRobot, RobotError  # noqa: E402
-from pepper_mj.naoqi.virtual import VirtualConfig, VirtualPepper, serve  # noqa: E402
-from pepper_mj.policy import load  # noqa: E402
-
-quiet_qi_logs()
-PEPPER_MJ = [sys.executable, "-m", "pepper_mj.cli"]
-
-
-@contextmanager
-def virtual_pepper(**config):
-    robot = VirtualPepper(config=VirtualConfig(**{"time_factor": 4.0, **config}))
-    session = serve(robot, "tcp://127.0.0.1:0")
-    robot.start()
-    try:
-        yield robot, session.endpoints()[0]
-    finally:
-        robot.stop()
-        close_session(session)
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def wait_for(predicate, timeout: float = 10.0) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.02)
-    return predicate()
-
-
-@contextmanager
-def loop_in_thread(robot, policy_spec="builtin:default", **config):
-    """Run the control loop on ``robot`` (connected here) in a thread; yields (result dict, stop, start)."""
-    stop = threading.Event()
-    result: dict = {}
-    started = time.monotonic()
-
-    def body():
-        with robot:
-            result.update(run_loop(robot, load(policy_spec), LoopConfig(**{"rate_hz": 20.0, **config}), stop))
-
-    thread = threading.Thread(target=body, daemon=True)
-    thread.start()
-    try:
-        yield result, stop, started
-    finally:
-        stop.set()
-        thread.join(timeout=20)
-        assert not thread.is_alive(), "the control loop did not stop"
-
-
-def commands_between(robot: VirtualPepper, start: float, end: float) -> list[str]:
-    """Motion commands the virtual robot accepted in a window of (monotonic) time."""
-    return [name for when, name in robot.motion_log if start < when < end]
-
-
-class CountingQiRobot(QiRobot):
-    """QiRobot that counts its reads, so a test can wait for the loop to go round, not for the clock."""
-
-    def __init__(self, *args, **kwargs) -> None:
-        super().__init__(*args, **kwargs)
-        self.reads = 0
-        self.closing_at: float | None = None
-        """When close() began: its head-to-neutral is the one command allowed after a halt."""
-
-    def close(self) -> None:
-        self.closing_at = time.monotonic()
-        super().close()
-
-    def read(self):
-        try:
-            return super().read()
-        finally:
-            self.reads += 1  # every attempt: a faulty robot's reads raise
-
-    def wait_reads(self, more: int, timeout: float = 60.0) -> bool:
-        """Wait until the loop has read the robot ``more`` times from now."""
-        target = self.reads + more
-        return wait_for(lambda: self.reads >= target, timeout)
-
-
-@contextmanager
-def loop_log():
-    """The control loop's log lines as they come: ``first(text, after)`` waits for one containing
-    ``text`` logged at or after the monotonic time ``after`` and returns when it was logged."""
-    lines: list[tuple[float, str]] = []
-
-    class Catch(logging.Handler):
-        def emit(self, record: logging.LogRecord) -> None:
-            lines.append((time.monotonic(), record.getMessage()))
-
-    handler = Catch(logging.WARNING)
-    logger = logging.getLogger("pepper_mj.robot")
-    logger.addHandler(handler)
-
-    def first(text: str, after: float, timeout: float = 30.0) -> float:
-        def found() -> list[float]:
-            return [when for when, line in list(lines) if text in line and when >= after]
-
-        assert wait_for(lambda: bool(found()), timeout), (text, lines)
-        return found()[0]
-
-    try:
-        yield first
-    finally:
-        logger.removeHandler(handler)
+from pepper_mj.naoqi.virtual import VirtualPepper  # noqa: E402
 
 
 # -- a client written from NAOqi's documentation alone --------------------------------------------
@@ -287,7 +186,7 @@ def test_a_fall_halts_the_loop():
             halted = logged("halt: robotHasFallen", fell)
             assert wait_for(lambda: client.closing_at is not None, 30.0), "the loop ends by itself"
         assert commands_between(robot, halted, client.closing_at) == []
-    assert summary["halted"] and "robotHasFallen" in summary["halted"]
+    assert summary["halted"] and "robotHasFallen" in summary["halted"] and summary["ended"] == "fall"
 
 
 def test_collision_protection_off_refuses_to_move_unless_forced():
@@ -408,9 +307,10 @@ def test_robot_run_command_stops_safely_on_sigint(tmp_path):
         assert wait_for(lambda: len(robot.motion_log) >= 3, 60.0), "the loop is commanding the robot"
         proc.send_signal(signal.SIGINT)
         _, stderr = proc.communicate(timeout=20)
-        assert proc.returncode == 0, stderr
+        assert proc.returncode == 128 + signal.SIGINT, stderr  # as a shell reports a run ended by Ctrl-C
         summary = json.loads(out.read_text())
         assert summary["steps"] > 0 and summary["policy"] == "builtin:scripted"
+        assert summary["ended"] == "signal" and summary["signal"] == "SIGINT"
         assert robot.life_state == "solitary" and robot.awareness  # given back
         motion = robot.sim
         assert motion.joint_targets()[1:] == pytest.approx([0.0, 0.0])  # head to neutral

@@ -14,12 +14,22 @@ from typing import Any
 
 from pepper_mj.files import atomic_write_text, check_output
 
+EXIT_CODES = {"max_seconds": 0, "fault": 1, "fall": 3}
+"""``robot run``'s exit code by how it ended; after a signal it is 128 + the signal's number, as a shell's."""
 
-def _on_sigint(stop: threading.Event) -> Any:
-    """Ctrl-C (and SIGTERM) set ``stop`` so the loop can bring the robot to a safe state."""
+
+def _on_sigint(stop: threading.Event, received: list[int] | None = None) -> Any:
+    """Ctrl-C (and SIGTERM) set ``stop`` so the loop can bring the robot to a safe state; the
+    signal's number goes into ``received``."""
     previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+
+    def handler(signum: int, _frame: Any) -> None:
+        if received is not None:
+            received.append(signum)
+        stop.set()
+
     for sig in previous:
-        signal.signal(sig, lambda *_: stop.set())
+        signal.signal(sig, handler)
     return previous
 
 
@@ -95,6 +105,9 @@ def _exit_now(code: int) -> None:
 
 
 def run_command(args: argparse.Namespace) -> int:
+    """Run the loop on the robot at ``--url``; ends the process with a code saying how the run ended
+    (:data:`EXIT_CODES`), after the robot was given back and the summary written."""
+    started = time.monotonic()
     from pepper_mj.naoqi.loop import LoopConfig, run_loop
     from pepper_mj.naoqi.qi_robot import QiRobot, QiRobotConfig
     from pepper_mj.naoqi.qi_session import quiet_qi_logs
@@ -109,25 +122,44 @@ def run_command(args: argparse.Namespace) -> int:
         config = replace(config, greeting=args.greeting)
     quiet_qi_logs()
     stop = threading.Event()
-    previous = _on_sigint(stop)
+    received: list[int] = []
+    previous = _on_sigint(stop, received)
+    # --max-seconds bounds the whole command, the start and any call in flight included
+    timer = threading.Timer(max(args.max_seconds - (time.monotonic() - started), 0.0), stop.set)
+    summary: dict[str, Any] = {"steps": 0, "interactions": 0, "faults": []}
+    error = None
     try:
-        robot = QiRobot(args.url, config)
+        robot = QiRobot(args.url, config, interrupt=stop)
+        if args.max_seconds:
+            timer.start()
         with robot:
-            started = time.monotonic()
             print(f"connected to {args.url}; running {policy.name} at {args.rate_hz:g} Hz (Ctrl-C stops)", flush=True)
             summary = run_loop(robot, policy, loop_config, stop)
-            summary["policy"] = policy.name
-            summary["url"] = args.url
-            summary["wall_seconds"] = round(time.monotonic() - started, 3)
     except RobotError as err:
-        print(f"pepper-mj: robot: {err}", file=sys.stderr)
-        return 1
+        error = str(err)
+        if stop.is_set() and not received:
+            error = f"the robot was not started within --max-seconds {args.max_seconds:g} ({error})"
+        summary["faults"] = [*summary["faults"], {"fault": f"start: {error}", "count": 1}]
     finally:
         _restore(previous)
+        timer.cancel()
+    if received:
+        summary["ended"] = "signal"
+    elif error is not None:
+        summary["ended"] = "fault"
+    elif summary["ended"] == "signal":  # stop was set, but by the timer
+        summary["ended"] = "max_seconds"
+    summary.update(policy=policy.name, url=args.url, wall_seconds=round(time.monotonic() - started, 3))
+    if received:
+        summary["signal"] = signal.Signals(received[0]).name
     if args.json is not None:
         atomic_write_text(args.json, json.dumps(summary, indent=2))
-    lat = summary["latency_ms"]
-    p99 = "n/a" if lat["p99"] is None else f"{lat['p99']:.1f} ms"
-    print(f"{summary['steps']} steps, {summary['interactions']} interactions, latency p99 {p99}, "
-          f"{len(summary['faults'])} fault entries")
-    return 0
+    if error is not None:
+        print(f"pepper-mj: robot: {error}", file=sys.stderr)
+    else:
+        lat = summary["latency_ms"]
+        p99 = "n/a" if lat["p99"] is None else f"{lat['p99']:.1f} ms"
+        print(f"{summary['steps']} steps, {summary['interactions']} interactions, latency p99 {p99}, "
+              f"{len(summary['faults'])} fault entries; ended: {summary['ended']}")
+    _exit_now(128 + received[0] if received else EXIT_CODES[summary["ended"]])
+    return 0  # not reached

@@ -7,9 +7,14 @@ the next stimulus. The watchdog holds the robot (``stop`` once, then WAIT)
 while the newest percept timestamp has not advanced for ``stale_after_s``,
 while a read takes longer than ``max_read_s`` (its percept is too old to act
 on), and for a step in which a memory value is malformed. A lost connection
-stops commands at once; the loop reconnects with back-off (the robot
-re-checks its safety state before moving again). A fall or a failed move
-halts the loop.
+or a call past its deadline (a stalled link) stops commands at once, with a
+best-effort ``stop``; the loop reconnects with back-off (the robot re-checks
+its safety state before moving again) and gives up after ``give_up_s``. A fall
+or a failed move halts the loop.
+
+The summary's ``ended`` says why the loop ended: ``"signal"`` (``stop`` was
+set: Ctrl-C, SIGTERM), ``"max_seconds"``, ``"fall"`` (a fall or a failed
+move) or ``"fault"`` (the robot could not be reached again).
 """
 
 from __future__ import annotations
@@ -24,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from pepper_mj.actions import Action
-from pepper_mj.naoqi.robot import Disconnected, Robot, RobotError
+from pepper_mj.naoqi.robot import Disconnected, Interrupted, Robot, RobotError
 from pepper_mj.policy import Policy
 
 log = logging.getLogger("pepper_mj.robot")
@@ -42,10 +47,13 @@ class LoopConfig:
     """Hold when reading the percepts took longer than this."""
     backoff_s: tuple[float, float] = (0.2, 2.0)
     """First and longest wait between reconnection attempts."""
+    give_up_s: float = 60.0
+    """End the run (``"fault"``) when the robot could not be reached again for this long."""
 
     def __post_init__(self) -> None:
-        if not (self.rate_hz > 0 and self.stale_after_s > 0 and self.max_read_s > 0 and self.max_seconds >= 0):
-            raise ValueError("rate, watchdog times must be positive and max_seconds not negative")
+        if not (self.rate_hz > 0 and self.stale_after_s > 0 and self.max_read_s > 0 and self.give_up_s > 0
+                and self.max_seconds >= 0):
+            raise ValueError("rate, watchdog and give-up times must be positive and max_seconds not negative")
 
 
 class _Faults:
@@ -84,6 +92,7 @@ def run_loop(
     next_tick = time.perf_counter()
     policy.reset()
     halted = None
+    ended = None
 
     def hold() -> None:
         nonlocal holding
@@ -97,9 +106,9 @@ def run_loop(
             reading = robot.read()
             read_s = time.perf_counter() - t0
             if reading.halt is not None:
-                halted = reading.halt
+                halted, ended = reading.halt, "fall"
                 faults.add(f"halt: {reading.halt}")
-                robot.stop()
+                _try_stop(robot)
                 break
             for fault in reading.faults:
                 faults.add(f"{fault}: treated as absent, no command this step")
@@ -125,34 +134,58 @@ def run_loop(
             latencies.append(sent - t0)
             actions[action.name] += 1
             steps += 1
+        except Interrupted as err:
+            faults.add(f"the run ended {err}")  # what the robot was doing: the while condition says why
+            break
         except Disconnected as err:
             faults.add(f"disconnected: {err}")
-            reconnects += _reconnect(robot, cfg, stop, faults, start)
+            _try_stop(robot)
+            back = _reconnect(robot, cfg, stop, faults, start)
+            if back is None:
+                ended = "fault"
+                break
+            reconnects += back
             last_fresh = next_tick = time.perf_counter()
             holding = False
             continue
         except RobotError as err:
             faults.add(f"robot error: {err}")
-            try:
-                robot.stop()
-            except RobotError:
-                pass
+            _try_stop(robot)
         next_tick += period
         delay = next_tick - time.perf_counter()
         if delay > 0:
             stop.wait(delay)
         else:
             next_tick = time.perf_counter()
-    return _summary(steps, interactions, actions, latencies, faults.entries, reconnects, halted, start)
+    if ended is None:
+        ended = "signal" if stop.is_set() else "max_seconds"
+    summary = _summary(steps, interactions, actions, latencies, faults.entries, reconnects, halted, start)
+    return {**summary, "ended": ended}
 
 
-def _reconnect(robot: Robot, cfg: LoopConfig, stop: threading.Event, faults: _Faults, start: float) -> int:
+def _try_stop(robot: Robot) -> None:
+    """Stop the robot where the link allows (a stalled or lost link fails within its deadline)."""
+    try:
+        robot.stop()
+    except RobotError:
+        pass
+
+
+def _reconnect(robot: Robot, cfg: LoopConfig, stop: threading.Event, faults: _Faults, start: float) -> int | None:
+    """1 once reconnected, 0 if the run ended meanwhile, None when it gave up (``give_up_s``)."""
     wait, longest = cfg.backoff_s
+    lost = time.monotonic()
     while not stop.is_set() and not (cfg.max_seconds and time.monotonic() - start >= cfg.max_seconds):
+        if time.monotonic() - lost >= cfg.give_up_s:
+            faults.add(f"gave up: the robot could not be reached for {cfg.give_up_s:g} s")
+            return None
         try:
             robot.reconnect()
             faults.add("reconnected")
             return 1
+        except Interrupted as err:
+            faults.add(f"the run ended {err}")
+            return 0
         except RobotError as err:
             faults.add(f"reconnect failed: {err}")
         stop.wait(wait)

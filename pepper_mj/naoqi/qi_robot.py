@@ -15,17 +15,30 @@ clamped to the joint ranges, then a short wait until the head is there; base ste
 RESET is ``goToPosture("StandInit")`` and a turn back to the heading the
 episode started at; INTERACT is ``ALAnimatedSpeech.say`` with a wave.
 
+Every call has a deadline (``call_timeout_s``, ``motion_timeout_s`` for the
+blocking motions and speech) and is cut short when the run ends (the
+``interrupt`` event: a signal, ``--max-seconds``): calls go out as qi futures
+and are waited on in short slices. A call past its deadline raises
+:class:`~pepper_mj.naoqi.robot.Stalled`. Before libqi sees a peer, a child
+process completes the qi handshake with it (:mod:`pepper_mj.naoqi.probe`), so a
+peer that never answers, an HTTP server or a wrong service on the port is a
+one-line error and never hangs or aborts this process.
+
 Credentials for ``tcps://`` (NAOqi 2.9) come from ``PEPPER_USER`` (default
-``nao``) and ``PEPPER_PASSWORD``, or a prompt; they are never logged.
+``nao``) and ``PEPPER_PASSWORD``, or a prompt; they are never logged, and reach
+the peer check through a pipe, not its arguments or environment.
 """
 
 from __future__ import annotations
 
 import getpass
+import json
 import logging
 import math
 import os
+import subprocess
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -42,8 +55,8 @@ from pepper_mj.naoqi.percepts import (
     sound_bearing_deg,
     timestamp_s,
 )
-from pepper_mj.naoqi.qi_session import close_session
-from pepper_mj.naoqi.robot import Disconnected, Reading, Robot, RobotError
+from pepper_mj.naoqi.qi_session import close_session, new_session
+from pepper_mj.naoqi.robot import Disconnected, Interrupted, Reading, Robot, RobotError, Stalled
 from pepper_mj.observation import SoundHold, sensed_state
 
 log = logging.getLogger("pepper_mj.robot")
@@ -54,6 +67,9 @@ HEAD_RANGE_RAD = {
     "HeadYaw": (-spec.HEAD_YAW_LIMIT_RAD, spec.HEAD_YAW_LIMIT_RAD),
     "HeadPitch": (spec.HEAD_PITCH_MIN_RAD, spec.HEAD_PITCH_MAX_RAD),
 }
+POLL_S = 0.02
+"""How often a wait on a call looks at its deadline and the interrupt."""
+PORT_HINT = "is this NAOqi's port? 9559 for NAOqi 2.5 (tcp://), 9503 for 2.9 (tcps://)"
 
 
 @dataclass(frozen=True)
@@ -69,36 +85,19 @@ class QiRobotConfig:
     head_settle_timeout_s: float = 0.3
     """Longest wait for the head to reach a step's target (1 deg at 0.15 of its speed takes ~20 ms)."""
     motion_timeout_s: float = 10.0
-    """Longest wait for a blocking motion (moveTo, goToPosture, say)."""
+    """Longest wait for a blocking motion (moveTo, goToPosture, wakeUp, say)."""
+    call_timeout_s: float = 2.0
+    """Longest wait for any other call (reads, setAngles, stopMove, service lookups); a read takes
+    milliseconds."""
+    connect_timeout_s: float = 5.0
+    """Longest wait for the peer to complete qi's handshake (in the child process, then here)."""
+    close_step_s: float = 0.3
+    """Longest wait for one step of ``close`` (the command is sent either way)."""
+    close_budget_s: float = 1.2
+    """Longest time ``close`` spends giving the robot back over a stalled link: a run must end
+    within 2 s of Ctrl-C."""
     force: bool = False
     """Move even when external collision protection is off."""
-
-
-class _UserPassword:
-    """NAOqi 2.9's client authenticator: sends user and token once."""
-
-    def __init__(self, user: str, password: str) -> None:
-        self._data = {"user": user, "token": password}
-
-    def initialAuthData(self) -> dict[str, str]:
-        return self._data
-
-    def _processAuth(self, data: Any) -> dict[str, str]:
-        return {}
-
-
-class _UserPasswordFactory:
-    def __init__(self, user: str, password: str) -> None:
-        self._user, self._password = user, password
-
-    def newAuthenticator(self) -> _UserPassword:
-        return _UserPassword(self._user, self._password)
-
-    def authVersionMajor(self) -> int:
-        return 1
-
-    def authVersionMinor(self) -> int:
-        return 0
 
 
 def check_url(url: str) -> str:
@@ -143,13 +142,53 @@ def _reason(err: BaseException) -> str:
     return lines[-1].removeprefix("RuntimeError: ")
 
 
-class QiRobot(Robot):
-    """The Robot protocol over a qi session."""
+def check_peer(url: str, credentials: tuple[str, str] | None, timeout_s: float,
+               interrupt: threading.Event) -> None:
+    """Let a child process complete qi's handshake with ``url`` (see :mod:`pepper_mj.naoqi.probe`);
+    raises :class:`Disconnected` saying why when it does not, :class:`Interrupted` when the run ends."""
+    child = subprocess.Popen(
+        [sys.executable, "-m", "pepper_mj.naoqi.probe", url, str(timeout_s)],
+        stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        child.stdin.write(json.dumps(credentials) + "\n")
+        child.stdin.close()
+        deadline = time.monotonic() + timeout_s + 5.0  # the child's own start (imports) on a busy machine
+        while child.poll() is None:
+            if interrupt.is_set():
+                raise Interrupted(f"while checking {url}")
+            if time.monotonic() > deadline:
+                raise Disconnected(f"cannot connect to {url}: no qi answer within {timeout_s:g} s ({PORT_HINT})")
+            time.sleep(POLL_S)
+        said = child.stdout.read() + child.stderr.read()  # libqi logs on stdout; the answer is the last line
+        lines = said.strip().splitlines()
+        answer = lines[-1].strip() if lines else ""
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.wait()
+        for stream in (child.stdout, child.stderr):
+            stream.close()
+    if answer == "ok":
+        return
+    if "Incorrect magic" in said or child.returncode:
+        why = "the peer does not speak qi"
+        if child.returncode:
+            why += " (libqi aborted on its reply)"
+        raise Disconnected(f"cannot connect to {url}: {why}; {PORT_HINT}")
+    if answer.startswith("no qi answer") or answer in ("disconnected", ""):
+        raise Disconnected(f"cannot connect to {url}: {answer or 'the peer closed the connection'} ({PORT_HINT})")
+    raise Disconnected(f"cannot connect to {url}: {answer}")
 
-    def __init__(self, url: str, config: QiRobotConfig | None = None, interactive: bool | None = None) -> None:
+
+class QiRobot(Robot):
+    """The Robot protocol over a qi session. Set ``interrupt`` to cut every wait short (the run ends)."""
+
+    def __init__(self, url: str, config: QiRobotConfig | None = None, interactive: bool | None = None,
+                 interrupt: threading.Event | None = None) -> None:
         self.url = check_url(url)
         self.config = config or QiRobotConfig()
-        self._interactive = interactive
+        self.interrupt = interrupt or threading.Event()
         self._secure = self.url.startswith("tcps://")
         self._credentials = credentials(interactive) if self._secure else None
         self._session: Any = None
@@ -166,70 +205,105 @@ class QiRobot(Robot):
 
     # -- connection ---------------------------------------------------------------------
     def connect(self) -> None:
-        """Connect, check the safety state, quiet Autonomous Life and BasicAwareness, stand up."""
-        import qi
-
-        session = qi.Session()
-        if self._credentials is not None:
-            session.setClientAuthenticatorFactory(_UserPasswordFactory(*self._credentials))
-        try:
-            session.connect(self.url)
-        except RuntimeError as err:
-            raise Disconnected(f"cannot connect to {self.url}: {_reason(err)}") from None
-        self._session = session
-        names = ("ALMotion", "ALMemory", "ALRobotPosture", "ALAnimatedSpeech", "ALAutonomousLife", "ALBasicAwareness")
-        self._s = {name: self._call(session.service, name) for name in (*names, *keys.EXTRACTORS)}
-        motion, memory = self._s["ALMotion"], self._s["ALMemory"]
-        if not self._call(motion.getExternalCollisionProtectionEnabled, "All") and not self.config.force:
+        """Check the peer, connect, check the safety state, quiet Autonomous Life and BasicAwareness,
+        stand up."""
+        check_peer(self.url, self._credentials, self.config.connect_timeout_s, self.interrupt)
+        self._open_session(self.config.connect_timeout_s, self.config.call_timeout_s)
+        if not self._call("ALMotion", "getExternalCollisionProtectionEnabled", "All") and not self.config.force:
             self._drop_session()
             raise RobotError("external collision protection is off on the robot; turn it on, or pass --force")
         if "life" not in self._restore:  # on a reconnect, keep what was there before we first came
-            self._restore["life"] = self._call(self._s["ALAutonomousLife"].getState)
+            self._restore["life"] = self._call("ALAutonomousLife", "getState")
             self._restore["awareness"] = self._awareness(None)
-        self._call(self._s["ALAutonomousLife"].setState, "disabled")
+        self._call("ALAutonomousLife", "setState", "disabled")
         self._awareness(False)
         for name in keys.EXTRACTORS:
-            self._call(self._s[name].subscribe, CLIENT_NAME)
-        present = self._call(memory.getDataListName)
+            self._call(name, "subscribe", CLIENT_NAME)
+        present = self._call("ALMemory", "getDataListName")
         for key in keys.HALT_KEYS:
             if key not in present:
-                self._call(memory.insertData, key, 0)
-        self._halt_baseline = self._call(memory.getListData, list(keys.HALT_KEYS))
-        self._call(motion.wakeUp)
-        self._call(self._s["ALRobotPosture"].goToPosture, "StandInit", 0.5)
+                self._call("ALMemory", "insertData", key, 0)
+        self._halt_baseline = self._call("ALMemory", "getListData", list(keys.HALT_KEYS))
+        self._call("ALMotion", "wakeUp", timeout_s=self.config.motion_timeout_s)
+        self._call("ALRobotPosture", "goToPosture", "StandInit", 0.5, timeout_s=self.config.motion_timeout_s)
         self._head = {"HeadYaw": 0.0, "HeadPitch": 0.0}
         self._heading = self._start_heading = self._odometry()
         self._forget_sound()
         log.info("connected to %s; Autonomous Life was %r", self.url, self._restore["life"])
 
-    def _awareness(self, enable: bool | None) -> Any:
-        """Query (None) or set BasicAwareness, with NAOqi 2.9's or 2.5's method names."""
-        awareness = self._s["ALBasicAwareness"]
+    def _open_session(self, connect_s: float, lookup_s: float, interruptible: bool = True) -> None:
+        """A session to the robot with its services looked up, each step with a deadline."""
+        session = new_session(self._credentials)
+        self._session = session  # from here on, close() gives back whatever the start changed
         try:
-            if enable is None:
-                return self._call(awareness.isEnabled)
-            return self._call(awareness.setEnabled, enable)
-        except (AttributeError, RobotError):
-            if enable is None:
-                return self._call(awareness.isAwarenessRunning)
-            return self._call(awareness.startAwareness if enable else awareness.stopAwareness)
+            self._await(session.connect(self.url, _async=True), "connecting", connect_s, interruptible)
+        except Stalled:
+            raise Stalled(f"cannot connect to {self.url}: no qi answer within {connect_s:g} s ({PORT_HINT})") from None
+        names = ("ALMotion", "ALMemory", "ALRobotPosture", "ALAnimatedSpeech", "ALAutonomousLife", "ALBasicAwareness")
+        for name in (*names, *keys.EXTRACTORS):
+            self._s[name] = self._await(session.service(name, _async=True), f"looking up {name}", lookup_s,
+                                        interruptible)
+
+    def _awareness(self, enable: bool | None, timeout_s: float | None = None, interruptible: bool = True) -> Any:
+        """Query (None) or set BasicAwareness, with NAOqi 2.9's or 2.5's method names."""
+        if enable is None:
+            names = ("isEnabled", "isAwarenessRunning")
+            args: tuple = ()
+        else:
+            names = ("setEnabled", "startAwareness" if enable else "stopAwareness")
+            args = (enable,)
+        try:
+            return self._call("ALBasicAwareness", names[0], *args, timeout_s=timeout_s, interruptible=interruptible)
+        except (AttributeError, RobotError) as err:
+            if isinstance(err, Disconnected):
+                raise
+            return self._call("ALBasicAwareness", names[1], timeout_s=timeout_s, interruptible=interruptible)
 
     def close(self) -> None:
-        """Stop, head to neutral, unsubscribe, give Life and BasicAwareness back; never raises."""
-        if self._session is None:
-            return
+        """Stop, head to neutral, unsubscribe, give Life and BasicAwareness back; never raises.
+
+        Runs however the run ended, and is not interruptible, but is bounded: each step waits at
+        most ``close_step_s`` (a step that times out was still sent), all of them ``close_budget_s``,
+        a service that stalled once is not called again, and two stalled services mean the link
+        is down. A session lost mid-run is opened once more to give the robot back."""
+        if self._session is None and not self._restore:
+            return  # nothing on the robot was changed
+        step_s = self.config.close_step_s
+        if self._session is None or not self._session.isConnected():
+            self._drop_session()
+            try:
+                self._open_session(step_s, step_s, interruptible=False)
+            except RobotError as err:
+                log.warning("on close, the robot could not be reached to give it back: %s", err)
+                self._drop_session()
+                return
         steps = [
-            ("stopMove", lambda: self._s["ALMotion"].stopMove()),
-            ("head to neutral", lambda: self._s["ALMotion"].setAngles(list(keys.HEAD_JOINTS), [0.0, 0.0], 0.1)),
-            *[(f"unsubscribe {n}", lambda n=n: self._s[n].unsubscribe(CLIENT_NAME)) for n in keys.EXTRACTORS],
+            ("ALMotion", "stopMove", ()),
+            ("ALMotion", "setAngles", (list(keys.HEAD_JOINTS), [0.0, 0.0], 0.1)),
+            *[(name, "unsubscribe", (CLIENT_NAME,)) for name in keys.EXTRACTORS],
         ]
         if "awareness" in self._restore:
-            steps.append(("BasicAwareness", lambda: self._awareness(bool(self._restore["awareness"]))))
+            steps.append(("ALBasicAwareness", None, (bool(self._restore["awareness"]),)))
         if "life" in self._restore:
-            steps.append(("Autonomous Life", lambda: self._s["ALAutonomousLife"].setState(self._restore["life"])))
-        for what, step in steps:
+            steps.append(("ALAutonomousLife", "setState", (self._restore["life"],)))
+        budget_end = time.monotonic() + self.config.close_budget_s
+        stalled: set[str] = set()
+        for service, method, args in steps:
+            what = f"{service}.{method or 'setEnabled'}"
+            left = min(budget_end - time.monotonic(), step_s)
+            skip = ("no time left" if left <= 0 else "it stalled before" if service in stalled
+                    else "the link stalled" if len(stalled) >= 2 else None)
+            if skip is not None:
+                log.warning("on close, %s skipped: %s", what, skip)
+                continue
             try:
-                step()
+                if method is None:
+                    self._awareness(*args, timeout_s=left, interruptible=False)
+                else:
+                    self._call(service, method, *args, timeout_s=left, interruptible=False)
+            except Stalled as err:
+                stalled.add(service)
+                log.warning("on close, %s: %s", what, err)
             except Exception as err:  # closing must go on whatever fails
                 log.warning("on close, %s failed: %s", what, _reason(err))
         self._drop_session()
@@ -242,22 +316,57 @@ class QiRobot(Robot):
         if self._session is not None:
             close_session(self._session)
         self._session = None
+        self._s = {}
 
     def _error(self, err: RuntimeError) -> RobotError:
+        if not self._s:  # still connecting
+            return Disconnected(f"cannot connect to {self.url}: {_reason(err)}")
         if self._session is None or not self._session.isConnected():
             return Disconnected(f"lost the robot: {_reason(err)}")
         return RobotError(_reason(err))
 
-    def _call(self, method: Any, *args: Any, **kwargs: Any) -> Any:
+    def _await(self, future: Any, what: str, timeout_s: float | None = None, interruptible: bool = True) -> Any:
+        """The future's value, waited on in slices of ``POLL_S``: :class:`Stalled` past the deadline
+        (default ``call_timeout_s``), :class:`Interrupted` as soon as the run ends."""
+        timeout_s = self.config.call_timeout_s if timeout_s is None else timeout_s
+        deadline = time.monotonic() + timeout_s
+        while not future.isFinished():  # (value() or hasError() on an unfinished future would block)
+            if interruptible and self.interrupt.is_set():
+                raise Interrupted(f"while waiting for {what}")
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise Stalled(f"{what} did not answer within {timeout_s:g} s")
+            future.wait(max(1, int(1000 * min(left, POLL_S))))
         try:
-            return method(*args, **kwargs)
+            return future.value()
         except RuntimeError as err:
             raise self._error(err) from None
+
+    def _send(self, service: str, method: str, *args: Any) -> Any:
+        """Send ``service.method(*args)`` to the robot; returns its future."""
+        if self._session is None:
+            raise Disconnected("not connected")
+        try:
+            return getattr(self._s[service], method)(*args, _async=True)
+        except RuntimeError as err:
+            raise self._error(err) from None
+
+    def _call(self, service: str, method: str, *args: Any, timeout_s: float | None = None,
+              interruptible: bool = True) -> Any:
+        """``service.method(*args)`` on the robot, with a deadline."""
+        return self._await(self._send(service, method, *args), f"{service}.{method}", timeout_s, interruptible)
+
+    def _motion(self, service: str, method: str, *args: Any) -> float:
+        """A blocking motion or speech call; returns the ``time.perf_counter()`` at which it went out."""
+        future = self._send(service, method, *args)
+        sent = time.perf_counter()
+        self._await(future, f"{service}.{method}", self.config.motion_timeout_s)
+        return sent
 
     # -- percepts -----------------------------------------------------------------------
     def _odometry(self) -> float:
         """The body's heading in the odometry frame, degrees (a fault, not a guess, when it is not a number)."""
-        position = self._call(self._s["ALMotion"].getRobotPosition, True)
+        position = self._call("ALMotion", "getRobotPosition", True)
         try:
             heading = float(position[2])
         except (TypeError, ValueError, IndexError):
@@ -267,7 +376,7 @@ class QiRobot(Robot):
         return spec.deg(heading)
 
     def read(self) -> Reading:
-        reply = self._call(self._s["ALMemory"].getListData, list(READ_KEYS))
+        reply = self._call("ALMemory", "getListData", list(READ_KEYS))
         if not isinstance(reply, (list, tuple)) or len(reply) != len(READ_KEYS):
             count = len(reply) if isinstance(reply, (list, tuple)) else type(reply).__name__
             raise RobotError(f"ALMemory.getListData answered {count} values for {len(READ_KEYS)} keys")
@@ -307,7 +416,6 @@ class QiRobot(Robot):
     # -- commands -----------------------------------------------------------------------
     def execute(self, action: Action) -> float | None:
         """Send the action; returns the ``time.perf_counter()`` at which its command went out."""
-        motion = self._s["ALMotion"]
         if action is Action.WAIT:
             return None
         step_of = joint_step(action)
@@ -317,23 +425,23 @@ class QiRobot(Robot):
             self._head[joint] = min(max(self._head[joint] + step, low), high)
             fraction = min(max(self.config.head_speed_fraction, 0.01), 1.0)
             targets = [self._head[j] for j in keys.HEAD_JOINTS]
-            self._call(motion.setAngles, list(keys.HEAD_JOINTS), targets, fraction)
+            self._call("ALMotion", "setAngles", list(keys.HEAD_JOINTS), targets, fraction)
             sent = time.perf_counter()
             self._settle_head(targets)
             return sent
         if step_of is not None:  # the base: BaseYaw stands for the omni base's rotation
-            return self._wait(self._call(motion.moveTo, 0.0, 0.0, step_of[1], _async=True))
+            return self._motion("ALMotion", "moveTo", 0.0, 0.0, step_of[1])
         if action is Action.RESET:
-            sent = self._wait(self._call(self._s["ALRobotPosture"].goToPosture, "StandInit", 0.5, _async=True))
+            sent = self._motion("ALRobotPosture", "goToPosture", "StandInit", 0.5)
             back = spec.rad(spec.wrap_deg(self._start_heading - self._odometry()))
             if abs(back) > 1e-3:
-                self._wait(self._call(motion.moveTo, 0.0, 0.0, back, _async=True))
+                self._motion("ALMotion", "moveTo", 0.0, 0.0, back)
         else:  # INTERACT
-            sent = self._wait(self._call(self._s["ALAnimatedSpeech"].say, self.config.greeting, _async=True))
+            sent = self._motion("ALAnimatedSpeech", "say", self.config.greeting)
         self._forget_sound()
         self._start_heading = self._odometry()
         # the posture and the speech animation moved the head: steps go on from where it is now
-        commanded = self._call(motion.getAngles, list(keys.HEAD_JOINTS), False)
+        commanded = self._call("ALMotion", "getAngles", list(keys.HEAD_JOINTS), False)
         self._head = dict(zip(keys.HEAD_JOINTS, (float(a) for a in commanded), strict=True))
         return sent
 
@@ -342,18 +450,10 @@ class QiRobot(Robot):
         after the step, as in the worlds the policy was trained and validated in."""
         deadline = time.monotonic() + self.config.head_settle_timeout_s
         while time.monotonic() < deadline:
-            angles = self._call(self._s["ALMotion"].getAngles, list(keys.HEAD_JOINTS), True)
+            angles = self._call("ALMotion", "getAngles", list(keys.HEAD_JOINTS), True)
             if max(abs(a - t) for a, t in zip(angles, targets, strict=True)) < HEAD_SETTLED_RAD:
                 return
             time.sleep(0.005)
 
-    def _wait(self, future: Any) -> float:
-        sent = time.perf_counter()
-        try:
-            future.value(int(self.config.motion_timeout_s * 1000))
-        except RuntimeError as err:
-            raise self._error(err) from None
-        return sent
-
     def stop(self) -> None:
-        self._call(self._s["ALMotion"].stopMove)
+        self._call("ALMotion", "stopMove")

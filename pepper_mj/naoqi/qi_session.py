@@ -1,11 +1,55 @@
-"""Two things every qi session here needs, in one place."""
+"""What every qi session here needs, in one place: the client authenticator, quiet logs, a bounded close.
+
+This module imports nothing from pepper_mj but itself, so the peer check
+(:mod:`pepper_mj.naoqi.probe`) can use it in a child process that loads no
+more than it needs.
+"""
 
 from __future__ import annotations
 
+import threading
 import time
 from typing import Any
 
 CLOSE_GRACE_S = 0.3
+CLOSE_TIMEOUT_S = 0.3
+
+
+class _UserPassword:
+    """NAOqi 2.9's client authenticator: sends user and token once."""
+
+    def __init__(self, user: str, password: str) -> None:
+        self._data = {"user": user, "token": password}
+
+    def initialAuthData(self) -> dict[str, str]:
+        return self._data
+
+    def _processAuth(self, data: Any) -> dict[str, str]:
+        return {}
+
+
+class _UserPasswordFactory:
+    def __init__(self, user: str, password: str) -> None:
+        self._user, self._password = user, password
+
+    def newAuthenticator(self) -> _UserPassword:
+        return _UserPassword(self._user, self._password)
+
+    def authVersionMajor(self) -> int:
+        return 1
+
+    def authVersionMinor(self) -> int:
+        return 0
+
+
+def new_session(credentials: tuple[str, str] | None) -> Any:
+    """A client session, with NAOqi 2.9's user/password authentication when ``credentials`` are given."""
+    import qi
+
+    session = qi.Session()
+    if credentials is not None:
+        session.setClientAuthenticatorFactory(_UserPasswordFactory(*credentials))
+    return session
 
 
 def quiet_qi_logs() -> None:
@@ -18,11 +62,18 @@ def quiet_qi_logs() -> None:
 
 
 def close_session(session: Any) -> None:
-    """Close a qi session and give libqi's threads a moment to finish with it: a process that
-    exits right after ``close`` can abort in teardown ("terminate called without an active
-    exception"; seen with qi 3.1.5 about one run in three, never with this grace)."""
-    try:
-        session.close()
-    except RuntimeError:
-        pass
+    """Close a qi session, waiting at most ``CLOSE_TIMEOUT_S`` (a stalled peer can hold ``close``),
+    then give libqi's threads a moment to finish with it: a process that exits right after ``close``
+    can abort in teardown ("terminate called without an active exception"; seen with qi 3.1.5 about
+    one run in three, never with this grace)."""
+
+    def close() -> None:
+        try:
+            session.close()
+        except RuntimeError:
+            pass
+
+    closer = threading.Thread(target=close, name="qi-close", daemon=True)
+    closer.start()
+    closer.join(CLOSE_TIMEOUT_S)
     time.sleep(CLOSE_GRACE_S)

@@ -26,6 +26,14 @@ class Disconnected(RobotError):
     """The connection to the robot was lost; the loop may reconnect."""
 
 
+class Stalled(Disconnected):
+    """A call to the robot did not answer before its deadline: the link is treated as lost."""
+
+
+class Interrupted(RobotError):
+    """A wait on the robot was cut short because the run is ending (a signal, --max-seconds)."""
+
+
 @dataclass
 class Reading:
     """One read of the robot's percepts."""

@@ -11,6 +11,7 @@ methods here, under ``lock``.
 from __future__ import annotations
 
 import logging
+import math
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -53,9 +54,13 @@ class VirtualPepper:
         self.memory_latency_s = 0.0
         self.failures: dict[str, str] = {}
         """Service calls ("ALMotion.wakeUp") that raise the given message, as a faulty robot's would."""
+        self.hangs: set[str] = set()
+        """Service calls ("ALMotion.moveTo") that never return while they are in the set and the robot runs."""
         self.tampered: dict[str, Callable[[Any], Any]] = {}
         """Service calls ("ALMemory.getListData") whose reply passes through the function, as a faulty
         robot's would (a short list, a NaN)."""
+        self.call_log: list[tuple[float, str]] = []
+        """(wall time, "Service.method") of every service call received."""
         self.perception_paused = False
         self.subscribers: dict[str, set[str]] = {name: set() for name in keys.EXTRACTORS}
         self.awake = False
@@ -217,6 +222,15 @@ class VirtualPepper:
         """The injected memory latency, if any (outside the lock: a slow link, not a slow robot)."""
         if self.memory_latency_s:
             time.sleep(self.memory_latency_s)
+
+    def before_call(self, call: str) -> None:
+        """Log a service call and apply the faults injected for it: raise, or hang."""
+        self.call_log.append((time.monotonic(), call))
+        if call in self.failures:
+            raise RuntimeError(self.failures[call])
+        if call in self.hangs:
+            log.warning("%s hangs (injected)", call)
+            self.wait_until(lambda: call not in self.hangs, math.inf)
 
     # -- motion -----------------------------------------------------------------------------
     def command(self, name: str) -> bool:

@@ -4,13 +4,17 @@ The services carry NAOqi's names, methods and data formats (ALMotion,
 ALMemory, the perception extractors, speech, posture, Autonomous Life,
 BasicAwareness), so a client written for a real Pepper runs against them
 unchanged over the real qi protocol. They validate their arguments as NAOqi
-does and act through the robot's public methods, under its lock.
+does and act through the robot's public methods, under its lock. Every call
+passes through the robot's fault injection first (:meth:`VirtualPepper.before_call`:
+raise, hang) and its reply through ``tampered``, for tests of the bridge.
 """
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
+from collections.abc import Callable
 from typing import Any
 from urllib.parse import urlsplit
 
@@ -30,6 +34,25 @@ HEAD_LIMITS = {
 
 def _same(reply: Any) -> Any:
     return reply
+
+
+def _service(cls: type) -> type:
+    """Route each public method of a service class through the robot's fault injection; the call
+    is named ``"<service>.<method>"`` after the instance's ``_name``."""
+
+    def faulty(method: Callable[..., Any]) -> Callable[..., Any]:
+        @functools.wraps(method)  # qi reads the signature through __wrapped__
+        def call(self: Any, *args: Any, **kwargs: Any) -> Any:
+            name = f"{self._name}.{method.__name__}"
+            self._r.before_call(name)
+            return self._r.tampered.get(name, _same)(method(self, *args, **kwargs))
+
+        return call
+
+    for attr, value in list(vars(cls).items()):
+        if callable(value) and not attr.startswith("_"):
+            setattr(cls, attr, faulty(value))
+    return cls
 
 
 def _names(names: Any) -> list[str]:
@@ -55,13 +78,14 @@ def _floats(values: Any, count: int) -> list[float]:
     return [float(v) for v in listed]
 
 
+@_service
 class ALMotion:
+    _name = "ALMotion"
+
     def __init__(self, robot: VirtualPepper) -> None:
         self._r = robot
 
     def wakeUp(self) -> None:
-        if "ALMotion.wakeUp" in self._r.failures:
-            raise RuntimeError(self._r.failures["ALMotion.wakeUp"])
         with self._r.lock:
             self._r.awake = True
 
@@ -126,7 +150,7 @@ class ALMotion:
         with self._r.lock:
             sim = self._r.sim
             base = (sim.joint_angles() if useSensors else sim.joint_targets())[0]
-        return self._r.tampered.get("ALMotion.getRobotPosition", _same)([0.0, 0.0, float(base)])
+        return [0.0, 0.0, float(base)]
 
     def getExternalCollisionProtectionEnabled(self, name: str) -> bool:
         return self._r.collision_protection
@@ -140,7 +164,10 @@ class _MemorySubscriber:
         self.signal = signal
 
 
+@_service
 class ALMemory:
+    _name = "ALMemory"
+
     def __init__(self, robot: VirtualPepper) -> None:
         self._r = robot
         self._subscribers: dict[str, _MemorySubscriber] = {}
@@ -155,8 +182,7 @@ class ALMemory:
     def getListData(self, keyList: list[str]) -> list[Any]:
         self._r.delay_memory()
         with self._r.lock:
-            reply = [self._r.memory.get(k) for k in keyList]
-        return self._r.tampered.get("ALMemory.getListData", _same)(reply)
+            return [self._r.memory.get(k) for k in keyList]
 
     def insertData(self, key: str, value: Any) -> None:
         with self._r.lock:
@@ -180,6 +206,7 @@ class ALMemory:
             return self._subscribers[eventName]
 
 
+@_service
 class _Extractor:
     """ALSoundLocalization, ALFaceDetection, ALPeoplePerception, ALSonar: publish while subscribed."""
 
@@ -202,12 +229,14 @@ class _Extractor:
         log.info("%s.setParameter(%s, %r)", self._name, name, value)
 
 
+@_service
 class _Speech:
     """ALTextToSpeech and ALAnimatedSpeech: ``say`` is recorded; animated speech also waves."""
 
     def __init__(self, robot: VirtualPepper, animated: bool) -> None:
         self._r = robot
         self._animated = animated
+        self._name = "ALAnimatedSpeech" if animated else "ALTextToSpeech"
 
     def say(self, text: str, *configuration: Any) -> None:
         with self._r.lock:
@@ -216,7 +245,10 @@ class _Speech:
         self._r.wait_until(lambda: self._r.now() >= end, seconds + 1.0)
 
 
+@_service
 class ALRobotPosture:
+    _name = "ALRobotPosture"
+
     def __init__(self, robot: VirtualPepper) -> None:
         self._r = robot
 
@@ -233,7 +265,10 @@ class ALRobotPosture:
         return "StandInit" if self._r.awake else "Crouch"
 
 
+@_service
 class ALAutonomousLife:
+    _name = "ALAutonomousLife"
+
     def __init__(self, robot: VirtualPepper) -> None:
         self._r = robot
 
@@ -249,7 +284,10 @@ class ALAutonomousLife:
                 self._r.awake = False  # as on Pepper: disabling Life leaves the robot resting
 
 
+@_service
 class ALBasicAwareness:
+    _name = "ALBasicAwareness"
+
     def __init__(self, robot: VirtualPepper) -> None:
         self._r = robot
 
