@@ -206,7 +206,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rr.add_argument("--url", required=True, metavar="URL", help="tcp://HOST:9559 (NAOqi 2.5) or tcps://HOST:9503 (2.9)")
     rr.add_argument("--policy", default="builtin:default", metavar="SPEC", help="default builtin:default")
-    rr.add_argument("--max-seconds", type=float, default=0.0, metavar="N", help="end the run after N seconds, the start included (default: never)")
+    rr.add_argument("--max-seconds", type=float, default=0.0, metavar="N",
+                    help="end the run after N seconds, the start included (default: never)")
     rr.add_argument("--rate-hz", type=float, default=5.0, metavar="HZ", help="decisions per second (default 5)")
     rr.add_argument("--json", type=Path, metavar="FILE", help="write the run summary here")
     rr.add_argument("--greeting", metavar="TEXT", help="what INTERACT says (ALAnimatedSpeech text)")
@@ -266,12 +267,13 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 
 def _validate(args: argparse.Namespace) -> int:
-    from pepper_mj.files import check_output
+    from pepper_mj.files import check_output, check_unlocked
     from pepper_mj.policy import load
     from pepper_mj.rendering import check_mujoco
     from pepper_mj.validate import validate
 
     check_output(args.out, "--out", folder=True)
+    check_unlocked(args.out)
     check_mujoco(render=True)  # the report's videos: fail now, not after every evaluation has run
     load(args.policy)  # a bad SPEC fails here, before any work
     if args.scenes is not None:

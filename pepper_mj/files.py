@@ -4,9 +4,14 @@ from __future__ import annotations
 
 import errno
 import fcntl
+import glob
 import os
+import shutil
+import socket
 import stat
 import tempfile
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 
 
@@ -29,9 +34,35 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
         _write_through(target, data)
 
 
+def _temp_prefix(name: str, pid: int | None = None) -> str:
+    """Temporary files carry their writer's host and pid, so one a killed writer left can be told
+    from one being written."""
+    return f".{name}.{socket.gethostname()}.{os.getpid() if pid is None else pid}."
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
+
+
+def remove_stale_temps(target: Path) -> None:
+    """Remove the temporary files of ``target`` that a writer on this host left when it was killed."""
+    mine = f".{target.name}.{socket.gethostname()}."
+    for tmp in target.parent.glob(glob.escape(mine) + "*.tmp"):
+        pid = tmp.name[len(mine):].split(".", 1)[0]
+        if pid.isdigit() and not _alive(int(pid)):
+            tmp.unlink(missing_ok=True)
+
+
 def _replace(target: Path, data: bytes) -> None:
     target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    remove_stale_temps(target)
+    fd, tmp = tempfile.mkstemp(prefix=_temp_prefix(target.name), suffix=".tmp", dir=target.parent)
     umask = os.umask(0)
     os.umask(umask)
     try:
@@ -67,6 +98,33 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
     atomic_write_bytes(path, text.encode("utf-8"))
 
 
+STAGING_PREFIX = ".staging-"
+
+
+@contextmanager
+def staged_folder(out: Path, stale: Sequence[str] = (), last: Sequence[str] = ()) -> Iterator[Path]:
+    """A folder inside ``out`` to write a set of files into; when the block ends without an error they
+    are moved into ``out``, the names in ``last`` (the report that points at the rest) after all the
+    others, and files matching ``stale`` that the new set does not have are removed. Until then
+    ``out`` holds the earlier set, whole; a set a killed run left half-written is removed the next
+    time. Hold ``out``'s :class:`FolderLock` around it."""
+    out.mkdir(parents=True, exist_ok=True)
+    for left in out.glob(STAGING_PREFIX + "*"):
+        shutil.rmtree(left, ignore_errors=True)
+    staging = Path(tempfile.mkdtemp(prefix=STAGING_PREFIX, dir=out))
+    try:
+        yield staging
+        new = {path.name for path in staging.iterdir()}
+        for pattern in stale:
+            for old in out.glob(pattern):
+                if old.name not in new and old.is_file():
+                    old.unlink()
+        for name in sorted(new, key=lambda n: n in last):
+            os.replace(staging / name, out / name)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+
+
 LOCK_NAME = ".lock"
 
 
@@ -92,7 +150,6 @@ class FolderLock:
             os.close(fd)
             raise FolderLocked(f"{self.folder} is in use by {holder} (lock {self.folder / LOCK_NAME}); wait for it "
                                "to finish or use another folder") from None
-        import socket
         import sys
 
         os.ftruncate(fd, 0)

@@ -19,12 +19,14 @@ from typing import Any
 
 from pepper_mj.engines import Engine
 from pepper_mj.evaluation import Evaluation, evaluate, family_cases, paper_cases
-from pepper_mj.files import atomic_write_bytes, atomic_write_text
+from pepper_mj.files import FolderLock, staged_folder
 from pepper_mj.policy import load
 from pepper_mj.scenarios import SCENARIO_NAMES
 from pepper_mj.worlds import make_world
 
 BASELINES = ("builtin:scripted", "builtin:basic-awareness", "builtin:random")
+STALE_VIDEOS = ("episode-*.mp4", "episode-*.gif")
+"""An earlier report's videos, removed when the new report has none of that name."""
 PAPER_TABLE_IX_REAL_S = {1: 29.28, 2: 16.79, 3: 31.46, 4: 16.14}  # the paper's real-robot seconds
 
 
@@ -67,21 +69,22 @@ def validate(
         return evaluate(load(spec), lambda: make_world(world), world, episodes_per_scenario,
                         seed, progress=progress, cases=cases, engine=engine)
 
-    panorama = run(policy_spec, "panorama")
-    mujoco = run(policy_spec, "mujoco")
-    others = [run(spec, "mujoco") for spec in baselines if spec != policy_spec]
-    gap = {str(k): panorama.scenarios[k].success_rate - mujoco.scenarios[k].success_rate for k in panorama.scenarios}
-    gap["total"] = panorama.success_rate - mujoco.success_rate
-    results = {"panorama": panorama.to_json(), "mujoco": mujoco.to_json(), "gap": gap}
-    baselines_json = {e.policy: _comparison_row(e) for e in [mujoco, *others]}
-    videos = _videos(policy_spec, cases, seed, out)
-    figure = _plot(panorama, mujoco, others)
-    markdown = _markdown(policy_spec, panorama, mujoco, others, gap, videos)
-    atomic_write_bytes(out / "success.png", figure)
-    atomic_write_text(out / "results.json", json.dumps(results, indent=2) + "\n")
-    atomic_write_text(out / "baselines.json", json.dumps(baselines_json, indent=2) + "\n")
-    atomic_write_text(out / "report.md", markdown)
-    atomic_write_text(out / "report.html", _html(markdown))
+    with FolderLock(out), staged_folder(out, stale=STALE_VIDEOS, last=("report.md", "report.html")) as stage:
+        panorama = run(policy_spec, "panorama")
+        mujoco = run(policy_spec, "mujoco")
+        others = [run(spec, "mujoco") for spec in baselines if spec != policy_spec]
+        gap = {str(k): panorama.scenarios[k].success_rate - mujoco.scenarios[k].success_rate
+               for k in panorama.scenarios}
+        gap["total"] = panorama.success_rate - mujoco.success_rate
+        results = {"panorama": panorama.to_json(), "mujoco": mujoco.to_json(), "gap": gap}
+        baselines_json = {e.policy: _comparison_row(e) for e in [mujoco, *others]}
+        videos = _videos(policy_spec, cases, seed, stage)
+        markdown = _markdown(policy_spec, panorama, mujoco, others, gap, videos)
+        (stage / "success.png").write_bytes(_plot(panorama, mujoco, others))
+        (stage / "results.json").write_text(json.dumps(results, indent=2) + "\n")
+        (stage / "baselines.json").write_text(json.dumps(baselines_json, indent=2) + "\n")
+        (stage / "report.md").write_text(markdown)
+        (stage / "report.html").write_text(_html(markdown))
     return results
 
 
@@ -94,7 +97,6 @@ def _videos(spec: str, cases, seed: int, out: Path) -> dict[Any, tuple[str, int]
     from pepper_mj.evaluation import episode_seed
     from pepper_mj.report import write_episode_video
 
-    out.mkdir(parents=True, exist_ok=True)
     videos = {}
     policy = load(spec)
     for case in cases:

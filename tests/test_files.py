@@ -98,3 +98,64 @@ def test_output_paths_are_checked_before_any_work(tmp_path: Path) -> None:
         assert done.returncode == 2 and done.stderr.count("\n") == 1 and text in done.stderr, done.stderr
         assert time.monotonic() - started < 30, "refused before any work"
     assert afile.read_text() == "in the way"
+
+
+def test_temporary_files_a_killed_writer_left_are_removed_on_the_next_write(tmp_path: Path) -> None:
+    import socket
+
+    done = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    dead = int(done.stdout)  # that process has ended
+    host = socket.gethostname()
+    target = tmp_path / "checkpoint.pt"
+    left = tmp_path / f".checkpoint.pt.{host}.{dead}.x1y2.tmp"
+    writing = tmp_path / f".checkpoint.pt.{host}.{os.getpid()}.z3w4.tmp"  # a live writer's: kept
+    elsewhere = tmp_path / f".checkpoint.pt.otherhost.{dead}.q5r6.tmp"  # another host's: not ours to judge
+    for path in (left, writing, elsewhere):
+        path.write_bytes(b"x" * 1000)
+    atomic_write_text(target, "new")
+    assert target.read_text() == "new"
+    assert not left.exists() and writing.exists() and elsewhere.exists()
+
+
+SCENES = """
+[[scene]]
+name = "{0}-near"
+expected = "interacted"
+[[scene.people]]
+azimuth_deg = 0
+distance_m = 1.1
+
+[[scene]]
+name = "{0}-empty"
+expected = "idle"
+"""
+
+
+def test_a_validate_rerun_killed_mid_way_leaves_the_earlier_report_whole(tmp_path: Path) -> None:
+    import time
+
+    from pepper_mj.validate import validate
+
+    out = tmp_path / "val"
+    first, second = tmp_path / "first.toml", tmp_path / "second.toml"
+    first.write_text(SCENES.format("first"))
+    second.write_text(SCENES.format("second"))
+    validate("builtin:scripted", out, 1, scenes=first, baselines=(), progress=False)
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file() and p.name != ".lock"}
+    assert {"report.md", "episode-first-near.mp4", "episode-first-empty.mp4"} <= set(before)
+    rerun = subprocess.Popen([sys.executable, "-m", "pepper_mj", "validate", "--policy", "builtin:random",
+                              "--scenes", str(second), "--episodes-per-scenario", "1", "--out", str(out),
+                              "--no-progress"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 300
+    while not list(out.glob(".staging-*/episode-*")) and time.monotonic() < deadline and rerun.poll() is None:
+        time.sleep(0.05)
+    rerun.kill()
+    rerun.wait()
+    assert list(out.glob(".staging-*")), "the rerun was killed while it wrote its videos"
+    after = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file() and p.name != ".lock"}
+    assert after == before, "the earlier report and its videos, unchanged and alone"
+    validate("builtin:random", out, 1, scenes=second, baselines=(), progress=False)
+    names = {p.name for p in out.iterdir()}
+    assert "episode-second-near.mp4" in names and not any(n.startswith("episode-first") for n in names)
+    assert not any(n.startswith(".staging-") for n in names), "the killed run's half is gone"
+    assert "builtin:random" in (out / "report.md").read_text()
