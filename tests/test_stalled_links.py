@@ -27,7 +27,7 @@ HTTP_400 = b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\nConnection: close\
 GRACE_S = 3.0
 """How long after --max-seconds the run may take to end (the issue's bound)."""
 SIGINT_S = 2.0
-"""How long after SIGINT the run may take to end."""
+"""How long after SIGINT or SIGTERM the run may take to end."""
 
 
 @contextmanager
@@ -118,8 +118,8 @@ def _served_after(robot, call: str, since: float) -> bool:
 
 @pytest.mark.parametrize("call, ending", [
     ("ALMemory.getListData", "max_seconds"),
-    ("ALMemory.getListData", "signal"),
-    ("ALMotion.moveTo", "signal"),
+    ("ALMemory.getListData", "SIGINT"),
+    ("ALMotion.moveTo", "SIGTERM"),
     ("ALMotion.moveTo", "max_seconds"),
 ])
 def test_a_call_that_never_returns_ends_the_run_in_time_and_gives_the_robot_back(call, ending, tmp_path):
@@ -133,24 +133,25 @@ def test_a_call_that_never_returns_ends_the_run_in_time_and_gives_the_robot_back
         hung = time.monotonic()
         robot.hangs.add(call)
         assert wait_for(lambda: _served_after(robot, call, hung), 60.0), f"the loop called {call}"
-        if ending == "signal":
+        if ending != "max_seconds":
             time.sleep(1.0)  # in the middle of the stall
             sent = time.monotonic()
-            proc.send_signal(signal.SIGINT)
+            proc.send_signal(signal.Signals[ending])
         _, stderr = proc.communicate(timeout=60)
         ended = time.monotonic()
         life, awareness = robot.life_state, robot.awareness
         robot.hangs.clear()  # the hung call returns; a stopMove queued behind it on ALMotion now runs
         assert wait_for(lambda: _served_after(robot, "ALMotion.stopMove", hung), 10.0), "stopMove was sent"
-    if ending == "signal":
+    if ending != "max_seconds":
         assert ended - sent <= SIGINT_S, ended - sent
-        assert proc.returncode == 128 + signal.SIGINT, stderr
+        assert proc.returncode == 128 + signal.Signals[ending], stderr
     else:
         assert ended - began <= max_seconds + GRACE_S, ended - began
         assert proc.returncode == 0, stderr
     assert life == "solitary" and awareness, "Life and BasicAwareness as the run found them"
     summary = json.loads(out.read_text())
-    assert summary["ended"] == ending and summary["steps"] > 0
+    assert summary["ended"] == ("max_seconds" if ending == "max_seconds" else "signal") and summary["steps"] > 0
+    assert summary.get("signal") == (None if ending == "max_seconds" else ending)
     method = call.split(".")[1]
     assert any(method in f["fault"] for f in summary["faults"]), summary["faults"]  # the stall is on record
 
