@@ -13,7 +13,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from pepper_mj.actions import BODY_STEP_DEG, N_ACTIONS, Action
+from pepper_mj import spec
+from pepper_mj.actions import BODY_STEP_DEG, HEAD_PITCH_STEP_DEG, N_ACTIONS, Action
 from pepper_mj.observation import Observation, offset_angles, theta_bearing_deg
 from pepper_mj.task import DEFAULT_TASK, TaskConfig
 
@@ -60,31 +61,52 @@ class ScriptedPolicy(_OneAtATime):
     centred, interact if the sonar says close, else keep watching.
     Body only: look up for the face. Sound only: turn the body to face it; if
     nobody is there, return (a noisy bearing can be 15 deg off, so it turns
-    all the way rather than stopping at Eq. 4's 15 deg). Nothing: wait.
+    all the way rather than stopping at Eq. 4's 15 deg).
+    Nothing seen or heard but something within interaction range on the sonar
+    (beyond the paper: a child at the tablet is below the view): look down, as
+    far as the head goes, then wait. The head's pitch is not in the state, so
+    the oracle counts its own pitch steps, as a robot knows its joint angles.
+    Nothing at all: wait.
     """
 
     name = "builtin:scripted"
 
     def __init__(self, task: TaskConfig = DEFAULT_TASK) -> None:
         self.task = task
+        self.pitch_down_deg = 0.0
+
+    def reset(self, seed: int | None = None) -> None:
+        self.pitch_down_deg = 0.0
 
     def act(self, obs: np.ndarray) -> int:
-        state = Observation(*(float(v) for v in obs))
+        action = self._decide(Observation(*(float(v) for v in obs)))
+        if action is Action.LOOK_UP:
+            self.pitch_down_deg = max(self.pitch_down_deg - HEAD_PITCH_STEP_DEG, spec.deg(spec.HEAD_PITCH_MIN_RAD))
+        elif action is Action.LOOK_DOWN:
+            self.pitch_down_deg = min(self.pitch_down_deg + HEAD_PITCH_STEP_DEG, spec.deg(spec.HEAD_PITCH_MAX_RAD))
+        elif action in (Action.RESET, Action.INTERACT):
+            self.pitch_down_deg = 0.0
+        return int(action)
+
+    def _decide(self, state: Observation) -> Action:
         fx, fy, d = state.fx, state.fy, state.d
         if state.face_seen:
             if math.hypot(fx, fy) < self.task.centred_threshold:
-                return int(Action.INTERACT if d <= self.task.interaction_distance else Action.WAIT)
+                return Action.INTERACT if d <= self.task.interaction_distance else Action.WAIT
             if abs(fx) >= abs(fy):
-                return int(self._turn_towards(offset_angles(fx, fy)[0]))
-            return int(Action.LOOK_UP if fy < 0 else Action.LOOK_DOWN)
+                return self._turn_towards(offset_angles(fx, fy)[0])
+            return Action.LOOK_UP if fy < 0 else Action.LOOK_DOWN
         if state.body_seen:
-            return int(Action.LOOK_UP)
+            return Action.LOOK_UP
         if state.sound_heard:
             bearing = theta_bearing_deg(state.theta)
             if abs(bearing) > BODY_STEP_DEG / 2:  # face the sound squarely before giving up on it
-                return int(Action.BODY_LEFT if bearing > 0 else Action.BODY_RIGHT)
-            return int(Action.RESET)
-        return int(Action.WAIT)
+                return Action.BODY_LEFT if bearing > 0 else Action.BODY_RIGHT
+            return Action.RESET
+        below_reach = self.pitch_down_deg + HEAD_PITCH_STEP_DEG > spec.deg(spec.HEAD_PITCH_MAX_RAD)
+        if d <= self.task.interaction_distance and not below_reach:
+            return Action.LOOK_DOWN
+        return Action.WAIT
 
     @staticmethod
     def _turn_towards(bearing_deg: float) -> Action:

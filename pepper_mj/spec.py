@@ -73,6 +73,9 @@ MAX_OBSTACLES = 4
 # --- People (anthropometry shared by the panorama projection and the 3-D figures)
 FACE_HEIGHT_FRACTION = 0.93  # face centre height / stature
 BODY_HEIGHT_FRACTION = 0.60  # torso centre height / stature
+BODY_DETECTION_BAND = 0.10
+"""A person detector finds the body while the middle of the torso, within this fraction of stature
+of its centre, is in view; when the image edge cuts that band, the body is reported at the edge."""
 
 
 def rad(deg: float) -> float:

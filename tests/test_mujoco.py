@@ -159,21 +159,51 @@ def test_sonar_reads_nothing_out_of_range_or_off_to_the_side(env: MujocoEnv) -> 
     assert env.sim.sonar_m() is None, "70 deg off the base's front is outside the 60 deg cone"
 
 
-def _analytic_face_angles(env: MujocoEnv, azimuth: float, distance: float, height: float) -> tuple[float, float]:
-    """Camera pose from the joint angles by hand, face point from the figure: the pinhole angles."""
+def _analytic_angles(env: MujocoEnv, point: np.ndarray) -> tuple[float, float]:
+    """Camera pose from the joint angles by hand: the pinhole angles (left+, down+) of a world point."""
     base, yaw, pitch = env.sim.joint_angles()
     rz = lambda a: np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1]])  # noqa: E731
     ry = lambda a: np.array([[math.cos(a), 0, math.sin(a)], [0, 1, 0], [-math.sin(a), 0, math.cos(a)]])  # noqa: E731
     head_axis = np.array([-0.038, 0.0, 0.334 + 0.268 + 0.079 + 0.3089])
     head_rot = rz(base) @ rz(yaw) @ ry(pitch)
     camera = rz(base) @ head_axis + head_rot @ np.array(spec.CAMERA_OFFSET_IN_HEAD_M)
+    local = head_rot.T @ (point - camera)  # head frame: x forward, y left, z up
+    return math.degrees(math.atan2(local[1], local[0])), math.degrees(math.atan2(-local[2], local[0]))
+
+
+def _analytic_face_angles(env: MujocoEnv, azimuth: float, distance: float, height: float) -> tuple[float, float]:
+    """The face point from the figure (the person faces the robot: their forward axis points back
+    along the bearing), seen from the camera."""
     az = math.radians(azimuth)
     radius = FIGURE["head"][3] * height
-    # the person faces the robot: their forward axis points back along the bearing
     face = np.array([distance * math.cos(az), distance * math.sin(az), spec.FACE_HEIGHT_FRACTION * height])
     face -= 0.95 * radius * np.array([math.cos(az), math.sin(az), 0.0])
-    local = head_rot.T @ (face - camera)  # head frame: x forward, y left, z up
-    return math.degrees(math.atan2(local[1], local[0])), math.degrees(math.atan2(-local[2], local[0]))
+    return _analytic_angles(env, face)
+
+
+def test_a_torso_cut_by_the_image_edge_is_reported_at_that_edge(env: MujocoEnv) -> None:
+    """At the tablet, looking up: the body centre leaves the bottom of the view while the middle of
+    the torso is still in it. A person detector's box then reaches the bottom edge, so the body is
+    reported there until that middle has left (analytic angles of the centre and the band's top)."""
+    distance, height = 0.65, 1.8
+    env.reset(seed=0, options={"scene": _person_scene(0.0, distance, height)})
+    edge = spec.CAMERA_VFOV_DEG / 2
+    at_edge = 0
+    for _ in range(14):
+        env.step(Action.LOOK_UP)
+        centre = _analytic_angles(env, np.array([distance, 0.0, spec.BODY_HEIGHT_FRACTION * height]))
+        band_top = spec.BODY_HEIGHT_FRACTION + spec.BODY_DETECTION_BAND
+        top = _analytic_angles(env, np.array([distance, 0.0, band_top * height]))
+        _, body, _ = env.sim.detections()
+        if centre[1] < edge - 0.3:
+            assert body == pytest.approx(centre, abs=0.5)
+        elif top[1] < edge - 0.3:
+            assert body is not None and body[1] == pytest.approx(edge, abs=1e-3), (centre, top, body)
+            assert env.percept.obs.by == pytest.approx(edge / spec.OFFSET_NORMALISER_Y_DEG, abs=1e-3)
+            at_edge += 1
+        elif top[1] > edge + 0.3:
+            assert body is None
+    assert at_edge >= 2, "the pitch steps passed through the cut torso"
 
 
 @pytest.mark.parametrize("azimuth, distance, height, moves", [

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from pepper_mj.actions import Action
 from pepper_mj.evaluation import evaluate
 from pepper_mj.policy import Policy, RandomPolicy, ScriptedPolicy, load
 from pepper_mj.scenarios import SCENARIOS
@@ -32,6 +33,33 @@ def test_scripted_policy_follows_the_rules_on_hand_made_states() -> None:
     assert p.act(np.array([0.05, 0.05, 0.05, 0.3, -2, 0.7])) == 0, "centred far face: wait"
     assert p.act(np.array([-0.4, 0.0, -0.4, 0.3, -2, 0.4])) == 1, "face far to the left: body left"
     assert p.act(np.array([0.0, -0.4, 0.0, 0.1, -2, 0.4])) == 5, "face high: look up"
+
+
+def test_scripted_looks_down_for_someone_close_below_the_view_as_far_as_the_head_goes() -> None:
+    policy = ScriptedPolicy()
+    close_unseen = np.array([-1.0, -1.0, -1.0, -1.0, -2.0, 0.2])  # sonar 0.6 m, nothing in view or heard
+    # Pepper's head pitches 36.5 deg down; 3 deg steps: 12 of them (36 deg), then the 13th would pass it
+    actions = [Action(policy.act(close_unseen)) for _ in range(14)]
+    assert actions == [Action.LOOK_DOWN] * 12 + [Action.WAIT] * 2
+    policy.reset()
+    assert Action(policy.act(close_unseen)) is Action.LOOK_DOWN, "a new episode starts level"
+    far_unseen = np.array([-1.0, -1.0, -1.0, -1.0, -2.0, 0.7])
+    assert Action(ScriptedPolicy().act(far_unseen)) is Action.WAIT, "nothing close: wait, as the paper"
+
+
+def test_scripted_greets_a_child_at_the_tablet_below_the_view_in_mujoco() -> None:
+    from pepper_mj.worlds.mujoco import MujocoEnv
+
+    env = MujocoEnv()
+    scene = {"people": [{"azimuth_deg": 0.0, "distance_m": 0.52, "height_m": 1.02}]}
+    obs, _ = env.reset(seed=0, options={"scene": scene})
+    assert obs[0] == -1.0 and obs[2] == -1.0 and obs[5] < 0.5, "the child is below the view; the sonar sees them"
+    policy, done = ScriptedPolicy(), False
+    while not done:
+        obs, _, terminated, truncated, info = env.step(policy.act(obs))
+        done = terminated or truncated
+    assert info["outcome"] == "interacted" and info["greeted"] == 0 and info["is_success"]
+    env.close()
 
 
 def test_random_policy_is_seeded_per_episode() -> None:

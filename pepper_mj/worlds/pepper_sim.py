@@ -39,6 +39,9 @@ from pepper_mj.sensors import (
 from pepper_mj.task import Percept, Pose
 from pepper_mj.worlds.mujoco_scene import RAY_GROUPS, SceneSlots, build_model, mujoco, walk_people
 
+TORSO_OFFSETS = tuple(sorted(np.linspace(-spec.BODY_DETECTION_BAND, spec.BODY_DETECTION_BAND, 9).tolist(), key=abs))
+"""Points up and down the middle of the torso (fractions of stature from the body centre), nearest the
+centre first: where a person detector finds the body."""
 JOINTS = ("BaseYaw", "HeadYaw", "HeadPitch")
 """The joints the task moves, in NAOqi's names and signs (positive pitch looks down)."""
 ARM_JOINTS = ("RShoulderPitch", "RShoulderRoll", "RElbowRoll")
@@ -285,21 +288,39 @@ class PepperSim:
         for i, slot in enumerate(self.slots.people[: len(self.scene.people)]):
             face_point, body_point = d.site_xpos[slot.face_site], d.site_xpos[slot.body_site]
             face = camera_angles(face_point, cam_pos, cam_mat)
-            body = camera_angles(body_point, cam_pos, cam_mat)
             face_ok = (
                 in_frustum(face, self._hfov, self._vfov)
                 and self._faces_camera(slot.mocap, face_point, cam_pos)
                 and line_of_sight(m, d, cam_pos, face_point, slot.body, RAY_GROUPS)
             )
-            body_ok = in_frustum(body, self._hfov, self._vfov) and line_of_sight(
-                m, d, cam_pos, body_point, slot.body, RAY_GROUPS
-            )
+            body = self._body_angles(slot, self.scene.people[i].height_m, cam_pos, cam_mat)
+            body_ok = body is not None
             if not (face_ok or body_ok):
                 continue
             distance = float(np.linalg.norm((face_point if face_ok else body_point) - cam_pos))
             if best is None or distance < best[0]:
                 best = (distance, face if face_ok else None, body if body_ok else None, i)
         return (None, None, None) if best is None else best[1:]
+
+    def _body_angles(self, slot, height_m: float, cam_pos: np.ndarray, cam_mat: np.ndarray) -> Angles | None:
+        """The body as a person detector reports it: the torso's centre; when the top or bottom edge
+        of the image cuts the middle of the torso (``spec.BODY_DETECTION_BAND``), the box of the part
+        in view reaches that edge, so the body is reported there while some of that middle is in view
+        and unoccluded (docs/paper-interpretation.md, close range)."""
+        m, d = self.model, self.data
+        centre = d.site_xpos[slot.body_site]
+        angles = camera_angles(centre, cam_pos, cam_mat)
+        if angles is None:
+            return None
+        if in_frustum(angles, self._hfov, self._vfov):
+            return angles if line_of_sight(m, d, cam_pos, centre, slot.body, RAY_GROUPS) else None
+        edge = 0.5 * self._vfov * (1.0 - 1e-6)
+        for offset in TORSO_OFFSETS:  # from the centre outwards, up and down the torso
+            point = centre + np.array([0.0, 0.0, offset * height_m])
+            seen = camera_angles(point, cam_pos, cam_mat)
+            if in_frustum(seen, self._hfov, self._vfov) and line_of_sight(m, d, cam_pos, point, slot.body, RAY_GROUPS):
+                return seen[0], min(max(angles[1], -edge), edge)
+        return None
 
     def _faces_camera(self, mocap: int, face_point: np.ndarray, cam_pos: np.ndarray) -> bool:
         w, _, _, z = self.data.mocap_quat[mocap]
