@@ -8,6 +8,7 @@ Outputs are written only after the work succeeded, each file atomically.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import sys
@@ -251,7 +252,7 @@ def _evaluate(args: argparse.Namespace) -> int:
     with _engine(args) as engine:
         result = evaluate(
             policy,
-            lambda: make_world(args.world),
+            functools.partial(make_world, args.world),
             args.world,
             episodes_per_scenario=args.episodes_per_scenario,
             seed=args.seed,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import platform
 import time
@@ -12,7 +13,7 @@ from pepper_mj.evaluation import evaluate
 from pepper_mj.files import atomic_write_bytes
 from pepper_mj.policy import SHIPPED, load
 from pepper_mj.report import comparison_markdown, demo_episode_png, table_v
-from pepper_mj.worlds.panorama import PanoramaEnv
+from pepper_mj.worlds import make_world
 
 DEMO_POLICIES = ("builtin:default", "builtin:scripted")
 DEMO_EPISODE_SCENARIO = 1
@@ -27,10 +28,12 @@ def run_demo(out: Path, episodes_per_scenario: int = 200, seed: int = 0, progres
     started = time.perf_counter()
     evaluations = []
     for spec in DEMO_POLICIES:
-        evaluation = evaluate(load(spec), PanoramaEnv, "panorama", episodes_per_scenario, seed, progress=progress)
+        evaluation = evaluate(load(spec), functools.partial(make_world, "panorama"), "panorama", episodes_per_scenario,
+                              seed, progress=progress)
         print(table_v(evaluation), end="\n\n")
         evaluations.append(evaluation)
-    episode_png = demo_episode_png(PanoramaEnv, load(DEMO_POLICIES[0]), DEMO_EPISODE_SCENARIO, seed)
+    episode_png = demo_episode_png(functools.partial(make_world, "panorama"), load(DEMO_POLICIES[0]),
+                                   DEMO_EPISODE_SCENARIO, seed)
     validation = validate(DEMO_POLICIES[0], out / "validation", VALIDATION_EPISODES, seed, progress=progress)
     elapsed = time.perf_counter() - started
 

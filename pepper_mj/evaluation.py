@@ -165,6 +165,12 @@ def family_cases(families: Sequence[Any]) -> list[Case]:
     return [Case(f.name, 1000 + i, f) for i, f in enumerate(families)]
 
 
+def world_options(policy: Policy) -> dict[str, Any]:
+    """What a world factory is called with for ``policy``: the voice cue if it reads one (a factory
+    for the paper's policies is called with nothing)."""
+    return {"voice_cue": True} if getattr(policy, "voice_cue", False) else {}
+
+
 def evaluate(
     policy: Policy,
     env_factory: EnvFactory,
@@ -177,7 +183,8 @@ def evaluate(
     engine: Engine | None = None,
 ) -> Evaluation:
     """Run the test protocol; ``env_factory()`` makes one (unwrapped) world instance (scenes bring
-    their own sensors and waiting rule, so the instances serve every case).
+    their own sensors and waiting rule, so the instances serve every case), and
+    ``env_factory(voice_cue=True)`` one for a policy that reads the voice cue.
 
     The episodes are cut into blocks (one lockstep batch of a batched policy, one episode
     otherwise). Without an ``engine`` (or with the serial one) the blocks run here on
@@ -195,7 +202,8 @@ def evaluate(
     width = min(episodes_per_scenario, LOCKSTEP_BATCH) if policy.batched else 1
     size = width if policy.batched else min(episodes_per_scenario, EPISODES_PER_SHARE)
     blocks = [
-        Block(world, policy.name, case, seed, start, min(start + size, episodes_per_scenario), width)
+        Block(world, policy.name, case, seed, start, min(start + size, episodes_per_scenario), width,
+              policy.voice_cue)
         for case in cases
         for start in range(0, episodes_per_scenario, size)
     ]
@@ -209,7 +217,7 @@ def evaluate(
     results: dict[tuple[int | str, int], list[Record]] = {}
     try:
         if engine is None or engine.name == "serial":
-            envs = [env_factory() for _ in range(width)]
+            envs = [env_factory(**world_options(policy)) for _ in range(width)]
             try:
                 for block in blocks:
                     results[block.key] = block.run(envs, policy)
@@ -241,6 +249,7 @@ class Block:
     start: int
     stop: int
     width: int
+    voice_cue: bool = False
 
     @property
     def key(self) -> tuple[int | str, int]:
@@ -264,11 +273,12 @@ def run_block(block: Block) -> tuple[tuple[int | str, int], list[Record]]:
 
     if _WORKER_CACHE.get("policy_spec") != block.policy:
         _WORKER_CACHE.update(policy_spec=block.policy, policy=load(block.policy))
-    if _WORKER_CACHE.get("world") != (block.world, block.width):
+    world = (block.world, block.width, block.voice_cue)
+    if _WORKER_CACHE.get("world") != world:
         for env in _WORKER_CACHE.get("envs", []):
             env.close()
-        _WORKER_CACHE.update(world=(block.world, block.width),
-                             envs=[make_world(block.world) for _ in range(block.width)])
+        _WORKER_CACHE.update(world=world,
+                             envs=[make_world(block.world, block.voice_cue) for _ in range(block.width)])
     return block.key, block.run(_WORKER_CACHE["envs"], _WORKER_CACHE["policy"])
 
 

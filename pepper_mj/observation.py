@@ -13,6 +13,12 @@ same numbers in the panorama, in MuJoCo and on a real Pepper:
   in [-1, 1); no sound reads -2.
 * ``sonar_state`` turns a sonar range in metres into d = r / 3 m in [0, 1];
   nothing in range reads 1.
+
+Beyond the paper, a world may add a seventh value, the voice cue ``v``: 1 when
+the held sound is a voice (someone calling), 0 for a noise or no sound. The 6-D
+state cannot tell a caller from a door bang (docs/paper-interpretation.md, row
+39); a policy that reads 7 values asks its world for the cue
+(``TaskConfig.voice_cue``), and the paper-faithful ones never see it.
 """
 
 from __future__ import annotations
@@ -29,18 +35,26 @@ NOT_SEEN = -1.0
 NO_SOUND = -2.0
 OFFSET_LIMIT = 0.5
 
-LOW = np.array([NOT_SEEN, NOT_SEEN, NOT_SEEN, NOT_SEEN, NO_SOUND, 0.0], dtype=np.float32)
-HIGH = np.array([OFFSET_LIMIT, OFFSET_LIMIT, OFFSET_LIMIT, OFFSET_LIMIT, 1.0, 1.0], dtype=np.float32)
+LOW = np.array([NOT_SEEN, NOT_SEEN, NOT_SEEN, NOT_SEEN, NO_SOUND, 0.0, 0.0], dtype=np.float32)
+HIGH = np.array([OFFSET_LIMIT, OFFSET_LIMIT, OFFSET_LIMIT, OFFSET_LIMIT, 1.0, 1.0, 1.0], dtype=np.float32)
 FIELDS = ("fx", "fy", "bx", "by", "theta", "d")
+"""The paper's state."""
+VOICE_FIELDS = (*FIELDS, "v")
+"""The paper's state and the voice cue."""
 
 
-def observation_space() -> spaces.Box:
-    """The Box every world declares as its observation space."""
-    return spaces.Box(LOW, HIGH, dtype=np.float32)
+def state_size(voice_cue: bool) -> int:
+    return len(VOICE_FIELDS if voice_cue else FIELDS)
+
+
+def observation_space(voice_cue: bool = False) -> spaces.Box:
+    """The Box every world declares as its observation space (6-D, or 7-D with the voice cue)."""
+    n = state_size(voice_cue)
+    return spaces.Box(LOW[:n], HIGH[:n], dtype=np.float32)
 
 
 class Observation(NamedTuple):
-    """One 6-D state with names; ``to_array`` gives the policy's input."""
+    """One state with names; ``to_array`` gives the policy's input (6 values, 7 with the voice cue)."""
 
     fx: float = NOT_SEEN
     fy: float = NOT_SEEN
@@ -48,6 +62,8 @@ class Observation(NamedTuple):
     by: float = NOT_SEEN
     theta: float = NO_SOUND
     d: float = 1.0
+    v: float = 0.0
+    """1 when the held sound is a voice; a 6-D state reads as 0."""
 
     @property
     def face_seen(self) -> bool:
@@ -61,14 +77,18 @@ class Observation(NamedTuple):
     def sound_heard(self) -> bool:
         return self.theta != NO_SOUND
 
-    def to_array(self) -> np.ndarray:
-        return np.array(self, dtype=np.float32)
+    @property
+    def voice_heard(self) -> bool:
+        return self.sound_heard and self.v >= 0.5
+
+    def to_array(self, voice_cue: bool = False) -> np.ndarray:
+        return np.array(self[: state_size(voice_cue)], dtype=np.float32)
 
     @classmethod
     def from_array(cls, array: np.ndarray) -> Observation:
         values = np.asarray(array, dtype=np.float64).reshape(-1)
-        if values.shape != (6,):
-            raise ValueError(f"a state has 6 values {FIELDS}, got shape {np.shape(array)}")
+        if values.shape not in ((len(FIELDS),), (len(VOICE_FIELDS),)):
+            raise ValueError(f"a state has 6 values {FIELDS} (7 with the voice cue), got shape {np.shape(array)}")
         if not np.all(np.isfinite(values)):
             raise ValueError(f"a state must be finite, got {values.tolist()}")
         return cls(*(float(v) for v in values))
@@ -133,13 +153,17 @@ class SoundHold:
     def clear(self) -> None:
         self._sum = np.zeros(2)
         self._last_s: float | None = None
+        self.voice = False
+        """Whether the held sound is a voice (a reading of it was heard as speech)."""
 
-    def add(self, time_s: float, world_bearing_deg: float) -> None:
+    def add(self, time_s: float, world_bearing_deg: float, voice: bool = False) -> None:
         if self._last_s is None or time_s - self._last_s > self.gap_s:
             self._sum = np.zeros(2)
+            self.voice = False
         angle = spec.rad(world_bearing_deg)
         self._sum += (math.cos(angle), math.sin(angle))
         self._last_s = time_s
+        self.voice = self.voice or voice
 
     @property
     def last_s(self) -> float | None:
@@ -160,11 +184,13 @@ Angles = tuple[float, float]
 
 
 def sensed_state(
-    face: Angles | None, body: Angles | None, sound_bearing_deg: float | None, sonar_m: float | None
+    face: Angles | None, body: Angles | None, sound_bearing_deg: float | None, sonar_m: float | None,
+    voice: bool = False,
 ) -> Observation:
     """The state from what the sensors report: face and body camera angles (deg, NAOqi signs),
-    the body-relative sound bearing (deg) and the sonar range (m); None for anything absent.
-    The MuJoCo world and the robot bridge both build their state here."""
+    the body-relative sound bearing (deg), the sonar range (m) and whether the sound is a voice;
+    None for anything absent. The MuJoCo world and the robot bridge both build their state here."""
     fx, fy = image_offsets(*face) if face is not None else (NOT_SEEN, NOT_SEEN)
     bx, by = image_offsets(*body) if body is not None else (NOT_SEEN, NOT_SEEN)
-    return Observation(fx, fy, bx, by, sound_state(sound_bearing_deg), sonar_state(sonar_m))
+    theta = sound_state(sound_bearing_deg)
+    return Observation(fx, fy, bx, by, theta, sonar_state(sonar_m), float(voice and theta != NO_SOUND))

@@ -14,7 +14,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from pepper_mj import spec
-from pepper_mj.actions import BODY_STEP_DEG, HEAD_PITCH_STEP_DEG, N_ACTIONS, Action
+from pepper_mj.actions import BODY_STEP_DEG, HEAD_PITCH_STEP_DEG, HEAD_YAW_STEP_DEG, N_ACTIONS, Action
 from pepper_mj.observation import Observation, offset_angles, theta_bearing_deg
 from pepper_mj.task import DEFAULT_TASK, TaskConfig
 
@@ -25,10 +25,13 @@ class Policy(Protocol):
 
     ``batched`` policies are stateless and take a (N, 6) array in ``act_batch``;
     others are asked one state at a time, with ``reset`` at every episode start.
+    ``voice_cue`` policies read the 7-D state (the voice cue after the paper's
+    six values); worlds are made for them with ``TaskConfig.voice_cue``.
     """
 
     name: str
     batched: bool
+    voice_cue: bool
 
     def reset(self, seed: int | None = None) -> None: ...
 
@@ -41,6 +44,7 @@ class _OneAtATime:
     """``act_batch`` by looping ``act``, for policies written per state."""
 
     batched = False
+    voice_cue = False
 
     def reset(self, seed: int | None = None) -> None:
         return None
@@ -52,9 +56,46 @@ class _OneAtATime:
         return np.fromiter((self.act(row) for row in np.asarray(obs)), dtype=np.int64, count=len(obs))
 
 
-class ScriptedPolicy(_OneAtATime):
-    """The oracle: the paper's rules written by hand (Sections III.C-D).
+class OwnPose:
+    """The head's yaw and pitch as a policy's own commands moved them: the state has neither, but a
+    robot knows its joint angles. Pitch is kept within Pepper's joint range; RESET and INTERACT
+    (the end of an episode) bring both back to zero."""
 
+    def __init__(self) -> None:
+        self.reset()
+
+    def reset(self) -> None:
+        self.head_yaw_deg = 0.0
+        self.pitch_down_deg = 0.0
+
+    def note(self, action: Action) -> int:
+        """Count ``action``'s head step; returns it as the int a world takes."""
+        if action is Action.HEAD_LEFT:
+            self.head_yaw_deg += HEAD_YAW_STEP_DEG
+        elif action is Action.HEAD_RIGHT:
+            self.head_yaw_deg -= HEAD_YAW_STEP_DEG
+        elif action is Action.LOOK_UP:
+            self.pitch_down_deg = max(self.pitch_down_deg - HEAD_PITCH_STEP_DEG, spec.deg(spec.HEAD_PITCH_MIN_RAD))
+        elif action is Action.LOOK_DOWN:
+            self.pitch_down_deg = min(self.pitch_down_deg + HEAD_PITCH_STEP_DEG, spec.deg(spec.HEAD_PITCH_MAX_RAD))
+        elif action in (Action.RESET, Action.INTERACT):
+            self.reset()
+        return int(action)
+
+    def can_look_down(self) -> bool:
+        return self.pitch_down_deg + HEAD_PITCH_STEP_DEG <= spec.deg(spec.HEAD_PITCH_MAX_RAD)
+
+
+VOICE_MATCH_DEG = 30.0
+"""A face within this bearing of a voice is taken for the caller's (the localiser errs by up to ~20 deg,
+less once a call's readings are averaged)."""
+
+
+class ScriptedPolicy(_OneAtATime):
+    """The oracle: the paper's rules written by hand (Sections III.C-D), and the who-to-greet rule.
+
+    A voice (the 7-D state's cue) from where no face in view is: turn the body
+    to it first, for a caller comes before the people in view.
     Face seen: centre it, the larger normalised error first, turning the body
     while the horizontal error exceeds half a body step (so the face ends up in
     front of the body, where the sonar looks) and the head for the rest; once
@@ -64,32 +105,33 @@ class ScriptedPolicy(_OneAtATime):
     all the way rather than stopping at Eq. 4's 15 deg).
     Nothing seen or heard but something within interaction range on the sonar
     (beyond the paper: a child at the tablet is below the view): look down, as
-    far as the head goes, then wait. The head's pitch is not in the state, so
-    the oracle counts its own pitch steps, as a robot knows its joint angles.
-    Nothing at all: wait.
+    far as the head goes, then wait. Nothing at all: wait.
+    The head's yaw and pitch come from its own commands (:class:`OwnPose`).
+    In the paper's 6-D state there is no voice cue, and the oracle is the
+    paper's.
     """
 
     name = "builtin:scripted"
+    voice_cue = True
 
     def __init__(self, task: TaskConfig = DEFAULT_TASK) -> None:
         self.task = task
-        self.pitch_down_deg = 0.0
+        self.pose = OwnPose()
 
     def reset(self, seed: int | None = None) -> None:
-        self.pitch_down_deg = 0.0
+        self.pose.reset()
 
     def act(self, obs: np.ndarray) -> int:
-        action = self._decide(Observation(*(float(v) for v in obs)))
-        if action is Action.LOOK_UP:
-            self.pitch_down_deg = max(self.pitch_down_deg - HEAD_PITCH_STEP_DEG, spec.deg(spec.HEAD_PITCH_MIN_RAD))
-        elif action is Action.LOOK_DOWN:
-            self.pitch_down_deg = min(self.pitch_down_deg + HEAD_PITCH_STEP_DEG, spec.deg(spec.HEAD_PITCH_MAX_RAD))
-        elif action in (Action.RESET, Action.INTERACT):
-            self.pitch_down_deg = 0.0
-        return int(action)
+        return self.pose.note(self._decide(Observation(*(float(v) for v in obs))))
 
     def _decide(self, state: Observation) -> Action:
         fx, fy, d = state.fx, state.fy, state.d
+        if state.voice_heard:
+            voice = theta_bearing_deg(state.theta)
+            face = self.pose.head_yaw_deg + offset_angles(fx, fy)[0] if state.face_seen else None
+            facing_voice = abs(voice) <= BODY_STEP_DEG / 2
+            if not facing_voice and (face is None or abs(spec.wrap_deg(face - voice)) > VOICE_MATCH_DEG):
+                return Action.BODY_LEFT if voice > 0 else Action.BODY_RIGHT
         if state.face_seen:
             if math.hypot(fx, fy) < self.task.centred_threshold:
                 return Action.INTERACT if d <= self.task.interaction_distance else Action.WAIT
@@ -103,8 +145,7 @@ class ScriptedPolicy(_OneAtATime):
             if abs(bearing) > BODY_STEP_DEG / 2:  # face the sound squarely before giving up on it
                 return Action.BODY_LEFT if bearing > 0 else Action.BODY_RIGHT
             return Action.RESET
-        below_reach = self.pitch_down_deg + HEAD_PITCH_STEP_DEG > spec.deg(spec.HEAD_PITCH_MAX_RAD)
-        if d <= self.task.interaction_distance and not below_reach:
+        if d <= self.task.interaction_distance and self.pose.can_look_down():
             return Action.LOOK_DOWN
         return Action.WAIT
 
@@ -148,16 +189,20 @@ class DQNPolicy:
 
         self.nets = list(nets) if isinstance(nets, (list, tuple)) else [nets]
         self.name = name
+        if len({net.inputs for net in self.nets}) != 1:
+            raise ValueError("an ensemble's members must read the same state")
+        self.voice_cue = self.nets[0].voice_cue
+        self._inputs = self.nets[0].inputs
         self._members = [(numpy_params(n), n.activation, n.dueling) for n in self.nets]
 
     def reset(self, seed: int | None = None) -> None:
         return None
 
     def q_values(self, obs: np.ndarray) -> np.ndarray:
-        """Q(s, .) for a (N, 6) batch (averaged over an ensemble's members)."""
+        """Q(s, .) for a (N, 6) batch, (N, 7) with the voice cue (averaged over an ensemble's members)."""
         from pepper_mj import mlp
 
-        x = np.asarray(obs, dtype=np.float32).reshape(-1, 6)
+        x = np.asarray(obs, dtype=np.float32).reshape(-1, self._inputs)
         if len(self._members) == 1:
             params, activation, dueling = self._members[0]
             return mlp.forward(params, activation, dueling, x)
@@ -189,23 +234,22 @@ class BasicAwarenessPolicy(_OneAtATime):
 
     def __init__(self, task: TaskConfig = DEFAULT_TASK) -> None:
         self.task = task
-        self.head_yaw = 0.0
+        self.pose = OwnPose()
+
+    @property
+    def head_yaw(self) -> float:
+        return self.pose.head_yaw_deg
 
     def reset(self, seed: int | None = None) -> None:
-        self.head_yaw = 0.0
+        self.pose.reset()
 
     def _do(self, action: Action) -> int:
-        if action is Action.HEAD_LEFT:
-            self.head_yaw += 1.0
-        elif action is Action.HEAD_RIGHT:
-            self.head_yaw -= 1.0
-        elif action is Action.RESET:
-            self.head_yaw = 0.0
-        return int(action)
+        return self.pose.note(action)
 
     def _look(self, left: bool) -> int:
         """Turn the head one step, or the base where the head has reached its limit."""
-        if abs(self.head_yaw + (1.0 if left else -1.0)) <= self.task.head_yaw_limit_deg:
+        step = HEAD_YAW_STEP_DEG if left else -HEAD_YAW_STEP_DEG
+        if abs(self.head_yaw + step) <= self.task.head_yaw_limit_deg:
             return self._do(Action.HEAD_LEFT if left else Action.HEAD_RIGHT)
         return self._do(Action.BODY_LEFT if left else Action.BODY_RIGHT)
 

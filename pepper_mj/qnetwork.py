@@ -24,7 +24,7 @@ from torch import nn
 
 from pepper_mj.actions import N_ACTIONS
 from pepper_mj.files import atomic_write_bytes
-from pepper_mj.observation import FIELDS
+from pepper_mj.observation import FIELDS, VOICE_FIELDS
 
 FORMAT = "pepper_mj.checkpoint/1"
 ACTIVATIONS = {"sigmoid": nn.Sigmoid, "relu": nn.ReLU, "leaky_relu": nn.LeakyReLU}
@@ -45,8 +45,11 @@ def all_finite(net: nn.Module) -> bool:
 class QNetwork(nn.Module):
     """Q(s, .) for the nine actions; optionally a dueling head (value + advantages)."""
 
-    def __init__(self, hidden: tuple[int, int] = (200, 100), activation: str = "sigmoid", dueling: bool = False):
+    def __init__(self, hidden: tuple[int, int] = (200, 100), activation: str = "sigmoid", dueling: bool = False,
+                 inputs: int = len(FIELDS)):
         super().__init__()
+        if inputs not in (len(FIELDS), len(VOICE_FIELDS)):
+            raise ValueError(f"a Q-network reads the 6-D state, or 7 values with the voice cue, not {inputs!r}")
         if activation not in ACTIVATIONS:
             raise ValueError(f"unknown activation {activation!r}: use one of {', '.join(ACTIVATIONS)}")
         if len(hidden) != 2 or min(hidden) < 1:
@@ -55,7 +58,8 @@ class QNetwork(nn.Module):
         self.hidden = (int(hidden[0]), int(hidden[1]))
         self.activation = activation
         self.dueling = dueling
-        self.body = nn.Sequential(nn.Linear(len(FIELDS), self.hidden[0]), act(), nn.Linear(*self.hidden), act())
+        self.inputs = inputs
+        self.body = nn.Sequential(nn.Linear(inputs, self.hidden[0]), act(), nn.Linear(*self.hidden), act())
         self.head = nn.Linear(self.hidden[1], N_ACTIONS + (1 if dueling else 0))
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
@@ -65,8 +69,16 @@ class QNetwork(nn.Module):
         value, advantage = out[..., :1], out[..., 1:]
         return value + advantage - advantage.mean(dim=-1, keepdim=True)
 
+    @property
+    def voice_cue(self) -> bool:
+        """The network reads the voice cue (7 inputs)."""
+        return self.inputs == len(VOICE_FIELDS)
+
     def architecture(self) -> dict[str, Any]:
-        return {"hidden": list(self.hidden), "activation": self.activation, "dueling": self.dueling}
+        arch = {"hidden": list(self.hidden), "activation": self.activation, "dueling": self.dueling}
+        if self.voice_cue:  # a 6-input network's description stays what earlier checkpoints hold
+            arch["inputs"] = self.inputs
+        return arch
 
     @classmethod
     def from_architecture(cls, arch: Any) -> QNetwork:
@@ -79,10 +91,12 @@ class QNetwork(nn.Module):
             or not all(type(n) is int and 1 <= n <= MAX_LAYER for n in hidden)
             or arch.get("activation") not in ACTIVATIONS
             or not isinstance(arch.get("dueling", False), bool)
+            or arch.get("inputs", len(FIELDS)) not in (len(FIELDS), len(VOICE_FIELDS))
+            or type(arch.get("inputs", len(FIELDS))) is not int
         ):
             raise CheckpointError(f"checkpoint architecture is malformed: {arch!r} (two layer sizes 1..{MAX_LAYER}, "
-                                  f"an activation of {', '.join(ACTIVATIONS)})")
-        return cls(tuple(hidden), arch["activation"], arch.get("dueling", False))
+                                  f"an activation of {', '.join(ACTIVATIONS)}, 6 or 7 inputs)")
+        return cls(tuple(hidden), arch["activation"], arch.get("dueling", False), arch.get("inputs", len(FIELDS)))
 
 
 def _digest(tensors: dict[str, Any], meta_json: str) -> str:

@@ -8,7 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from pepper_mj import spec
-from pepper_mj.evaluation import Evaluation, episode_seed
+from pepper_mj.evaluation import Evaluation, episode_seed, world_options
 from pepper_mj.policy import Policy
 from pepper_mj.scenarios import SCENARIO_NAMES
 
@@ -88,7 +88,7 @@ def filmstrip_png(frames: Sequence[np.ndarray], columns: int = 2, max_frames: in
 
 def demo_episode_png(make_env, policy: Policy, scenario: int, seed: int) -> bytes:
     """The filmstrip of one evaluation episode (the same scene the evaluation used)."""
-    env = make_env(render_mode="rgb_array")
+    env = make_env(render_mode="rgb_array", **world_options(policy))
     try:
         return filmstrip_png(episode_frames(env, policy, scenario, episode_seed(seed, scenario, 0)))
     finally:

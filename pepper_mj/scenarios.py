@@ -123,6 +123,11 @@ class Scene:
         return replace(base, wait_ends_episode=False) if self.keep_waiting else base
 
     @property
+    def sound_is_voice(self) -> bool:
+        """The active sound source is someone speaking (a voice), not a noise."""
+        return any(person.speaking for person in self.people)
+
+    @property
     def sound_azimuth_deg(self) -> float | None:
         """Bearing of the active sound source: a speaking person first, else the first sound."""
         for person in self.people:

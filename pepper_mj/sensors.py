@@ -147,8 +147,10 @@ class SoundLocalizer:
         self.readings = 0
         self._next_capture_s = 0.0
 
-    def update(self, time_s: float, source_bearing_deg: float | None, head_world_yaw_deg: float) -> None:
-        """Take every reading due by ``time_s`` (``source_bearing_deg`` is the source's true world bearing)."""
+    def update(self, time_s: float, source_bearing_deg: float | None, head_world_yaw_deg: float,
+               voice: bool = False) -> None:
+        """Take every reading due by ``time_s`` (``source_bearing_deg`` is the source's true world bearing;
+        ``voice``: the source is someone speaking)."""
         m = self.model
         while self._next_capture_s <= time_s:
             capture = self._next_capture_s
@@ -160,7 +162,7 @@ class SoundLocalizer:
             in_head = spec.wrap_deg(source_bearing_deg - head_world_yaw_deg) + self.rng.normal(0.0, m.noise_deg)
             if m.front_back_confusion and self.rng.random() < m.front_back_confusion:
                 in_head = 180.0 - in_head
-            self.hold.add(capture, spec.wrap_deg(in_head + head_world_yaw_deg))
+            self.hold.add(capture, spec.wrap_deg(in_head + head_world_yaw_deg), voice)
             self.capture = (capture, spec.wrap_deg(in_head), head_world_yaw_deg)
             self.readings += 1
 

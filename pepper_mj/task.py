@@ -104,6 +104,9 @@ class TaskConfig:
     """Eq. 3: mu_y > 135 ends the episode."""
     body_turn_limit_deg: float = spec.BODY_TURN_LIMIT_DEG
     """Eq. 3: |theta_robot| > 180 ends the episode."""
+    voice_cue: bool = False
+    """Beyond the paper: the state carries a seventh value, 1 when the held sound is a voice
+    (``observation.VOICE_FIELDS``); the paper's 6-D state cannot tell a caller from a noise."""
     wait_ends_episode: bool = True
     """The WAIT completions (Eq. 7's watching a far face, Eq. 8's nothing there) end the episode,
     as in the paper's static scenes; scenes where something may still come (people walking

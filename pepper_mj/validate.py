@@ -10,6 +10,7 @@ baseline in MuJoCo), ``report.md``, ``report.html`` and the plots.
 
 from __future__ import annotations
 
+import functools
 import html
 import io
 import json
@@ -18,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from pepper_mj.engines import Engine
-from pepper_mj.evaluation import Evaluation, evaluate, family_cases, paper_cases
+from pepper_mj.evaluation import Evaluation, evaluate, family_cases, paper_cases, world_options
 from pepper_mj.files import FolderLock, staged_folder
 from pepper_mj.policy import load
 from pepper_mj.scenarios import SCENARIO_NAMES
@@ -66,7 +67,7 @@ def validate(
         cases = paper_cases()
 
     def run(spec: str, world: str) -> Evaluation:
-        return evaluate(load(spec), lambda: make_world(world), world, episodes_per_scenario,
+        return evaluate(load(spec), functools.partial(make_world, world), world, episodes_per_scenario,
                         seed, progress=progress, cases=cases, engine=engine)
 
     with FolderLock(out), staged_folder(out, stale=STALE_VIDEOS, last=("report.md", "report.html")) as stage:
@@ -100,7 +101,7 @@ def _videos(spec: str, cases, seed: int, out: Path) -> dict[Any, tuple[str, int]
     videos = {}
     policy = load(spec)
     for case in cases:
-        env = make_world("mujoco", render_mode="rgb_array")
+        env = make_world("mujoco", render_mode="rgb_array", **world_options(policy))
         try:
             s = episode_seed(seed, case.seed_key, 0)
             path = out / f"episode-{case.key}.mp4"

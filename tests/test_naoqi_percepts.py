@@ -44,7 +44,7 @@ def test_documented_formats_give_the_papers_state() -> None:
     assert math.isclose(obs.theta * 180, 30.0), "head-frame azimuth + head yaw = bearing from the body"
     assert math.isclose(obs.d, 1.2 / 3.0)
     nothing = state_from_memory(None, [], None, None)
-    assert tuple(nothing) == (-1, -1, -1, -1, -2, 1)
+    assert tuple(nothing.to_array()) == (-1, -1, -1, -1, -2, 1) and nothing.v == 0.0
 
 
 def test_the_nearest_face_and_person_are_reported() -> None:

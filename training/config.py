@@ -83,6 +83,9 @@ class TrainConfig:
     teaches the d <= 0.5 boundary where only the distance tells near from far (a child at 1.45 m)."""
     far_range_min_m: float = DEFAULT_SAMPLER.far_range_m[0]
     """Beyond the paper: the nearest sonar range of a person drawn beyond interaction range."""
+    voice_cue: bool = False
+    """Beyond the paper: the state carries the voice cue (7 values; ``TaskConfig.voice_cue``), so the
+    policy can tell a caller from a noise."""
     eval_every: int = 1000
     """Greedy evaluation every this many episodes (0 = never)."""
     eval_episodes_per_scenario: int = 20
@@ -138,6 +141,7 @@ class TrainConfig:
             sound_noise_deg=self.sound_noise_deg,
             detection_jitter=self.detection_jitter,
             start_pitch_steps=self.start_pitch_steps,
+            task=replace(DEFAULT_TASK, voice_cue=self.voice_cue),
             sampler=replace(
                 DEFAULT_SAMPLER,
                 height_m=(self.min_height_m, DEFAULT_SAMPLER.height_m[1]),

@@ -14,6 +14,7 @@ config.toml) are meant to be committed.
 
 from __future__ import annotations
 
+import functools
 import json
 import time
 from dataclasses import replace
@@ -36,14 +37,15 @@ def train_and_evaluate(job: tuple[TrainConfig, Path, int]) -> dict[str, Any]:
 
     from pepper_mj.evaluation import evaluate
     from pepper_mj.policy import load
-    from pepper_mj.worlds.panorama import PanoramaEnv
+    from pepper_mj.worlds import make_world
 
     started = time.perf_counter()
     trainer = Trainer.resume(out, cfg.episodes) if (out / "checkpoint.pt").exists() else Trainer(cfg, out)
     policy_path = trainer.run(progress=False, tensorboard=False)
     wall = time.perf_counter() - started
     eval_seed = EVAL_SEED_BASE + cfg.seed
-    result = evaluate(load(str(policy_path)), PanoramaEnv, "panorama", episodes_per_scenario, eval_seed, progress=False)
+    result = evaluate(load(str(policy_path)), functools.partial(make_world, "panorama"), "panorama",
+                      episodes_per_scenario, eval_seed, progress=False)
     row = {
         "name": cfg.name,
         "seed": cfg.seed,

@@ -17,6 +17,7 @@ bit-identically: networks, optimizer, replay, RNG states, counters),
 from __future__ import annotations
 
 import csv
+import functools
 import math
 import time
 from collections.abc import Callable
@@ -32,9 +33,11 @@ from pepper_mj_training.replay import ReplayBuffer
 from pepper_mj.actions import N_ACTIONS
 from pepper_mj.evaluation import evaluate
 from pepper_mj.files import FolderLock, atomic_write_text
+from pepper_mj.observation import state_size
 from pepper_mj.policy import DQNPolicy
 from pepper_mj.qnetwork import QNetwork, all_finite, load_checkpoint, save_checkpoint
 from pepper_mj.threads import single_thread
+from pepper_mj.worlds import make_world
 from pepper_mj.worlds.panorama import PanoramaEnv
 
 CSV_COLUMNS = ("episode", "global_step", "scenario", "return", "steps", "success", "outcome", "epsilon", "loss")
@@ -58,9 +61,10 @@ class Trainer:
         self.cfg = cfg
         self.out = Path(out)
         torch.manual_seed(cfg.seed)
-        self.q = QNetwork(cfg.hidden, cfg.activation, cfg.dueling)
-        self.target = QNetwork(cfg.hidden, cfg.activation, cfg.dueling)
-        self.replay = ReplayBuffer(cfg.buffer_size)
+        inputs = state_size(cfg.voice_cue)
+        self.q = QNetwork(cfg.hidden, cfg.activation, cfg.dueling, inputs)
+        self.target = QNetwork(cfg.hidden, cfg.activation, cfg.dueling, inputs)
+        self.replay = ReplayBuffer(cfg.buffer_size, inputs)
         # the memo of target values pays when fewer slots exist than rows are sampled between syncs
         memo = self.replay.next_obs if cfg.buffer_size < cfg.batch_size * cfg.target_update else None
         self.learner = DoubleDQNLearner(
@@ -184,7 +188,7 @@ class Trainer:
     def _periodic_eval(self, board: Any) -> None:
         result = evaluate(
             self.policy,
-            lambda: PanoramaEnv(self.cfg.world_config()),
+            functools.partial(make_world, "panorama", config=self.cfg.world_config()),
             "panorama",
             self.cfg.eval_episodes_per_scenario,
             seed=EVAL_SEED_OFFSET + self.cfg.seed,

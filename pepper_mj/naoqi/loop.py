@@ -126,7 +126,7 @@ def run_loop(
                 action, sent = Action.WAIT, time.perf_counter()
             else:
                 holding = False
-                action = Action(int(policy.act(np.asarray(reading.obs.to_array()))))
+                action = Action(int(policy.act(reading.obs.to_array(policy.voice_cue))))
                 sent = robot.execute(action) or time.perf_counter()
                 if action in (Action.INTERACT, Action.RESET):
                     interactions += action is Action.INTERACT

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import gymnasium as gym
@@ -9,15 +10,20 @@ import gymnasium as gym
 WORLDS = ("panorama", "mujoco")
 
 
-def make_world(name: str, **kwargs: Any) -> gym.Env:
-    """An unwrapped world instance; ``kwargs`` go to the constructor. A scene brings its own
-    sensors and waiting rule, so one world serves every scene family."""
+def make_world(name: str, voice_cue: bool = False, **kwargs: Any) -> gym.Env:
+    """An unwrapped world instance; ``kwargs`` go to the constructor, and ``voice_cue`` gives its
+    states the seventh value (``TaskConfig.voice_cue``). A scene brings its own sensors and waiting
+    rule, so one world serves every scene family."""
     if name == "panorama":
-        from pepper_mj.worlds.panorama import PanoramaEnv
+        from pepper_mj.worlds.panorama import PanoramaConfig as Config
+        from pepper_mj.worlds.panorama import PanoramaEnv as Env
+    elif name == "mujoco":
+        from pepper_mj.worlds.mujoco import MujocoConfig as Config
+        from pepper_mj.worlds.mujoco import MujocoEnv as Env
+    else:
+        raise ValueError(f"unknown world {name!r}: use one of {', '.join(WORLDS)}")
+    if voice_cue:
+        config = kwargs.get("config") or Config()
+        kwargs["config"] = replace(config, task=replace(config.task, voice_cue=True))
+    return Env(**kwargs)
 
-        return PanoramaEnv(**kwargs)
-    if name == "mujoco":
-        from pepper_mj.worlds.mujoco import MujocoEnv
-
-        return MujocoEnv(**kwargs)
-    raise ValueError(f"unknown world {name!r}: use one of {', '.join(WORLDS)}")

@@ -78,7 +78,7 @@ class MujocoEnv(gym.Env):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.config = config or MujocoConfig()
         self.render_mode = render_mode
-        self.observation_space = observation_space()
+        self.observation_space = observation_space(self.config.task.voice_cue)
         self.action_space = gym.spaces.Discrete(N_ACTIONS)
         self.sim = PepperSim(self.config.sim)
         self._task = self.config.task
@@ -113,11 +113,15 @@ class MujocoEnv(gym.Env):
         self._steps = 0
         self._ended = False
         self._sense()
-        return self._percept.obs.to_array(), {"scenario": scene.scenario, "expected": scene.expected.value}
+        return self._state(), {"scenario": scene.scenario, "expected": scene.expected.value}
 
     def _sense(self) -> None:
         sensed = self.sim.sense()
         self._percept, self._seen = sensed.percept(), sensed.person
+
+    def _state(self) -> np.ndarray:
+        """The policy's input: the 6-D state, with the voice cue when the task asks for it."""
+        return self._percept.obs.to_array(self.config.task.voice_cue)
 
     def step(self, action: Any):
         if self._ended:
@@ -153,7 +157,7 @@ class MujocoEnv(gym.Env):
         self._ended = result.terminated or truncated
         if sim.fault is not None:
             info["fault"] = sim.fault
-        return self._percept.obs.to_array(), result.reward, result.terminated, truncated, info
+        return self._state(), result.reward, result.terminated, truncated, info
 
     def render(self):
         if self.render_mode is None:

@@ -21,6 +21,7 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 from pepper_mj import spec
 from pepper_mj.actions import (
@@ -122,7 +123,7 @@ class PanoramaEnv(gym.Env):
             for a in Action
         }
         self.render_mode = render_mode
-        self.observation_space = observation_space()
+        self.observation_space = observation_space(self.config.task.voice_cue)
         self.action_space = gym.spaces.Discrete(N_ACTIONS)
         self.scene = Scene()
         self._task = self.config.task
@@ -144,7 +145,11 @@ class PanoramaEnv(gym.Env):
         self._load(scene)
         if self.render_mode == "human":
             self.render()
-        return self._percept.obs.to_array(), {"scenario": scene.scenario, "expected": scene.expected.value}
+        return self._state(), {"scenario": scene.scenario, "expected": scene.expected.value}
+
+    def _state(self) -> np.ndarray:
+        """The policy's input: the 6-D state, with the voice cue when the task asks for it."""
+        return self._percept.obs.to_array(self.config.task.voice_cue)
 
     def step(self, action: Any):
         if self._ended:
@@ -169,7 +174,7 @@ class PanoramaEnv(gym.Env):
         self._ended = result.terminated or truncated
         if self.render_mode == "human":
             self.render()
-        return self._percept.obs.to_array(), result.reward, result.terminated, truncated, info
+        return self._state(), result.reward, result.terminated, truncated, info
 
     def render(self):
         if self.render_mode is None:
@@ -269,4 +274,5 @@ class PanoramaEnv(gym.Env):
                 body = self._offsets(alpha, body_beta) if body_seen else (NOT_SEEN, NOT_SEEN)
         sound = NO_SOUND if self._sound_azimuth is None else sound_state(self._sound_azimuth - pose.body_yaw)
         d = sonar_state(sonar_reading_m(sonar_range if sonar_range < math.inf else None))
-        return Observation(face[0], face[1], body[0], body[1], sound, d), seen
+        voice = float(sound != NO_SOUND and self.scene.sound_is_voice)
+        return Observation(face[0], face[1], body[0], body[1], sound, d, voice), seen

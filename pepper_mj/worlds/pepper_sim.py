@@ -79,7 +79,7 @@ class SimConfig:
 
 
 class Sensed(NamedTuple):
-    """What the robot's sensors report at one moment, before it becomes the 6-D state."""
+    """What the robot's sensors report at one moment, before it becomes the state."""
 
     face: Angles | None
     """Camera angles (alpha left+, beta down+, deg) of the face nearest the image centre."""
@@ -93,9 +93,12 @@ class Sensed(NamedTuple):
     """The commanded pose, in the panorama's terms."""
     person: int | None = None
     """Index of the person whose face or body is reported."""
+    voice: bool = False
+    """Whether the held sound is a voice (a speaking person's), not a noise."""
 
     def percept(self) -> Percept:
-        return Percept(sensed_state(self.face, self.body, self.sound_bearing_deg, self.sonar_m), self.pose)
+        obs = sensed_state(self.face, self.body, self.sound_bearing_deg, self.sonar_m, self.voice)
+        return Percept(obs, self.pose)
 
 
 class PepperSim:
@@ -254,7 +257,7 @@ class PepperSim:
         source = self._sound_source_position()
         bearing = None if source is None else math.degrees(math.atan2(source[1] - head[1], source[0] - head[0]))
         head_yaw = math.degrees(self.data.qpos[self._qpos[0]] + self.data.qpos[self._qpos[1]])
-        self.localizer.update(self.data.time, bearing, head_yaw)
+        self.localizer.update(self.data.time, bearing, head_yaw, self.scene.sound_is_voice)
 
     def _sound_source_position(self) -> np.ndarray | None:
         for i, person in enumerate(self.scene.people):
@@ -338,7 +341,8 @@ class PepperSim:
         pose = self.commanded_pose()
         face, body, person = self.detections()
         sonar = self.sonar_m()
-        return Sensed(face, body, sonar, self.localizer.theta_bearing_deg(pose.body_yaw), pose, person)
+        bearing = self.localizer.theta_bearing_deg(pose.body_yaw)
+        return Sensed(face, body, sonar, bearing, pose, person, self.localizer.hold.voice)
 
     # -- for drawings ---------------------------------------------------------------------
     def camera_height_m(self) -> float:
