@@ -21,8 +21,8 @@ PEPPER_MJ = [sys.executable, "-m", "pepper_mj.cli"]
 
 
 @contextmanager
-def virtual_pepper(**config):
-    robot = VirtualPepper(config=VirtualConfig(**{"time_factor": 4.0, **config}))
+def virtual_pepper(cases=None, **config):
+    robot = VirtualPepper(cases, VirtualConfig(**{"time_factor": 4.0, **config}))
     session = serve(robot, "tcp://127.0.0.1:0")
     robot.start()
     try:

@@ -368,7 +368,7 @@ def test_a_failed_wake_up_gives_everything_back_and_reports_the_robots_message(t
 
 
 @pytest.mark.parametrize("call, tamper, fault", [
-    ("ALMemory.getListData", lambda reply: reply[:-1], "getListData answered 5 values for 6 keys"),
+    ("ALMemory.getListData", lambda reply: reply[:-1], "getListData answered 6 values for 7 keys"),
     ("ALMotion.getRobotPosition", lambda reply: [0.0, 0.0, float("nan")], "no finite heading"),
 ])
 def test_a_short_memory_reply_or_a_nan_heading_is_a_fault_and_no_command(call, tamper, fault):
@@ -377,3 +377,17 @@ def test_a_short_memory_reply_or_a_nan_heading_is_a_fault_and_no_command(call, t
 
     summary = loop_holds_after(corrupt, fault)
     assert any(fault in f["fault"] for f in summary["faults"]), summary["faults"]
+
+
+@pytest.mark.parametrize("scenario, voice", [(1, 1.0), (3, 0.0)])
+def test_a_callers_voice_and_a_noise_reach_the_bridge_as_the_voice_cue(scenario, voice):
+    """Scenario 1's caller is heard with SpeechDetected = 1, scenario 3's noise with 0: the 7th value."""
+    from pepper_mj.evaluation import Case
+
+    with virtual_pepper([Case(scenario, scenario)]) as (robot, url):
+        client = QiRobot(url)
+        with client:
+            readings = []
+            assert wait_for(lambda: readings.append(client.read().obs) or readings[-1].sound_heard, 30.0)
+            assert readings[-1].v == voice
+        assert robot.subscribers["ALSpeechRecognition"] == set(), "unsubscribed on close"

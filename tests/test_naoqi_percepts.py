@@ -21,6 +21,8 @@ from pepper_mj.naoqi.percepts import (
     sonar_value,
     sound_bearing_deg,
     sound_located_value,
+    speech_detected,
+    speech_detected_value,
     stamp_value,
     state_from_memory,
     timestamp_s,
@@ -88,6 +90,11 @@ def test_sound_hold_averages_one_call_on_the_circle_and_restarts_after_silence()
     assert hold.world_bearing_deg() == pytest.approx(-45.0)
     hold.clear()
     assert hold.world_bearing_deg() is None
+    hold.add(3.0, 10.0, voice=True)
+    hold.add(3.17, 12.0)  # the same call: still a voice
+    assert hold.voice
+    hold.add(5.0, 40.0)  # a new sound, a noise
+    assert not hold.voice
 
 
 def test_malformed_values_are_told_apart_from_absent_and_empty_ones() -> None:
@@ -106,6 +113,7 @@ def test_malformed_values_are_told_apart_from_absent_and_empty_ones() -> None:
         keys.PEOPLE_DETECTED: [stamp, [[1, 1.0, float("nan"), 0.1]], [], [], 0],
         keys.SOUND_LOCATED: [stamp, [float("inf"), 0, 0, 0], [0] * 6, [0] * 6],
         keys.SONAR_FRONT: "far",
+        keys.SPEECH_DETECTED: 0.5,
     }
     assert sorted(malformed_keys(bad)) == sorted(bad)
 
@@ -121,9 +129,10 @@ ANGLE = st.floats(-60.0, 60.0, allow_nan=False)
     azimuth=st.floats(-179.0, 179.0, allow_nan=False),
     head_yaw=st.floats(-119.0, 119.0, allow_nan=False),
     sonar=st.none() | st.floats(0.3, 2.5, allow_nan=False),
+    voice=st.booleans(),
 )
 def test_the_virtual_robots_encoders_round_trip_through_the_bridges_decoders(
-    seconds, face, body, azimuth, head_yaw, sonar
+    seconds, face, body, azimuth, head_yaw, sonar, voice
 ) -> None:
     """What the virtual robot writes into ALMemory is read back by the bridge as what was sensed."""
     stamp = stamp_value(seconds)
@@ -142,5 +151,9 @@ def test_the_virtual_robots_encoders_round_trip_through_the_bridges_decoders(
     assert sound_bearing_deg(sound_value) == pytest.approx(spec.wrap_deg(azimuth + head_yaw), abs=1e-6)
     decoded = sonar_m(sonar_value(sonar))
     assert sonar_state(decoded) == pytest.approx(sonar_state(None if sonar is None else round(sonar, 2)))
+    assert speech_detected(speech_detected_value(voice)) is voice
+    state = state_from_memory(sound_value, face_value, people_value, sonar_value(sonar), speech_detected_value(voice))
+    assert state.v == float(voice), "a located sound heard with SpeechDetected = 1 is a voice"
     assert malformed_keys({keys.FACE_DETECTED: face_value, keys.PEOPLE_DETECTED: people_value,
-                           keys.SOUND_LOCATED: sound_value, keys.SONAR_FRONT: sonar_value(sonar)}) == []
+                           keys.SOUND_LOCATED: sound_value, keys.SONAR_FRONT: sonar_value(sonar),
+                           keys.SPEECH_DETECTED: speech_detected_value(voice)}) == []

@@ -101,6 +101,13 @@ def sonar_m(value: Any) -> float | None:
     return number if number is not None and 0.0 <= number <= 10.0 else None
 
 
+def speech_detected(value: Any) -> bool | None:
+    """ALSpeechRecognition's SpeechDetected: True while it hears a voice, False after, None when absent
+    or malformed."""
+    number = _number(value)
+    return None if number not in (0.0, 1.0) else number == 1.0
+
+
 def timestamp_s(value: Any) -> float | None:
     """The ``[sec, usec]`` timestamp a FaceDetected, PeopleDetected or SoundLocated value starts with."""
     try:
@@ -132,14 +139,18 @@ def malformed_keys(values: dict[str, Any]) -> list[str]:
         keys.PEOPLE_DETECTED: lambda v: _empty_detection(v)
         or (body_angles(v) is not None and timestamp_s(v) is not None),
         keys.SONAR_FRONT: lambda v: sonar_m(v) is not None,
+        keys.SPEECH_DETECTED: lambda v: speech_detected(v) is not None,
     }
     return [key for key, ok in parsers.items() if values.get(key) is not None and not ok(values[key])]
 
 
-def state_from_memory(sound_located: Any, face_detected: Any, people_detected: Any, sonar: Any) -> Observation:
-    """The 6-D state from the four memory values (each may be missing or malformed)."""
+def state_from_memory(sound_located: Any, face_detected: Any, people_detected: Any, sonar: Any,
+                      speech: Any = None) -> Observation:
+    """The state from the memory values (each may be missing or malformed): a located sound heard
+    while SpeechDetected is 1 is a voice."""
     return sensed_state(
-        face_angles(face_detected), body_angles(people_detected), sound_bearing_deg(sound_located), sonar_m(sonar)
+        face_angles(face_detected), body_angles(people_detected), sound_bearing_deg(sound_located), sonar_m(sonar),
+        bool(speech_detected(speech)),
     )
 
 
@@ -174,6 +185,11 @@ def sound_located_value(stamp: Stamp, azimuth_deg: float, head: Pose6D) -> list:
     """ALSoundLocalization/SoundLocated: a source at ``azimuth_deg`` in the head frame, heard with
     the head at ``head`` (Position6D in the torso and the robot frame alike: no torso motion)."""
     return [stamp, [spec.rad(azimuth_deg), 0.0, 0.7, 0.5], head, head]
+
+
+def speech_detected_value(voice: bool) -> int:
+    """ALSpeechRecognition's SpeechDetected key for a reading of a voice (1) or of a noise (0)."""
+    return int(voice)
 
 
 def sonar_value(range_m: float | None) -> float:

@@ -53,6 +53,7 @@ from pepper_mj.naoqi.percepts import (
     malformed_keys,
     sonar_m,
     sound_bearing_deg,
+    speech_detected,
     timestamp_s,
 )
 from pepper_mj.naoqi.qi_session import close_session, new_session
@@ -67,6 +68,8 @@ HEAD_RANGE_RAD = {
     "HeadYaw": (-spec.HEAD_YAW_LIMIT_RAD, spec.HEAD_YAW_LIMIT_RAD),
     "HeadPitch": (spec.HEAD_PITCH_MIN_RAD, spec.HEAD_PITCH_MAX_RAD),
 }
+VOICE_EXTRACTOR = "ALSpeechRecognition"
+"""Its SpeechDetected key is the voice cue; a robot whose recogniser will not start still runs, without it."""
 POLL_S = 0.02
 """How often a wait on a call looks at its deadline and the interrupt."""
 PORT_HINT = "is this NAOqi's port? 9559 for NAOqi 2.5 (tcp://), 9503 for 2.9 (tcps://)"
@@ -218,7 +221,12 @@ class QiRobot(Robot):
         self._call("ALAutonomousLife", "setState", "disabled")
         self._awareness(False)
         for name in keys.EXTRACTORS:
-            self._call(name, "subscribe", CLIENT_NAME)
+            try:
+                self._call(name, "subscribe", CLIENT_NAME)
+            except RobotError as err:
+                if name != VOICE_EXTRACTOR or isinstance(err, Disconnected):
+                    raise
+                log.warning("no voice cue: %s refused to start (%s); every sound counts as a noise", name, err)
         present = self._call("ALMemory", "getDataListName")
         for key in keys.HALT_KEYS:
             if key not in present:
@@ -387,24 +395,26 @@ class QiRobot(Robot):
             values[key] = None
         stamps = [timestamp_s(values[k]) for k in (keys.SOUND_LOCATED, keys.FACE_DETECTED, keys.PEOPLE_DETECTED)]
         self._newest_stamp = max((s for s in (*stamps, self._newest_stamp) if s is not None), default=None)
-        self._hold_sound(values[keys.SOUND_LOCATED], stamps[0])
+        self._hold_sound(values[keys.SOUND_LOCATED], stamps[0], bool(speech_detected(values[keys.SPEECH_DETECTED])))
         obs = sensed_state(
             face_angles(values[keys.FACE_DETECTED]),
             body_angles(values[keys.PEOPLE_DETECTED]),
             self._sound.body_bearing_deg(self._heading),
             sonar_m(values[keys.SONAR_FRONT]),
+            self._sound.voice,
         )
         changed = [(k, values[k]) for k, before in zip(keys.HALT_KEYS, self._halt_baseline, strict=True)
                    if values[k] != before]
         halt = f"{changed[0][0]} changed to {changed[0][1]!r}" if changed else None
         return Reading(obs, self._newest_stamp, [f"malformed {k}" for k in faults], halt)
 
-    def _hold_sound(self, value: Any, stamp: float | None) -> None:
+    def _hold_sound(self, value: Any, stamp: float | None, voice: bool) -> None:
+        """A new SoundLocated reading joins the held sound; it is a voice when SpeechDetected says so."""
         if stamp is not None and stamp != self._last_sound_stamp and stamp > self._sound_floor:
             self._last_sound_stamp = stamp
             relative = sound_bearing_deg(value)
             if relative is not None:
-                self._sound.add(stamp, relative + self._heading)
+                self._sound.add(stamp, relative + self._heading, voice)
         last = self._sound.last_s
         if last is not None and self._newest_stamp is not None and self._newest_stamp - last > self.config.sound_hold_s:
             self._sound.clear()

@@ -27,6 +27,7 @@ from pepper_mj.naoqi.percepts import (
     people_detected_value,
     sonar_value,
     sound_located_value,
+    speech_detected_value,
     stamp_value,
 )
 from pepper_mj.naoqi.virtual.staging import Stager, VirtualConfig
@@ -178,6 +179,8 @@ class VirtualPepper:
         sim = self.sim
         if sim.sound_readings != self._readings:
             self._readings = sim.sound_readings
+            if self.subscribers["ALSpeechRecognition"]:  # its voice activity, as the reading is heard
+                self._write(keys.SPEECH_DETECTED, speech_detected_value(sim.scene.sound_is_voice))
             if self.subscribers["ALSoundLocalization"] and sim.sound_capture is not None:
                 self._write(keys.SOUND_LOCATED, self._sound_located(*sim.sound_capture))
         if self._clock + 1e-9 < self._next_percept:
