@@ -16,7 +16,7 @@ import numpy as np
 from pepper_mj import spec
 from pepper_mj.actions import BODY_STEP_DEG, HEAD_PITCH_STEP_DEG, HEAD_YAW_STEP_DEG, N_ACTIONS, Action
 from pepper_mj.observation import Observation, offset_angles, theta_bearing_deg
-from pepper_mj.task import DEFAULT_TASK, TaskConfig
+from pepper_mj.task import DEFAULT_TASK, Percept, Pose, TaskConfig, voice_attended
 
 
 @runtime_checkable
@@ -85,10 +85,8 @@ class OwnPose:
     def can_look_down(self) -> bool:
         return self.pitch_down_deg + HEAD_PITCH_STEP_DEG <= spec.deg(spec.HEAD_PITCH_MAX_RAD)
 
-
-VOICE_MATCH_DEG = 30.0
-"""A face within this bearing of a voice is taken for the caller's (the localiser errs by up to ~20 deg,
-less once a call's readings are averaged)."""
+    def can_look_up(self) -> bool:
+        return self.pitch_down_deg - HEAD_PITCH_STEP_DEG >= spec.deg(spec.HEAD_PITCH_MIN_RAD)
 
 
 class ScriptedPolicy(_OneAtATime):
@@ -100,7 +98,7 @@ class ScriptedPolicy(_OneAtATime):
     while the horizontal error exceeds half a body step (so the face ends up in
     front of the body, where the sonar looks) and the head for the rest; once
     centred, interact if the sonar says close, else keep watching.
-    Body only: look up for the face. Sound only: turn the body to face it; if
+    Body only: look up for the face, as far as the head goes. Sound only: turn the body to face it; if
     nobody is there, return (a noisy bearing can be 15 deg off, so it turns
     all the way rather than stopping at Eq. 4's 15 deg).
     Nothing seen or heard but something within interaction range on the sonar
@@ -126,27 +124,23 @@ class ScriptedPolicy(_OneAtATime):
 
     def _decide(self, state: Observation) -> Action:
         fx, fy, d = state.fx, state.fy, state.d
-        if state.voice_heard:
-            voice = theta_bearing_deg(state.theta)
-            face = self.pose.head_yaw_deg + offset_angles(fx, fy)[0] if state.face_seen else None
-            facing_voice = abs(voice) <= BODY_STEP_DEG / 2
-            if not facing_voice and (face is None or abs(spec.wrap_deg(face - voice)) > VOICE_MATCH_DEG):
-                return Action.BODY_LEFT if voice > 0 else Action.BODY_RIGHT
+        if state.voice_heard and not voice_attended(Percept(state, Pose(head_yaw=self.pose.head_yaw_deg))):
+            return Action.BODY_LEFT if theta_bearing_deg(state.theta) > 0 else Action.BODY_RIGHT
         if state.face_seen:
             if math.hypot(fx, fy) < self.task.centred_threshold:
                 return Action.INTERACT if d <= self.task.interaction_distance else Action.WAIT
             if abs(fx) >= abs(fy):
                 return self._turn_towards(offset_angles(fx, fy)[0])
             return Action.LOOK_UP if fy < 0 else Action.LOOK_DOWN
-        if state.body_seen:
+        if state.body_seen and self.pose.can_look_up():  # (a back shows no face, however high it looks)
             return Action.LOOK_UP
         if state.sound_heard:
             bearing = theta_bearing_deg(state.theta)
             if abs(bearing) > BODY_STEP_DEG / 2:  # face the sound squarely before giving up on it
                 return Action.BODY_LEFT if bearing > 0 else Action.BODY_RIGHT
             return Action.RESET
-        if d <= self.task.interaction_distance and self.pose.can_look_down():
-            return Action.LOOK_DOWN
+        if d <= self.task.interaction_distance and self.pose.pitch_down_deg >= 0 and self.pose.can_look_down():
+            return Action.LOOK_DOWN  # from level or below: someone small may be under the view
         return Action.WAIT
 
     @staticmethod

@@ -175,6 +175,9 @@ class SamplerConfig:
     """Scenario 1's speaker and scenario 2's sound are at least this far from the front / person."""
     body_view_margin_deg: float = 21.0
     """|B_y - 65| stays within this (the paper's rule is mu_y +- 22; the view half-height is 21.85)."""
+    crowd_probability: float = 0.0
+    """Beyond the paper: an episode whose scene is not asked for is, with this probability, a random
+    crowd (:func:`pepper_mj.crowds.sample_crowd`) instead of one of the paper's five scenarios."""
 
     def __post_init__(self) -> None:
         for name, value in vars(self).items():
@@ -185,8 +188,9 @@ class SamplerConfig:
             low, high = getattr(self, name)
             if not 0 < low <= high:
                 raise ValueError(f"SamplerConfig.{name} must be 0 < low <= high, got {(low, high)}")
-        if not 0.0 <= self.near_probability <= 1.0:
-            raise ValueError(f"SamplerConfig.near_probability must be in [0, 1], got {self.near_probability}")
+        for name in ("near_probability", "crowd_probability"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"SamplerConfig.{name} must be in [0, 1], got {getattr(self, name)}")
 
 
 DEFAULT_SAMPLER = SamplerConfig()
@@ -201,7 +205,8 @@ def _bearing_outside(rng: np.random.Generator, centre: float, exclusion: float) 
     return spec.wrap_deg(centre + float(rng.choice((-1.0, 1.0))) * float(rng.uniform(exclusion, 180.0)))
 
 
-def _person(rng: np.random.Generator, azimuth: float, cfg: SamplerConfig, speaking: bool) -> Person:
+def sample_person(rng: np.random.Generator, azimuth: float, cfg: SamplerConfig, speaking: bool) -> Person:
+    """A person at ``azimuth``, within or beyond interaction range, whose body the view holds at the start."""
     near = rng.random() < cfg.near_probability
     for _ in range(1000):
         height = _uniform(rng, cfg.height_m)
@@ -216,17 +221,17 @@ def _person(rng: np.random.Generator, azimuth: float, cfg: SamplerConfig, speaki
 def sample_scene(scenario: int, rng: np.random.Generator, cfg: SamplerConfig = DEFAULT_SAMPLER) -> Scene:
     """Draw one episode's scene for paper scenario 1..5."""
     if scenario == 1:
-        person = _person(rng, _bearing_outside(rng, 0.0, cfg.off_view_deg), cfg, speaking=True)
+        person = sample_person(rng, _bearing_outside(rng, 0.0, cfg.off_view_deg), cfg, speaking=True)
         return Scene(people=(person,), expected=expected_outcome(person), scenario=1, target=0)
     if scenario == 2:
-        person = _person(rng, _uniform(rng, (-cfg.front_bearing_deg, cfg.front_bearing_deg)), cfg, speaking=False)
+        person = sample_person(rng, _uniform(rng, (-cfg.front_bearing_deg, cfg.front_bearing_deg)), cfg, speaking=False)
         sound = Sound(_bearing_outside(rng, person.azimuth_deg, cfg.off_view_deg))
         return Scene(people=(person,), sounds=(sound,), expected=expected_outcome(person), scenario=2, target=0)
     if scenario == 3:
         sound = Sound(_uniform(rng, (-180.0, 180.0)))
         return Scene(sounds=(sound,), expected=Outcome.RETURNED, scenario=3)
     if scenario == 4:
-        person = _person(rng, _uniform(rng, (-cfg.front_bearing_deg, cfg.front_bearing_deg)), cfg, speaking=False)
+        person = sample_person(rng, _uniform(rng, (-cfg.front_bearing_deg, cfg.front_bearing_deg)), cfg, speaking=False)
         return Scene(people=(person,), expected=expected_outcome(person), scenario=4, target=0)
     if scenario == 5:
         return Scene(expected=Outcome.IDLE, scenario=5)

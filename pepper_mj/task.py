@@ -16,7 +16,7 @@ typos and gaps are listed in ``docs/paper-interpretation.md``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import StrEnum
 from typing import Any, NamedTuple
 
@@ -42,7 +42,10 @@ class Outcome(StrEnum):
 
 COMPLETIONS = frozenset({Outcome.INTERACTED, Outcome.WATCHING, Outcome.RETURNED, Outcome.IDLE})
 WAITING = frozenset({Outcome.WATCHING, Outcome.IDLE})
-MODES = ("boundary", "face", "body", "sound", "idle")
+MODES = ("boundary", "voice", "face", "body", "sound", "idle")
+VOICE_MATCH_DEG = 15.0
+"""A face within this bearing of a voice is taken for the caller's (the localiser errs by up to ~20 deg,
+less once a call's readings are averaged)."""
 _NO_TERMS = {f"reward_{m}": 0.0 for m in MODES}
 
 
@@ -106,7 +109,12 @@ class TaskConfig:
     """Eq. 3: |theta_robot| > 180 ends the episode."""
     voice_cue: bool = False
     """Beyond the paper: the state carries a seventh value, 1 when the held sound is a voice
-    (``observation.VOICE_FIELDS``); the paper's 6-D state cannot tell a caller from a noise."""
+    (``observation.VOICE_FIELDS``); the paper's 6-D state cannot tell a caller from a noise. The
+    rewards then put a caller first: while a voice comes from where no face in view is, turning
+    the body to it pays as Eq. 4's turn to a sound, and INTERACT, RESET or WAIT there do not."""
+    identity_reward: bool = False
+    """Beyond the paper: INTERACT and WAIT complete (Eq. 7) only at the scene's target, the person the
+    who-to-greet rule names; at anyone else they are wrong terminal actions."""
     wait_ends_episode: bool = True
     """The WAIT completions (Eq. 7's watching a far face, Eq. 8's nothing there) end the episode,
     as in the paper's static scenes; scenes where something may still come (people walking
@@ -119,6 +127,14 @@ class TaskConfig:
 
 
 DEFAULT_TASK = TaskConfig()
+
+
+def with_voice_cue(world_config: Any, voice_cue: bool) -> Any:
+    """A world's config whose task gives the voice cue when ``voice_cue`` (else unchanged): what a
+    world's ``voice_cue=True`` argument does."""
+    if not voice_cue or world_config.task.voice_cue:
+        return world_config
+    return replace(world_config, task=replace(world_config.task, voice_cue=True))
 
 
 class StepResult(NamedTuple):
@@ -159,18 +175,51 @@ def out_of_bounds(pose: Pose, cfg: TaskConfig = DEFAULT_TASK) -> bool:
     )
 
 
-def judge(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig = DEFAULT_TASK) -> StepResult:
-    """Reward, termination and outcome of taking ``action`` in ``prev`` and arriving at ``cur``."""
+def judge(
+    prev: Percept, action: Action, cur: Percept, cfg: TaskConfig = DEFAULT_TASK, at_target: bool = True
+) -> StepResult:
+    """Reward, termination and outcome of taking ``action`` in ``prev`` and arriving at ``cur``;
+    ``at_target``: the face ``prev`` holds is the scene's target (``identity_reward`` asks)."""
     if out_of_bounds(cur.pose, cfg):
         return StepResult(cfg.boundary_penalty, True, Outcome.BOUNDARY, "boundary")
     obs = prev.obs
+    if cfg.voice_cue and obs.voice_heard and not voice_attended(prev):
+        return _voice_search(prev, action, cur, cfg)
     if obs.face_seen:
+        if cfg.identity_reward and not at_target and action in (Action.INTERACT, Action.WAIT):
+            # greeting someone else ends the episode; watching them completes nothing
+            return _wrong_terminal(action, "face", cfg) or StepResult(cfg.step_penalty, False, Outcome.NONE, "face")
         return _face_search(prev, action, cur, cfg)
     if obs.body_seen:
         return _body_search(prev, action, cur, cfg)
     if obs.sound_heard:
         return _sound_search(prev, action, cur, cfg)
     return _idle(action, cfg)
+
+
+def voice_attended(percept: Percept) -> bool:
+    """The robot faces the held voice (within half a body step), or the face in view is where it
+    comes from: the caller is the one attended."""
+    obs = percept.obs
+    voice = theta_bearing_deg(obs.theta)
+    if abs(voice) <= BODY_STEP_DEG / 2:
+        return True
+    if not obs.face_seen:
+        return False
+    face = percept.pose.head_yaw + offset_angles(obs.fx, obs.fy)[0]
+    return abs(spec.wrap_deg(face - voice)) <= VOICE_MATCH_DEG
+
+
+def _voice_search(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig) -> StepResult:
+    """Beyond the paper: someone calls from elsewhere, so turn the body to them (Eq. 4's shaping)."""
+    wrong = _wrong_terminal(action, "voice", cfg)
+    if wrong is not None:
+        return wrong
+    bearing = abs(theta_bearing_deg(prev.obs.theta))
+    if action in BODY_TURNS and cur.obs.sound_heard:
+        if bearing - abs(theta_bearing_deg(cur.obs.theta)) >= cfg.sound_turn_min_decrease_deg:
+            return StepResult(cfg.sound_turn_reward, False, Outcome.NONE, "voice")
+    return StepResult(cfg.step_penalty, False, Outcome.NONE, "voice")
 
 
 def _wrong_terminal(action: Action, mode: str, cfg: TaskConfig) -> StepResult | None:

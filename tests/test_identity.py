@@ -128,8 +128,11 @@ def test_the_evaluation_json_counts_wrong_person_outcomes() -> None:
     from pepper_mj.evaluation import evaluate
     from pepper_mj.scene_files import SceneFamily
 
+    class PaperOracle(ScriptedPolicy):
+        voice_cue = False  # the paper's 6-D state: no voice cue, so the face in view wins
+
     families = [SceneFamily("caller-left", spec=SILENT_IN_FRONT_CALLER_LEFT)]
-    result = evaluate(ScriptedPolicy(), lambda family=None: PanoramaEnv(), "panorama", 5, seed=0, progress=False,
+    result = evaluate(PaperOracle(), PanoramaEnv, "panorama", 5, seed=0, progress=False,
                       cases=family_cases(families)).to_json()
     row = result["scenarios"]["caller-left"]
     assert row["successes"] == 0 and row["wrong_person"] == 5 and result["total"]["wrong_person"] == 5

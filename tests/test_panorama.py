@@ -150,6 +150,7 @@ def test_info_carries_scenario_reward_terms_and_success_at_the_end() -> None:
     assert info["reward_idle"] == reward == 100.0
     assert {k for k in info if k.startswith("reward_")} == {
         "reward_boundary",
+        "reward_voice",
         "reward_face",
         "reward_body",
         "reward_sound",

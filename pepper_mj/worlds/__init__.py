@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
 from typing import Any
 
 import gymnasium as gym
@@ -15,15 +14,11 @@ def make_world(name: str, voice_cue: bool = False, **kwargs: Any) -> gym.Env:
     states the seventh value (``TaskConfig.voice_cue``). A scene brings its own sensors and waiting
     rule, so one world serves every scene family."""
     if name == "panorama":
-        from pepper_mj.worlds.panorama import PanoramaConfig as Config
-        from pepper_mj.worlds.panorama import PanoramaEnv as Env
-    elif name == "mujoco":
-        from pepper_mj.worlds.mujoco import MujocoConfig as Config
-        from pepper_mj.worlds.mujoco import MujocoEnv as Env
-    else:
-        raise ValueError(f"unknown world {name!r}: use one of {', '.join(WORLDS)}")
-    if voice_cue:
-        config = kwargs.get("config") or Config()
-        kwargs["config"] = replace(config, task=replace(config.task, voice_cue=True))
-    return Env(**kwargs)
+        from pepper_mj.worlds.panorama import PanoramaEnv
 
+        return PanoramaEnv(voice_cue=voice_cue, **kwargs)
+    if name == "mujoco":
+        from pepper_mj.worlds.mujoco import MujocoEnv
+
+        return MujocoEnv(voice_cue=voice_cue, **kwargs)
+    raise ValueError(f"unknown world {name!r}: use one of {', '.join(WORLDS)}")

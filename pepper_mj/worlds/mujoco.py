@@ -26,7 +26,18 @@ from pepper_mj.actions import N_ACTIONS, Action, joint_step, to_action
 from pepper_mj.observation import Observation, observation_space
 from pepper_mj.scenarios import DEFAULT_SAMPLER, SCENARIO_NAMES, SamplerConfig
 from pepper_mj.scene_files import scene_from_options
-from pepper_mj.task import DEFAULT_TASK, Outcome, Percept, Pose, StepResult, TaskConfig, end_step, greeted, judge
+from pepper_mj.task import (
+    DEFAULT_TASK,
+    Outcome,
+    Percept,
+    Pose,
+    StepResult,
+    TaskConfig,
+    end_step,
+    greeted,
+    judge,
+    with_voice_cue,
+)
 from pepper_mj.worlds.mujoco_scene import mujoco
 from pepper_mj.worlds.pepper_sim import JOINTS, PepperSim, SimConfig
 
@@ -73,10 +84,11 @@ class MujocoEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
-    def __init__(self, config: MujocoConfig | None = None, render_mode: str | None = None) -> None:
+    def __init__(self, config: MujocoConfig | None = None, render_mode: str | None = None,
+                 voice_cue: bool = False) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
-        self.config = config or MujocoConfig()
+        self.config = with_voice_cue(config or MujocoConfig(), voice_cue)
         self.render_mode = render_mode
         self.observation_space = observation_space(self.config.task.voice_cue)
         self.action_space = gym.spaces.Discrete(N_ACTIONS)
@@ -144,15 +156,16 @@ class MujocoEnv(gym.Env):
             sim.move(self.config.max_motion_s)
         prev, prev_seen = self._percept, self._seen
         self._steps += 1
+        scene = sim.scene
+        faced = greeted(prev, prev_seen)
         if sim.fault is None:
             self._sense()
-            result = judge(prev, action, self._percept, self._task)
+            result = judge(prev, action, self._percept, self._task, faced == scene.target)
         else:
             log.warning("MuJoCo world fault, episode ended: %s", sim.fault)
             result = StepResult(0.0, True, Outcome.FAULT, "boundary")
-        scene = sim.scene
         truncated, info = end_step(result, self._steps, self.config.max_episode_steps, scene.scenario,
-                                   scene.expected, greeted(prev, prev_seen), scene.target)
+                                   scene.expected, faced, scene.target)
         info.update(step_time_s=sim.time - start_time, robot_time_s=sim.time)
         self._ended = result.terminated or truncated
         if sim.fault is not None:

@@ -53,7 +53,7 @@ from pepper_mj.scenarios import (
 )
 from pepper_mj.scene_files import scene_from_options
 from pepper_mj.sensors import sonar_reading_m
-from pepper_mj.task import DEFAULT_TASK, Percept, Pose, TaskConfig, end_step, greeted, judge
+from pepper_mj.task import DEFAULT_TASK, Percept, Pose, TaskConfig, end_step, greeted, judge, with_voice_cue
 
 _wrap = spec.wrap_deg
 
@@ -114,10 +114,11 @@ class PanoramaEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 8}
 
-    def __init__(self, config: PanoramaConfig | None = None, render_mode: str | None = None) -> None:
+    def __init__(self, config: PanoramaConfig | None = None, render_mode: str | None = None,
+                 voice_cue: bool = False) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
-        self.config = config or PanoramaConfig()
+        self.config = with_voice_cue(config or PanoramaConfig(), voice_cue)
         self._deltas = {
             a: pose_delta(a, self.config.body_step_deg, self.config.head_yaw_step_deg, self.config.pitch_step_deg)
             for a in Action
@@ -168,9 +169,10 @@ class PanoramaEnv(gym.Env):
         self._steps += 1
         self._last_action = action
         scene = self.scene
-        result = judge(prev, action, self._percept, self._task)
+        faced = greeted(prev, prev_seen)
+        result = judge(prev, action, self._percept, self._task, faced == scene.target)
         truncated, info = end_step(result, self._steps, self.config.max_episode_steps, scene.scenario,
-                                   scene.expected, greeted(prev, prev_seen), scene.target)
+                                   scene.expected, faced, scene.target)
         self._ended = result.terminated or truncated
         if self.render_mode == "human":
             self.render()

@@ -1,0 +1,116 @@
+"""Random crowds: lobby-like scenes for training a policy that greets the right person.
+
+Domain randomisation, not a list of scenes: 0-4 people anywhere around the
+robot (adults, seated adults, children; any build; some turned away), at most
+one of them calling, or a noise with nobody at it, each drawn afresh. The
+who-to-greet rule (:func:`pepper_mj.scenarios.who_to_greet`) names the target
+and the outcome. The families of ``scenarios/lobby.toml`` are not drawn here:
+they stay a test the training never saw.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from pepper_mj import spec
+from pepper_mj.scenarios import (
+    DEFAULT_SAMPLER,
+    Person,
+    SamplerConfig,
+    Scene,
+    Sound,
+    in_view_at_start,
+    sample_person,
+    who_to_greet,
+)
+
+CROWD_SIZES = (0.1, 0.3, 0.3, 0.2, 0.1)
+"""Probabilities of 0, 1, 2, 3 and 4 people."""
+STATURES = {(1.5, 1.95): 0.7, (1.15, 1.3): 0.1, (1.0, 1.25): 0.2}
+"""Height ranges (m) of adults, seated adults and children, and how often each is drawn."""
+BUILD = (0.8, 1.6)
+TURNED_AWAY = 0.15
+"""The share of people who show the robot their back (150-210 deg)."""
+CALLER = 0.5
+"""The chance that one of the people calls for the robot."""
+NOISE = 0.4
+"""The chance of a noise with nobody at it when nobody calls."""
+APART_DEG, APART_M = 12.0, 0.8
+"""Two people are at least this far apart in bearing or in distance (one would hide the other)."""
+EDGE_BAND_DEG = (22.0, 34.0)
+"""Nobody stands this close to the edge of the start view (27.85 deg): whether they are in view
+from where the robot stands would turn on a degree."""
+TARGET_CLEAR_DEG = 30.0
+"""Nobody nearer than the target stands within this bearing of them: the state holds the nearest
+person in view, so the target's face would never be seen."""
+
+
+def sample_crowd(rng: np.random.Generator, cfg: SamplerConfig = DEFAULT_SAMPLER) -> Scene:
+    """One crowd whose target the who-to-greet rule names without ambiguity (see :func:`clear`);
+    ``cfg`` gives the distances within and beyond interaction range."""
+    for _ in range(1000):
+        scene = _draw(rng, cfg)
+        if clear(scene):
+            target, expected = who_to_greet(scene)
+            return replace(scene, target=target, expected=expected)
+    raise RuntimeError("no unambiguous crowd in 1000 draws")
+
+
+def _draw(rng: np.random.Generator, cfg: SamplerConfig) -> Scene:
+    people: list[Person] = []
+    statures = list(STATURES)
+    weights = np.array(list(STATURES.values()))
+    size = int(rng.choice(len(CROWD_SIZES), p=CROWD_SIZES))
+    for _ in range(100 * (size + 1)):
+        if len(people) == size:
+            break
+        height = statures[int(rng.choice(len(statures), p=weights / weights.sum()))]
+        person = sample_person(rng, float(rng.uniform(-180.0, 180.0)), replace(cfg, height_m=height), speaking=False)
+        facing = float(rng.uniform(150.0, 210.0)) if rng.random() < TURNED_AWAY else 0.0
+        person = replace(person, build=float(rng.uniform(*BUILD)), facing_deg=facing)
+        if all(_apart(person, other) for other in people):
+            people.append(person)
+    sounds: tuple[Sound, ...] = ()
+    facing_robot = [i for i, p in enumerate(people) if p.facing_deg == 0.0]
+    if facing_robot and rng.random() < CALLER:  # someone who calls for the robot looks at it
+        caller = facing_robot[int(rng.integers(len(facing_robot)))]
+        people[caller] = replace(people[caller], speaking=True)
+    elif rng.random() < NOISE:
+        sounds = (Sound(float(rng.uniform(-180.0, 180.0))),)
+    return Scene(people=tuple(people), sounds=sounds)
+
+
+def clear(scene: Scene) -> bool:
+    """The rule's target is the one a robot with this state can attend:
+
+    - nobody stands at the edge of the start view (``EDGE_BAND_DEG``);
+    - nobody nearer than the target stands within ``TARGET_CLEAR_DEG`` of them;
+    - a noise with nobody in the start view has nobody on the robot's way to it (within the view's
+      half-width of the arc from the start heading to the noise), or the turn would find them.
+    """
+    half_view = spec.VIEW_WIDTH_DEG / 2
+    if any(EDGE_BAND_DEG[0] <= abs(spec.wrap_deg(p.azimuth_deg)) <= EDGE_BAND_DEG[1] for p in scene.people):
+        return False
+    target, _ = who_to_greet(scene)
+    if target is not None:
+        aim = scene.people[target]
+        for other in scene.people:
+            near = abs(spec.wrap_deg(other.azimuth_deg - aim.azimuth_deg)) < TARGET_CLEAR_DEG
+            if other is not aim and near and other.distance_m <= aim.distance_m:
+                return False
+    callers = [p for p in scene.people if p.speaking]
+    if scene.sounds and not callers and not any(in_view_at_start(p) for p in scene.people):
+        noise = spec.wrap_deg(scene.sounds[0].azimuth_deg)
+        for p in scene.people:
+            bearing = spec.wrap_deg(p.azimuth_deg)
+            on_the_way = bearing * noise > 0 and abs(bearing) <= abs(noise) + half_view
+            if on_the_way or abs(spec.wrap_deg(bearing - noise)) <= half_view:
+                return False
+    return True
+
+
+def _apart(a: Person, b: Person) -> bool:
+    bearing = abs(spec.wrap_deg(a.azimuth_deg - b.azimuth_deg))
+    return bearing >= APART_DEG or abs(a.distance_m - b.distance_m) >= APART_M
