@@ -10,7 +10,7 @@ they stay a test the training never saw.
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -45,6 +45,24 @@ from where the robot stands would turn on a degree."""
 TARGET_CLEAR_DEG = 30.0
 """Nobody nearer than the target stands within this bearing of them: the state holds the nearest
 person in view, so the target's face would never be seen."""
+
+
+@dataclass(frozen=True)
+class CrowdFamily:
+    """Crowds as a scene family of an evaluation (``name``, ``sample``)."""
+
+    sampler: SamplerConfig = DEFAULT_SAMPLER
+    name: str = "crowd"
+
+    def sample(self, rng: np.random.Generator) -> Scene:
+        return sample_crowd(rng, self.sampler)
+
+
+def crowd_case(sampler: SamplerConfig = DEFAULT_SAMPLER):
+    """An evaluation row of crowds (its episodes seeded apart from the paper's scenarios)."""
+    from pepper_mj.evaluation import Case
+
+    return Case("crowd", 900, CrowdFamily(sampler))
 
 
 def sample_crowd(rng: np.random.Generator, cfg: SamplerConfig = DEFAULT_SAMPLER) -> Scene:

@@ -361,3 +361,16 @@ def test_waypoints_are_validated() -> None:
     with pytest.raises(ValueError, match=r"waypoints\[0\]"):
         env.reset(options={"scene": {"people": [{"azimuth_deg": 0, "distance_m": 2, "waypoints": [[0]],
                                                   "speed_mps": 1}]}})
+
+
+def test_the_voice_cue_comes_from_a_speaking_persons_readings() -> None:
+    env = MujocoEnv(voice_cue=True)
+    for scene, voice in (({"people": [{"azimuth_deg": 120.0, "distance_m": 1.2, "speaking": True}]}, 1.0),
+                         ({"sounds": [{"azimuth_deg": 120.0}]}, 0.0)):
+        obs, _ = env.reset(seed=0, options={"scene": scene})
+        for _ in range(6):  # a reading every 170 ms; a WAIT is 0.2 s
+            if obs[4] != -2.0:
+                break
+            obs, *_ = env.step(Action.WAIT)
+        assert obs.shape == (7,) and obs[4] != -2.0 and obs[6] == voice
+    env.close()

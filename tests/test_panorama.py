@@ -247,3 +247,19 @@ def test_stepping_after_the_end_of_an_episode_raises_instead_of_paying_again() -
     assert terminated and reward == 100.0
     with pytest.raises(gym.error.ResetNeeded, match="call reset"):
         env.step(Action.WAIT)
+
+
+def test_the_voice_cue_is_the_seventh_value_only_when_asked_for() -> None:
+    caller = {"people": [{"azimuth_deg": 90.0, "distance_m": 1.2, "speaking": True}]}
+    noise = {"sounds": [{"azimuth_deg": 90.0}]}
+    paper = PanoramaEnv()
+    assert paper.observation_space.shape == (6,) and paper.reset(seed=0, options={"scene": caller})[0].shape == (6,)
+    env = PanoramaEnv(voice_cue=True)
+    assert env.observation_space.shape == (7,)
+    obs, _ = env.reset(seed=0, options={"scene": caller})
+    assert obs.shape == (7,) and obs[4] == pytest.approx(0.5) and obs[6] == 1.0, "a caller: a voice"
+    obs, _ = env.reset(seed=0, options={"scene": noise})
+    assert obs[4] == pytest.approx(0.5) and obs[6] == 0.0, "a door bang: a noise"
+    obs, _ = env.reset(seed=0, options={"scenario": 5})
+    assert obs[6] == 0.0, "no sound, no voice"
+    assert env.observation_space.contains(obs)

@@ -167,3 +167,21 @@ def test_robot_serve_refuses_a_listen_url_it_cannot_honour(url: str) -> None:
     pytest.importorskip("qi")
     done = subprocess.run([*PEPPER_MJ, "robot", "serve", "--listen", url], capture_output=True, text=True, timeout=120)
     assert done.returncode == 2 and done.stderr.count("\n") == 1 and "--listen must be" in done.stderr, done.stderr
+
+
+def test_a_seven_input_network_round_trips_and_other_input_counts_are_refused(tmp_path) -> None:
+    import numpy as np
+
+    from pepper_mj.policy import DQNPolicy
+
+    net = QNetwork(inputs=7)
+    assert net.architecture()["inputs"] == 7 and "inputs" not in QNetwork().architecture()
+    assert QNetwork.from_architecture(net.architecture()).inputs == 7
+    policy = DQNPolicy(net, "seven")
+    assert policy.voice_cue and policy.q_values(np.zeros(7)).shape == (1, 9)
+    for inputs in (5, 8, True, 7.0):
+        with pytest.raises(CheckpointError):
+            QNetwork.from_architecture({**net.architecture(), "inputs": inputs})
+    path = tmp_path / "seven.pt"
+    save_checkpoint(path, {"q": net.state_dict()}, {"kind": "policy", "architecture": net.architecture()})
+    assert load(str(path)).voice_cue

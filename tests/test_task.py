@@ -216,3 +216,44 @@ def test_defaults_are_the_papers_numbers() -> None:
     assert (t.centred_threshold, t.reset_sound_threshold_deg, t.interaction_distance) == (0.25, 15, 0.5)
     assert (t.head_yaw_limit_deg, t.view_y_min_deg, t.view_y_max_deg, t.body_turn_limit_deg) == (90, 0, 135, 180)
     assert NOT_SEEN == -1.0 and NO_SOUND == -2.0
+
+
+# -- beyond the paper: the voice cue and identity rewards ------------------------------------------
+VOICE_TASK = TaskConfig(voice_cue=True, identity_reward=True)
+
+
+def test_a_voice_from_where_no_face_is_is_turned_to_as_eq4_and_nothing_completes_there() -> None:
+    # a centred close face in front; a voice 90 deg to the left
+    obs = Observation(fx=0.0, fy=0.0, bx=0.0, by=0.2, theta=90 / 180, d=0.4, v=1.0)
+    turned = Observation(theta=85 / 180, d=1.0, v=1.0)
+    result = judge(percept(obs), Action.BODY_LEFT, percept(turned, body_yaw=5), VOICE_TASK)
+    assert (result.mode, result.reward, result.terminated) == ("voice", 2.0, False), "Eq. 4's +2"
+    greeted = judge(percept(obs), Action.INTERACT, percept(obs), VOICE_TASK)
+    assert greeted.outcome is Outcome.WRONG_INTERACT and greeted.reward == -1.0, "the caller comes first"
+    # the paper's task, or the same sound as a noise: the face in view wins (Eq. 7)
+    assert judge(percept(obs), Action.INTERACT, percept(obs)).outcome is Outcome.INTERACTED
+    noise = obs._replace(v=0.0)
+    assert judge(percept(noise), Action.INTERACT, percept(noise), VOICE_TASK).outcome is Outcome.INTERACTED
+
+
+def test_a_face_within_15_deg_of_the_voice_or_a_voice_in_front_is_the_callers() -> None:
+    # face 10 deg left of centre (fx = -10/56), voice 20 deg left: 10 deg apart
+    obs = Observation(fx=-10 / 56, fy=0.0, theta=20 / 180, d=0.4, v=1.0)
+    assert judge(percept(obs), Action.BODY_LEFT, percept(obs), VOICE_TASK).mode == "face"
+    far_apart = obs._replace(theta=40 / 180)  # 30 deg apart
+    assert judge(percept(far_apart), Action.BODY_LEFT, percept(far_apart), VOICE_TASK).mode == "voice"
+    in_front = Observation(theta=2 / 180, d=1.0, v=1.0)  # facing the voice, nobody seen: Eq. 4's return
+    result = judge(percept(in_front), Action.RESET, percept(in_front), VOICE_TASK)
+    assert result.outcome is Outcome.RETURNED and result.reward == 100.0
+
+
+def test_identity_rewards_complete_only_at_the_target() -> None:
+    close = Observation(fx=0.0, fy=0.0, d=0.4)
+    far = Observation(fx=0.0, fy=0.0, d=0.7)
+    assert judge(percept(close), Action.INTERACT, percept(close), VOICE_TASK, at_target=True).reward == 100.0
+    wrong = judge(percept(close), Action.INTERACT, percept(close), VOICE_TASK, at_target=False)
+    assert wrong.outcome is Outcome.WRONG_INTERACT and wrong.terminated and wrong.reward == -1.0
+    watching = judge(percept(far), Action.WAIT, percept(far), VOICE_TASK, at_target=False)
+    assert watching.outcome is Outcome.NONE and not watching.terminated and watching.reward == -1.0
+    paper = judge(percept(close), Action.INTERACT, percept(close), DEFAULT_TASK, at_target=False)
+    assert paper.outcome is Outcome.INTERACTED, "the paper's rewards do not look at identity"

@@ -85,7 +85,14 @@ class TrainConfig:
     """Beyond the paper: the nearest sonar range of a person drawn beyond interaction range."""
     voice_cue: bool = False
     """Beyond the paper: the state carries the voice cue (7 values; ``TaskConfig.voice_cue``), so the
-    policy can tell a caller from a noise."""
+    policy can tell a caller from a noise, and turning to a voice pays."""
+    identity_reward: bool = False
+    """Beyond the paper: INTERACT and WAIT complete only at the scene's target
+    (``TaskConfig.identity_reward``)."""
+    crowd_probability: float = 0.0
+    """Beyond the paper: the share of training episodes that are random crowds
+    (:mod:`pepper_mj.crowds`) instead of the paper's scenarios; periodic evaluations then add a
+    ``crowd`` row."""
     eval_every: int = 1000
     """Greedy evaluation every this many episodes (0 = never)."""
     eval_episodes_per_scenario: int = 20
@@ -125,6 +132,8 @@ class TrainConfig:
                      "start_pitch_steps"):
             if getattr(self, name) < 0:
                 raise ValueError(f"config {name} must not be negative")
+        if not 0.0 <= self.crowd_probability <= 1.0:
+            raise ValueError(f"config crowd_probability must be in [0, 1], got {self.crowd_probability!r}")
         if not 0.5 <= self.min_height_m <= DEFAULT_SAMPLER.height_m[1]:
             raise ValueError(f"config min_height_m must be within [0.5, {DEFAULT_SAMPLER.height_m[1]}] m")
         edge = DEFAULT_TASK.interaction_distance  # Eq. 7, on d = sonar_state(range)
@@ -141,12 +150,13 @@ class TrainConfig:
             sound_noise_deg=self.sound_noise_deg,
             detection_jitter=self.detection_jitter,
             start_pitch_steps=self.start_pitch_steps,
-            task=replace(DEFAULT_TASK, voice_cue=self.voice_cue),
+            task=replace(DEFAULT_TASK, voice_cue=self.voice_cue, identity_reward=self.identity_reward),
             sampler=replace(
                 DEFAULT_SAMPLER,
                 height_m=(self.min_height_m, DEFAULT_SAMPLER.height_m[1]),
                 near_range_m=(DEFAULT_SAMPLER.near_range_m[0], self.near_range_max_m),
                 far_range_m=(self.far_range_min_m, DEFAULT_SAMPLER.far_range_m[1]),
+                crowd_probability=self.crowd_probability,
             ),
         )
 

@@ -31,7 +31,8 @@ from pepper_mj_training.learner import DoubleDQNLearner
 from pepper_mj_training.replay import ReplayBuffer
 
 from pepper_mj.actions import N_ACTIONS
-from pepper_mj.evaluation import evaluate
+from pepper_mj.crowds import crowd_case
+from pepper_mj.evaluation import evaluate, paper_cases
 from pepper_mj.files import FolderLock, atomic_write_text
 from pepper_mj.observation import state_size
 from pepper_mj.policy import DQNPolicy
@@ -193,6 +194,7 @@ class Trainer:
             self.cfg.eval_episodes_per_scenario,
             seed=EVAL_SEED_OFFSET + self.cfg.seed,
             progress=False,
+            cases=paper_cases() + ([crowd_case(self.cfg.world_config().sampler)] if self.cfg.crowd_probability else []),
         )
         entry = {"episode": self.episode, "success_rate": result.success_rate}
         entry.update({f"scenario_{k}": s.success_rate for k, s in result.scenarios.items()})

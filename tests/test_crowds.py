@@ -1,0 +1,57 @@
+"""Random crowds: seeded, within the lobby's ranges, unambiguous for the rule, and solvable by the oracle."""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+
+from pepper_mj import spec
+from pepper_mj.crowds import EDGE_BAND_DEG, TARGET_CLEAR_DEG, clear, crowd_case, sample_crowd
+from pepper_mj.evaluation import evaluate
+from pepper_mj.policy import ScriptedPolicy
+from pepper_mj.scenarios import Outcome, Scene, who_to_greet
+from pepper_mj.worlds import make_world
+
+
+def test_the_same_seed_draws_the_same_crowd() -> None:
+    assert sample_crowd(np.random.default_rng(5)) == sample_crowd(np.random.default_rng(5))
+    assert sample_crowd(np.random.default_rng(5)) != sample_crowd(np.random.default_rng(6))
+
+
+def test_crowds_keep_to_the_rule_and_its_clear_cases() -> None:
+    rng = np.random.default_rng(0)
+    sizes, outcomes = set(), set()
+    for _ in range(500):
+        scene = sample_crowd(rng)
+        assert (scene.target, scene.expected) == who_to_greet(scene), "the rule names the target"
+        assert clear(scene)
+        callers = sum(p.speaking for p in scene.people)
+        assert callers <= 1 and not (scene.sounds and callers), "one sound at most: a voice or a noise"
+        for p in scene.people:
+            assert 1.0 <= p.height_m <= 1.95 and 0.8 <= p.build <= 1.6
+            assert not EDGE_BAND_DEG[0] <= abs(spec.wrap_deg(p.azimuth_deg)) <= EDGE_BAND_DEG[1]
+            if p.speaking:
+                assert p.facing_deg == 0.0, "a caller looks at the robot"
+        sizes.add(len(scene.people))
+        outcomes.add(scene.expected)
+    assert sizes == {0, 1, 2, 3, 4}
+    assert outcomes == {Outcome.INTERACTED, Outcome.WATCHING, Outcome.RETURNED, Outcome.IDLE}
+
+
+def test_clear_refuses_a_caller_hidden_behind_a_nearer_person() -> None:
+    from pepper_mj.scenarios import Person
+
+    caller = Person(azimuth_deg=90.0, distance_m=2.5, speaking=True)
+    nearer = Person(azimuth_deg=90.0 + TARGET_CLEAR_DEG / 2, distance_m=1.2)
+    assert not clear(Scene(people=(caller, nearer)))
+    assert clear(Scene(people=(caller, Person(azimuth_deg=90.0 + 2 * TARGET_CLEAR_DEG, distance_m=1.2))))
+
+
+@pytest.mark.parametrize("world, episodes", [("panorama", 300), ("mujoco", 60)])
+def test_the_scripted_oracle_greets_the_right_person_in_crowds(world: str, episodes: int) -> None:
+    result = evaluate(ScriptedPolicy(), functools.partial(make_world, world), world, episodes, seed=31,
+                      progress=False, cases=[crowd_case()])
+    row = result.scenarios["crowd"]
+    assert row.success_rate >= 0.97 and row.wrong_person <= 0.01 * episodes, (row.success_rate, row.outcomes)
