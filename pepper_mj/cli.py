@@ -117,6 +117,11 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--scenes", type=Path, metavar="FILE",
                     help=SCENES_HELP + ": evaluate its families instead of the paper's five scenarios")
     ev.add_argument("--family", action="append", metavar="NAME", help=FAMILY_HELP)
+    ev.add_argument("--sampler", choices=("project", "paper-literal"), default="project",
+                    help="how the panorama draws the paper's scenarios: the project's figures (default), or the "
+                    "paper's rules of Section III.C taken literally and independently (docs/paper-interpretation.md)")
+    ev.add_argument("--literal-d", type=float, nargs=2, default=(0.0, 1.0), metavar=("LOW", "HIGH"),
+                    help="the paper-literal sampler's range of the sonar state d (default 0 1)")
     _engine_arguments(ev, "serial")
     ev.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     ev.set_defaults(func=_evaluate)
@@ -249,10 +254,22 @@ def _evaluate(args: argparse.Namespace) -> int:
     elif args.family:
         raise ValueError("--family picks families of a scene file: give --scenes too")
     policy = load(args.policy)
+    factory = functools.partial(make_world, args.world)
+    if args.sampler == "paper-literal":
+        from pepper_mj.worlds.panorama import PanoramaConfig
+
+        if args.world != "panorama" or cases is not None or args.engine != "serial":
+            raise ValueError("--sampler paper-literal draws the paper's scenarios in the panorama: use it with "
+                             "--world panorama, without --scenes, on the serial engine")
+        low, high = args.literal_d
+        if not 0.0 <= low <= high <= 1.0:
+            raise ValueError(f"--literal-d needs 0 <= LOW <= HIGH <= 1, got {low:g} {high:g}")
+        config = PanoramaConfig(literal_probability=1.0, literal_d=(low, high))
+        factory = functools.partial(make_world, args.world, config=config)
     with _engine(args) as engine:
         result = evaluate(
             policy,
-            functools.partial(make_world, args.world),
+            factory,
             args.world,
             episodes_per_scenario=args.episodes_per_scenario,
             seed=args.seed,

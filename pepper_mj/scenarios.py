@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -218,20 +219,27 @@ def sample_person(rng: np.random.Generator, azimuth: float, cfg: SamplerConfig, 
     raise ValueError(f"no person of height {cfg.height_m} m fits the view at the sampled distances")
 
 
-def sample_scene(scenario: int, rng: np.random.Generator, cfg: SamplerConfig = DEFAULT_SAMPLER) -> Scene:
-    """Draw one episode's scene for paper scenario 1..5."""
+PersonSampler = Callable[[np.random.Generator, float, SamplerConfig, bool], Person]
+
+
+def sample_scene(
+    scenario: int, rng: np.random.Generator, cfg: SamplerConfig = DEFAULT_SAMPLER,
+    draw_person: PersonSampler = sample_person,
+) -> Scene:
+    """Draw one episode's scene for paper scenario 1..5; ``draw_person(rng, azimuth, cfg, speaking)``
+    draws its people (the paper-literal sampler brings its own)."""
     if scenario == 1:
-        person = sample_person(rng, _bearing_outside(rng, 0.0, cfg.off_view_deg), cfg, speaking=True)
+        person = draw_person(rng, _bearing_outside(rng, 0.0, cfg.off_view_deg), cfg, speaking=True)
         return Scene(people=(person,), expected=expected_outcome(person), scenario=1, target=0)
     if scenario == 2:
-        person = sample_person(rng, _uniform(rng, (-cfg.front_bearing_deg, cfg.front_bearing_deg)), cfg, speaking=False)
+        person = draw_person(rng, _uniform(rng, (-cfg.front_bearing_deg, cfg.front_bearing_deg)), cfg, speaking=False)
         sound = Sound(_bearing_outside(rng, person.azimuth_deg, cfg.off_view_deg))
         return Scene(people=(person,), sounds=(sound,), expected=expected_outcome(person), scenario=2, target=0)
     if scenario == 3:
         sound = Sound(_uniform(rng, (-180.0, 180.0)))
         return Scene(sounds=(sound,), expected=Outcome.RETURNED, scenario=3)
     if scenario == 4:
-        person = sample_person(rng, _uniform(rng, (-cfg.front_bearing_deg, cfg.front_bearing_deg)), cfg, speaking=False)
+        person = draw_person(rng, _uniform(rng, (-cfg.front_bearing_deg, cfg.front_bearing_deg)), cfg, speaking=False)
         return Scene(people=(person,), expected=expected_outcome(person), scenario=4, target=0)
     if scenario == 5:
         return Scene(expected=Outcome.IDLE, scenario=5)

@@ -11,6 +11,8 @@ import pytest
 import pepper_mj  # noqa: F401  (registers the environments)
 from pepper_mj import spec
 from pepper_mj.actions import Action
+from pepper_mj.evaluation import evaluate
+from pepper_mj.policy import load
 from pepper_mj.scenarios import Person, Scene, Sound
 from pepper_mj.task import Outcome
 from pepper_mj.worlds.mujoco import MujocoConfig, MujocoEnv
@@ -263,3 +265,31 @@ def test_the_voice_cue_is_the_seventh_value_only_when_asked_for() -> None:
     obs, _ = env.reset(seed=0, options={"scenario": 5})
     assert obs[6] == 0.0, "no sound, no voice"
     assert env.observation_space.contains(obs)
+
+
+def test_the_paper_literal_sampler_draws_the_papers_rules_independently() -> None:
+    from pepper_mj.worlds.panorama_literal import FACE_ABOVE_BODY_DEG, FACE_OFF_BODY_DEG, sample_literal
+
+    config = PanoramaConfig(literal_probability=1.0)
+    rng = np.random.default_rng(4)
+    gaps, ds = [], []
+    for _ in range(400):
+        scene, targets = sample_literal(int(rng.integers(1, 6)), rng, config)
+        assert len(targets) == len(scene.people)
+        for person, t in zip(scene.people, targets, strict=True):
+            assert FACE_ABOVE_BODY_DEG[0] <= t.face_y - t.body_y <= FACE_ABOVE_BODY_DEG[1]
+            assert abs(t.face_dx) <= FACE_OFF_BODY_DEG and abs(t.body_y - 65.0) <= config.sampler.body_view_margin_deg
+            assert t.sonar_range == pytest.approx(person.sonar_range_m) and t.azimuth == person.azimuth_deg
+            gaps.append(t.face_y - t.body_y)
+            ds.append(t.sonar_range / 3.0)
+    # independent draws: the face-body gap says nothing about the distance (the project's sampler ties them)
+    assert abs(np.corrcoef(gaps, ds)[0, 1]) < 0.15 and min(ds) < 0.05 and max(ds) > 0.95
+
+
+@pytest.mark.parametrize("band", [(0.0, 1.0), (0.45, 0.55)])
+def test_the_scripted_oracle_holds_under_the_paper_literal_sampler(band) -> None:
+    config = PanoramaConfig(literal_probability=1.0, literal_d=band)
+    result = evaluate(load("builtin:scripted"), lambda **kw: PanoramaEnv(config, **kw), "panorama", 150, seed=2,
+                      progress=False)
+    for k, stats in result.scenarios.items():
+        assert stats.success_rate >= 0.97, (band, k, stats.outcomes)

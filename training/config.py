@@ -93,6 +93,9 @@ class TrainConfig:
     """Beyond the paper: the share of training episodes that are random crowds
     (:mod:`pepper_mj.crowds`) instead of the paper's scenarios; periodic evaluations then add a
     ``crowd`` row."""
+    literal_probability: float = 0.0
+    """Beyond the paper: the share of paper-scenario episodes drawn by the paper-literal sampler
+    (``PanoramaConfig.literal_probability``: the paper's rules of Section III.C, independently)."""
     eval_every: int = 1000
     """Greedy evaluation every this many episodes (0 = never)."""
     eval_episodes_per_scenario: int = 20
@@ -132,8 +135,9 @@ class TrainConfig:
                      "start_pitch_steps"):
             if getattr(self, name) < 0:
                 raise ValueError(f"config {name} must not be negative")
-        if not 0.0 <= self.crowd_probability <= 1.0:
-            raise ValueError(f"config crowd_probability must be in [0, 1], got {self.crowd_probability!r}")
+        for name in ("crowd_probability", "literal_probability"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"config {name} must be in [0, 1], got {getattr(self, name)!r}")
         if not 0.5 <= self.min_height_m <= DEFAULT_SAMPLER.height_m[1]:
             raise ValueError(f"config min_height_m must be within [0.5, {DEFAULT_SAMPLER.height_m[1]}] m")
         edge = DEFAULT_TASK.interaction_distance  # Eq. 7, on d = sonar_state(range)
@@ -150,6 +154,7 @@ class TrainConfig:
             sound_noise_deg=self.sound_noise_deg,
             detection_jitter=self.detection_jitter,
             start_pitch_steps=self.start_pitch_steps,
+            literal_probability=self.literal_probability,
             task=replace(DEFAULT_TASK, voice_cue=self.voice_cue, identity_reward=self.identity_reward),
             sampler=replace(
                 DEFAULT_SAMPLER,

@@ -46,6 +46,7 @@ from pepper_mj.observation import (
 from pepper_mj.scenarios import (
     DEFAULT_SAMPLER,
     SCENARIO_NAMES,
+    Person,
     SamplerConfig,
     Scene,
     panorama_body,
@@ -54,6 +55,7 @@ from pepper_mj.scenarios import (
 from pepper_mj.scene_files import scene_from_options
 from pepper_mj.sensors import sonar_reading_m
 from pepper_mj.task import DEFAULT_TASK, Percept, Pose, TaskConfig, end_step, greeted, judge, with_voice_cue
+from pepper_mj.worlds.panorama_literal import sample_literal
 
 _wrap = spec.wrap_deg
 
@@ -80,28 +82,48 @@ class PanoramaConfig:
     start_pitch_steps: int = 0
     """Beyond the paper: half of the episodes start with the view pitched 1..N LOOK steps up or down
     (a robot may begin looking anywhere, e.g. after tracking someone); 0 = the paper's neutral start."""
+    literal_probability: float = 0.0
+    """Beyond the project's own sampler: with this probability a paper scenario (drawn or asked for by
+    ``{"scenario": k}``) is drawn by the paper's rules of Section III.C taken literally and
+    independently (:mod:`pepper_mj.worlds.panorama_literal`); 1 = always."""
+    literal_d: tuple[float, float] = (0.0, 1.0)
+    """The paper-literal sampler's range of d (the paper: uniform over [0, 1])."""
     task: TaskConfig = DEFAULT_TASK
     sampler: SamplerConfig = DEFAULT_SAMPLER
 
     def __post_init__(self) -> None:
+        low, high = self.literal_d
+        if not (0.0 <= self.literal_probability <= 1.0 and 0.0 <= low <= high <= 1.0):
+            raise ValueError("PanoramaConfig.literal_probability must be in [0, 1] and literal_d within [0, 1]")
         for f in fields(self):
             value = getattr(self, f.name)
             if not isinstance(value, (int, float)):
                 continue
-            noise = f.name in ("sound_noise_deg", "detection_jitter", "start_pitch_steps")
+            noise = f.name in ("sound_noise_deg", "detection_jitter", "start_pitch_steps", "literal_probability")
             if not math.isfinite(value) or value < 0 or (value == 0 and not noise):
                 kind = "non-negative" if noise else "positive"
                 raise ValueError(f"PanoramaConfig.{f.name} must be a {kind} finite number, got {value!r}")
 
 
 @dataclass(frozen=True, slots=True)
-class _Target:
+class Target:
+    """A person on the panorama: body bearing (B_x), face and body heights (F_y, B_y), the sonar
+    range to them, whether they show their face, and how far the face is off the body in x."""
+
     azimuth: float
     face_y: float
     body_y: float
     sonar_range: float
     shows_face: bool
     """Facing the robot closely enough for a face detector (a turned back shows none)."""
+    face_dx: float = 0.0
+    """F_x - B_x (the project's figures stand upright: 0; the paper-literal sampler draws +-2 deg)."""
+
+    @classmethod
+    def of(cls, person: Person) -> Target:
+        """Where a person of the scene stands on the panorama."""
+        return cls(person.azimuth_deg, panorama_face(person)[1], panorama_body(person)[1], person.sonar_range_m,
+                   abs(spec.wrap_deg(person.facing_deg)) <= spec.FACE_DETECTION_MAX_TURN_DEG)
 
 
 class PanoramaEnv(gym.Env):
@@ -128,7 +150,7 @@ class PanoramaEnv(gym.Env):
         self.action_space = gym.spaces.Discrete(N_ACTIONS)
         self.scene = Scene()
         self._task = self.config.task
-        self._targets: tuple[_Target, ...] = ()
+        self._targets: tuple[Target, ...] = ()
         self._sound_azimuth: float | None = None
         self._pose = Pose()
         self._percept = Percept(Observation(), self._pose)
@@ -143,7 +165,16 @@ class PanoramaEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         scene = scene_from_options(options, self.np_random, self.config.sampler)
-        self._load(scene)
+        literal = self.config.literal_probability
+        if literal and not isinstance((options or {}).get("scene"), (Scene, dict)) and scene.scenario:
+            if self.np_random.random() < literal:
+                scene, targets = sample_literal(scene.scenario, self.np_random, self.config)
+                self._load(scene, targets)
+                scene = self.scene
+            else:
+                self._load(scene)
+        else:
+            self._load(scene)
         if self.render_mode == "human":
             self.render()
         return self._state(), {"scenario": scene.scenario, "expected": scene.expected.value}
@@ -206,7 +237,7 @@ class PanoramaEnv(gym.Env):
         return {
             "pose": self._pose,
             "obs": self._percept.obs,
-            "faces": [(_wrap(t.azimuth - body_yaw), t.face_y) for t in self._targets],
+            "faces": [(_wrap(t.azimuth + t.face_dx - body_yaw), t.face_y) for t in self._targets],
             "bodies": [(_wrap(t.azimuth - body_yaw), t.body_y) for t in self._targets],
             "sound": None if self._sound_azimuth is None else _wrap(self._sound_azimuth - body_yaw),
             "scenario": self.scene.scenario,
@@ -217,14 +248,12 @@ class PanoramaEnv(gym.Env):
             "head_limit": self.config.task.head_yaw_limit_deg,
         }
 
-    def _load(self, scene: Scene) -> None:
+    def _load(self, scene: Scene, targets: tuple[Target, ...] | None = None) -> None:
+        """Stage ``scene``; ``targets`` (the paper-literal sampler's) place its people on the panorama
+        instead of their figures."""
         self.scene = scene
         self._task = scene.task(self.config.task)
-        self._targets = tuple(
-            _Target(p.azimuth_deg, panorama_face(p)[1], panorama_body(p)[1], p.sonar_range_m,
-                    abs(spec.wrap_deg(p.facing_deg)) <= spec.FACE_DETECTION_MAX_TURN_DEG)
-            for p in scene.people
-        )
+        self._targets = targets if targets is not None else tuple(Target.of(p) for p in scene.people)
         self._sound_azimuth = scene.sound_azimuth_deg
         if self._sound_azimuth is not None and self.config.sound_noise_deg > 0:
             self._sound_azimuth += float(self.np_random.normal(0.0, self.config.sound_noise_deg))
@@ -264,15 +293,16 @@ class PanoramaEnv(gym.Env):
             if abs(bearing) <= cfg.sonar_half_cone_deg and t.sonar_range < sonar_range:
                 sonar_range = t.sonar_range
             alpha = _wrap(bearing - pose.head_yaw)
-            if abs(alpha) > half_w or t.sonar_range >= nearest:
+            face_alpha = _wrap(alpha + t.face_dx)
+            if t.sonar_range >= nearest:
                 continue
             face_beta = pose.view_y - t.face_y
             body_beta = pose.view_y - t.body_y
-            face_seen = t.shows_face and abs(face_beta) <= half_h
-            body_seen = abs(body_beta) <= half_h
+            face_seen = t.shows_face and abs(face_beta) <= half_h and abs(face_alpha) <= half_w
+            body_seen = abs(body_beta) <= half_h and abs(alpha) <= half_w
             if face_seen or body_seen:
                 nearest, seen = t.sonar_range, i
-                face = self._offsets(alpha, face_beta) if face_seen else (NOT_SEEN, NOT_SEEN)
+                face = self._offsets(face_alpha, face_beta) if face_seen else (NOT_SEEN, NOT_SEEN)
                 body = self._offsets(alpha, body_beta) if body_seen else (NOT_SEEN, NOT_SEEN)
         sound = NO_SOUND if self._sound_azimuth is None else sound_state(self._sound_azimuth - pose.body_yaw)
         d = sonar_state(sonar_reading_m(sonar_range if sonar_range < math.inf else None))
