@@ -32,7 +32,9 @@ STATURES = {(1.5, 1.95): 0.7, (1.15, 1.3): 0.1, (1.0, 1.25): 0.2}
 """Height ranges (m) of adults, seated adults and children, and how often each is drawn."""
 BUILD = (0.8, 1.6)
 TURNED_AWAY = 0.15
-"""The share of people who show the robot their back (150-210 deg)."""
+"""The share of people outside the start view who show the robot their back (150-210 deg). In the
+start view everyone faces the robot: a body seen there is a face to look up for (Eq. 5), never a
+back to turn away from, which a memoryless policy could not tell from a walker seen side-on."""
 CALLER = 0.5
 """The chance that one of the people calls for the robot."""
 NOISE = 0.4
@@ -86,7 +88,8 @@ def _draw(rng: np.random.Generator, cfg: SamplerConfig) -> Scene:
             break
         height = statures[int(rng.choice(len(statures), p=weights / weights.sum()))]
         person = sample_person(rng, float(rng.uniform(-180.0, 180.0)), replace(cfg, height_m=height), speaking=False)
-        facing = float(rng.uniform(150.0, 210.0)) if rng.random() < TURNED_AWAY else 0.0
+        aside = abs(spec.wrap_deg(person.azimuth_deg)) > EDGE_BAND_DEG[1]
+        facing = float(rng.uniform(150.0, 210.0)) if aside and rng.random() < TURNED_AWAY else 0.0
         person = replace(person, build=float(rng.uniform(*BUILD)), facing_deg=facing)
         if all(_apart(person, other) for other in people):
             people.append(person)
