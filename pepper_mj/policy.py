@@ -93,7 +93,8 @@ class ScriptedPolicy(_OneAtATime):
     """The oracle: the paper's rules written by hand (Sections III.C-D), and the who-to-greet rule.
 
     A voice (the 7-D state's cue) from where no face in view is: turn the body
-    to it first, for a caller comes before the people in view.
+    to it first, for a caller comes before the people in view; once it faces
+    the voice (or a face within 15 deg of it), it stays with whom it found.
     Face seen: centre it, the larger normalised error first, turning the body
     while the horizontal error exceeds half a body step (so the face ends up in
     front of the body, where the sonar looks) and the head for the rest; once
@@ -115,17 +116,24 @@ class ScriptedPolicy(_OneAtATime):
     def __init__(self, task: TaskConfig = DEFAULT_TASK) -> None:
         self.task = task
         self.pose = OwnPose()
+        self.caller_reached = False
 
     def reset(self, seed: int | None = None) -> None:
         self.pose.reset()
+        self.caller_reached = False
 
     def act(self, obs: np.ndarray) -> int:
         return self.pose.note(self._decide(Observation(*(float(v) for v in obs))))
 
     def _decide(self, state: Observation) -> Action:
         fx, fy, d = state.fx, state.fy, state.d
-        if state.voice_heard and not voice_attended(Percept(state, Pose(head_yaw=self.pose.head_yaw_deg))):
-            return Action.BODY_LEFT if theta_bearing_deg(state.theta) > 0 else Action.BODY_RIGHT
+        if state.voice_heard and not self.caller_reached:
+            # turn to the voice until it is attended, then stay with whom it found: a localiser
+            # 20-40 deg off would otherwise pull the body back and forth across the caller
+            if voice_attended(Percept(state, Pose(head_yaw=self.pose.head_yaw_deg))):
+                self.caller_reached = True
+            else:
+                return Action.BODY_LEFT if theta_bearing_deg(state.theta) > 0 else Action.BODY_RIGHT
         if state.face_seen:
             if math.hypot(fx, fy) < self.task.centred_threshold:
                 return Action.INTERACT if d <= self.task.interaction_distance else Action.WAIT

@@ -109,12 +109,13 @@ class TaskConfig:
     """Eq. 3: |theta_robot| > 180 ends the episode."""
     voice_cue: bool = False
     """Beyond the paper: the state carries a seventh value, 1 when the held sound is a voice
-    (``observation.VOICE_FIELDS``); the paper's 6-D state cannot tell a caller from a noise. The
-    rewards then put a caller first: while a voice comes from where no face in view is, turning
-    the body to it pays as Eq. 4's turn to a sound, and INTERACT, RESET or WAIT there do not."""
+    (``observation.VOICE_FIELDS``); the paper's 6-D state cannot tell a caller from a noise."""
     identity_reward: bool = False
-    """Beyond the paper: INTERACT and WAIT complete (Eq. 7) only at the scene's target, the person the
-    who-to-greet rule names; at anyone else they are wrong terminal actions."""
+    """Beyond the paper, for training: the rewards follow the who-to-greet rule. INTERACT and WAIT
+    complete (Eq. 7) only at the scene's target; greeting anyone else ends the episode as wrong.
+    A caller comes first: while a voice (the cue) comes from where no face in view is, turning the
+    body to it pays as Eq. 4's turn to a sound, and INTERACT or RESET there are wrong. Evaluation
+    keeps the paper's rewards and judges the person in ``is_success``."""
     wait_ends_episode: bool = True
     """The WAIT completions (Eq. 7's watching a far face, Eq. 8's nothing there) end the episode,
     as in the paper's static scenes; scenes where something may still come (people walking
@@ -183,7 +184,7 @@ def judge(
     if out_of_bounds(cur.pose, cfg):
         return StepResult(cfg.boundary_penalty, True, Outcome.BOUNDARY, "boundary")
     obs = prev.obs
-    if cfg.voice_cue and obs.voice_heard and not voice_attended(prev):
+    if cfg.identity_reward and obs.voice_heard and not voice_attended(prev):
         return _voice_search(prev, action, cur, cfg)
     if obs.face_seen:
         if cfg.identity_reward and not at_target and action in (Action.INTERACT, Action.WAIT):

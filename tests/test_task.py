@@ -230,8 +230,10 @@ def test_a_voice_from_where_no_face_is_is_turned_to_as_eq4_and_nothing_completes
     assert (result.mode, result.reward, result.terminated) == ("voice", 2.0, False), "Eq. 4's +2"
     greeted = judge(percept(obs), Action.INTERACT, percept(obs), VOICE_TASK)
     assert greeted.outcome is Outcome.WRONG_INTERACT and greeted.reward == -1.0, "the caller comes first"
-    # the paper's task, or the same sound as a noise: the face in view wins (Eq. 7)
+    # the paper's rewards (the evaluation's, with or without the cue), or the same sound as a noise:
+    # the face in view completes (Eq. 7); whether it was the right person is the evaluation's question
     assert judge(percept(obs), Action.INTERACT, percept(obs)).outcome is Outcome.INTERACTED
+    assert judge(percept(obs), Action.INTERACT, percept(obs), TaskConfig(voice_cue=True)).outcome is Outcome.INTERACTED
     noise = obs._replace(v=0.0)
     assert judge(percept(noise), Action.INTERACT, percept(noise), VOICE_TASK).outcome is Outcome.INTERACTED
 
