@@ -89,12 +89,17 @@ class OwnPose:
         return self.pitch_down_deg - HEAD_PITCH_STEP_DEG >= spec.deg(spec.HEAD_PITCH_MIN_RAD)
 
 
+SEARCH_DEG = 30.0
+"""How far either side of a voice the oracle looks for a caller it cannot see."""
+
+
 class ScriptedPolicy(_OneAtATime):
     """The oracle: the paper's rules written by hand (Sections III.C-D), and the who-to-greet rule.
 
     A voice (the 7-D state's cue) from where no face in view is: turn the body
     to it first, for a caller comes before the people in view; once it faces
-    the voice (or a face within 15 deg of it), it stays with whom it found.
+    the voice (or a face within 15 deg of it), it stays with whom it found;
+    facing a voice with nobody in view, it looks 30 deg either side of it first.
     Face seen: centre it, the larger normalised error first, turning the body
     while the horizontal error exceeds half a body step (so the face ends up in
     front of the body, where the sonar looks) and the head for the rest; once
@@ -117,10 +122,23 @@ class ScriptedPolicy(_OneAtATime):
         self.task = task
         self.pose = OwnPose()
         self.caller_reached = False
+        self.search_phase = 0
 
     def reset(self, seed: int | None = None) -> None:
         self.pose.reset()
         self.caller_reached = False
+        self.search_phase = 0
+
+    def _search(self, voice_deg: float) -> Action:
+        """Facing a voice with nobody in view: the localiser may be 20-40 deg off, so look
+        ``SEARCH_DEG`` to the left of it, then to the right, before giving up on it."""
+        if self.search_phase == 0 and voice_deg > -SEARCH_DEG:
+            return Action.BODY_LEFT
+        self.search_phase = max(self.search_phase, 1)
+        if voice_deg < SEARCH_DEG:
+            return Action.BODY_RIGHT
+        self.search_phase = 2
+        return Action.BODY_LEFT  # back towards the voice; the sound rule then returns
 
     def act(self, obs: np.ndarray) -> int:
         return self.pose.note(self._decide(Observation(*(float(v) for v in obs))))
@@ -134,6 +152,8 @@ class ScriptedPolicy(_OneAtATime):
                 self.caller_reached = True
             else:
                 return Action.BODY_LEFT if theta_bearing_deg(state.theta) > 0 else Action.BODY_RIGHT
+        if state.voice_heard and not (state.face_seen or state.body_seen) and self.search_phase < 2:
+            return self._search(theta_bearing_deg(state.theta))
         if state.face_seen:
             if math.hypot(fx, fy) < self.task.centred_threshold:
                 return Action.INTERACT if d <= self.task.interaction_distance else Action.WAIT
