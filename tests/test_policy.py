@@ -105,3 +105,16 @@ def test_basic_awareness_counts_its_head_steps_and_resets_per_episode() -> None:
     assert policy.head_yaw == 3.0
     policy.reset(0)
     assert policy.head_yaw == 0.0
+
+
+def test_scripted_looks_either_side_of_a_voice_it_faces_before_giving_up_on_it() -> None:
+    def voice(bearing_deg: float, v: float = 1.0) -> np.ndarray:
+        return np.array([-1.0, -1.0, -1.0, -1.0, bearing_deg / 180.0, 1.0, v])
+
+    policy = ScriptedPolicy()
+    # turning left moves the voice to the right of the body (negative bearings), and back
+    steps = [(0.0, Action.BODY_LEFT), (-25.0, Action.BODY_LEFT), (-31.0, Action.BODY_RIGHT), (0.0, Action.BODY_RIGHT),
+             (31.0, Action.BODY_LEFT), (10.0, Action.BODY_LEFT), (1.0, Action.RESET)]
+    for bearing, expected in steps:
+        assert Action(policy.act(voice(bearing))) is expected, bearing
+    assert Action(ScriptedPolicy().act(voice(1.0, v=0.0))) is Action.RESET, "a noise in front, nobody: return"
