@@ -185,7 +185,7 @@ def judge(
         return StepResult(cfg.boundary_penalty, True, Outcome.BOUNDARY, "boundary")
     obs = prev.obs
     if cfg.identity_reward and obs.voice_heard and not voice_attended(prev):
-        return _voice_search(prev, action, cur, cfg)
+        return _turn_to_sound(prev, action, cur, cfg, "voice")  # someone calls from elsewhere: them first
     if obs.face_seen:
         if cfg.identity_reward and not at_target and action in (Action.INTERACT, Action.WAIT):
             # greeting someone else ends the episode; watching them completes nothing
@@ -209,18 +209,6 @@ def voice_attended(percept: Percept) -> bool:
         return False
     face = percept.pose.head_yaw + offset_angles(obs.fx, obs.fy)[0]
     return abs(spec.wrap_deg(face - voice)) <= VOICE_MATCH_DEG
-
-
-def _voice_search(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig) -> StepResult:
-    """Beyond the paper: someone calls from elsewhere, so turn the body to them (Eq. 4's shaping)."""
-    wrong = _wrong_terminal(action, "voice", cfg)
-    if wrong is not None:
-        return wrong
-    bearing = abs(theta_bearing_deg(prev.obs.theta))
-    if action in BODY_TURNS and cur.obs.sound_heard:
-        if bearing - abs(theta_bearing_deg(cur.obs.theta)) >= cfg.sound_turn_min_decrease_deg:
-            return StepResult(cfg.sound_turn_reward, False, Outcome.NONE, "voice")
-    return StepResult(cfg.step_penalty, False, Outcome.NONE, "voice")
 
 
 def _wrong_terminal(action: Action, mode: str, cfg: TaskConfig) -> StepResult | None:
@@ -261,16 +249,22 @@ def _body_search(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig) -
 
 def _sound_search(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig) -> StepResult:
     """Eq. 4: turn the body to the sound; return if nobody is there."""
-    bearing = abs(theta_bearing_deg(prev.obs.theta))
-    if action is Action.RESET and bearing <= cfg.reset_sound_threshold_deg:
+    if action is Action.RESET and abs(theta_bearing_deg(prev.obs.theta)) <= cfg.reset_sound_threshold_deg:
         return StepResult(cfg.completion_reward, True, Outcome.RETURNED, "sound")
-    wrong = _wrong_terminal(action, "sound", cfg)
+    return _turn_to_sound(prev, action, cur, cfg, "sound")
+
+
+def _turn_to_sound(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig, mode: str) -> StepResult:
+    """Eq. 4's shaping: a body turn that brings the held sound closer to the front pays; INTERACT
+    and RESET end the episode as wrong (the "voice" mode: a caller elsewhere, turned to first)."""
+    wrong = _wrong_terminal(action, mode, cfg)
     if wrong is not None:
         return wrong
     if action in BODY_TURNS and cur.obs.sound_heard:
-        if bearing - abs(theta_bearing_deg(cur.obs.theta)) >= cfg.sound_turn_min_decrease_deg:
-            return StepResult(cfg.sound_turn_reward, False, Outcome.NONE, "sound")
-    return StepResult(cfg.step_penalty, False, Outcome.NONE, "sound")
+        before, after = (abs(theta_bearing_deg(p.obs.theta)) for p in (prev, cur))
+        if before - after >= cfg.sound_turn_min_decrease_deg:
+            return StepResult(cfg.sound_turn_reward, False, Outcome.NONE, mode)
+    return StepResult(cfg.step_penalty, False, Outcome.NONE, mode)
 
 
 def _idle(action: Action, cfg: TaskConfig) -> StepResult:

@@ -165,16 +165,11 @@ class PanoramaEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         scene = scene_from_options(options, self.np_random, self.config.sampler)
+        targets = None  # a paper scenario may be redrawn by the paper's rules, taken literally
         literal = self.config.literal_probability
-        if literal and not isinstance((options or {}).get("scene"), (Scene, dict)) and scene.scenario:
-            if self.np_random.random() < literal:
-                scene, targets = sample_literal(scene.scenario, self.np_random, self.config)
-                self._load(scene, targets)
-                scene = self.scene
-            else:
-                self._load(scene)
-        else:
-            self._load(scene)
+        if scene.scenario and literal and self.np_random.random() < literal:
+            scene, targets = sample_literal(scene.scenario, self.np_random, self.config)
+        self._load(scene, targets)
         if self.render_mode == "human":
             self.render()
         return self._state(), {"scenario": scene.scenario, "expected": scene.expected.value}
