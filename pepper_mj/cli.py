@@ -58,7 +58,7 @@ def _episodes(text: str) -> int:
 
 
 SCENES_HELP = ("a scene file (docs/scene-files.md) or the name of a bundled one: lobby, harder, "
-               "sensor-sweeps, paper")
+               "sensor-sweeps, close-range, paper")
 FAMILY_HELP = "only this family of --scenes (repeat for more; default all)"
 
 
