@@ -4,8 +4,11 @@ Domain randomisation, not a list of scenes: 0-4 people anywhere around the
 robot (adults, seated adults, children; any build; some turned away), at most
 one of them calling, or a noise with nobody at it, each drawn afresh. The
 who-to-greet rule (:func:`pepper_mj.scenarios.who_to_greet`) names the target
-and the outcome. The families of ``scenarios/lobby.toml`` are not drawn here:
-they stay a test the training never saw.
+and the outcome. Walkers (:func:`sample_walker`) are the moving part: someone
+who comes up to the robot from anywhere; :func:`sample_at_the_tablet` puts
+someone close in front, where the view may hold none of them. The
+families of ``scenarios/lobby.toml`` are not drawn here: they stay a test the
+training never saw.
 """
 
 from __future__ import annotations
@@ -17,10 +20,12 @@ import numpy as np
 from pepper_mj import spec
 from pepper_mj.scenarios import (
     DEFAULT_SAMPLER,
+    FIGURE,
     Person,
     SamplerConfig,
     Scene,
     Sound,
+    expected_outcome,
     in_view_at_start,
     sample_person,
     who_to_greet,
@@ -49,22 +54,73 @@ TARGET_CLEAR_DEG = 30.0
 person in view, so the target's face would never be seen."""
 
 
+WALKER_STATURES = {(1.5, 1.95): 0.75, (1.0, 1.25): 0.25}
+"""Adults and children walk (seated adults do not)."""
+WALK_SPEED_MPS = (0.4, 1.0)
+WALK_START_M = (2.2, 4.2)
+"""Where someone coming up starts: any bearing, this far from the robot."""
+STOP_BEARING_DEG = 15.0
+"""They stop within this bearing of the robot's front, in or beyond interaction range."""
+
+
+def sample_walker(rng: np.random.Generator, cfg: SamplerConfig = DEFAULT_SAMPLER) -> Scene:
+    """One person walking up to the robot, alone: from any bearing (in view or not, from beyond
+    the sonar's range) to stop in front, within interaction range (greet) or beyond it (watch).
+    The robot must keep waiting for them (``keep_waiting``); the scene names them as its target.
+    (Someone who walks away is left out: whether greeting them before they turn was right is a
+    matter of timing, not of whom.)"""
+    statures = list(WALKER_STATURES)
+    weights = np.array(list(WALKER_STATURES.values()))
+    height = float(rng.uniform(*statures[int(rng.choice(len(statures), p=weights / weights.sum()))]))
+    build = float(rng.uniform(*BUILD))
+    near = rng.random() < cfg.near_probability
+    stop_range = float(rng.uniform(*(cfg.near_range_m if near else cfg.far_range_m)))
+    stop = (float(rng.uniform(-STOP_BEARING_DEG, STOP_BEARING_DEG)),
+            stop_range + spec.SONAR_FORWARD_M + FIGURE["leg_l"][3] * height * build)
+    walker = Person(azimuth_deg=float(rng.uniform(-180.0, 180.0)), distance_m=float(rng.uniform(*WALK_START_M)),
+                    height_m=height, build=build, waypoints=(stop,), speed_mps=float(rng.uniform(*WALK_SPEED_MPS)))
+    expected = expected_outcome(replace(walker, azimuth_deg=stop[0], distance_m=stop[1]))
+    return Scene(people=(walker,), expected=expected, target=0, keep_waiting=True)
+
+
+AT_THE_TABLET_M = (0.45, 0.8)
+"""How far from the robot's axis someone using the tablet stands (the sonar reads 0.2-0.55 m)."""
+AT_THE_TABLET_DEG = 12.0
+TABLET_STATURES = {(1.5, 1.95): 0.5, (1.15, 1.3): 0.2, (1.0, 1.25): 0.3}
+"""Children use the tablet more than they stand in a crowd: the view may hold none of a child
+this close, and only the sonar says someone is there."""
+
+
+def sample_at_the_tablet(rng: np.random.Generator, cfg: SamplerConfig = DEFAULT_SAMPLER) -> Scene:
+    """One silent person close in front, as at the tablet: an adult whose face is far above the
+    view, a seated adult, or a child whose face may be below it; to be greeted."""
+    statures = list(TABLET_STATURES)
+    weights = np.array(list(TABLET_STATURES.values()))
+    height = float(rng.uniform(*statures[int(rng.choice(len(statures), p=weights / weights.sum()))]))
+    person = Person(azimuth_deg=float(rng.uniform(-AT_THE_TABLET_DEG, AT_THE_TABLET_DEG)),
+                    distance_m=float(rng.uniform(*AT_THE_TABLET_M)), height_m=height,
+                    build=float(rng.uniform(*BUILD)))
+    return Scene(people=(person,), expected=expected_outcome(person), target=0)
+
+
 @dataclass(frozen=True)
 class CrowdFamily:
-    """Crowds as a scene family of an evaluation (``name``, ``sample``)."""
+    """Random scenes of one kind (``KINDS``: crowds, walkers, people at the tablet) as a scene
+    family of an evaluation (``name``, ``sample``)."""
 
     sampler: SamplerConfig = DEFAULT_SAMPLER
     name: str = "crowd"
 
     def sample(self, rng: np.random.Generator) -> Scene:
-        return sample_crowd(rng, self.sampler)
+        return KINDS[self.name](rng, self.sampler)
 
 
-def crowd_case(sampler: SamplerConfig = DEFAULT_SAMPLER):
-    """An evaluation row of crowds (its episodes seeded apart from the paper's scenarios)."""
+def crowd_case(sampler: SamplerConfig = DEFAULT_SAMPLER, kind: str = "crowd"):
+    """An evaluation row of random scenes of ``kind`` (its episodes seeded apart from the paper's
+    scenarios and from the other kinds)."""
     from pepper_mj.evaluation import Case
 
-    return Case("crowd", 900, CrowdFamily(sampler))
+    return Case(kind, 900 + list(KINDS).index(kind), CrowdFamily(sampler, kind))
 
 
 def sample_crowd(rng: np.random.Generator, cfg: SamplerConfig = DEFAULT_SAMPLER) -> Scene:
@@ -135,3 +191,7 @@ def clear(scene: Scene) -> bool:
 def _apart(a: Person, b: Person) -> bool:
     bearing = abs(spec.wrap_deg(a.azimuth_deg - b.azimuth_deg))
     return bearing >= APART_DEG or abs(a.distance_m - b.distance_m) >= APART_M
+
+
+KINDS = {"crowd": sample_crowd, "walker": sample_walker, "close": sample_at_the_tablet}
+"""The random scene generators, by the name of their evaluation row."""

@@ -215,7 +215,7 @@ class DQNPolicy:
             raise ValueError("an ensemble's members must read the same state")
         self.voice_cue = self.nets[0].voice_cue
         self._inputs = self.nets[0].inputs
-        self._members = [(numpy_params(n), n.activation, n.dueling) for n in self.nets]
+        self._members = [(numpy_params(n), n.activation, n.dueling, n.network_input) for n in self.nets]
 
     def reset(self, seed: int | None = None) -> None:
         return None
@@ -226,9 +226,10 @@ class DQNPolicy:
 
         x = np.asarray(obs, dtype=np.float32).reshape(-1, self._inputs)
         if len(self._members) == 1:
-            params, activation, dueling = self._members[0]
-            return mlp.forward(params, activation, dueling, x)
-        return sum(mlp.forward(params, act, duel, x) for params, act, duel in self._members) / len(self._members)
+            params, activation, dueling, network_input = self._members[0]
+            return mlp.forward(params, activation, dueling, network_input(x))
+        total = sum(mlp.forward(params, act, duel, features(x)) for params, act, duel, features in self._members)
+        return total / len(self._members)
 
     def act(self, obs: np.ndarray) -> int:
         return int(np.argmax(self.q_values(obs)[0]))

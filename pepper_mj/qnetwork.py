@@ -1,5 +1,8 @@
 """The Q-network of the paper's Fig. 8 (6 -> h1 -> h2 -> 9 MLP) and its checkpoint file.
 
+Beyond the paper a network may read one more input it computes itself from the state: whether
+the sonar's d is within the interaction range (``range_input``, docs/paper-interpretation.md).
+
 A checkpoint is a ``torch.save`` of a dict holding only tensors, numbers,
 strings and lists, loaded with ``weights_only=True``, so opening one never runs
 code. It carries a SHA-256 digest of its content: a truncated, empty or edited
@@ -26,6 +29,8 @@ from pepper_mj.actions import N_ACTIONS
 from pepper_mj.files import atomic_write_bytes
 from pepper_mj.observation import FIELDS, VOICE_FIELDS
 
+D_INDEX = FIELDS.index("d")
+
 FORMAT = "pepper_mj.checkpoint/1"
 ACTIVATIONS = {"sigmoid": nn.Sigmoid, "relu": nn.ReLU, "leaky_relu": nn.LeakyReLU}
 
@@ -46,7 +51,7 @@ class QNetwork(nn.Module):
     """Q(s, .) for the nine actions; optionally a dueling head (value + advantages)."""
 
     def __init__(self, hidden: tuple[int, int] = (200, 100), activation: str = "sigmoid", dueling: bool = False,
-                 inputs: int = len(FIELDS)):
+                 inputs: int = len(FIELDS), range_input: float | None = None):
         super().__init__()
         if inputs not in (len(FIELDS), len(VOICE_FIELDS)):
             raise ValueError(f"a Q-network reads the 6-D state, or 7 values with the voice cue, not {inputs!r}")
@@ -54,15 +59,34 @@ class QNetwork(nn.Module):
             raise ValueError(f"unknown activation {activation!r}: use one of {', '.join(ACTIVATIONS)}")
         if len(hidden) != 2 or min(hidden) < 1:
             raise ValueError(f"hidden must be two positive layer sizes, got {hidden!r}")
+        if range_input is not None and not 0.0 < range_input < 1.0:
+            raise ValueError(f"range_input is the interaction range on d's 0..1 scale, got {range_input!r}")
         act = ACTIVATIONS[activation]
         self.hidden = (int(hidden[0]), int(hidden[1]))
         self.activation = activation
         self.dueling = dueling
         self.inputs = inputs
-        self.body = nn.Sequential(nn.Linear(inputs, self.hidden[0]), act(), nn.Linear(*self.hidden), act())
+        self.range_input = None if range_input is None else float(range_input)
+        self.features = inputs + (self.range_input is not None)
+        """Width of the first layer: the state, plus the in-range flag when ``range_input``."""
+        self.body = nn.Sequential(nn.Linear(self.features, self.hidden[0]), act(), nn.Linear(*self.hidden), act())
         self.head = nn.Linear(self.hidden[1], N_ACTIONS + (1 if dueling else 0))
 
+    def network_input(self, states: np.ndarray) -> np.ndarray:
+        """What the first layer reads for a (N, inputs) batch of states: the states themselves, or
+        with ``range_input`` one more column, +1 where d <= range_input (Eq. 7's "close") and -1
+        beyond. A smooth network blurs the step of Eq. 7 at the range edge into a band where neither
+        INTERACT nor WAIT wins and the robot dithers; the flag makes that step exact."""
+        x = np.asarray(states, dtype=np.float32).reshape(-1, self.inputs)
+        if self.range_input is None:
+            return x
+        flag = np.where(x[:, D_INDEX] <= np.float32(self.range_input), np.float32(1.0), np.float32(-1.0))
+        return np.concatenate((x, flag[:, None]), axis=1)
+
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        if self.range_input is not None:
+            flag = torch.where(obs[..., D_INDEX: D_INDEX + 1] <= self.range_input, 1.0, -1.0).to(obs.dtype)
+            obs = torch.cat((obs, flag), dim=-1)
         out = self.head(self.body(obs))
         if not self.dueling:
             return out
@@ -78,6 +102,8 @@ class QNetwork(nn.Module):
         arch = {"hidden": list(self.hidden), "activation": self.activation, "dueling": self.dueling}
         if self.voice_cue:  # a 6-input network's description stays what earlier checkpoints hold
             arch["inputs"] = self.inputs
+        if self.range_input is not None:
+            arch["range_input"] = self.range_input
         return arch
 
     @classmethod
@@ -93,10 +119,17 @@ class QNetwork(nn.Module):
             or not isinstance(arch.get("dueling", False), bool)
             or arch.get("inputs", len(FIELDS)) not in (len(FIELDS), len(VOICE_FIELDS))
             or type(arch.get("inputs", len(FIELDS))) is not int
+            or not _range_input_ok(arch.get("range_input"))
         ):
             raise CheckpointError(f"checkpoint architecture is malformed: {arch!r} (two layer sizes 1..{MAX_LAYER}, "
-                                  f"an activation of {', '.join(ACTIVATIONS)}, 6 or 7 inputs)")
-        return cls(tuple(hidden), arch["activation"], arch.get("dueling", False), arch.get("inputs", len(FIELDS)))
+                                  f"an activation of {', '.join(ACTIVATIONS)}, 6 or 7 inputs, a range_input "
+                                  "within (0, 1))")
+        return cls(tuple(hidden), arch["activation"], arch.get("dueling", False), arch.get("inputs", len(FIELDS)),
+                   arch.get("range_input"))
+
+
+def _range_input_ok(value: Any) -> bool:
+    return value is None or (type(value) in (int, float) and 0.0 < value < 1.0)
 
 
 def _digest(tensors: dict[str, Any], meta_json: str) -> str:

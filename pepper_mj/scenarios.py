@@ -55,7 +55,7 @@ class Person:
     ``facing_deg`` turns them away from looking at the robot (0 = facing it);
     ``build`` widens torso and legs (1 = average). ``waypoints`` (azimuth_deg,
     distance_m) pairs are walked in order at ``speed_mps`` from the episode's
-    start (MuJoCo world; the panorama keeps people where they start).
+    start (:func:`walk`), in every world.
     """
 
     azimuth_deg: float
@@ -81,6 +81,42 @@ class Person:
         base's front to the front of their legs (the nearest surface at the sonar's height)."""
         leg_radius = FIGURE["leg_l"][3] * self.height_m * self.build
         return self.distance_m - spec.SONAR_FORWARD_M - leg_radius
+
+
+def bearing_point(azimuth_deg: float, distance_m: float) -> np.ndarray:
+    """A floor point in the robot's start frame from a bearing (left +) and a distance."""
+    az = spec.rad(azimuth_deg)
+    return np.array([distance_m * math.cos(az), distance_m * math.sin(az)])
+
+
+def walk(person: Person, position: np.ndarray, progress: int, dt: float) -> tuple[np.ndarray, int, float | None]:
+    """``dt`` seconds of ``person`` walking their waypoints from ``position`` (a floor point of the
+    start frame), ``progress`` being the next waypoint's index. Returns the new position, progress
+    and heading (radians; None while there is nothing to turn to): the way they go, and past the
+    last waypoint towards the robot's start position, turned by ``facing_deg``. Every world that
+    moves people (MuJoCo's mocap bodies, the panorama's dots) walks them with this."""
+    position = np.array(position, dtype=float)
+    budget, heading = person.speed_mps * dt, None
+    while budget > 1e-9 and progress < len(person.waypoints):
+        gap = bearing_point(*person.waypoints[progress]) - position
+        length = float(np.hypot(*gap))
+        step = min(budget, length)
+        if length > 1e-9:
+            position += gap / length * step
+            heading = math.atan2(gap[1], gap[0])
+        budget -= step
+        if step >= length:
+            progress += 1
+    if person.waypoints and progress >= len(person.waypoints):
+        heading = math.atan2(-position[1], -position[0]) + spec.rad(person.facing_deg)
+    return position, progress, heading
+
+
+def standing_at(person: Person, position: np.ndarray, heading: float | None) -> Person:
+    """``person`` as they stand at ``position`` with yaw ``heading`` (None: as they face now)."""
+    azimuth = math.degrees(math.atan2(position[1], position[0]))
+    facing = person.facing_deg if heading is None else spec.wrap_deg(math.degrees(heading) - azimuth - 180.0)
+    return replace(person, azimuth_deg=azimuth, distance_m=float(np.hypot(*position)), facing_deg=facing)
 
 
 @dataclass(frozen=True)
@@ -179,6 +215,12 @@ class SamplerConfig:
     crowd_probability: float = 0.0
     """Beyond the paper: an episode whose scene is not asked for is, with this probability, a random
     crowd (:func:`pepper_mj.crowds.sample_crowd`) instead of one of the paper's five scenarios."""
+    walker_probability: float = 0.0
+    """Beyond the paper: likewise, the share of such episodes with someone walking up to the robot
+    (:func:`pepper_mj.crowds.sample_walker`), drawn before crowds."""
+    close_probability: float = 0.0
+    """Beyond the paper: likewise, the share with someone silent close in front, as at the tablet
+    (:func:`pepper_mj.crowds.sample_at_the_tablet`), drawn after walkers and before crowds."""
 
     def __post_init__(self) -> None:
         for name, value in vars(self).items():
@@ -189,7 +231,7 @@ class SamplerConfig:
             low, high = getattr(self, name)
             if not 0 < low <= high:
                 raise ValueError(f"SamplerConfig.{name} must be 0 < low <= high, got {(low, high)}")
-        for name in ("near_probability", "crowd_probability"):
+        for name in ("near_probability", "crowd_probability", "walker_probability", "close_probability"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"SamplerConfig.{name} must be in [0, 1], got {getattr(self, name)}")
 

@@ -319,9 +319,11 @@ def scene_from_options(options: dict | None, rng: np.random.Generator, cfg: Samp
         return _family(scene, 0, where="scene", named=False).sample(rng)  # the keys of a scene file
     scenario = options.get("scenario")
     if scenario is None:
-        if cfg.crowd_probability and rng.random() < cfg.crowd_probability:
-            from pepper_mj.crowds import sample_crowd
+        from pepper_mj.crowds import KINDS
 
-            return sample_crowd(rng, cfg)
+        for kind, share in (("walker", cfg.walker_probability), ("close", cfg.close_probability),
+                            ("crowd", cfg.crowd_probability)):
+            if share and rng.random() < share:
+                return KINDS[kind](rng, cfg)
         scenario = int(rng.choice(SCENARIOS))
     return sample_scene(check_scenario(scenario), rng, cfg)

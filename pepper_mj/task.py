@@ -112,14 +112,23 @@ class TaskConfig:
     (``observation.VOICE_FIELDS``); the paper's 6-D state cannot tell a caller from a noise."""
     identity_reward: bool = False
     """Beyond the paper, for training: the rewards follow the who-to-greet rule. INTERACT and WAIT
-    complete (Eq. 7) only at the scene's target; greeting anyone else ends the episode as wrong.
-    A caller comes first: while a voice (the cue) comes from where no face in view is, turning the
-    body to it pays as Eq. 4's turn to a sound, and INTERACT or RESET there are wrong. Evaluation
-    keeps the paper's rewards and judges the person in ``is_success``."""
+    complete (Eq. 7-8) only at the scene's target; greeting anyone else ends the episode as wrong,
+    and with someone to attend, waiting with nobody in view completes nothing (a child close below
+    the view is there; the sonar says so). A caller comes first: while a voice (the cue) comes from
+    where no face in view is, turning the body to it pays as Eq. 4's turn to a sound, and INTERACT
+    or RESET there are wrong. Evaluation keeps the paper's rewards and judges the person in
+    ``is_success``."""
     wait_ends_episode: bool = True
     """The WAIT completions (Eq. 7's watching a far face, Eq. 8's nothing there) end the episode,
     as in the paper's static scenes; scenes where something may still come (people walking
     in, sounds that drop out) set this False, and the robot keeps waiting until time runs out."""
+    waiting_reward: float = 5.0
+    """Beyond the paper: where waiting does not end the episode, each rightful WAIT pays this
+    instead of the completion reward. A completion paid every step would be worth 1 / (1 - gamma)
+    = 10 completions, more than greeting the person who walks up; less than Eq. 7's 5 for a face
+    moved closer to the centre, and looping the face off and back to the centre would pay more
+    than watching. At 5 every loop of the shaping rewards pays less than waiting, and waiting
+    forever (50) less than a greeting (docs/paper-interpretation.md)."""
 
     def __post_init__(self) -> None:
         for name, value in vars(self).items():
@@ -195,6 +204,8 @@ def judge(
         return _body_search(prev, action, cur, cfg)
     if obs.sound_heard:
         return _sound_search(prev, action, cur, cfg)
+    if cfg.identity_reward and not at_target and cfg.wait_ends_episode and action is Action.WAIT:
+        return StepResult(cfg.step_penalty, False, Outcome.NONE, "idle")  # someone is there, unseen
     return _idle(action, cfg)
 
 
@@ -227,7 +238,7 @@ def _face_search(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig) -
             if action is Action.INTERACT and close:
                 return StepResult(cfg.completion_reward, True, Outcome.INTERACTED, "face")
             if action is Action.WAIT and not close:
-                return StepResult(cfg.completion_reward, cfg.wait_ends_episode, Outcome.WATCHING, "face")
+                return StepResult(_wait_reward(cfg), cfg.wait_ends_episode, Outcome.WATCHING, "face")
     wrong = _wrong_terminal(action, "face", cfg)
     if wrong is not None:
         return wrong
@@ -270,11 +281,16 @@ def _turn_to_sound(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig,
 def _idle(action: Action, cfg: TaskConfig) -> StepResult:
     """Eq. 8: nothing to attend to, so wait."""
     if action is Action.WAIT:
-        return StepResult(cfg.completion_reward, cfg.wait_ends_episode, Outcome.IDLE, "idle")
+        return StepResult(_wait_reward(cfg), cfg.wait_ends_episode, Outcome.IDLE, "idle")
     wrong = _wrong_terminal(action, "idle", cfg)
     if wrong is not None:
         return wrong
     return StepResult(cfg.step_penalty, False, Outcome.NONE, "idle")
+
+
+def _wait_reward(cfg: TaskConfig) -> float:
+    """Eq. 7-8's completion, or the per-step waiting reward where waiting does not end the episode."""
+    return cfg.completion_reward if cfg.wait_ends_episode else cfg.waiting_reward
 
 
 def is_success(outcome: Outcome, expected: Outcome) -> bool:

@@ -8,10 +8,18 @@ import numpy as np
 import pytest
 
 from pepper_mj import spec
-from pepper_mj.crowds import EDGE_BAND_DEG, TARGET_CLEAR_DEG, clear, crowd_case, sample_crowd
+from pepper_mj.crowds import (
+    EDGE_BAND_DEG,
+    STOP_BEARING_DEG,
+    TARGET_CLEAR_DEG,
+    clear,
+    crowd_case,
+    sample_crowd,
+    sample_walker,
+)
 from pepper_mj.evaluation import evaluate
 from pepper_mj.policy import ScriptedPolicy
-from pepper_mj.scenarios import Outcome, Scene, who_to_greet
+from pepper_mj.scenarios import Outcome, Scene, expected_outcome, who_to_greet
 from pepper_mj.worlds import make_world
 
 
@@ -55,3 +63,29 @@ def test_the_scripted_oracle_greets_the_right_person_in_crowds(world: str, episo
                       progress=False, cases=[crowd_case()])
     row = result.scenarios["crowd"]
     assert row.success_rate >= 0.97 and row.wrong_person <= 0.01 * episodes, (row.success_rate, row.outcomes)
+
+
+def test_walkers_come_up_from_anywhere_and_the_scene_names_them_with_the_outcome_where_they_stop() -> None:
+    from dataclasses import replace
+
+    rng = np.random.default_rng(3)
+    outcomes, starts = set(), []
+    for _ in range(300):
+        scene = sample_walker(rng)
+        (walker,) = scene.people
+        assert scene.target == 0 and scene.keep_waiting and not walker.speaking
+        ((stop_bearing, stop_distance),) = walker.waypoints
+        assert abs(stop_bearing) <= STOP_BEARING_DEG and 0.4 <= walker.speed_mps <= 1.0
+        assert scene.expected == expected_outcome(replace(walker, azimuth_deg=stop_bearing, distance_m=stop_distance))
+        outcomes.add(scene.expected)
+        starts.append(walker.azimuth_deg)
+    assert outcomes == {Outcome.INTERACTED, Outcome.WATCHING}
+    assert min(starts) < -150 and max(starts) > 150, "from behind as well as from in front"
+
+
+@pytest.mark.parametrize("world, episodes", [("panorama", 200), ("mujoco", 30)])
+def test_the_scripted_oracle_greets_or_watches_walkers_as_they_stop(world: str, episodes: int) -> None:
+    result = evaluate(ScriptedPolicy(), functools.partial(make_world, world), world, episodes, seed=32,
+                      progress=False, cases=[crowd_case(kind="walker")])
+    row = result.scenarios["walker"]
+    assert row.success_rate >= 0.97, (row.success_rate, row.outcomes)

@@ -293,3 +293,39 @@ def test_the_scripted_oracle_holds_under_the_paper_literal_sampler(band) -> None
                       progress=False)
     for k, stats in result.scenarios.items():
         assert stats.success_rate >= 0.97, (band, k, stats.outcomes)
+
+
+def test_walkers_move_their_dots_along_the_waypoints_as_in_mujoco() -> None:
+    """The same walk as test_mujoco's: 3 m in front at 1 m/s, to 1.5 m, then 20 deg to the left;
+    one action is 0.2 s of the world, so 16 WAITs reach the second waypoint, facing the robot."""
+    env = PanoramaEnv()
+    scene = {"keep_waiting": True,
+             "people": [{"azimuth_deg": 0.0, "distance_m": 3.0, "height_m": 1.7, "waypoints": [[0.0, 1.5], [20.0, 1.5]],
+                         "speed_mps": 1.0}]}
+    env.reset(seed=0, options={"scene": scene})
+    assert env.percept.obs.d == 1.0, "3 m away: beyond the sonar's range"
+    env.step(Action.WAIT)
+    start = Person(azimuth_deg=0.0, distance_m=3.0, height_m=1.7)
+    assert env.snapshot()["bodies"][0][1] == pytest.approx(
+        65 + math.degrees(math.atan2(spec.BODY_HEIGHT_FRACTION * 1.7 - spec.CAMERA_HEIGHT_M, 2.8)), abs=1e-9)
+    assert env._targets[0].sonar_range == pytest.approx(start.sonar_range_m - 0.2)
+    assert env._targets[0].shows_face, "walking straight at the robot, they face it"
+    for _ in range(15):
+        env.step(Action.WAIT)
+    target = env._targets[0]
+    assert target.azimuth == pytest.approx(20.0, abs=1e-6)
+    assert target.sonar_range == pytest.approx(Person(20.0, 1.5, 1.7).sonar_range_m, abs=1e-6)
+    assert target.shows_face, "past the last waypoint they face the robot"
+    assert env.percept.obs.d < 0.5 and env.percept.obs.bx != -1.0, "in the sonar cone and the view"
+
+
+def test_walking_sideways_shows_no_face_and_the_walker_is_the_one_tracked() -> None:
+    env = PanoramaEnv()
+    scene = {"keep_waiting": True, "target": 0, "expected": "interacted",
+             "people": [{"azimuth_deg": 20.0, "distance_m": 2.0, "height_m": 1.7, "waypoints": [[-20.0, 2.0]],
+                         "speed_mps": 0.5}]}
+    env.reset(seed=0, options={"scene": scene})
+    assert env._targets[0].shows_face, "standing: they face the robot"
+    env.step(Action.WAIT)
+    assert not env._targets[0].shows_face, "crossing the view side-on: no face for a face detector"
+    assert env._targets[0].azimuth < 20.0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import pytest
 
@@ -204,9 +205,14 @@ def test_dynamic_scenes_can_keep_waiting() -> None:
     cfg = TaskConfig(wait_ends_episode=False)
     obs = Observation(fx=0.0, fy=0.0, d=0.8)
     result = judge(percept(obs), Action.WAIT, percept(obs), cfg)
-    assert (result.reward, result.terminated, result.outcome) == (100.0, False, Outcome.WATCHING)
+    # each rightful WAIT pays the waiting reward, not a completion: paid every step, 100 would be
+    # worth 1 / (1 - 0.9) = 10 completions and outweigh greeting the person who walks up; 5 outpays
+    # every loop of Eq. 7's +5 for a face moved closer (a loop needs a step that moves it away)
+    assert (result.reward, result.terminated, result.outcome) == (5.0, False, Outcome.WATCHING)
     idle = judge(percept(), Action.WAIT, percept(), cfg)
-    assert (idle.reward, idle.terminated, idle.outcome) == (100.0, False, Outcome.IDLE)
+    assert (idle.reward, idle.terminated, idle.outcome) == (5.0, False, Outcome.IDLE)
+    interact = judge(percept(Observation(fx=0.0, fy=0.0, d=0.3)), Action.INTERACT, percept(), cfg)
+    assert (interact.reward, interact.terminated, interact.outcome) == (100.0, True, Outcome.INTERACTED)
 
 
 def test_defaults_are_the_papers_numbers() -> None:
@@ -259,3 +265,15 @@ def test_identity_rewards_complete_only_at_the_target() -> None:
     assert watching.outcome is Outcome.NONE and not watching.terminated and watching.reward == -1.0
     paper = judge(percept(close), Action.INTERACT, percept(close), DEFAULT_TASK, at_target=False)
     assert paper.outcome is Outcome.INTERACTED, "the paper's rewards do not look at identity"
+
+
+def test_with_someone_to_attend_waiting_with_nobody_in_view_completes_nothing() -> None:
+    """A child close below the view: the sonar reads them, nothing is seen; WAIT is no Eq. 8 completion
+    while the scene has a target (identity rewards), and still one where nobody is to be attended."""
+    unseen = Observation(d=0.1)
+    result = judge(percept(unseen), Action.WAIT, percept(unseen), VOICE_TASK, at_target=False)
+    assert (result.reward, result.terminated, result.outcome) == (-1.0, False, Outcome.NONE)
+    nobody = judge(percept(), Action.WAIT, percept(), VOICE_TASK, at_target=True)
+    assert (nobody.reward, nobody.terminated, nobody.outcome) == (100.0, True, Outcome.IDLE)
+    coming = judge(percept(), Action.WAIT, percept(), replace(VOICE_TASK, wait_ends_episode=False), at_target=False)
+    assert (coming.reward, coming.outcome) == (5.0, Outcome.IDLE), "waiting for someone walking up is right"

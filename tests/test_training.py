@@ -278,3 +278,41 @@ def test_learning_rate_anneals_and_the_best_evaluation_is_kept(tmp_path: Path) -
     assert [e["episode"] for e in trainer.evaluations] == [20, 40]
     assert any(e.get("best") for e in trainer.evaluations)
     load(str(tmp_path / "run" / "best.pt"))
+
+
+def test_the_range_input_flags_d_within_the_interaction_range_in_every_forward_pass(tmp_path: Path) -> None:
+    """Eq. 7's step at d = 0.5 as the network reads it: +1 at d <= 0.5, -1 beyond; the torch module,
+    the numpy policy and a reloaded checkpoint give the same Q-values, and the trainer stores it."""
+    from pepper_mj.policy import DQNPolicy
+    from pepper_mj.qnetwork import QNetwork
+
+    net = QNetwork((16, 8), inputs=7, range_input=0.5)
+    states = np.zeros((3, 7), dtype=np.float32)
+    states[:, 5] = (0.5, np.nextafter(np.float32(0.5), np.float32(1)), 0.2)
+    np.testing.assert_array_equal(net.network_input(states)[:, 7], [1.0, -1.0, 1.0])
+    assert net.network_input(states).shape == (3, 8) and net.features == 8
+    with torch.no_grad():
+        expected = net(torch.from_numpy(states)).numpy()
+    np.testing.assert_allclose(DQNPolicy(net).q_values(states), expected, rtol=1e-5, atol=1e-5)
+    assert net.architecture()["range_input"] == 0.5
+    assert "range_input" not in QNetwork((16, 8), inputs=7).architecture(), "older checkpoints stay as they were"
+
+    trainer = Trainer(replace(TINY, voice_cue=True, range_input=True, episodes=30), tmp_path / "run")
+    policy = load(str(trainer.run(progress=False, tensorboard=False)))
+    assert trainer.replay.obs.shape[1] == 8 and set(np.unique(trainer.replay.obs[: trainer.replay.size, 7])) <= {-1, 1}
+    flags = trainer.replay.obs[: trainer.replay.size]
+    np.testing.assert_array_equal(flags[:, 7], np.where(flags[:, 5] <= 0.5, 1.0, -1.0))
+    grid = np.random.default_rng(2).uniform(-1, 1, (500, 7)).astype(np.float32)
+    np.testing.assert_array_equal(policy.act_batch(grid), trainer.policy.act_batch(grid))
+
+
+@pytest.mark.parametrize("bad", [True, 0.0, 1.0, 1.5, "0.5"])
+def test_a_malformed_range_input_in_a_checkpoint_is_refused(tmp_path: Path, bad: object) -> None:
+    from pepper_mj.qnetwork import QNetwork
+
+    net = QNetwork((4, 4), inputs=7, range_input=0.5)
+    path = tmp_path / "policy.pt"
+    save_checkpoint(path, {"q": net.state_dict()}, {"kind": "policy", "architecture": {**net.architecture(),
+                                                                                      "range_input": bad}})
+    with pytest.raises(CheckpointError, match="range_input"):
+        load(str(path))

@@ -93,9 +93,21 @@ class TrainConfig:
     """Beyond the paper: the share of training episodes that are random crowds
     (:mod:`pepper_mj.crowds`) instead of the paper's scenarios; periodic evaluations then add a
     ``crowd`` row."""
+    walker_probability: float = 0.0
+    """Beyond the paper: the share of training episodes with someone walking up to the robot or away
+    (:func:`pepper_mj.crowds.sample_walker`); periodic evaluations then add a ``walker`` row."""
+    close_probability: float = 0.0
+    """Beyond the paper: the share of training episodes with someone silent close in front, as at the
+    tablet (:func:`pepper_mj.crowds.sample_at_the_tablet`); periodic evaluations add a ``close`` row."""
+    body_band: bool = False
+    """Beyond the paper: the panorama reports a body at the view's edge while the middle of its torso
+    is in view, as the MuJoCo world does (``PanoramaConfig.body_band``)."""
     literal_probability: float = 0.0
     """Beyond the paper: the share of paper-scenario episodes drawn by the paper-literal sampler
     (``PanoramaConfig.literal_probability``: the paper's rules of Section III.C, independently)."""
+    range_input: bool = False
+    """Beyond the paper: the network also reads whether d is within the interaction range, a flag it
+    computes from the state (``QNetwork.range_input``), so Eq. 7's step at d = 0.5 is exact."""
     eval_every: int = 1000
     """Greedy evaluation every this many episodes (0 = never)."""
     eval_episodes_per_scenario: int = 20
@@ -135,7 +147,7 @@ class TrainConfig:
                      "start_pitch_steps"):
             if getattr(self, name) < 0:
                 raise ValueError(f"config {name} must not be negative")
-        for name in ("crowd_probability", "literal_probability"):
+        for name in ("crowd_probability", "walker_probability", "close_probability", "literal_probability"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"config {name} must be in [0, 1], got {getattr(self, name)!r}")
         if not 0.5 <= self.min_height_m <= DEFAULT_SAMPLER.height_m[1]:
@@ -155,6 +167,7 @@ class TrainConfig:
             detection_jitter=self.detection_jitter,
             start_pitch_steps=self.start_pitch_steps,
             literal_probability=self.literal_probability,
+            body_band=self.body_band,
             task=replace(DEFAULT_TASK, voice_cue=self.voice_cue, identity_reward=self.identity_reward),
             sampler=replace(
                 DEFAULT_SAMPLER,
@@ -162,6 +175,8 @@ class TrainConfig:
                 near_range_m=(DEFAULT_SAMPLER.near_range_m[0], self.near_range_max_m),
                 far_range_m=(self.far_range_min_m, DEFAULT_SAMPLER.far_range_m[1]),
                 crowd_probability=self.crowd_probability,
+                walker_probability=self.walker_probability,
+                close_probability=self.close_probability,
             ),
         )
 

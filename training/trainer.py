@@ -63,9 +63,10 @@ class Trainer:
         self.out = Path(out)
         torch.manual_seed(cfg.seed)
         inputs = state_size(cfg.voice_cue)
-        self.q = QNetwork(cfg.hidden, cfg.activation, cfg.dueling, inputs)
-        self.target = QNetwork(cfg.hidden, cfg.activation, cfg.dueling, inputs)
-        self.replay = ReplayBuffer(cfg.buffer_size, inputs)
+        range_input = cfg.world_config().task.interaction_distance if cfg.range_input else None
+        self.q = QNetwork(cfg.hidden, cfg.activation, cfg.dueling, inputs, range_input)
+        self.target = QNetwork(cfg.hidden, cfg.activation, cfg.dueling, inputs, range_input)
+        self.replay = ReplayBuffer(cfg.buffer_size, self.q.features)  # holds what the network reads
         # the memo of target values pays when fewer slots exist than rows are sampled between syncs
         memo = self.replay.next_obs if cfg.buffer_size < cfg.batch_size * cfg.target_update else None
         self.learner = DoubleDQNLearner(
@@ -112,6 +113,7 @@ class Trainer:
                         cfg.final_learning_rate - cfg.learning_rate
                     )
                 obs, info = self.env.reset()
+                obs = self.q.network_input(obs)[0]
                 scenario = info["scenario"]
                 episode_return, steps, losses = 0.0, 0, []
                 while True:
@@ -121,6 +123,7 @@ class Trainer:
                     else:
                         action = self.learner.greedy_action(obs)
                     next_obs, reward, terminated, truncated, info = self.env.step(action)
+                    next_obs = self.q.network_input(next_obs)[0]
                     self.replay.add(obs, action, reward, next_obs, terminated)
                     self.global_step += 1
                     if self.replay.size >= cfg.learning_starts and self.global_step % cfg.train_frequency == 0:
@@ -194,7 +197,7 @@ class Trainer:
             self.cfg.eval_episodes_per_scenario,
             seed=EVAL_SEED_OFFSET + self.cfg.seed,
             progress=False,
-            cases=paper_cases() + ([crowd_case(self.cfg.world_config().sampler)] if self.cfg.crowd_probability else []),
+            cases=paper_cases() + self._scene_rows(),
         )
         entry = {"episode": self.episode, "success_rate": result.success_rate}
         entry.update({f"scenario_{k}": s.success_rate for k, s in result.scenarios.items()})
@@ -208,6 +211,12 @@ class Trainer:
             for key, value in entry.items():
                 if key != "episode":
                     board.add_scalar(f"eval/{key}", value, self.global_step)
+
+    def _scene_rows(self) -> list:
+        """The periodic evaluation's rows beyond the paper's scenarios: the random scenes trained on."""
+        sampler, cfg = self.cfg.world_config().sampler, self.cfg
+        shares = {"crowd": cfg.crowd_probability, "walker": cfg.walker_probability, "close": cfg.close_probability}
+        return [crowd_case(sampler, kind) for kind, share in shares.items() if share]
 
     def _open_csv(self):
         path = self.out / "metrics.csv"

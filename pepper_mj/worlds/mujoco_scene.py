@@ -26,7 +26,7 @@ import mujoco
 import numpy as np
 
 from pepper_mj import spec
-from pepper_mj.scenarios import FIGURE, Obstacle, Person, Scene
+from pepper_mj.scenarios import FIGURE, Obstacle, Person, Scene, walk
 
 PARKED = np.array([0.0, 0.0, -50.0])
 RAY_GROUPS = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)  # sensor rays see group 0 only
@@ -187,35 +187,14 @@ class SceneSlots:
         self.model.geom_aabb[geom] = (0.0, 0.0, 0.0, *half)
 
 
-def bearing_point(azimuth_deg: float, distance_m: float) -> np.ndarray:
-    """A floor point in the robot's start frame from a bearing (left +) and a distance."""
-    az = spec.rad(azimuth_deg)
-    return np.array([distance_m * math.cos(az), distance_m * math.sin(az)])
-
-
 def walk_people(scene: Scene, slots: SceneSlots, data: mujoco.MjData, progress: list[int], dt: float) -> None:
-    """Move each walking person ``dt`` seconds along their waypoints (``progress[i]`` is the next
-    waypoint of person i), facing where they go; past the last one they face the robot (plus
-    their ``facing_deg``)."""
+    """Move each walking person's mocap body ``dt`` seconds along their waypoints
+    (:func:`pepper_mj.scenarios.walk`; ``progress[i]`` is the next waypoint of person i)."""
     for i, (person, slot) in enumerate(zip(scene.people, slots.people, strict=False)):
         if not person.waypoints:
             continue
-        position = data.mocap_pos[slot.mocap][:2].copy()
-        budget = person.speed_mps * dt
-        heading = None
-        while budget > 1e-9 and progress[i] < len(person.waypoints):
-            gap = bearing_point(*person.waypoints[progress[i]]) - position
-            length = float(np.hypot(*gap))
-            step = min(budget, length)
-            if length > 1e-9:
-                position += gap / length * step
-                heading = math.atan2(gap[1], gap[0])
-            budget -= step
-            if step >= length:
-                progress[i] += 1
+        position, progress[i], heading = walk(person, data.mocap_pos[slot.mocap][:2], progress[i], dt)
         data.mocap_pos[slot.mocap][:2] = position
-        if progress[i] >= len(person.waypoints):
-            heading = math.atan2(-position[1], -position[0]) + spec.rad(person.facing_deg)
         if heading is not None:
             data.mocap_quat[slot.mocap] = yaw_quat(heading)
 

@@ -9,7 +9,8 @@ body shifts the whole world by the opposite bearing; turning the head moves the
 rectangle between the head limits.
 
 People and sounds come from a :class:`~pepper_mj.scenarios.Scene`; each person
-is projected to a face and a body dot from their distance and stature. The
+is projected to a face and a body dot from their distance and stature, and
+walkers move ``action_s`` seconds along their waypoints per action. The
 sonar looks along the body's front (a 60 deg cone) and reads the nearest
 person in it. Rewards, termination and success come from :mod:`pepper_mj.task`.
 """
@@ -49,8 +50,12 @@ from pepper_mj.scenarios import (
     Person,
     SamplerConfig,
     Scene,
+    bearing_point,
+    elevation_deg,
     panorama_body,
     panorama_face,
+    standing_at,
+    walk,
 )
 from pepper_mj.scene_files import scene_from_options
 from pepper_mj.sensors import sonar_reading_m
@@ -74,6 +79,9 @@ class PanoramaConfig:
     sonar_half_cone_deg: float = spec.SONAR_CONE_DEG / 2
     """The sonar sees people within this bearing of the body's front."""
     max_episode_steps: int = spec.MAX_EPISODE_STEPS
+    action_s: float = 0.2
+    """Seconds of the world one action takes, for people walking their waypoints (the MuJoCo
+    world's WAIT; its head and body steps take about as long)."""
     sound_noise_deg: float = 0.0
     """Beyond the paper (closing the sim-to-sim gap): Gaussian error of the held sound bearing,
     drawn once per episode, like the MuJoCo localiser's last reading (0 = the paper's exact sound)."""
@@ -88,6 +96,10 @@ class PanoramaConfig:
     independently (:mod:`pepper_mj.worlds.panorama_literal`); 1 = always."""
     literal_d: tuple[float, float] = (0.0, 1.0)
     """The paper-literal sampler's range of d (the paper: uniform over [0, 1])."""
+    body_band: bool = False
+    """Beyond the paper: as in the MuJoCo world, a body whose centre has left the view is still
+    reported, at the view's edge, while the middle of the torso (``spec.BODY_DETECTION_BAND`` of
+    stature either side of the centre) is in view; the paper's body is a point (row 40)."""
     task: TaskConfig = DEFAULT_TASK
     sampler: SamplerConfig = DEFAULT_SAMPLER
 
@@ -97,7 +109,7 @@ class PanoramaConfig:
             raise ValueError("PanoramaConfig.literal_probability must be in [0, 1] and literal_d within [0, 1]")
         for f in fields(self):
             value = getattr(self, f.name)
-            if not isinstance(value, (int, float)):
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
                 continue
             noise = f.name in ("sound_noise_deg", "detection_jitter", "start_pitch_steps", "literal_probability")
             if not math.isfinite(value) or value < 0 or (value == 0 and not noise):
@@ -118,12 +130,17 @@ class Target:
     """Facing the robot closely enough for a face detector (a turned back shows none)."""
     face_dx: float = 0.0
     """F_x - B_x (the project's figures stand upright: 0; the paper-literal sampler draws +-2 deg)."""
+    torso_y: tuple[float, float] | None = None
+    """Panorama y of the bottom and top of the torso's middle band (None: the body is a point)."""
 
     @classmethod
     def of(cls, person: Person) -> Target:
         """Where a person of the scene stands on the panorama."""
+        band = spec.BODY_DETECTION_BAND * person.height_m
+        torso_y = tuple(spec.VIEW_REFERENCE_Y_DEG + elevation_deg(person.body_height_m + dz, person.distance_m)
+                        for dz in (-band, band))
         return cls(person.azimuth_deg, panorama_face(person)[1], panorama_body(person)[1], person.sonar_range_m,
-                   abs(spec.wrap_deg(person.facing_deg)) <= spec.FACE_DETECTION_MAX_TURN_DEG)
+                   abs(spec.wrap_deg(person.facing_deg)) <= spec.FACE_DETECTION_MAX_TURN_DEG, torso_y=torso_y)
 
 
 class PanoramaEnv(gym.Env):
@@ -151,6 +168,8 @@ class PanoramaEnv(gym.Env):
         self.scene = Scene()
         self._task = self.config.task
         self._targets: tuple[Target, ...] = ()
+        self._walkers: dict[int, tuple[np.ndarray, int]] = {}
+        """Person index -> (floor position, next waypoint) of everyone walking."""
         self._sound_azimuth: float | None = None
         self._pose = Pose()
         self._percept = Percept(Observation(), self._pose)
@@ -190,6 +209,7 @@ class PanoramaEnv(gym.Env):
             new_pose = Pose(pose.body_yaw + body, pose.head_yaw + head, pose.view_y + up)
         prev, prev_seen = self._percept, self._seen
         self._pose = new_pose
+        self._walk(self.config.action_s)
         obs, self._seen = self._observe(new_pose)
         self._percept = Percept(obs, new_pose)
         self._steps += 1
@@ -249,6 +269,9 @@ class PanoramaEnv(gym.Env):
         self.scene = scene
         self._task = scene.task(self.config.task)
         self._targets = targets if targets is not None else tuple(Target.of(p) for p in scene.people)
+        self._walkers = {} if targets is not None else {
+            i: (bearing_point(p.azimuth_deg, p.distance_m), 0) for i, p in enumerate(scene.people) if p.waypoints
+        }
         self._sound_azimuth = scene.sound_azimuth_deg
         if self._sound_azimuth is not None and self.config.sound_noise_deg > 0:
             self._sound_azimuth += float(self.np_random.normal(0.0, self.config.sound_noise_deg))
@@ -262,6 +285,18 @@ class PanoramaEnv(gym.Env):
         self._last_action = None
         obs, self._seen = self._observe(self._pose)
         self._percept = Percept(obs, self._pose)
+
+    def _walk(self, seconds: float) -> None:
+        """Move the walkers' dots ``seconds`` along their waypoints (:func:`pepper_mj.scenarios.walk`)."""
+        if not self._walkers:
+            return
+        targets = list(self._targets)
+        for i, (position, progress) in self._walkers.items():
+            person = self.scene.people[i]
+            position, progress, heading = walk(person, position, progress, seconds)
+            self._walkers[i] = (position, progress)
+            targets[i] = Target.of(standing_at(person, position, heading))
+        self._targets = tuple(targets)
 
     def _offsets(self, alpha: float, beta: float) -> tuple[float, float]:
         """Eq. 1-2 offsets of a seen target, with the configured detection jitter."""
@@ -295,6 +330,10 @@ class PanoramaEnv(gym.Env):
             body_beta = pose.view_y - t.body_y
             face_seen = t.shows_face and abs(face_beta) <= half_h and abs(face_alpha) <= half_w
             body_seen = abs(body_beta) <= half_h and abs(alpha) <= half_w
+            if not body_seen and cfg.body_band and t.torso_y is not None and abs(alpha) <= half_w:
+                low, high = t.torso_y  # the torso's middle in view: the body is reported at the view's edge
+                if high >= pose.view_y - half_h and low <= pose.view_y + half_h:
+                    body_seen, body_beta = True, min(max(body_beta, -half_h), half_h)
             if face_seen or body_seen:
                 nearest, seen = t.sonar_range, i
                 face = self._offsets(face_alpha, face_beta) if face_seen else (NOT_SEEN, NOT_SEEN)
