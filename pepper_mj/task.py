@@ -113,8 +113,9 @@ class TaskConfig:
     identity_reward: bool = False
     """Beyond the paper, for training: the rewards follow the who-to-greet rule. INTERACT and WAIT
     complete (Eq. 7-8) only at the scene's target; greeting anyone else ends the episode as wrong,
-    and with someone to attend, waiting with nobody in view completes nothing (a child close below
-    the view is there; the sonar says so). A caller comes first: while a voice (the cue) comes from
+    and with someone to attend, waiting with nobody in view completes nothing and pays nothing (a
+    child close below the view is there, the sonar says so; a walker lost from view is not waited
+    for, they are looked for). A caller comes first: while a voice (the cue) comes from
     where no face in view is, turning the body to it pays as Eq. 4's turn to a sound, and INTERACT
     or RESET there are wrong. Evaluation keeps the paper's rewards and judges the person in
     ``is_success``."""
@@ -204,7 +205,7 @@ def judge(
         return _body_search(prev, action, cur, cfg)
     if obs.sound_heard:
         return _sound_search(prev, action, cur, cfg)
-    if cfg.identity_reward and not at_target and cfg.wait_ends_episode and action is Action.WAIT:
+    if cfg.identity_reward and not at_target and action is Action.WAIT:
         return StepResult(cfg.step_penalty, False, Outcome.NONE, "idle")  # someone is there, unseen
     return _idle(action, cfg)
 

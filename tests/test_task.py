@@ -275,5 +275,10 @@ def test_with_someone_to_attend_waiting_with_nobody_in_view_completes_nothing() 
     assert (result.reward, result.terminated, result.outcome) == (-1.0, False, Outcome.NONE)
     nobody = judge(percept(), Action.WAIT, percept(), VOICE_TASK, at_target=True)
     assert (nobody.reward, nobody.terminated, nobody.outcome) == (100.0, True, Outcome.IDLE)
-    coming = judge(percept(), Action.WAIT, percept(), replace(VOICE_TASK, wait_ends_episode=False), at_target=False)
-    assert (coming.reward, coming.outcome) == (5.0, Outcome.IDLE), "waiting for someone walking up is right"
+    # someone walking up: waiting while nobody is in view pays nothing (had it paid the waiting reward,
+    # a robot that turned away from the walker and lost them would be paid as well as one that waited)
+    keep_waiting = replace(VOICE_TASK, wait_ends_episode=False)
+    coming = judge(percept(), Action.WAIT, percept(), keep_waiting, at_target=False)
+    assert (coming.reward, coming.outcome) == (-1.0, Outcome.NONE)
+    watched = judge(percept(Observation(fx=0.0, fy=0.0, d=0.8)), Action.WAIT, percept(), keep_waiting, at_target=True)
+    assert (watched.reward, watched.terminated, watched.outcome) == (5.0, False, Outcome.WATCHING)
