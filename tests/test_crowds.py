@@ -89,3 +89,22 @@ def test_the_scripted_oracle_greets_or_watches_walkers_as_they_stop(world: str, 
                       progress=False, cases=[crowd_case(kind="walker")])
     row = result.scenarios["walker"]
     assert row.success_rate >= 0.97, (row.success_rate, row.outcomes)
+
+
+def test_people_at_the_tablet_stand_close_in_front_to_be_greeted_and_children_may_be_below_the_view() -> None:
+    from pepper_mj.crowds import AT_THE_TABLET_DEG, AT_THE_TABLET_M, sample_at_the_tablet
+    from pepper_mj.worlds.panorama import PanoramaEnv
+
+    rng = np.random.default_rng(4)
+    env = PanoramaEnv()
+    unseen = 0
+    for i in range(300):
+        scene = sample_at_the_tablet(rng)
+        (person,) = scene.people
+        assert scene.target == 0 and scene.expected is Outcome.INTERACTED and not person.speaking
+        assert abs(person.azimuth_deg) <= AT_THE_TABLET_DEG
+        assert AT_THE_TABLET_M[0] <= person.distance_m <= AT_THE_TABLET_M[1]
+        obs, _ = env.reset(seed=i, options={"scene": scene})
+        assert 0.0 < obs[5] < 0.5, "the sonar reads them within interaction range"
+        unseen += bool(obs[0] == obs[2] == -1.0)
+    assert unseen > 0, "some (children this close) are below the view: only the sonar says they are there"

@@ -329,3 +329,26 @@ def test_walking_sideways_shows_no_face_and_the_walker_is_the_one_tracked() -> N
     env.step(Action.WAIT)
     assert not env._targets[0].shows_face, "crossing the view side-on: no face for a face detector"
     assert env._targets[0].azimuth < 20.0
+
+
+def test_the_torso_band_keeps_a_body_whose_centre_left_the_view_at_its_edge() -> None:
+    """A 1.7 m adult 0.6 m away: body centre (0.6 H = 1.02 m) 12.2 deg below the camera, the band's top
+    (0.7 H = 1.19 m) 3.8 deg above it. Looking up 12 LOOK steps (36 deg) puts the view's bottom edge at
+    +14.15 deg: centre and band below it, nothing reported. At 6 steps (18 deg) the edge is at -3.85:
+    the centre is below, the band's top in view, so with the band the body sits at the bottom edge."""
+    person = {"azimuth_deg": 0.0, "distance_m": 0.6, "height_m": 1.7}
+    for body_band, seen in ((False, False), (True, True)):
+        env = PanoramaEnv(PanoramaConfig(body_band=body_band))
+        env.reset(seed=0, options={"scene": {"people": [person]}})
+        for _ in range(6):
+            env.step(Action.LOOK_UP)
+        obs = env.percept.obs
+        assert obs.body_seen is seen
+        if seen:
+            from pepper_mj.observation import image_offsets
+
+            edge = image_offsets(0.0, spec.VIEW_HEIGHT_DEG / 2)[1]
+            assert obs.by == pytest.approx(edge) and edge > 0.49, "reported at the bottom edge of the view"
+        for _ in range(6):
+            env.step(Action.LOOK_UP)
+        assert not env.percept.obs.body_seen, "the band below the view too"
