@@ -20,11 +20,11 @@ import numpy as np
 from pepper_mj import spec
 from pepper_mj.scenarios import (
     DEFAULT_SAMPLER,
-    FIGURE,
     Person,
     SamplerConfig,
     Scene,
     Sound,
+    axis_distance_m,
     expected_outcome,
     in_view_at_start,
     sample_person,
@@ -69,14 +69,11 @@ def sample_walker(rng: np.random.Generator, cfg: SamplerConfig = DEFAULT_SAMPLER
     The robot must keep waiting for them (``keep_waiting``); the scene names them as its target.
     (Someone who walks away is left out: whether greeting them before they turn was right is a
     matter of timing, not of whom.)"""
-    statures = list(WALKER_STATURES)
-    weights = np.array(list(WALKER_STATURES.values()))
-    height = float(rng.uniform(*statures[int(rng.choice(len(statures), p=weights / weights.sum()))]))
+    height = float(rng.uniform(*_stature(rng, WALKER_STATURES)))
     build = float(rng.uniform(*BUILD))
     near = rng.random() < cfg.near_probability
     stop_range = float(rng.uniform(*(cfg.near_range_m if near else cfg.far_range_m)))
-    stop = (float(rng.uniform(-STOP_BEARING_DEG, STOP_BEARING_DEG)),
-            stop_range + spec.SONAR_FORWARD_M + FIGURE["leg_l"][3] * height * build)
+    stop = (float(rng.uniform(-STOP_BEARING_DEG, STOP_BEARING_DEG)), axis_distance_m(stop_range, height, build))
     walker = Person(azimuth_deg=float(rng.uniform(-180.0, 180.0)), distance_m=float(rng.uniform(*WALK_START_M)),
                     height_m=height, build=build, waypoints=(stop,), speed_mps=float(rng.uniform(*WALK_SPEED_MPS)))
     expected = expected_outcome(replace(walker, azimuth_deg=stop[0], distance_m=stop[1]))
@@ -94,9 +91,7 @@ this close, and only the sonar says someone is there."""
 def sample_at_the_tablet(rng: np.random.Generator, cfg: SamplerConfig = DEFAULT_SAMPLER) -> Scene:
     """One silent person close in front, as at the tablet: an adult whose face is far above the
     view, a seated adult, or a child whose face may be below it; to be greeted."""
-    statures = list(TABLET_STATURES)
-    weights = np.array(list(TABLET_STATURES.values()))
-    height = float(rng.uniform(*statures[int(rng.choice(len(statures), p=weights / weights.sum()))]))
+    height = float(rng.uniform(*_stature(rng, TABLET_STATURES)))
     person = Person(azimuth_deg=float(rng.uniform(-AT_THE_TABLET_DEG, AT_THE_TABLET_DEG)),
                     distance_m=float(rng.uniform(*AT_THE_TABLET_M)), height_m=height,
                     build=float(rng.uniform(*BUILD)))
@@ -136,13 +131,11 @@ def sample_crowd(rng: np.random.Generator, cfg: SamplerConfig = DEFAULT_SAMPLER)
 
 def _draw(rng: np.random.Generator, cfg: SamplerConfig) -> Scene:
     people: list[Person] = []
-    statures = list(STATURES)
-    weights = np.array(list(STATURES.values()))
     size = int(rng.choice(len(CROWD_SIZES), p=CROWD_SIZES))
     for _ in range(100 * (size + 1)):
         if len(people) == size:
             break
-        height = statures[int(rng.choice(len(statures), p=weights / weights.sum()))]
+        height = _stature(rng, STATURES)
         person = sample_person(rng, float(rng.uniform(-180.0, 180.0)), replace(cfg, height_m=height), speaking=False)
         aside = abs(spec.wrap_deg(person.azimuth_deg)) > EDGE_BAND_DEG[1]
         facing = float(rng.uniform(150.0, 210.0)) if aside and rng.random() < TURNED_AWAY else 0.0
@@ -186,6 +179,12 @@ def clear(scene: Scene) -> bool:
             if on_the_way or abs(spec.wrap_deg(bearing - noise)) <= half_view:
                 return False
     return True
+
+
+def _stature(rng: np.random.Generator, table: dict[tuple[float, float], float]) -> tuple[float, float]:
+    """One of ``table``'s height ranges, drawn by its weights."""
+    ranges, weights = list(table), np.array(list(table.values()))
+    return ranges[int(rng.choice(len(ranges), p=weights / weights.sum()))]
 
 
 def _apart(a: Person, b: Person) -> bool:

@@ -79,8 +79,17 @@ class Person:
     def sonar_range_m(self) -> float:
         """What the front sonar measures to this person when facing them: from the sonar on the
         base's front to the front of their legs (the nearest surface at the sonar's height)."""
-        leg_radius = FIGURE["leg_l"][3] * self.height_m * self.build
-        return self.distance_m - spec.SONAR_FORWARD_M - leg_radius
+        return self.distance_m - spec.SONAR_FORWARD_M - leg_radius_m(self.height_m, self.build)
+
+
+def leg_radius_m(height_m: float, build: float = 1.0) -> float:
+    return FIGURE["leg_l"][3] * height_m * build
+
+
+def axis_distance_m(sonar_range_m: float, height_m: float, build: float = 1.0) -> float:
+    """How far from the robot's axis a person stands whose legs the sonar reads at ``sonar_range_m``
+    (the inverse of :attr:`Person.sonar_range_m`)."""
+    return sonar_range_m + spec.SONAR_FORWARD_M + leg_radius_m(height_m, build)
 
 
 def bearing_point(azimuth_deg: float, distance_m: float) -> np.ndarray:
@@ -114,8 +123,8 @@ def walk(person: Person, position: np.ndarray, progress: int, dt: float) -> tupl
 
 def standing_at(person: Person, position: np.ndarray, heading: float | None) -> Person:
     """``person`` as they stand at ``position`` with yaw ``heading`` (None: as they face now)."""
-    azimuth = math.degrees(math.atan2(position[1], position[0]))
-    facing = person.facing_deg if heading is None else spec.wrap_deg(math.degrees(heading) - azimuth - 180.0)
+    azimuth = spec.deg(math.atan2(position[1], position[0]))
+    facing = person.facing_deg if heading is None else spec.wrap_deg(spec.deg(heading) - azimuth - 180.0)
     return replace(person, azimuth_deg=azimuth, distance_m=float(np.hypot(*position)), facing_deg=facing)
 
 
@@ -254,8 +263,8 @@ def sample_person(rng: np.random.Generator, azimuth: float, cfg: SamplerConfig, 
     for _ in range(1000):
         height = _uniform(rng, cfg.height_m)
         sonar_range = _uniform(rng, cfg.near_range_m if near else cfg.far_range_m)
-        axis_distance = sonar_range + spec.SONAR_FORWARD_M + FIGURE["leg_l"][3] * height
-        person = Person(azimuth_deg=azimuth, distance_m=axis_distance, height_m=height, speaking=speaking)
+        person = Person(azimuth_deg=azimuth, distance_m=axis_distance_m(sonar_range, height), height_m=height,
+                        speaking=speaking)
         if abs(panorama_body(person)[1] - spec.VIEW_REFERENCE_Y_DEG) <= cfg.body_view_margin_deg:
             return person
     raise ValueError(f"no person of height {cfg.height_m} m fits the view at the sampled distances")

@@ -205,9 +205,7 @@ def judge(
         return _body_search(prev, action, cur, cfg)
     if obs.sound_heard:
         return _sound_search(prev, action, cur, cfg)
-    if cfg.identity_reward and not at_target and action is Action.WAIT:
-        return StepResult(cfg.step_penalty, False, Outcome.NONE, "idle")  # someone is there, unseen
-    return _idle(action, cfg)
+    return _idle(action, cfg, someone_unseen=cfg.identity_reward and not at_target)
 
 
 def voice_attended(percept: Percept) -> bool:
@@ -279,8 +277,11 @@ def _turn_to_sound(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig,
     return StepResult(cfg.step_penalty, False, Outcome.NONE, mode)
 
 
-def _idle(action: Action, cfg: TaskConfig) -> StepResult:
-    """Eq. 8: nothing to attend to, so wait."""
+def _idle(action: Action, cfg: TaskConfig, someone_unseen: bool = False) -> StepResult:
+    """Eq. 8: nothing to attend to, so wait; ``someone_unseen`` (identity rewards: the scene has a
+    target nobody in view is), so waiting completes and pays nothing."""
+    if action is Action.WAIT and someone_unseen:
+        return StepResult(cfg.step_penalty, False, Outcome.NONE, "idle")
     if action is Action.WAIT:
         return StepResult(_wait_reward(cfg), cfg.wait_ends_episode, Outcome.IDLE, "idle")
     wrong = _wrong_terminal(action, "idle", cfg)

@@ -94,7 +94,7 @@ class TrainConfig:
     (:mod:`pepper_mj.crowds`) instead of the paper's scenarios; periodic evaluations then add a
     ``crowd`` row."""
     walker_probability: float = 0.0
-    """Beyond the paper: the share of training episodes with someone walking up to the robot or away
+    """Beyond the paper: the share of training episodes with someone walking up to the robot
     (:func:`pepper_mj.crowds.sample_walker`); periodic evaluations then add a ``walker`` row."""
     close_probability: float = 0.0
     """Beyond the paper: the share of training episodes with someone silent close in front, as at the

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from pepper_mj import spec
-from pepper_mj.scenarios import FIGURE, Person, SamplerConfig, Scene, sample_scene
+from pepper_mj.scenarios import Person, SamplerConfig, Scene, axis_distance_m, sample_scene
 
 FACE_ABOVE_BODY_DEG = (6.0, 40.0)
 """F_y - B_y."""
@@ -42,8 +42,7 @@ def sample_literal(scenario: int, rng: np.random.Generator, config) -> tuple[Sce
         body_y = spec.VIEW_REFERENCE_Y_DEG + float(rng.uniform(-cfg.body_view_margin_deg, cfg.body_view_margin_deg))
         face_y = body_y + float(rng.uniform(*FACE_ABOVE_BODY_DEG))
         face_dx = float(rng.uniform(-FACE_OFF_BODY_DEG, FACE_OFF_BODY_DEG))
-        sonar_range = d * spec.SONAR_NORMALISER_M
-        axis = sonar_range + spec.SONAR_FORWARD_M + FIGURE["leg_l"][3] * STATURE_M
+        axis = axis_distance_m(d * spec.SONAR_NORMALISER_M, STATURE_M)
         person = Person(azimuth_deg=azimuth, distance_m=axis, height_m=STATURE_M, speaking=speaking)
         targets.append(Target(azimuth, face_y, body_y, person.sonar_range_m, True, face_dx))
         return person
