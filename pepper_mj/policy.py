@@ -201,40 +201,53 @@ class DQNPolicy:
 
     The views share memory with the torch parameters, so a trainer's in-place
     updates are seen at once, and one state costs a few microseconds instead of
-    a torch module call.
+    a torch module call. A network that reads its last action (``QNetwork.last_action``) makes
+    the policy one with memory: it is asked one state at a time and ``reset`` at every episode
+    start, like the hand-written ones.
     """
 
-    batched = True
-
     def __init__(self, nets, name: str = "dqn") -> None:
-        from pepper_mj.qnetwork import numpy_params
+        from pepper_mj.qnetwork import NO_ACTION, numpy_params
 
         self.nets = list(nets) if isinstance(nets, (list, tuple)) else [nets]
         self.name = name
-        if len({net.inputs for net in self.nets}) != 1:
-            raise ValueError("an ensemble's members must read the same state")
+        if len({(net.inputs, net.last_action) for net in self.nets}) != 1:
+            raise ValueError("an ensemble's members must read the same state (and all or none the last action)")
         self.voice_cue = self.nets[0].voice_cue
+        self.memory = self.nets[0].last_action
+        """The policy reads its own last action, so it is not batched."""
+        self.batched = not self.memory
         self._inputs = self.nets[0].inputs
         self._members = [(numpy_params(n), n.activation, n.dueling, n.network_input) for n in self.nets]
+        self._no_action = NO_ACTION
+        self._last = NO_ACTION
 
     def reset(self, seed: int | None = None) -> None:
-        return None
+        self._last = self._no_action
 
-    def q_values(self, obs: np.ndarray) -> np.ndarray:
-        """Q(s, .) for a (N, 6) batch, (N, 7) with the voice cue (averaged over an ensemble's members)."""
+    def q_values(self, obs: np.ndarray, last_actions: np.ndarray | None = None) -> np.ndarray:
+        """Q(s, .) for a (N, 6) batch, (N, 7) with the voice cue (averaged over an ensemble's members);
+        a policy with memory also takes each row's previous action (-1: none yet)."""
         from pepper_mj import mlp
 
         x = np.asarray(obs, dtype=np.float32).reshape(-1, self._inputs)
         if len(self._members) == 1:
             params, activation, dueling, network_input = self._members[0]
-            return mlp.forward(params, activation, dueling, network_input(x))
-        total = sum(mlp.forward(params, act, duel, features(x)) for params, act, duel, features in self._members)
+            return mlp.forward(params, activation, dueling, network_input(x, last_actions))
+        total = sum(
+            mlp.forward(params, act, duel, features(x, last_actions)) for params, act, duel, features in self._members
+        )
         return total / len(self._members)
 
     def act(self, obs: np.ndarray) -> int:
-        return int(np.argmax(self.q_values(obs)[0]))
+        last = np.array([self._last]) if self.memory else None
+        action = int(np.argmax(self.q_values(obs, last)[0]))
+        self._last = action
+        return action
 
     def act_batch(self, obs: np.ndarray) -> np.ndarray:
+        if self.memory:
+            raise TypeError(f"{self.name} remembers its last action: ask it one state at a time (act)")
         return np.argmax(self.q_values(obs), axis=1)
 
 

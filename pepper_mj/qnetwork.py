@@ -1,7 +1,10 @@
 """The Q-network of the paper's Fig. 8 (6 -> h1 -> h2 -> 9 MLP) and its checkpoint file.
 
-Beyond the paper a network may read one more input it computes itself from the state: whether
-the sonar's d is within the interaction range (``range_input``, docs/paper-interpretation.md).
+Beyond the paper a network may read inputs it computes itself from the state: whether the
+sonar's d is within the interaction range (``range_input``, docs/paper-interpretation.md) and
+whether the face is centred (``centred_input``), Eq. 7's two tests as exact steps; and the action
+it took last (``last_action``, a one-hot of nine), a step of memory the paper's state has not: a
+robot that faces a wrong sound bearing with nobody in view can then sweep.
 
 A checkpoint is a ``torch.save`` of a dict holding only tensors, numbers,
 strings and lists, loaded with ``weights_only=True``, so opening one never runs
@@ -30,6 +33,7 @@ from pepper_mj.files import atomic_write_bytes
 from pepper_mj.observation import FIELDS, VOICE_FIELDS
 
 D_INDEX = FIELDS.index("d")
+FX_INDEX, FY_INDEX = FIELDS.index("fx"), FIELDS.index("fy")
 
 FORMAT = "pepper_mj.checkpoint/1"
 ACTIVATIONS = {"sigmoid": nn.Sigmoid, "relu": nn.ReLU, "leaky_relu": nn.LeakyReLU}
@@ -51,7 +55,8 @@ class QNetwork(nn.Module):
     """Q(s, .) for the nine actions; optionally a dueling head (value + advantages)."""
 
     def __init__(self, hidden: tuple[int, int] = (200, 100), activation: str = "sigmoid", dueling: bool = False,
-                 inputs: int = len(FIELDS), range_input: float | None = None):
+                 inputs: int = len(FIELDS), range_input: float | None = None, last_action: bool = False,
+                 centred_input: float | None = None):
         super().__init__()
         if inputs not in (len(FIELDS), len(VOICE_FIELDS)):
             raise ValueError(f"a Q-network reads the 6-D state, or 7 values with the voice cue, not {inputs!r}")
@@ -61,33 +66,57 @@ class QNetwork(nn.Module):
             raise ValueError(f"hidden must be two positive layer sizes, got {hidden!r}")
         if range_input is not None and not 0.0 < range_input < 1.0:
             raise ValueError(f"range_input is the interaction range on d's 0..1 scale, got {range_input!r}")
+        if centred_input is not None and not 0.0 < centred_input < 1.0:
+            raise ValueError(f"centred_input is Eq. 7's centring threshold on l_f, got {centred_input!r}")
         act = ACTIVATIONS[activation]
         self.hidden = (int(hidden[0]), int(hidden[1]))
         self.activation = activation
         self.dueling = dueling
         self.inputs = inputs
         self.range_input = None if range_input is None else float(range_input)
-        self.features = inputs + (self.range_input is not None)
-        """Width of the first layer: the state, plus the in-range flag when ``range_input``."""
+        self.centred_input = None if centred_input is None else float(centred_input)
+        self.last_action = bool(last_action)
+        flags = (self.range_input is not None) + (self.centred_input is not None)
+        self.features = inputs + flags + (N_ACTIONS if self.last_action else 0)
+        """Width of the first layer: the state, the in-range and centred flags asked for, and the
+        one-hot last action when ``last_action``."""
         self.body = nn.Sequential(nn.Linear(self.features, self.hidden[0]), act(), nn.Linear(*self.hidden), act())
         self.head = nn.Linear(self.hidden[1], N_ACTIONS + (1 if dueling else 0))
 
-    def network_input(self, states: np.ndarray) -> np.ndarray:
-        """What the first layer reads for a (N, inputs) batch of states: the states themselves, or
+    def network_input(self, states: np.ndarray, last_actions: np.ndarray | None = None) -> np.ndarray:
+        """What the first layer reads for a (N, inputs) batch of states: the states themselves, then
         with ``range_input`` one more column, +1 where d <= range_input (Eq. 7's "close") and -1
-        beyond. A smooth network blurs the step of Eq. 7 at the range edge into a band where neither
-        INTERACT nor WAIT wins and the robot dithers; the flag makes that step exact."""
+        beyond (a smooth network blurs the step of Eq. 7 at the range edge into a band where neither
+        INTERACT nor WAIT wins and the robot dithers; the flag makes that step exact), with
+        ``centred_input`` +1 where the face's l_f = hypot(fx, fy) < centred_input (Eq. 7's
+        "centred", the same blur at the circle's edge) and -1 elsewhere, then with ``last_action``
+        the one-hot of each row's previous action (``NO_ACTION``, an episode's first step, is all
+        zeros)."""
         x = np.asarray(states, dtype=np.float32).reshape(-1, self.inputs)
-        if self.range_input is None:
-            return x
-        flag = np.where(x[:, D_INDEX] <= np.float32(self.range_input), np.float32(1.0), np.float32(-1.0))
-        return np.concatenate((x, flag[:, None]), axis=1)
-
-    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        columns = [x]
         if self.range_input is not None:
-            flag = torch.where(obs[..., D_INDEX: D_INDEX + 1] <= self.range_input, 1.0, -1.0).to(obs.dtype)
-            obs = torch.cat((obs, flag), dim=-1)
-        out = self.head(self.body(obs))
+            columns.append(_flag(x[:, D_INDEX] <= np.float32(self.range_input)))
+        if self.centred_input is not None:
+            columns.append(_flag(np.hypot(x[:, FX_INDEX], x[:, FY_INDEX]) < np.float32(self.centred_input)))
+        if self.last_action:
+            columns.append(one_hot_actions(_last_actions(last_actions, len(x))))
+        return columns[0] if len(columns) == 1 else np.concatenate(columns, axis=1)
+
+    def forward(self, obs: torch.Tensor, last_actions: torch.Tensor | None = None) -> torch.Tensor:
+        """Q-values of a batch of states (and, for a ``last_action`` network, each row's previous
+        action: a long tensor, ``NO_ACTION`` at an episode's first step)."""
+        columns = [obs]
+        if self.range_input is not None:
+            columns.append(torch.where(obs[..., D_INDEX: D_INDEX + 1] <= self.range_input, 1.0, -1.0).to(obs.dtype))
+        if self.centred_input is not None:
+            l_f = torch.hypot(obs[..., FX_INDEX: FX_INDEX + 1], obs[..., FY_INDEX: FY_INDEX + 1])
+            columns.append(torch.where(l_f < self.centred_input, 1.0, -1.0).to(obs.dtype))
+        if self.last_action:
+            if last_actions is None:
+                raise ValueError("this network reads the last action too: pass last_actions")
+            hot = torch.nn.functional.one_hot(last_actions.clamp(min=0), N_ACTIONS).to(obs.dtype)
+            columns.append(hot * (last_actions >= 0).unsqueeze(-1).to(obs.dtype))
+        out = self.head(self.body(torch.cat(columns, dim=-1) if len(columns) > 1 else obs))
         if not self.dueling:
             return out
         value, advantage = out[..., :1], out[..., 1:]
@@ -104,6 +133,10 @@ class QNetwork(nn.Module):
             arch["inputs"] = self.inputs
         if self.range_input is not None:
             arch["range_input"] = self.range_input
+        if self.centred_input is not None:
+            arch["centred_input"] = self.centred_input
+        if self.last_action:
+            arch["last_action"] = True
         return arch
 
     @classmethod
@@ -119,16 +152,45 @@ class QNetwork(nn.Module):
             or not isinstance(arch.get("dueling", False), bool)
             or arch.get("inputs", len(FIELDS)) not in (len(FIELDS), len(VOICE_FIELDS))
             or type(arch.get("inputs", len(FIELDS))) is not int
-            or not _range_input_ok(arch.get("range_input"))
+            or not _threshold_ok(arch.get("range_input"))
+            or not _threshold_ok(arch.get("centred_input"))
+            or not isinstance(arch.get("last_action", False), bool)
         ):
             raise CheckpointError(f"checkpoint architecture is malformed: {arch!r} (two layer sizes 1..{MAX_LAYER}, "
-                                  f"an activation of {', '.join(ACTIVATIONS)}, 6 or 7 inputs, a range_input "
-                                  "within (0, 1))")
+                                  f"an activation of {', '.join(ACTIVATIONS)}, 6 or 7 inputs, a range_input and "
+                                  "a centred_input within (0, 1), last_action true or false)")
         return cls(tuple(hidden), arch["activation"], arch.get("dueling", False), arch.get("inputs", len(FIELDS)),
-                   arch.get("range_input"))
+                   arch.get("range_input"), arch.get("last_action", False), arch.get("centred_input"))
 
 
-def _range_input_ok(value: Any) -> bool:
+NO_ACTION = -1
+"""The previous action of an episode's first step (a ``last_action`` network reads all zeros)."""
+
+
+def one_hot_actions(actions: np.ndarray) -> np.ndarray:
+    """(N, 9) one-hot rows of action indices; ``NO_ACTION`` rows are all zeros."""
+    actions = np.asarray(actions, dtype=np.int64).reshape(-1)
+    hot = np.zeros((len(actions), N_ACTIONS), dtype=np.float32)
+    taken = actions >= 0
+    hot[np.flatnonzero(taken), actions[taken]] = 1.0
+    return hot
+
+
+def _last_actions(last_actions: np.ndarray | None, rows: int) -> np.ndarray:
+    if last_actions is None:
+        raise ValueError("this network reads the last action too: pass last_actions")
+    actions = np.asarray(last_actions, dtype=np.int64).reshape(-1)
+    if actions.shape != (rows,) or np.any((actions < NO_ACTION) | (actions >= N_ACTIONS)):
+        raise ValueError(f"last_actions must be {rows} action indices in -1..{N_ACTIONS - 1}, got {actions.tolist()}")
+    return actions
+
+
+def _flag(condition: np.ndarray) -> np.ndarray:
+    """A (N, 1) column of +1 where ``condition`` holds, -1 elsewhere."""
+    return np.where(condition, np.float32(1.0), np.float32(-1.0))[:, None]
+
+
+def _threshold_ok(value: Any) -> bool:
     return value is None or (type(value) in (int, float) and 0.0 < value < 1.0)
 
 

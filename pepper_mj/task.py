@@ -117,8 +117,9 @@ class TaskConfig:
     child close below the view is there, the sonar says so; a walker lost from view is not waited
     for, they are looked for). A caller comes first: while a voice (the cue) comes from
     where no face in view is, turning the body to it pays as Eq. 4's turn to a sound, and INTERACT
-    or RESET there are wrong. Evaluation keeps the paper's rewards and judges the person in
-    ``is_success``."""
+    or RESET there are wrong; the caller's own face in view, however far the localiser put the
+    voice, is attended as any face. With the target out of view, returning from a sound is wrong too.
+    Evaluation keeps the paper's rewards and judges the person in ``is_success``."""
     wait_ends_episode: bool = True
     """The WAIT completions (Eq. 7's watching a far face, Eq. 8's nothing there) end the episode,
     as in the paper's static scenes; scenes where something may still come (people walking
@@ -194,7 +195,8 @@ def judge(
     if out_of_bounds(cur.pose, cfg):
         return StepResult(cfg.boundary_penalty, True, Outcome.BOUNDARY, "boundary")
     obs = prev.obs
-    if cfg.identity_reward and obs.voice_heard and not voice_attended(prev):
+    caller_in_view = obs.face_seen and at_target  # the voice's bearing may be 20-50 deg off the caller
+    if cfg.identity_reward and obs.voice_heard and not voice_attended(prev) and not caller_in_view:
         return _turn_to_sound(prev, action, cur, cfg, "voice")  # someone calls from elsewhere: them first
     if obs.face_seen:
         if cfg.identity_reward and not at_target and action in (Action.INTERACT, Action.WAIT):
@@ -203,9 +205,10 @@ def judge(
         return _face_search(prev, action, cur, cfg)
     if obs.body_seen:
         return _body_search(prev, action, cur, cfg)
+    someone_unseen = cfg.identity_reward and not at_target
     if obs.sound_heard:
-        return _sound_search(prev, action, cur, cfg)
-    return _idle(action, cfg, someone_unseen=cfg.identity_reward and not at_target)
+        return _sound_search(prev, action, cur, cfg, someone_unseen)
+    return _idle(action, cfg, someone_unseen)
 
 
 def voice_attended(percept: Percept) -> bool:
@@ -257,9 +260,14 @@ def _body_search(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig) -
     return StepResult(cfg.step_penalty, False, Outcome.NONE, "body")
 
 
-def _sound_search(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig) -> StepResult:
-    """Eq. 4: turn the body to the sound; return if nobody is there."""
-    if action is Action.RESET and abs(theta_bearing_deg(prev.obs.theta)) <= cfg.reset_sound_threshold_deg:
+def _sound_search(
+    prev: Percept, action: Action, cur: Percept, cfg: TaskConfig, someone_unseen: bool = False
+) -> StepResult:
+    """Eq. 4: turn the body to the sound; return if nobody is there. ``someone_unseen`` (identity
+    rewards: the scene's target is out of view, say a caller the localiser put 40 deg off), so
+    returning is wrong: the robot must look further."""
+    returning = action is Action.RESET and not someone_unseen
+    if returning and abs(theta_bearing_deg(prev.obs.theta)) <= cfg.reset_sound_threshold_deg:
         return StepResult(cfg.completion_reward, True, Outcome.RETURNED, "sound")
     return _turn_to_sound(prev, action, cur, cfg, "sound")
 

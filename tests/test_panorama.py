@@ -223,6 +223,24 @@ def test_sensor_imperfections_for_training_are_seeded_and_off_by_default() -> No
         PanoramaConfig(sound_noise_deg=-1.0)
 
 
+def test_sound_outliers_err_uniformly_up_to_their_bound_in_their_share_of_episodes() -> None:
+    """3 in 10 episodes hold a bearing up to 50 deg off (uniform), the rest the Gaussian 5 deg; with no
+    outliers asked for the stream of draws is the one before (the paper's configs stay as they were)."""
+    scene = Scene(people=(Person(0.0, 1.4, 1.7),), sounds=(Sound(90.0),), expected=Outcome.INTERACTED)
+    env = PanoramaEnv(PanoramaConfig(sound_noise_deg=5.0, sound_outlier_probability=0.3, sound_outlier_deg=50.0))
+    errors = np.array([env.reset(seed=s, options={"scene": scene})[0][4] * 180 - 90 for s in range(2000)])
+    wide = np.abs(errors) > 20  # beyond 4 sigma of the Gaussian: outliers only
+    assert np.abs(errors).max() <= 50.0 + 1e-4
+    assert wide.mean() == pytest.approx(0.3 * 30 / 50, abs=0.03), "30 % outliers, 3/5 of them beyond 20 deg"
+    assert np.std(errors[~wide & (np.abs(errors) < 12)]) < 6.0
+    plain = PanoramaEnv(PanoramaConfig(sound_noise_deg=5.0))
+    same = PanoramaEnv(PanoramaConfig(sound_noise_deg=5.0, sound_outlier_probability=0.0))
+    for s in range(5):
+        np.testing.assert_array_equal(plain.reset(seed=s)[0], same.reset(seed=s)[0])
+    with pytest.raises(ValueError, match="sound_outlier_probability"):
+        PanoramaConfig(sound_outlier_probability=1.5)
+
+
 def test_random_start_pitch_is_off_by_default_and_in_look_steps_when_on() -> None:
     neutral = PanoramaEnv()
     views = set()

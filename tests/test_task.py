@@ -229,12 +229,12 @@ VOICE_TASK = TaskConfig(voice_cue=True, identity_reward=True)
 
 
 def test_a_voice_from_where_no_face_is_is_turned_to_as_eq4_and_nothing_completes_there() -> None:
-    # a centred close face in front; a voice 90 deg to the left
+    # a silent person's centred close face in front; a voice 90 deg to the left
     obs = Observation(fx=0.0, fy=0.0, bx=0.0, by=0.2, theta=90 / 180, d=0.4, v=1.0)
     turned = Observation(theta=85 / 180, d=1.0, v=1.0)
-    result = judge(percept(obs), Action.BODY_LEFT, percept(turned, body_yaw=5), VOICE_TASK)
+    result = judge(percept(obs), Action.BODY_LEFT, percept(turned, body_yaw=5), VOICE_TASK, at_target=False)
     assert (result.mode, result.reward, result.terminated) == ("voice", 2.0, False), "Eq. 4's +2"
-    greeted = judge(percept(obs), Action.INTERACT, percept(obs), VOICE_TASK)
+    greeted = judge(percept(obs), Action.INTERACT, percept(obs), VOICE_TASK, at_target=False)
     assert greeted.outcome is Outcome.WRONG_INTERACT and greeted.reward == -1.0, "the caller comes first"
     # the paper's rewards (the evaluation's, with or without the cue), or the same sound as a noise:
     # the face in view completes (Eq. 7); whether it was the right person is the evaluation's question
@@ -248,8 +248,8 @@ def test_a_face_within_15_deg_of_the_voice_or_a_voice_in_front_is_the_callers() 
     # face 10 deg left of centre (fx = -10/56), voice 20 deg left: 10 deg apart
     obs = Observation(fx=-10 / 56, fy=0.0, theta=20 / 180, d=0.4, v=1.0)
     assert judge(percept(obs), Action.BODY_LEFT, percept(obs), VOICE_TASK).mode == "face"
-    far_apart = obs._replace(theta=40 / 180)  # 30 deg apart
-    assert judge(percept(far_apart), Action.BODY_LEFT, percept(far_apart), VOICE_TASK).mode == "voice"
+    far_apart = obs._replace(theta=40 / 180)  # 30 deg apart: someone else's face
+    assert judge(percept(far_apart), Action.BODY_LEFT, percept(far_apart), VOICE_TASK, at_target=False).mode == "voice"
     in_front = Observation(theta=2 / 180, d=1.0, v=1.0)  # facing the voice, nobody seen: Eq. 4's return
     result = judge(percept(in_front), Action.RESET, percept(in_front), VOICE_TASK)
     assert result.outcome is Outcome.RETURNED and result.reward == 100.0
@@ -282,3 +282,26 @@ def test_with_someone_to_attend_waiting_with_nobody_in_view_completes_nothing() 
     assert (coming.reward, coming.outcome) == (-1.0, Outcome.NONE)
     watched = judge(percept(Observation(fx=0.0, fy=0.0, d=0.8)), Action.WAIT, percept(), keep_waiting, at_target=True)
     assert (watched.reward, watched.terminated, watched.outcome) == (5.0, False, Outcome.WATCHING)
+
+
+def test_the_callers_own_face_is_attended_however_far_off_the_localiser_put_the_voice() -> None:
+    """A front/back confusion left the held voice 40 deg right of the caller, whose centred close face
+    is in view: greeting them completes (identity rewards know whose face it is); had the same face
+    been someone else's, the voice would still come first."""
+    caller = Observation(fx=0.0, fy=0.0, bx=0.0, by=0.2, theta=-40 / 180, d=0.4, v=1.0)
+    greeted = judge(percept(caller), Action.INTERACT, percept(caller), VOICE_TASK, at_target=True)
+    assert (greeted.outcome, greeted.reward, greeted.mode) == (Outcome.INTERACTED, 100.0, "face")
+    assert judge(percept(caller), Action.INTERACT, percept(caller), VOICE_TASK, at_target=False).outcome is (
+        Outcome.WRONG_INTERACT)
+
+
+def test_returning_from_a_sound_while_the_target_is_out_of_view_is_wrong() -> None:
+    """Facing the held voice with nobody in view: where the caller stands out of view (the bearing was
+    off), RESET ends the episode as wrong; where nobody is to be attended, it is Eq. 4's return."""
+    facing = Observation(theta=2 / 180, d=1.0, v=1.0)
+    missed = judge(percept(facing), Action.RESET, percept(facing), VOICE_TASK, at_target=False)
+    assert (missed.outcome, missed.reward, missed.terminated) == (Outcome.WRONG_RESET, -1.0, True)
+    nobody = judge(percept(facing), Action.RESET, percept(facing), VOICE_TASK, at_target=True)
+    assert (nobody.outcome, nobody.reward) == (Outcome.RETURNED, 100.0)
+    paper = judge(percept(facing), Action.RESET, percept(facing), DEFAULT_TASK, at_target=False)
+    assert paper.outcome is Outcome.RETURNED, "the paper's rewards do not look at identity"

@@ -306,13 +306,93 @@ def test_the_range_input_flags_d_within_the_interaction_range_in_every_forward_p
     np.testing.assert_array_equal(policy.act_batch(grid), trainer.policy.act_batch(grid))
 
 
-@pytest.mark.parametrize("bad", [True, 0.0, 1.0, 1.5, "0.5"])
-def test_a_malformed_range_input_in_a_checkpoint_is_refused(tmp_path: Path, bad: object) -> None:
+def test_the_centred_input_flags_a_face_within_eq7s_circle(tmp_path: Path) -> None:
+    """Eq. 7's other step: +1 where l_f = hypot(fx, fy) < 0.25, -1 at or beyond it and for no face;
+    torch and the numpy policy agree, and the trainer stores the flag after the range flag."""
+    from pepper_mj.policy import DQNPolicy
     from pepper_mj.qnetwork import QNetwork
 
-    net = QNetwork((4, 4), inputs=7, range_input=0.5)
+    net = QNetwork((16, 8), inputs=7, range_input=0.5, centred_input=0.25)
+    states = np.zeros((4, 7), dtype=np.float32)
+    states[:, :2] = [(0.15, -0.19), (0.15, -0.2), (0.0, 0.0), (-1.0, -1.0)]  # l_f 0.242, 0.25, 0, no face
+    states[:, 5] = 0.3
+    np.testing.assert_array_equal(net.network_input(states)[:, 7:], [[1, 1], [1, -1], [1, 1], [1, -1]])
+    with torch.no_grad():
+        expected = net(torch.from_numpy(states)).numpy()
+    np.testing.assert_allclose(DQNPolicy(net).q_values(states), expected, rtol=1e-5, atol=1e-5)
+    assert net.architecture()["centred_input"] == 0.25 and "centred_input" not in QNetwork().architecture()
+    trainer = Trainer(replace(TINY, voice_cue=True, range_input=True, centred_input=True, episodes=20), tmp_path)
+    trainer.run(progress=False, tensorboard=False)
+    rows = trainer.replay.obs[: trainer.replay.size]
+    np.testing.assert_array_equal(rows[:, 8], np.where(np.hypot(rows[:, 0], rows[:, 1]) < 0.25, 1.0, -1.0))
+    assert load(str(tmp_path / "policy.pt")).nets[0].centred_input == 0.25
+
+
+def test_the_last_action_input_is_a_one_hot_the_policy_and_the_trainer_keep(tmp_path: Path) -> None:
+    """One step of memory: the network reads its previous action as a one-hot (none at an episode's
+    start). Torch, the numpy policy and a reloaded checkpoint agree; the policy asks one state at a
+    time and forgets at reset; the trainer's replay holds the action that led to each state."""
+    from pepper_mj.actions import N_ACTIONS, Action
+    from pepper_mj.policy import DQNPolicy
+    from pepper_mj.qnetwork import NO_ACTION, QNetwork
+
+    net = QNetwork((16, 8), inputs=7, range_input=0.5, last_action=True)
+    states = np.random.default_rng(1).uniform(-1, 1, (4, 7)).astype(np.float32)
+    last = np.array([NO_ACTION, 0, 1, 8])
+    features = net.network_input(states, last)
+    assert features.shape == (4, 7 + 1 + N_ACTIONS) == (4, net.features)
+    np.testing.assert_array_equal(features[:, 8:].sum(axis=1), [0, 1, 1, 1])
+    assert features[2, 8 + Action.BODY_LEFT] == 1.0 and features[3, 8 + Action.INTERACT] == 1.0
+    with torch.no_grad():
+        expected = net(torch.from_numpy(states), torch.from_numpy(last)).numpy()
+    policy = DQNPolicy(net)
+    np.testing.assert_allclose(policy.q_values(states, last), expected, rtol=1e-5, atol=1e-5)
+    with pytest.raises(ValueError, match="last action"):
+        net.network_input(states)
+    assert net.architecture()["last_action"] is True and "last_action" not in QNetwork().architecture()
+
+    assert not policy.batched
+    first = policy.act(states[0])
+    assert first == int(np.argmax(policy.q_values(states[:1], [NO_ACTION])))
+    second_q = policy.q_values(states[1:2], [first])
+    assert policy.act(states[1]) == int(np.argmax(second_q))
+    policy.reset()
+    assert policy.act(states[0]) == first, "reset forgets the last action"
+    with pytest.raises(TypeError, match="one state at a time"):
+        policy.act_batch(states)
+
+    trainer = Trainer(replace(TINY, voice_cue=True, last_action_input=True, episodes=30), tmp_path / "run")
+    reloaded = load(str(trainer.run(progress=False, tensorboard=False)))
+    rows = trainer.replay.size
+    obs, actions, next_obs = (trainer.replay.obs[:rows], trainer.replay.actions[:rows], trainer.replay.next_obs[:rows])
+    np.testing.assert_array_equal(next_obs[:, 7:].argmax(axis=1), actions)  # s' holds the action that led to it
+    assert np.all(next_obs[:, 7:].sum(axis=1) == 1) and np.any(obs[:, 7:].sum(axis=1) == 0), "episode starts: none"
+    assert reloaded.memory and not reloaded.batched
+    for policy_ in (reloaded, trainer.policy):
+        policy_.reset()
+    assert [reloaded.act(s) for s in states] == [trainer.policy.act(s) for s in states]
+
+
+@pytest.mark.parametrize("key", ["range_input", "centred_input"])
+@pytest.mark.parametrize("bad", [True, 0.0, 1.0, 1.5, "0.5"])
+def test_a_malformed_threshold_input_in_a_checkpoint_is_refused(tmp_path: Path, bad: object, key: str) -> None:
+    from pepper_mj.qnetwork import QNetwork
+
+    net = QNetwork((4, 4), inputs=7, range_input=0.5, centred_input=0.25)
     path = tmp_path / "policy.pt"
     save_checkpoint(path, {"q": net.state_dict()}, {"kind": "policy", "architecture": {**net.architecture(),
-                                                                                      "range_input": bad}})
-    with pytest.raises(CheckpointError, match="range_input"):
+                                                                                      key: bad}})
+    with pytest.raises(CheckpointError, match=key):
+        load(str(path))
+
+
+@pytest.mark.parametrize("bad", [1, "yes", None])
+def test_a_malformed_last_action_in_a_checkpoint_is_refused(tmp_path: Path, bad: object) -> None:
+    from pepper_mj.qnetwork import QNetwork
+
+    net = QNetwork((4, 4), inputs=7, last_action=True)
+    path = tmp_path / "policy.pt"
+    save_checkpoint(path, {"q": net.state_dict()}, {"kind": "policy", "architecture": {**net.architecture(),
+                                                                                      "last_action": bad}})
+    with pytest.raises(CheckpointError, match="last_action"):
         load(str(path))

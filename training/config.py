@@ -69,6 +69,10 @@ class TrainConfig:
     """Steps before an episode is truncated."""
     sound_noise_deg: float = 0.0
     """Beyond the paper: train with a noisy held sound bearing (PanoramaConfig.sound_noise_deg)."""
+    sound_outlier_probability: float = 0.0
+    """Beyond the paper: the share of training episodes whose held sound bearing errs by up to
+    ``sound_outlier_deg`` (PanoramaConfig.sound_outlier_probability)."""
+    sound_outlier_deg: float = 50.0
     detection_jitter: float = 0.0
     """Beyond the paper: train with jittered face and body offsets (PanoramaConfig.detection_jitter)."""
     start_pitch_steps: int = 0
@@ -108,6 +112,13 @@ class TrainConfig:
     range_input: bool = False
     """Beyond the paper: the network also reads whether d is within the interaction range, a flag it
     computes from the state (``QNetwork.range_input``), so Eq. 7's step at d = 0.5 is exact."""
+    centred_input: bool = False
+    """Beyond the paper: the network also reads whether the face is centred (l_f below Eq. 7's
+    threshold), a flag it computes from the state (``QNetwork.centred_input``)."""
+    last_action_input: bool = False
+    """Beyond the paper: the network also reads its previous action (``QNetwork.last_action``), one
+    step of memory: facing a wrong sound bearing with nobody in view, it can keep sweeping the way it
+    was turning instead of turning back and forth."""
     eval_every: int = 1000
     """Greedy evaluation every this many episodes (0 = never)."""
     eval_episodes_per_scenario: int = 20
@@ -147,7 +158,8 @@ class TrainConfig:
                      "start_pitch_steps"):
             if getattr(self, name) < 0:
                 raise ValueError(f"config {name} must not be negative")
-        for name in ("crowd_probability", "walker_probability", "close_probability", "literal_probability"):
+        for name in ("crowd_probability", "walker_probability", "close_probability", "literal_probability",
+                     "sound_outlier_probability"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"config {name} must be in [0, 1], got {getattr(self, name)!r}")
         if not 0.5 <= self.min_height_m <= DEFAULT_SAMPLER.height_m[1]:
@@ -164,6 +176,8 @@ class TrainConfig:
         return PanoramaConfig(
             max_episode_steps=self.max_episode_steps,
             sound_noise_deg=self.sound_noise_deg,
+            sound_outlier_probability=self.sound_outlier_probability,
+            sound_outlier_deg=self.sound_outlier_deg,
             detection_jitter=self.detection_jitter,
             start_pitch_steps=self.start_pitch_steps,
             literal_probability=self.literal_probability,

@@ -36,7 +36,7 @@ from pepper_mj.evaluation import evaluate, paper_cases
 from pepper_mj.files import FolderLock, atomic_write_text
 from pepper_mj.observation import state_size
 from pepper_mj.policy import DQNPolicy
-from pepper_mj.qnetwork import QNetwork, all_finite, load_checkpoint, save_checkpoint
+from pepper_mj.qnetwork import NO_ACTION, QNetwork, all_finite, load_checkpoint, save_checkpoint
 from pepper_mj.threads import single_thread
 from pepper_mj.worlds import make_world
 from pepper_mj.worlds.panorama import PanoramaEnv
@@ -63,9 +63,14 @@ class Trainer:
         self.out = Path(out)
         torch.manual_seed(cfg.seed)
         inputs = state_size(cfg.voice_cue)
-        range_input = cfg.world_config().task.interaction_distance if cfg.range_input else None
-        self.q = QNetwork(cfg.hidden, cfg.activation, cfg.dueling, inputs, range_input)
-        self.target = QNetwork(cfg.hidden, cfg.activation, cfg.dueling, inputs, range_input)
+        task = cfg.world_config().task
+        net = functools.partial(
+            QNetwork, cfg.hidden, cfg.activation, cfg.dueling, inputs,
+            range_input=task.interaction_distance if cfg.range_input else None,
+            centred_input=task.centred_threshold if cfg.centred_input else None,
+            last_action=cfg.last_action_input,
+        )
+        self.q, self.target = net(), net()
         self.replay = ReplayBuffer(cfg.buffer_size, self.q.features)  # holds what the network reads
         # the memo of target values pays when fewer slots exist than rows are sampled between syncs
         memo = self.replay.next_obs if cfg.buffer_size < cfg.batch_size * cfg.target_update else None
@@ -113,7 +118,7 @@ class Trainer:
                         cfg.final_learning_rate - cfg.learning_rate
                     )
                 obs, info = self.env.reset()
-                obs = self.q.network_input(obs)[0]
+                obs = self.q.network_input(obs, [NO_ACTION])[0]
                 scenario = info["scenario"]
                 episode_return, steps, losses = 0.0, 0, []
                 while True:
@@ -123,7 +128,7 @@ class Trainer:
                     else:
                         action = self.learner.greedy_action(obs)
                     next_obs, reward, terminated, truncated, info = self.env.step(action)
-                    next_obs = self.q.network_input(next_obs)[0]
+                    next_obs = self.q.network_input(next_obs, [action])[0]
                     self.replay.add(obs, action, reward, next_obs, terminated)
                     self.global_step += 1
                     if self.replay.size >= cfg.learning_starts and self.global_step % cfg.train_frequency == 0:

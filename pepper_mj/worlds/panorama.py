@@ -85,6 +85,11 @@ class PanoramaConfig:
     sound_noise_deg: float = 0.0
     """Beyond the paper (closing the sim-to-sim gap): Gaussian error of the held sound bearing,
     drawn once per episode, like the MuJoCo localiser's last reading (0 = the paper's exact sound)."""
+    sound_outlier_probability: float = 0.0
+    """Beyond the paper: the share of episodes whose held bearing errs by up to ``sound_outlier_deg``
+    (uniformly) instead of ``sound_noise_deg``: a reading mirrored front to back, or a few noisy
+    ones, leave the MuJoCo localiser's and a real Pepper's held bearing 20-50 deg off the caller."""
+    sound_outlier_deg: float = 50.0
     detection_jitter: float = 0.0
     """Beyond the paper: Gaussian noise (normalised image units) on every seen face and body offset."""
     start_pitch_steps: int = 0
@@ -107,11 +112,14 @@ class PanoramaConfig:
         low, high = self.literal_d
         if not (0.0 <= self.literal_probability <= 1.0 and 0.0 <= low <= high <= 1.0):
             raise ValueError("PanoramaConfig.literal_probability must be in [0, 1] and literal_d within [0, 1]")
+        if not 0.0 <= self.sound_outlier_probability <= 1.0:
+            raise ValueError("PanoramaConfig.sound_outlier_probability must be in [0, 1]")
         for f in fields(self):
             value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 continue
-            noise = f.name in ("sound_noise_deg", "detection_jitter", "start_pitch_steps", "literal_probability")
+            noise = f.name in ("sound_noise_deg", "detection_jitter", "start_pitch_steps", "literal_probability",
+                               "sound_outlier_probability")
             if not math.isfinite(value) or value < 0 or (value == 0 and not noise):
                 kind = "non-negative" if noise else "positive"
                 raise ValueError(f"PanoramaConfig.{f.name} must be a {kind} finite number, got {value!r}")
@@ -263,6 +271,13 @@ class PanoramaEnv(gym.Env):
             "head_limit": self.config.task.head_yaw_limit_deg,
         }
 
+    def _sound_error_deg(self) -> float:
+        """The held bearing's error for one episode (no draw where the config has none)."""
+        cfg = self.config
+        if cfg.sound_outlier_probability > 0 and self.np_random.random() < cfg.sound_outlier_probability:
+            return float(self.np_random.uniform(-cfg.sound_outlier_deg, cfg.sound_outlier_deg))
+        return float(self.np_random.normal(0.0, cfg.sound_noise_deg)) if cfg.sound_noise_deg > 0 else 0.0
+
     def _load(self, scene: Scene, targets: tuple[Target, ...] | None = None) -> None:
         """Stage ``scene``; ``targets`` (the paper-literal sampler's) place its people on the panorama
         instead of their figures."""
@@ -273,8 +288,8 @@ class PanoramaEnv(gym.Env):
             i: (bearing_point(p.azimuth_deg, p.distance_m), 0) for i, p in enumerate(scene.people) if p.waypoints
         }
         self._sound_azimuth = scene.sound_azimuth_deg
-        if self._sound_azimuth is not None and self.config.sound_noise_deg > 0:
-            self._sound_azimuth += float(self.np_random.normal(0.0, self.config.sound_noise_deg))
+        if self._sound_azimuth is not None:
+            self._sound_azimuth += self._sound_error_deg()
         self._pose = Pose()
         k = self.config.start_pitch_steps
         if k and self.np_random.random() < 0.5:
