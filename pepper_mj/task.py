@@ -46,6 +46,11 @@ MODES = ("boundary", "voice", "face", "body", "sound", "idle")
 VOICE_MATCH_DEG = 15.0
 """A face within this bearing of a voice is taken for the caller's (the localiser errs by up to ~20 deg,
 less once a call's readings are averaged)."""
+CALLER_ERROR_DEG = 30.0
+"""Identity rewards: the caller's own face this far from the held voice is still attended as the
+caller's (a fifth of the readings mirrored front to back, or 30-40 deg of noise per reading, leave
+the held bearing 20-30 deg off). Farther, the voice is turned to first, as for anyone else's face,
+so no face far from a voice is ever paid for as the caller's."""
 _NO_TERMS = {f"reward_{m}": 0.0 for m in MODES}
 
 
@@ -117,8 +122,9 @@ class TaskConfig:
     child close below the view is there, the sonar says so; a walker lost from view is not waited
     for, they are looked for). A caller comes first: while a voice (the cue) comes from
     where no face in view is, turning the body to it pays as Eq. 4's turn to a sound, and INTERACT
-    or RESET there are wrong; the caller's own face in view, however far the localiser put the
-    voice, is attended as any face. With the target out of view, returning from a sound is wrong too.
+    or RESET there are wrong; the caller's own face in view, up to ``CALLER_ERROR_DEG`` from where
+    the localiser put the voice, is attended as any face. With the target out of view, returning
+    from a sound is wrong too.
     Evaluation keeps the paper's rewards and judges the person in ``is_success``."""
     wait_ends_episode: bool = True
     """The WAIT completions (Eq. 7's watching a far face, Eq. 8's nothing there) end the episode,
@@ -195,7 +201,7 @@ def judge(
     if out_of_bounds(cur.pose, cfg):
         return StepResult(cfg.boundary_penalty, True, Outcome.BOUNDARY, "boundary")
     obs = prev.obs
-    caller_in_view = obs.face_seen and at_target  # the voice's bearing may be 20-50 deg off the caller
+    caller_in_view = at_target and voice_attended(prev, CALLER_ERROR_DEG)  # the localiser erred
     if cfg.identity_reward and obs.voice_heard and not voice_attended(prev) and not caller_in_view:
         return _turn_to_sound(prev, action, cur, cfg, "voice")  # someone calls from elsewhere: them first
     if obs.face_seen:
@@ -211,9 +217,9 @@ def judge(
     return _idle(action, cfg, someone_unseen)
 
 
-def voice_attended(percept: Percept) -> bool:
+def voice_attended(percept: Percept, match_deg: float = VOICE_MATCH_DEG) -> bool:
     """The robot faces the held voice (within half a body step), or the face in view is where it
-    comes from: the caller is the one attended."""
+    comes from (within ``match_deg``): the caller is the one attended."""
     obs = percept.obs
     voice = theta_bearing_deg(obs.theta)
     if abs(voice) <= BODY_STEP_DEG / 2:
@@ -221,7 +227,7 @@ def voice_attended(percept: Percept) -> bool:
     if not obs.face_seen:
         return False
     face = percept.pose.head_yaw + offset_angles(obs.fx, obs.fy)[0]
-    return abs(spec.wrap_deg(face - voice)) <= VOICE_MATCH_DEG
+    return abs(spec.wrap_deg(face - voice)) <= match_deg
 
 
 def _wrong_terminal(action: Action, mode: str, cfg: TaskConfig) -> StepResult | None:
