@@ -126,6 +126,11 @@ class TaskConfig:
     the localiser put the voice, is attended as any face. With the target out of view, returning
     from a sound is wrong too.
     Evaluation keeps the paper's rewards and judges the person in ``is_success``."""
+    voice_latch: bool = False
+    """With ``identity_reward``: once the robot has attended the held voice in an episode, the voice
+    no longer comes first (the oracle's ``caller_reached``). Without it the rule is memoryless: a
+    caller found 30 deg or more off a wrong bearing could never be greeted, for turning to centre
+    their face turns the robot off the voice again."""
     wait_ends_episode: bool = True
     """The WAIT completions (Eq. 7's watching a far face, Eq. 8's nothing there) end the episode,
     as in the paper's static scenes; scenes where something may still come (people walking
@@ -194,15 +199,19 @@ def out_of_bounds(pose: Pose, cfg: TaskConfig = DEFAULT_TASK) -> bool:
 
 
 def judge(
-    prev: Percept, action: Action, cur: Percept, cfg: TaskConfig = DEFAULT_TASK, at_target: bool = True
+    prev: Percept, action: Action, cur: Percept, cfg: TaskConfig = DEFAULT_TASK, at_target: bool = True,
+    voice_faced: bool = False,
 ) -> StepResult:
     """Reward, termination and outcome of taking ``action`` in ``prev`` and arriving at ``cur``;
-    ``at_target``: the face ``prev`` holds is the scene's target (``identity_reward`` asks)."""
+    ``at_target``: the face ``prev`` holds is the scene's target, and ``voice_faced``: the robot has
+    attended the held voice earlier in the episode (``identity_reward`` and ``voice_latch`` ask;
+    a world keeps it with :func:`faced_the_voice`)."""
     if out_of_bounds(cur.pose, cfg):
         return StepResult(cfg.boundary_penalty, True, Outcome.BOUNDARY, "boundary")
     obs = prev.obs
     caller_in_view = at_target and voice_attended(prev, CALLER_ERROR_DEG)  # the localiser erred
-    if cfg.identity_reward and obs.voice_heard and not voice_attended(prev) and not caller_in_view:
+    latched = cfg.voice_latch and voice_faced
+    if cfg.identity_reward and obs.voice_heard and not (latched or caller_in_view or voice_attended(prev)):
         return _turn_to_sound(prev, action, cur, cfg, "voice")  # someone calls from elsewhere: them first
     if obs.face_seen:
         if cfg.identity_reward and not at_target and action in (Action.INTERACT, Action.WAIT):
@@ -228,6 +237,11 @@ def voice_attended(percept: Percept, match_deg: float = VOICE_MATCH_DEG) -> bool
         return False
     face = percept.pose.head_yaw + offset_angles(obs.fx, obs.fy)[0]
     return abs(spec.wrap_deg(face - voice)) <= match_deg
+
+
+def faced_the_voice(before: bool, percept: Percept) -> bool:
+    """The latch ``judge`` reads as ``voice_faced``: ``before`` or the voice attended in ``percept``."""
+    return before or (percept.obs.voice_heard and voice_attended(percept))
 
 
 def _wrong_terminal(action: Action, mode: str, cfg: TaskConfig) -> StepResult | None:

@@ -241,6 +241,37 @@ def test_sound_outliers_err_uniformly_up_to_their_bound_in_their_share_of_episod
         PanoramaConfig(sound_outlier_probability=1.5)
 
 
+@pytest.mark.parametrize("latch", [False, True])
+def test_the_voice_latch_lets_the_caller_found_off_a_wrong_bearing_be_greeted(latch: bool) -> None:
+    """The held voice 35-45 deg left of a caller in front: the robot turns to it (nobody there), then
+    back to the caller and greets them. With the latch the voice no longer comes first once faced,
+    so the greeting completes; without it the caller's face, over 30 deg from the voice, is taken
+    for someone else's and the greeting is wrong."""
+    from pepper_mj.task import TaskConfig
+
+    task = TaskConfig(voice_cue=True, identity_reward=True, voice_latch=latch)
+    env = PanoramaEnv(PanoramaConfig(sound_outlier_probability=1.0, sound_outlier_deg=45.0, task=task))
+    scene = Scene(people=(Person(0.0, 1.2, 1.7, speaking=True),), expected=Outcome.INTERACTED, target=0)
+    seed = next(s for s in range(500) if 35 <= env.reset(seed=s, options={"scene": scene})[0][4] * 180 <= 45)
+    obs, _ = env.reset(seed=seed, options={"scene": scene})
+    while abs(obs[4] * 180) > 2.5:  # to the voice, the caller's face 35-45 deg off it: the voice first
+        obs, reward, *_, info = env.step(Action.BODY_LEFT)
+        assert info["mode"] == "voice" and reward == 2.0
+    assert obs[0] == -1.0, "nobody where the voice seems to be"
+    modes = []
+    while env.percept.pose.body_yaw > 0:  # back to the caller
+        obs, _, _, _, info = env.step(Action.BODY_RIGHT)
+        modes.append(info["mode"])
+    assert ("voice" in modes) is not latch
+    for _ in range(20):  # raise the view to the face
+        if obs[0] != -1.0 and math.hypot(obs[0], obs[1]) < 0.25:
+            break
+        obs, *_ = env.step(Action.LOOK_UP if obs[1] < 0 or obs[0] == -1.0 else Action.LOOK_DOWN)
+    _, reward, terminated, _, info = env.step(Action.INTERACT)
+    expected = Outcome.INTERACTED if latch else Outcome.WRONG_INTERACT
+    assert terminated and info["outcome"] == expected and info["greeted"] == 0
+
+
 def test_random_start_pitch_is_off_by_default_and_in_look_steps_when_on() -> None:
     neutral = PanoramaEnv()
     views = set()

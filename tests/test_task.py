@@ -309,3 +309,18 @@ def test_returning_from_a_sound_while_the_target_is_out_of_view_is_wrong() -> No
     assert (nobody.outcome, nobody.reward) == (Outcome.RETURNED, 100.0)
     paper = judge(percept(facing), Action.RESET, percept(facing), DEFAULT_TASK, at_target=False)
     assert paper.outcome is Outcome.RETURNED, "the paper's rewards do not look at identity"
+
+
+def test_once_the_voice_was_faced_the_latch_lets_any_face_be_attended() -> None:
+    """``voice_latch``: after the robot has attended the held voice, a centred close face 40 deg from it
+    is judged by Eq. 7 and identity alone (the caller's completes, someone else's is wrong); without
+    the latch, or before the voice was faced, the voice still comes first."""
+    face = Observation(fx=0.0, fy=0.0, bx=0.0, by=0.2, theta=40 / 180, d=0.4, v=1.0)
+    latch = replace(VOICE_TASK, voice_latch=True)
+    greeted = judge(percept(face), Action.INTERACT, percept(face), latch, at_target=True, voice_faced=True)
+    assert (greeted.outcome, greeted.mode) == (Outcome.INTERACTED, "face")
+    other = judge(percept(face), Action.INTERACT, percept(face), latch, at_target=False, voice_faced=True)
+    assert other.outcome is Outcome.WRONG_INTERACT and other.mode == "face"
+    for task, faced in ((latch, False), (VOICE_TASK, True)):
+        result = judge(percept(face), Action.INTERACT, percept(face), task, at_target=True, voice_faced=faced)
+        assert (result.outcome, result.mode) == (Outcome.WRONG_INTERACT, "voice")

@@ -93,6 +93,9 @@ class TrainConfig:
     identity_reward: bool = False
     """Beyond the paper: INTERACT and WAIT complete only at the scene's target
     (``TaskConfig.identity_reward``)."""
+    voice_latch: bool = False
+    """Beyond the paper, with ``identity_reward``: once the robot has attended the held voice, the voice
+    no longer comes first (``TaskConfig.voice_latch``)."""
     crowd_probability: float = 0.0
     """Beyond the paper: the share of training episodes that are random crowds
     (:mod:`pepper_mj.crowds`) instead of the paper's scenarios; periodic evaluations then add a
@@ -182,7 +185,8 @@ class TrainConfig:
             start_pitch_steps=self.start_pitch_steps,
             literal_probability=self.literal_probability,
             body_band=self.body_band,
-            task=replace(DEFAULT_TASK, voice_cue=self.voice_cue, identity_reward=self.identity_reward),
+            task=replace(DEFAULT_TASK, voice_cue=self.voice_cue, identity_reward=self.identity_reward,
+                         voice_latch=self.voice_latch),
             sampler=replace(
                 DEFAULT_SAMPLER,
                 height_m=(self.min_height_m, DEFAULT_SAMPLER.height_m[1]),

@@ -34,6 +34,7 @@ from pepper_mj.task import (
     StepResult,
     TaskConfig,
     end_step,
+    faced_the_voice,
     greeted,
     judge,
     with_voice_cue,
@@ -124,6 +125,7 @@ class MujocoEnv(gym.Env):
         self._last_action = None
         self._steps = 0
         self._ended = False
+        self._voice_faced = False
         self._sense()
         return self._state(), {"scenario": scene.scenario, "expected": scene.expected.value}
 
@@ -160,7 +162,8 @@ class MujocoEnv(gym.Env):
         faced = greeted(prev, prev_seen)
         if sim.fault is None:
             self._sense()
-            result = judge(prev, action, self._percept, self._task, faced == scene.target)
+            result = judge(prev, action, self._percept, self._task, faced == scene.target, self._voice_faced)
+            self._voice_faced = faced_the_voice(self._voice_faced, prev)
         else:
             log.warning("MuJoCo world fault, episode ended: %s", sim.fault)
             result = StepResult(0.0, True, Outcome.FAULT, "boundary")

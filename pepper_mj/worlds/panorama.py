@@ -59,7 +59,17 @@ from pepper_mj.scenarios import (
 )
 from pepper_mj.scene_files import scene_from_options
 from pepper_mj.sensors import sonar_reading_m
-from pepper_mj.task import DEFAULT_TASK, Percept, Pose, TaskConfig, end_step, greeted, judge, with_voice_cue
+from pepper_mj.task import (
+    DEFAULT_TASK,
+    Percept,
+    Pose,
+    TaskConfig,
+    end_step,
+    faced_the_voice,
+    greeted,
+    judge,
+    with_voice_cue,
+)
 from pepper_mj.worlds.panorama_literal import sample_literal
 
 _wrap = spec.wrap_deg
@@ -224,7 +234,8 @@ class PanoramaEnv(gym.Env):
         self._last_action = action
         scene = self.scene
         faced = greeted(prev, prev_seen)
-        result = judge(prev, action, self._percept, self._task, faced == scene.target)
+        result = judge(prev, action, self._percept, self._task, faced == scene.target, self._voice_faced)
+        self._voice_faced = faced_the_voice(self._voice_faced, prev)
         truncated, info = end_step(result, self._steps, self.config.max_episode_steps, scene.scenario,
                                    scene.expected, faced, scene.target)
         self._ended = result.terminated or truncated
@@ -287,6 +298,7 @@ class PanoramaEnv(gym.Env):
         self._walkers = {} if targets is not None else {
             i: (bearing_point(p.azimuth_deg, p.distance_m), 0) for i, p in enumerate(scene.people) if p.waypoints
         }
+        self._voice_faced = False
         self._sound_azimuth = scene.sound_azimuth_deg
         if self._sound_azimuth is not None:
             self._sound_azimuth += self._sound_error_deg()
