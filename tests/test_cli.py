@@ -106,6 +106,9 @@ def test_a_malformed_scene_file_names_line_and_key_and_runs_nothing(tmp_path: Pa
     assert "Traceback" not in proc.stderr and not out.exists() and "evaluate" not in proc.stdout
 
 
+# imageio-ffmpeg's reader (used here only to count the frames) sometimes leaves its pipe to ffmpeg for
+# the garbage collector; that third-party leak is not what this test checks
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
 def test_validate_writes_results_and_reports(tmp_path: Path) -> None:
     out = tmp_path / "val"
     proc = run("validate", "--policy", "builtin:scripted", "--episodes-per-scenario", "2", "--out", str(out),
