@@ -25,6 +25,8 @@ class Action(IntEnum):
 
 
 N_ACTIONS = len(Action)
+NO_ACTION = -1
+"""The previous action at an episode's first step (a network reading its last action sees zeros)."""
 TERMINAL_ACTIONS = frozenset({Action.RESET, Action.INTERACT})
 BODY_TURNS = frozenset({Action.BODY_LEFT, Action.BODY_RIGHT})
 

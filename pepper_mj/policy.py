@@ -14,7 +14,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from pepper_mj import spec
-from pepper_mj.actions import BODY_STEP_DEG, HEAD_PITCH_STEP_DEG, HEAD_YAW_STEP_DEG, N_ACTIONS, Action
+from pepper_mj.actions import BODY_STEP_DEG, HEAD_PITCH_STEP_DEG, HEAD_YAW_STEP_DEG, N_ACTIONS, NO_ACTION, Action
 from pepper_mj.observation import Observation, offset_angles, theta_bearing_deg
 from pepper_mj.task import DEFAULT_TASK, Percept, Pose, TaskConfig, voice_attended
 
@@ -207,7 +207,7 @@ class DQNPolicy:
     """
 
     def __init__(self, nets, name: str = "dqn") -> None:
-        from pepper_mj.qnetwork import NO_ACTION, numpy_params
+        from pepper_mj.qnetwork import numpy_params
 
         self.nets = list(nets) if isinstance(nets, (list, tuple)) else [nets]
         self.name = name
@@ -219,11 +219,10 @@ class DQNPolicy:
         self.batched = not self.memory
         self._inputs = self.nets[0].inputs
         self._members = [(numpy_params(n), n.activation, n.dueling, n.network_input) for n in self.nets]
-        self._no_action = NO_ACTION
         self._last = NO_ACTION
 
     def reset(self, seed: int | None = None) -> None:
-        self._last = self._no_action
+        self._last = NO_ACTION
 
     def q_values(self, obs: np.ndarray, last_actions: np.ndarray | None = None) -> np.ndarray:
         """Q(s, .) for a (N, 6) batch, (N, 7) with the voice cue (averaged over an ensemble's members);

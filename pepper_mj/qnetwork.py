@@ -28,7 +28,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from pepper_mj.actions import N_ACTIONS
+from pepper_mj.actions import N_ACTIONS, NO_ACTION
 from pepper_mj.files import atomic_write_bytes
 from pepper_mj.observation import FIELDS, VOICE_FIELDS
 
@@ -161,10 +161,6 @@ class QNetwork(nn.Module):
                                   "a centred_input within (0, 1), last_action true or false)")
         return cls(tuple(hidden), arch["activation"], arch.get("dueling", False), arch.get("inputs", len(FIELDS)),
                    arch.get("range_input"), arch.get("last_action", False), arch.get("centred_input"))
-
-
-NO_ACTION = -1
-"""The previous action of an episode's first step (a ``last_action`` network reads all zeros)."""
 
 
 def one_hot_actions(actions: np.ndarray) -> np.ndarray:

@@ -122,10 +122,13 @@ class TaskConfig:
     child close below the view is there, the sonar says so; a walker lost from view is not waited
     for, they are looked for). A caller comes first: while a voice (the cue) comes from
     where no face in view is, turning the body to it pays as Eq. 4's turn to a sound, and INTERACT
-    or RESET there are wrong; the caller's own face in view, up to ``CALLER_ERROR_DEG`` from where
-    the localiser put the voice, is attended as any face. With the target out of view, returning
-    from a sound is wrong too.
-    Evaluation keeps the paper's rewards and judges the person in ``is_success``."""
+    or RESET there are wrong. Evaluation keeps the paper's rewards and judges the person in
+    ``is_success``."""
+    localiser_errors: bool = False
+    """With ``identity_reward``: allow for a localiser 20-50 deg off. The caller's own face in view,
+    up to ``CALLER_ERROR_DEG`` from where the localiser put the voice, is attended as any face, and
+    with the target out of view, returning from a sound is wrong (the caller is elsewhere). Off,
+    the identity rewards are those the sixth default was trained with."""
     voice_latch: bool = False
     """With ``identity_reward``: once the robot has attended the held voice in an episode, the voice
     no longer comes first (the oracle's ``caller_reached``). Without it the rule is memoryless: a
@@ -209,7 +212,7 @@ def judge(
     if out_of_bounds(cur.pose, cfg):
         return StepResult(cfg.boundary_penalty, True, Outcome.BOUNDARY, "boundary")
     obs = prev.obs
-    caller_in_view = at_target and voice_attended(prev, CALLER_ERROR_DEG)  # the localiser erred
+    caller_in_view = cfg.localiser_errors and at_target and voice_attended(prev, CALLER_ERROR_DEG)
     latched = cfg.voice_latch and voice_faced
     if cfg.identity_reward and obs.voice_heard and not (latched or caller_in_view or voice_attended(prev)):
         return _turn_to_sound(prev, action, cur, cfg, "voice")  # someone calls from elsewhere: them first
@@ -222,7 +225,7 @@ def judge(
         return _body_search(prev, action, cur, cfg)
     someone_unseen = cfg.identity_reward and not at_target
     if obs.sound_heard:
-        return _sound_search(prev, action, cur, cfg, someone_unseen)
+        return _sound_search(prev, action, cur, cfg, someone_unseen and cfg.localiser_errors)
     return _idle(action, cfg, someone_unseen)
 
 

@@ -284,18 +284,23 @@ def test_with_someone_to_attend_waiting_with_nobody_in_view_completes_nothing() 
     assert (watched.reward, watched.terminated, watched.outcome) == (5.0, False, Outcome.WATCHING)
 
 
+ERRORS_TASK = replace(VOICE_TASK, localiser_errors=True)
+
+
 def test_the_callers_own_face_is_attended_up_to_30_deg_off_the_voice() -> None:
     """A front/back confusion left the held voice 25 deg right of the caller, whose centred close face
     is in view: greeting them completes (identity rewards know whose face it is); had the same face
     been someone else's, the voice would still come first. 35 deg off, the voice comes first even
     for the caller's face, so no face that far from a voice is paid for as the caller's."""
     caller = Observation(fx=0.0, fy=0.0, bx=0.0, by=0.2, theta=-25 / 180, d=0.4, v=1.0)
-    greeted = judge(percept(caller), Action.INTERACT, percept(caller), VOICE_TASK, at_target=True)
+    greeted = judge(percept(caller), Action.INTERACT, percept(caller), ERRORS_TASK, at_target=True)
     assert (greeted.outcome, greeted.reward, greeted.mode) == (Outcome.INTERACTED, 100.0, "face")
-    assert judge(percept(caller), Action.INTERACT, percept(caller), VOICE_TASK, at_target=False).outcome is (
+    without = judge(percept(caller), Action.INTERACT, percept(caller), VOICE_TASK, at_target=True)
+    assert without.outcome is Outcome.WRONG_INTERACT, "without localiser_errors the sixth default's rewards"
+    assert judge(percept(caller), Action.INTERACT, percept(caller), ERRORS_TASK, at_target=False).outcome is (
         Outcome.WRONG_INTERACT)
     # the head turned 10 deg left: the same centred face is now 10 + 25 = 35 deg from the voice
-    beyond = judge(percept(caller, head_yaw=10.0), Action.INTERACT, percept(caller), VOICE_TASK, at_target=True)
+    beyond = judge(percept(caller, head_yaw=10.0), Action.INTERACT, percept(caller), ERRORS_TASK, at_target=True)
     assert (beyond.outcome, beyond.mode) == (Outcome.WRONG_INTERACT, "voice")
 
 
@@ -303,10 +308,12 @@ def test_returning_from_a_sound_while_the_target_is_out_of_view_is_wrong() -> No
     """Facing the held voice with nobody in view: where the caller stands out of view (the bearing was
     off), RESET ends the episode as wrong; where nobody is to be attended, it is Eq. 4's return."""
     facing = Observation(theta=2 / 180, d=1.0, v=1.0)
-    missed = judge(percept(facing), Action.RESET, percept(facing), VOICE_TASK, at_target=False)
+    missed = judge(percept(facing), Action.RESET, percept(facing), ERRORS_TASK, at_target=False)
     assert (missed.outcome, missed.reward, missed.terminated) == (Outcome.WRONG_RESET, -1.0, True)
-    nobody = judge(percept(facing), Action.RESET, percept(facing), VOICE_TASK, at_target=True)
+    nobody = judge(percept(facing), Action.RESET, percept(facing), ERRORS_TASK, at_target=True)
     assert (nobody.outcome, nobody.reward) == (Outcome.RETURNED, 100.0)
+    without = judge(percept(facing), Action.RESET, percept(facing), VOICE_TASK, at_target=False)
+    assert without.outcome is Outcome.RETURNED, "without localiser_errors the sixth default's rewards"
     paper = judge(percept(facing), Action.RESET, percept(facing), DEFAULT_TASK, at_target=False)
     assert paper.outcome is Outcome.RETURNED, "the paper's rewards do not look at identity"
 

@@ -332,9 +332,9 @@ def test_the_last_action_input_is_a_one_hot_the_policy_and_the_trainer_keep(tmp_
     """One step of memory: the network reads its previous action as a one-hot (none at an episode's
     start). Torch, the numpy policy and a reloaded checkpoint agree; the policy asks one state at a
     time and forgets at reset; the trainer's replay holds the action that led to each state."""
-    from pepper_mj.actions import N_ACTIONS, Action
+    from pepper_mj.actions import N_ACTIONS, NO_ACTION, Action
     from pepper_mj.policy import DQNPolicy
-    from pepper_mj.qnetwork import NO_ACTION, QNetwork
+    from pepper_mj.qnetwork import QNetwork
 
     net = QNetwork((16, 8), inputs=7, range_input=0.5, last_action=True)
     states = np.random.default_rng(1).uniform(-1, 1, (4, 7)).astype(np.float32)

@@ -93,6 +93,9 @@ class TrainConfig:
     identity_reward: bool = False
     """Beyond the paper: INTERACT and WAIT complete only at the scene's target
     (``TaskConfig.identity_reward``)."""
+    localiser_errors: bool = False
+    """Beyond the paper, with ``identity_reward``: the rewards allow for a localiser 20-50 deg off
+    (``TaskConfig.localiser_errors``)."""
     voice_latch: bool = False
     """Beyond the paper, with ``identity_reward``: once the robot has attended the held voice, the voice
     no longer comes first (``TaskConfig.voice_latch``)."""
@@ -186,7 +189,7 @@ class TrainConfig:
             literal_probability=self.literal_probability,
             body_band=self.body_band,
             task=replace(DEFAULT_TASK, voice_cue=self.voice_cue, identity_reward=self.identity_reward,
-                         voice_latch=self.voice_latch),
+                         localiser_errors=self.localiser_errors, voice_latch=self.voice_latch),
             sampler=replace(
                 DEFAULT_SAMPLER,
                 height_m=(self.min_height_m, DEFAULT_SAMPLER.height_m[1]),

@@ -30,13 +30,13 @@ from pepper_mj_training.config import TrainConfig, config_from_dict, config_to_t
 from pepper_mj_training.learner import DoubleDQNLearner
 from pepper_mj_training.replay import ReplayBuffer
 
-from pepper_mj.actions import N_ACTIONS
+from pepper_mj.actions import N_ACTIONS, NO_ACTION
 from pepper_mj.crowds import crowd_case
 from pepper_mj.evaluation import evaluate, paper_cases
 from pepper_mj.files import FolderLock, atomic_write_text
 from pepper_mj.observation import state_size
 from pepper_mj.policy import DQNPolicy
-from pepper_mj.qnetwork import NO_ACTION, QNetwork, all_finite, load_checkpoint, save_checkpoint
+from pepper_mj.qnetwork import QNetwork, all_finite, load_checkpoint, save_checkpoint
 from pepper_mj.threads import single_thread
 from pepper_mj.worlds import make_world
 from pepper_mj.worlds.panorama import PanoramaEnv
