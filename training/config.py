@@ -99,6 +99,10 @@ class TrainConfig:
     voice_latch: bool = False
     """Beyond the paper, with ``identity_reward``: once the robot has attended the held voice, the voice
     no longer comes first (``TaskConfig.voice_latch``)."""
+    reset_sound_threshold_deg: float = DEFAULT_TASK.reset_sound_threshold_deg
+    """Training only: RESET at a sound pays within this bearing of the front (Eq. 4's 15 deg by
+    default). Smaller keeps a margin inside the 15 deg that evaluation and the robot judge by, so a
+    RESET still counts when the robot's next percept of the sound differs by a few degrees."""
     crowd_probability: float = 0.0
     """Beyond the paper: the share of training episodes that are random crowds
     (:mod:`pepper_mj.crowds`) instead of the paper's scenarios; periodic evaluations then add a
@@ -168,6 +172,9 @@ class TrainConfig:
                      "sound_outlier_probability"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"config {name} must be in [0, 1], got {getattr(self, name)!r}")
+        if not 0 < self.reset_sound_threshold_deg <= DEFAULT_TASK.reset_sound_threshold_deg:
+            raise ValueError("config reset_sound_threshold_deg must be in (0, "
+                             f"{DEFAULT_TASK.reset_sound_threshold_deg:g}] deg, got {self.reset_sound_threshold_deg!r}")
         if not 0.5 <= self.min_height_m <= DEFAULT_SAMPLER.height_m[1]:
             raise ValueError(f"config min_height_m must be within [0.5, {DEFAULT_SAMPLER.height_m[1]}] m")
         edge = DEFAULT_TASK.interaction_distance  # Eq. 7, on d = sonar_state(range)
@@ -189,7 +196,8 @@ class TrainConfig:
             literal_probability=self.literal_probability,
             body_band=self.body_band,
             task=replace(DEFAULT_TASK, voice_cue=self.voice_cue, identity_reward=self.identity_reward,
-                         localiser_errors=self.localiser_errors, voice_latch=self.voice_latch),
+                         localiser_errors=self.localiser_errors, voice_latch=self.voice_latch,
+                         reset_sound_threshold_deg=self.reset_sound_threshold_deg),
             sampler=replace(
                 DEFAULT_SAMPLER,
                 height_m=(self.min_height_m, DEFAULT_SAMPLER.height_m[1]),
