@@ -241,6 +241,36 @@ def test_sound_outliers_err_uniformly_up_to_their_bound_in_their_share_of_episod
         PanoramaConfig(sound_outlier_probability=1.5)
 
 
+def test_keep_waiting_episodes_go_on_after_a_rightful_wait_and_end_as_that_wait() -> None:
+    """In its share of episodes a rightful WAIT pays the waiting reward and the episode goes on until
+    time runs out, judged a success (as waiting on the robot is); wrong moves still end it. With no
+    share asked for, the draws are the ones before."""
+    nobody = Scene(expected=Outcome.IDLE)
+    env = PanoramaEnv(PanoramaConfig(keep_waiting_probability=0.4, max_episode_steps=10))
+    went_on = []
+    for s in range(400):
+        env.reset(seed=s, options={"scene": nobody})
+        _, reward, terminated, truncated, info = env.step(Action.WAIT)
+        went_on.append(not terminated)
+        assert (reward, terminated) == ((5.0, False) if not terminated else (100.0, True))
+        if not terminated and s % 4 == 0:
+            for _ in range(9):
+                _, reward, terminated, truncated, info = env.step(Action.WAIT)
+                assert reward == 5.0 and not terminated
+            assert truncated and info["outcome"] == Outcome.IDLE and info["is_success"]
+    assert np.mean(went_on) == pytest.approx(0.4, abs=0.06)
+    always = PanoramaEnv(PanoramaConfig(keep_waiting_probability=1.0))
+    always.reset(seed=0, options={"scene": nobody})
+    always.step(Action.WAIT)
+    _, _, terminated, _, info = always.step(Action.INTERACT)
+    assert terminated and info["outcome"] == Outcome.WRONG_INTERACT
+    plain, same = PanoramaEnv(PanoramaConfig()), PanoramaEnv(PanoramaConfig(keep_waiting_probability=0.0))
+    for s in range(5):
+        np.testing.assert_array_equal(plain.reset(seed=s)[0], same.reset(seed=s)[0])
+    with pytest.raises(ValueError, match="keep_waiting_probability"):
+        PanoramaConfig(keep_waiting_probability=-0.1)
+
+
 @pytest.mark.parametrize("latch", [False, True])
 def test_the_voice_latch_lets_the_caller_found_off_a_wrong_bearing_be_greeted(latch: bool) -> None:
     """The held voice 35-45 deg left of a caller in front: the robot turns to it (nobody there), then

@@ -248,14 +248,16 @@ def test_the_range_edge_options_reach_the_interaction_edge_in_training_only() ->
             TrainConfig(**bad)
 
 
-def test_a_reset_margin_trains_inside_eq4s_15_deg_and_evaluation_keeps_15() -> None:
-    """``reset_sound_threshold_deg`` reaches the training task only: a RESET 10 deg off the sound is
+def test_a_reset_margin_and_keep_waiting_reach_the_training_world_only() -> None:
+    """``keep_waiting_probability`` reaches the training panorama; ``reset_sound_threshold_deg`` the
+    training task only: a RESET 10 deg off the sound is
     Eq. 4's return for the paper's judge and wrong for a run that asks for a 7.5 deg margin."""
     from pepper_mj.actions import Action
     from pepper_mj.observation import Observation
     from pepper_mj.task import DEFAULT_TASK, Outcome, Percept, Pose, judge
 
     assert TrainConfig().world_config().task.reset_sound_threshold_deg == 15.0
+    assert TrainConfig(keep_waiting_probability=0.2).world_config().keep_waiting_probability == 0.2
     task = TrainConfig(reset_sound_threshold_deg=7.5).world_config().task
     for bearing, margin_outcome in ((10.0, Outcome.WRONG_RESET), (-7.0, Outcome.RETURNED)):
         at = Percept(Observation(theta=bearing / 180.0), Pose(0.0, 0.0, 65.0))
@@ -264,6 +266,8 @@ def test_a_reset_margin_trains_inside_eq4s_15_deg_and_evaluation_keeps_15() -> N
     for bad in (0.0, -5.0, 20.0):
         with pytest.raises(ValueError, match="reset_sound_threshold_deg"):
             TrainConfig(reset_sound_threshold_deg=bad)
+    with pytest.raises(ValueError, match="keep_waiting_probability"):
+        TrainConfig(keep_waiting_probability=1.5)
 
 
 def test_sweep_runs_each_distinct_run_once_and_resumes(tmp_path: Path) -> None:

@@ -99,6 +99,10 @@ class TrainConfig:
     voice_latch: bool = False
     """Beyond the paper, with ``identity_reward``: once the robot has attended the held voice, the voice
     no longer comes first (``TaskConfig.voice_latch``)."""
+    keep_waiting_probability: float = 0.0
+    """Beyond the paper: the share of training episodes in which a rightful WAIT does not end the
+    episode, as on the robot (``PanoramaConfig.keep_waiting_probability``); for a policy with
+    ``last_action_input``, which otherwise never sees a step after that WAIT."""
     reset_sound_threshold_deg: float = DEFAULT_TASK.reset_sound_threshold_deg
     """Training only: RESET at a sound pays within this bearing of the front (Eq. 4's 15 deg by
     default). Smaller keeps a margin inside the 15 deg that evaluation and the robot judge by, so a
@@ -169,7 +173,7 @@ class TrainConfig:
             if getattr(self, name) < 0:
                 raise ValueError(f"config {name} must not be negative")
         for name in ("crowd_probability", "walker_probability", "close_probability", "literal_probability",
-                     "sound_outlier_probability"):
+                     "sound_outlier_probability", "keep_waiting_probability"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"config {name} must be in [0, 1], got {getattr(self, name)!r}")
         if not 0 < self.reset_sound_threshold_deg <= DEFAULT_TASK.reset_sound_threshold_deg:
@@ -194,6 +198,7 @@ class TrainConfig:
             detection_jitter=self.detection_jitter,
             start_pitch_steps=self.start_pitch_steps,
             literal_probability=self.literal_probability,
+            keep_waiting_probability=self.keep_waiting_probability,
             body_band=self.body_band,
             task=replace(DEFAULT_TASK, voice_cue=self.voice_cue, identity_reward=self.identity_reward,
                          localiser_errors=self.localiser_errors, voice_latch=self.voice_latch,

@@ -18,7 +18,7 @@ person in it. Rewards, termination and success come from :mod:`pepper_mj.task`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from typing import Any
 
 import gymnasium as gym
@@ -110,6 +110,12 @@ class PanoramaConfig:
     ``{"scenario": k}``) is drawn by the paper's rules of Section III.C taken literally and
     independently (:mod:`pepper_mj.worlds.panorama_literal`); 1 = always."""
     literal_d: tuple[float, float] = (0.0, 1.0)
+    keep_waiting_probability: float = 0.0
+    """Beyond the paper: the share of episodes in which waiting does not end the episode
+    (``Scene.keep_waiting``), whatever the scene. On a robot, watching someone is WAIT after WAIT
+    until something changes (the virtual Pepper judges it after 3 s without a move); a policy that
+    reads its last action must also learn what to do after a rightful WAIT, which the paper's
+    static scenes, ended by that WAIT, never show it."""
     """The paper-literal sampler's range of d (the paper: uniform over [0, 1])."""
     body_band: bool = False
     """Beyond the paper: as in the MuJoCo world, a body whose centre has left the view is still
@@ -122,14 +128,15 @@ class PanoramaConfig:
         low, high = self.literal_d
         if not (0.0 <= self.literal_probability <= 1.0 and 0.0 <= low <= high <= 1.0):
             raise ValueError("PanoramaConfig.literal_probability must be in [0, 1] and literal_d within [0, 1]")
-        if not 0.0 <= self.sound_outlier_probability <= 1.0:
-            raise ValueError("PanoramaConfig.sound_outlier_probability must be in [0, 1]")
+        for name in ("sound_outlier_probability", "keep_waiting_probability"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"PanoramaConfig.{name} must be in [0, 1]")
         for f in fields(self):
             value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 continue
             noise = f.name in ("sound_noise_deg", "detection_jitter", "start_pitch_steps", "literal_probability",
-                               "sound_outlier_probability")
+                               "sound_outlier_probability", "keep_waiting_probability")
             if not math.isfinite(value) or value < 0 or (value == 0 and not noise):
                 kind = "non-negative" if noise else "positive"
                 raise ValueError(f"PanoramaConfig.{f.name} must be a {kind} finite number, got {value!r}")
@@ -206,6 +213,9 @@ class PanoramaEnv(gym.Env):
         literal = self.config.literal_probability
         if scene.scenario and literal and self.np_random.random() < literal:
             scene, targets = sample_literal(scene.scenario, self.np_random, self.config)
+        keep = self.config.keep_waiting_probability
+        if keep and self.np_random.random() < keep:
+            scene = replace(scene, keep_waiting=True)
         self._load(scene, targets)
         if self.render_mode == "human":
             self.render()
