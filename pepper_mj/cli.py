@@ -122,6 +122,11 @@ def build_parser() -> argparse.ArgumentParser:
                     "paper's rules of Section III.C taken literally and independently (docs/paper-interpretation.md)")
     ev.add_argument("--literal-d", type=float, nargs=2, default=(0.0, 1.0), metavar=("LOW", "HIGH"),
                     help="the paper-literal sampler's range of the sonar state d (default 0 1)")
+    ev.add_argument("--keep-waiting", action="store_true",
+                    help="judge waiting as the robot does: a rightful WAIT (watching a far face, or nothing there) "
+                    "never ends the episode, which succeeds if the robot is still rightly waiting when time runs "
+                    "out. The paper ends the episode at that WAIT; a policy with memory can pass there and still "
+                    "drift off a person it was watching")
     _engine_arguments(ev, "serial")
     ev.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     ev.set_defaults(func=_evaluate)
@@ -254,18 +259,20 @@ def _evaluate(args: argparse.Namespace) -> int:
     elif args.family:
         raise ValueError("--family picks families of a scene file: give --scenes too")
     policy = load(args.policy)
-    factory = functools.partial(make_world, args.world)
+    world_config: dict[str, object] = {}
     if args.sampler == "paper-literal":
-        from pepper_mj.worlds.panorama import PanoramaConfig
-
         if args.world != "panorama" or cases is not None or args.engine != "serial":
             raise ValueError("--sampler paper-literal draws the paper's scenarios in the panorama: use it with "
                              "--world panorama, without --scenes, on the serial engine")
         low, high = args.literal_d
         if not 0.0 <= low <= high <= 1.0:
             raise ValueError(f"--literal-d needs 0 <= LOW <= HIGH <= 1, got {low:g} {high:g}")
-        config = PanoramaConfig(literal_probability=1.0, literal_d=(low, high))
-        factory = functools.partial(make_world, args.world, config=config)
+        world_config.update(literal_probability=1.0, literal_d=(low, high))
+    if args.keep_waiting:
+        world_config.update(keep_waiting_probability=1.0)
+    factory = functools.partial(make_world, args.world)
+    if world_config:
+        factory = functools.partial(make_world, args.world, config=_world_config(args.world, world_config))
     with _engine(args) as engine:
         result = evaluate(
             policy,
@@ -282,6 +289,17 @@ def _evaluate(args: argparse.Namespace) -> int:
         atomic_write_text(args.json, json.dumps(result.to_json(), indent=2) + "\n")
         print(f"wrote {args.json}")
     return 0
+
+
+def _world_config(world: str, values: dict[str, object]) -> object:
+    """The config of ``world`` (the panorama's or the MuJoCo world's) with ``values`` set."""
+    if world == "panorama":
+        from pepper_mj.worlds.panorama import PanoramaConfig
+
+        return PanoramaConfig(**values)
+    from pepper_mj.worlds.mujoco import MujocoConfig
+
+    return MujocoConfig(**values)
 
 
 def _validate(args: argparse.Namespace) -> int:

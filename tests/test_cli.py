@@ -37,6 +37,23 @@ def test_evaluate_writes_the_contract_json(tmp_path: Path) -> None:
     assert 0.0 <= data["positive_reward_rate"] <= 1.0
 
 
+def test_evaluate_keep_waiting_judges_waiting_as_the_robot_does(tmp_path: Path) -> None:
+    """--keep-waiting: nobody there, the oracle's WAIT goes on until time runs out (300 steps) and the
+    episode is still a success; the paper's protocol ends at the first WAIT."""
+    from pepper_mj import spec
+
+    steps = {}
+    for flag in ((), ("--keep-waiting",)):
+        out = tmp_path / f"eval{len(flag)}.json"
+        proc = run("evaluate", "--policy", "builtin:scripted", "--episodes-per-scenario", "10", "--seed", "4",
+                   "--json", str(out), "--no-progress", *flag)
+        assert proc.returncode == 0, proc.stderr
+        data = json.loads(out.read_text())
+        assert data["total"]["success_rate"] == 1.0, data
+        steps[bool(flag)] = data["scenarios"]["5"]["mean_steps"]
+    assert steps == {False: 1.0, True: float(spec.MAX_EPISODE_STEPS)}
+
+
 def test_evaluation_is_reproducible(tmp_path: Path) -> None:
     a, b = tmp_path / "a.json", tmp_path / "b.json"
     for path in (a, b):

@@ -328,6 +328,19 @@ def test_rgb_array_render_composes_head_and_overview_cameras() -> None:
     env.close()
 
 
+def test_keep_waiting_episodes_go_on_after_a_rightful_wait() -> None:
+    """With ``keep_waiting_probability = 1`` a WAIT with nobody there pays the waiting reward and the
+    episode goes on, as on the robot; by default it is Eq. 8's completion and the end."""
+    keep = MujocoConfig(keep_waiting_probability=1.0)
+    for config, expected in ((MujocoConfig(), (100.0, True)), (keep, (5.0, False))):
+        world = MujocoEnv(config)
+        world.reset(seed=3, options={"scenario": 5})
+        _, reward, terminated, _, info = world.step(Action.WAIT)
+        assert (reward, terminated) == expected and info["outcome"] == Outcome.IDLE
+    with pytest.raises(ValueError, match="keep_waiting_probability"):
+        MujocoConfig(keep_waiting_probability=2.0)
+
+
 def test_scripted_oracle_in_mujoco_with_default_noise() -> None:
     result = evaluate(load("builtin:scripted"), MujocoEnv, "mujoco", 100, seed=0, progress=False)
     for k in SCENARIOS:

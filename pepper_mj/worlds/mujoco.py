@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 import gymnasium as gym
@@ -64,13 +64,19 @@ class MujocoConfig:
     render_height: int = 240
     render_camera: str = "composite"
     """composite (head camera | overview side by side), head, or overview."""
+    keep_waiting_probability: float = 0.0
+    """The share of episodes in which a rightful WAIT does not end the episode, as on the robot
+    (the panorama's ``PanoramaConfig.keep_waiting_probability``; 1 for ``evaluate --keep-waiting``)."""
 
     def __post_init__(self) -> None:
+        if not 0.0 <= self.keep_waiting_probability <= 1.0:
+            raise ValueError("MujocoConfig.keep_waiting_probability must be in [0, 1], "
+                             f"got {self.keep_waiting_probability!r}")
         for f in fields(self):
             value = getattr(self, f.name)
-            if isinstance(value, (int, float)) and not isinstance(value, bool) and not (
-                math.isfinite(value) and value > 0
-            ):
+            if f.name != "keep_waiting_probability" and isinstance(value, (int, float)) and not isinstance(
+                value, bool
+            ) and not (math.isfinite(value) and value > 0):
                 raise ValueError(f"MujocoConfig.{f.name} must be a positive finite number, got {value!r}")
         if self.render_camera not in RENDER_CAMERAS:
             raise ValueError(f"MujocoConfig.render_camera must be one of {RENDER_CAMERAS}, got {self.render_camera!r}")
@@ -120,6 +126,9 @@ class MujocoEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         scene = scene_from_options(options, self.np_random, self.config.sampler)
+        keep = self.config.keep_waiting_probability
+        if keep and self.np_random.random() < keep:
+            scene = replace(scene, keep_waiting=True)
         self.sim.stage(scene, self.np_random)
         self._task = scene.task(self.config.task)
         self._last_action = None
