@@ -211,8 +211,9 @@ class DQNPolicy:
 
         self.nets = list(nets) if isinstance(nets, (list, tuple)) else [nets]
         self.name = name
-        if len({(net.inputs, net.last_action) for net in self.nets}) != 1:
-            raise ValueError("an ensemble's members must read the same state (and all or none the last action)")
+        if len({(net.inputs, net.last_action, net.last_move) for net in self.nets}) != 1:
+            raise ValueError("an ensemble's members must read the same state (and all or none the last action, "
+                             "remembered alike)")
         self.voice_cue = self.nets[0].voice_cue
         self.memory = self.nets[0].last_action
         """The policy reads its own last action, so it is not batched."""
@@ -241,7 +242,7 @@ class DQNPolicy:
     def act(self, obs: np.ndarray) -> int:
         last = np.array([self._last]) if self.memory else None
         action = int(np.argmax(self.q_values(obs, last)[0]))
-        self._last = action
+        self._last = self.nets[0].remember(self._last, action)
         return action
 
     def act_batch(self, obs: np.ndarray) -> np.ndarray:

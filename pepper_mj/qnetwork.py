@@ -4,7 +4,9 @@ Beyond the paper a network may read inputs it computes itself from the state: wh
 sonar's d is within the interaction range (``range_input``, docs/paper-interpretation.md) and
 whether the face is centred (``centred_input``), Eq. 7's two tests as exact steps; and the action
 it took last (``last_action``, a one-hot of nine), a step of memory the paper's state has not: a
-robot that faces a wrong sound bearing with nobody in view can then sweep.
+robot that faces a wrong sound bearing with nobody in view can then sweep. With ``last_move`` the
+memory is the last move: WAIT leaves it as it was, so in a world that does not change a WAIT is
+asked again with the same input and stays a WAIT, as a memoryless policy's does.
 
 A checkpoint is a ``torch.save`` of a dict holding only tensors, numbers,
 strings and lists, loaded with ``weights_only=True``, so opening one never runs
@@ -28,7 +30,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from pepper_mj.actions import N_ACTIONS, NO_ACTION
+from pepper_mj.actions import N_ACTIONS, NO_ACTION, Action
 from pepper_mj.files import atomic_write_bytes
 from pepper_mj.observation import FIELDS, VOICE_FIELDS
 
@@ -56,8 +58,10 @@ class QNetwork(nn.Module):
 
     def __init__(self, hidden: tuple[int, int] = (200, 100), activation: str = "sigmoid", dueling: bool = False,
                  inputs: int = len(FIELDS), range_input: float | None = None, last_action: bool = False,
-                 centred_input: float | None = None):
+                 centred_input: float | None = None, last_move: bool = False):
         super().__init__()
+        if last_move and not last_action:
+            raise ValueError("last_move says what the last-action input remembers: it needs last_action")
         if inputs not in (len(FIELDS), len(VOICE_FIELDS)):
             raise ValueError(f"a Q-network reads the 6-D state, or 7 values with the voice cue, not {inputs!r}")
         if activation not in ACTIVATIONS:
@@ -76,6 +80,7 @@ class QNetwork(nn.Module):
         self.range_input = None if range_input is None else float(range_input)
         self.centred_input = None if centred_input is None else float(centred_input)
         self.last_action = bool(last_action)
+        self.last_move = bool(last_move)
         flags = (self.range_input is not None) + (self.centred_input is not None)
         self.features = inputs + flags + (N_ACTIONS if self.last_action else 0)
         """Width of the first layer: the state, the in-range and centred flags asked for, and the
@@ -122,6 +127,11 @@ class QNetwork(nn.Module):
         value, advantage = out[..., :1], out[..., 1:]
         return value + advantage - advantage.mean(dim=-1, keepdim=True)
 
+    def remember(self, last: int, action: int) -> int:
+        """The previous action the next input holds, after ``action`` (``last`` before it): the action
+        itself, or with ``last_move`` what was there when ``action`` is WAIT."""
+        return last if self.last_move and action == Action.WAIT else int(action)
+
     @property
     def voice_cue(self) -> bool:
         """The network reads the voice cue (7 inputs)."""
@@ -137,6 +147,8 @@ class QNetwork(nn.Module):
             arch["centred_input"] = self.centred_input
         if self.last_action:
             arch["last_action"] = True
+        if self.last_move:
+            arch["last_move"] = True
         return arch
 
     @classmethod
@@ -155,12 +167,16 @@ class QNetwork(nn.Module):
             or not _threshold_ok(arch.get("range_input"))
             or not _threshold_ok(arch.get("centred_input"))
             or not isinstance(arch.get("last_action", False), bool)
+            or not isinstance(arch.get("last_move", False), bool)
+            or (arch.get("last_move", False) and not arch.get("last_action", False))
         ):
             raise CheckpointError(f"checkpoint architecture is malformed: {arch!r} (two layer sizes 1..{MAX_LAYER}, "
                                   f"an activation of {', '.join(ACTIVATIONS)}, 6 or 7 inputs, a range_input and "
-                                  "a centred_input within (0, 1), last_action true or false)")
+                                  "a centred_input within (0, 1), last_action true or false, last_move only with "
+                                  "last_action)")
         return cls(tuple(hidden), arch["activation"], arch.get("dueling", False), arch.get("inputs", len(FIELDS)),
-                   arch.get("range_input"), arch.get("last_action", False), arch.get("centred_input"))
+                   arch.get("range_input"), arch.get("last_action", False), arch.get("centred_input"),
+                   arch.get("last_move", False))
 
 
 def one_hot_actions(actions: np.ndarray) -> np.ndarray:

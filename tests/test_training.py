@@ -395,6 +395,63 @@ def test_the_last_action_input_is_a_one_hot_the_policy_and_the_trainer_keep(tmp_
     assert [reloaded.act(s) for s in states] == [trainer.policy.act(s) for s in states]
 
 
+def test_with_last_move_a_wait_keeps_the_memory_so_a_still_world_keeps_waiting(tmp_path: Path) -> None:
+    """A network built to WAIT unless its last action was WAIT, then to turn the head: remembering
+    the WAIT itself it alternates WAIT and HEAD_RIGHT in a still world (what greet_13-14 did over
+    qi); with ``last_move`` the WAIT leaves the memory as it was and it waits at every step. The
+    trainer's replay remembers alike, and the architecture says so."""
+    from pepper_mj.actions import NO_ACTION, Action
+    from pepper_mj.policy import DQNPolicy
+    from pepper_mj.qnetwork import QNetwork
+
+    def waits_unless_it_waited(last_move: bool) -> QNetwork:
+        net = QNetwork((4, 4), inputs=7, last_action=True, last_move=last_move)
+        with torch.no_grad():
+            for p in net.parameters():
+                p.zero_()
+            net.body[0].weight[0, 7 + Action.WAIT] = 20.0  # hidden 1: 1 after a WAIT, 0.5 otherwise
+            net.body[2].weight[0, 0], net.body[2].bias[0] = 20.0, -15.0  # hidden 2: ~1 after a WAIT, ~0 otherwise
+            net.head.weight[Action.WAIT, 0], net.head.bias[Action.WAIT] = -10.0, 10.0
+            net.head.weight[Action.HEAD_RIGHT, 0] = 10.0
+        return net
+
+    still = np.zeros(7, dtype=np.float32)
+    plain, moves = DQNPolicy(waits_unless_it_waited(False)), DQNPolicy(waits_unless_it_waited(True))
+    assert [plain.act(still) for _ in range(4)] == [Action.WAIT, Action.HEAD_RIGHT] * 2
+    assert [moves.act(still) for _ in range(4)] == [Action.WAIT] * 4
+    net = moves.nets[0]
+    assert net.remember(Action.HEAD_RIGHT, Action.WAIT) == Action.HEAD_RIGHT
+    assert net.remember(Action.HEAD_RIGHT, Action.BODY_LEFT) == Action.BODY_LEFT
+    assert net.remember(NO_ACTION, Action.WAIT) == NO_ACTION and plain.nets[0].remember(3, Action.WAIT) == Action.WAIT
+    assert net.architecture()["last_move"] is True and "last_move" not in plain.nets[0].architecture()
+    with pytest.raises(ValueError, match="last_move"):
+        QNetwork(inputs=7, last_move=True)
+    with pytest.raises(ValueError, match="last_move_input"):
+        TrainConfig(last_move_input=True)
+
+    trainer = Trainer(replace(TINY, voice_cue=True, last_action_input=True, last_move_input=True, episodes=30),
+                      tmp_path / "run")
+    reloaded = load(str(trainer.run(progress=False, tensorboard=False)))
+    rows = trainer.replay.size
+    obs, actions, next_obs = (trainer.replay.obs[:rows], trainer.replay.actions[:rows], trainer.replay.next_obs[:rows])
+    waited = actions == Action.WAIT
+    assert waited.any() and (~waited).any()
+    np.testing.assert_array_equal(next_obs[~waited, 7:].argmax(axis=1), actions[~waited])
+    np.testing.assert_array_equal(next_obs[waited, 7:], obs[waited, 7:])  # a WAIT: what was there before
+    assert reloaded.nets[0].last_move and reloaded.memory
+
+
+@pytest.mark.parametrize("bad", [{"last_move": 1}, {"last_move": True, "last_action": False}])
+def test_a_malformed_last_move_in_a_checkpoint_is_refused(tmp_path: Path, bad: dict) -> None:
+    from pepper_mj.qnetwork import QNetwork
+
+    net = QNetwork((4, 4), inputs=7, last_action=True, last_move=True)
+    path = tmp_path / "policy.pt"
+    save_checkpoint(path, {"q": net.state_dict()}, {"kind": "policy", "architecture": {**net.architecture(), **bad}})
+    with pytest.raises(CheckpointError, match="last_move"):
+        load(str(path))
+
+
 @pytest.mark.parametrize("key", ["range_input", "centred_input"])
 @pytest.mark.parametrize("bad", [True, 0.0, 1.0, 1.5, "0.5"])
 def test_a_malformed_threshold_input_in_a_checkpoint_is_refused(tmp_path: Path, bad: object, key: str) -> None:

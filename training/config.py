@@ -133,6 +133,11 @@ class TrainConfig:
     """Beyond the paper: the network also reads its previous action (``QNetwork.last_action``), one
     step of memory: facing a wrong sound bearing with nobody in view, it can keep sweeping the way it
     was turning instead of turning back and forth."""
+    last_move_input: bool = False
+    """Beyond the paper, with ``last_action_input``: WAIT leaves the remembered action as it was
+    (``QNetwork.last_move``), so a WAIT in a world that does not change stays a WAIT. With the last
+    action itself, a policy alternated WAIT and a head turn at a far face it was watching, over qi,
+    where watching is WAIT after WAIT."""
     eval_every: int = 1000
     """Greedy evaluation every this many episodes (0 = never)."""
     eval_episodes_per_scenario: int = 20
@@ -176,6 +181,9 @@ class TrainConfig:
                      "sound_outlier_probability", "keep_waiting_probability"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"config {name} must be in [0, 1], got {getattr(self, name)!r}")
+        if self.last_move_input and not self.last_action_input:
+            raise ValueError("config last_move_input says what the last-action input remembers: set "
+                             "last_action_input too")
         if not 0 < self.reset_sound_threshold_deg <= DEFAULT_TASK.reset_sound_threshold_deg:
             raise ValueError("config reset_sound_threshold_deg must be in (0, "
                              f"{DEFAULT_TASK.reset_sound_threshold_deg:g}] deg, got {self.reset_sound_threshold_deg!r}")

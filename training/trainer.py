@@ -69,6 +69,7 @@ class Trainer:
             range_input=task.interaction_distance if cfg.range_input else None,
             centred_input=task.centred_threshold if cfg.centred_input else None,
             last_action=cfg.last_action_input,
+            last_move=cfg.last_move_input,
         )
         self.q, self.target = net(), net()
         self.replay = ReplayBuffer(cfg.buffer_size, self.q.features)  # holds what the network reads
@@ -118,7 +119,8 @@ class Trainer:
                         cfg.final_learning_rate - cfg.learning_rate
                     )
                 obs, info = self.env.reset()
-                obs = self.q.network_input(obs, [NO_ACTION])[0]
+                last = NO_ACTION
+                obs = self.q.network_input(obs, [last])[0]
                 scenario = info["scenario"]
                 episode_return, steps, losses = 0.0, 0, []
                 while True:
@@ -128,7 +130,8 @@ class Trainer:
                     else:
                         action = self.learner.greedy_action(obs)
                     next_obs, reward, terminated, truncated, info = self.env.step(action)
-                    next_obs = self.q.network_input(next_obs, [action])[0]
+                    last = self.q.remember(last, action)
+                    next_obs = self.q.network_input(next_obs, [last])[0]
                     self.replay.add(obs, action, reward, next_obs, terminated)
                     self.global_step += 1
                     if self.replay.size >= cfg.learning_starts and self.global_step % cfg.train_frequency == 0:
