@@ -45,6 +45,9 @@ def main() -> None:
         atomic_write_text(out / f"default-{i}.toml", config_to_toml(config_from_dict(member.meta["config"])))
         atomic_write_bytes(out / f"default-{i}-curves.png", member.curves)
     atomic_write_bytes(out / "default-curves.png", members[0].curves)
+    for stale in (*out.glob("default-*.toml"), *out.glob("default-*-curves.png")):  # a larger ensemble's
+        if int(stale.name.split("-")[1].split(".")[0]) > len(members):
+            stale.unlink()
     meta = {"kind": "policy", "architecture": members[0].architecture, "members": [m.meta for m in members]}
     save_checkpoint(out / "default.pt", {"ensemble": [m.weights for m in members]}, meta)
     result = evaluate(load(str(out / "default.pt")), PanoramaEnv, "panorama", 200, seed=args.seed, progress=False)

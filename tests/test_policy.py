@@ -9,7 +9,7 @@ from pepper_mj.actions import Action
 from pepper_mj.evaluation import evaluate
 from pepper_mj.policy import Policy, RandomPolicy, ScriptedPolicy, load
 from pepper_mj.scenarios import SCENARIOS
-from pepper_mj.worlds.panorama import PanoramaEnv
+from pepper_mj.worlds.panorama import PanoramaConfig, PanoramaEnv
 
 
 @pytest.mark.parametrize("seed", [0, 12345])
@@ -60,6 +60,19 @@ def test_scripted_greets_a_child_at_the_tablet_below_the_view_in_mujoco() -> Non
         done = terminated or truncated
     assert info["outcome"] == "interacted" and info["greeted"] == 0 and info["is_success"]
     env.close()
+
+
+@pytest.mark.parametrize("spec", ["builtin:default", "builtin:scripted"])
+def test_waiting_that_goes_on_is_kept_up_as_on_the_robot(spec: str) -> None:
+    """On the robot watching is WAIT after WAIT (the virtual Pepper judges it after 3 s without a
+    move). Judged so in the panorama (``evaluate --keep-waiting``), the shipped default and the oracle
+    are still rightly waiting when time runs out: a policy with memory that alternated WAIT and a move
+    there (greet_13-14, 65 % in scenario 1) failed the qi acceptance the same way."""
+    config = PanoramaConfig(keep_waiting_probability=1.0, max_episode_steps=100)
+    result = evaluate(load(spec), lambda **kw: PanoramaEnv(config, **kw), "panorama", 30, seed=8, progress=False)
+    for key, row in result.scenarios.items():
+        assert row.success_rate >= 0.95, (key, dict(row.outcomes))
+    assert result.scenarios[5].mean_steps == 100, "nobody there: WAIT until time runs out"
 
 
 def test_random_policy_is_seeded_per_episode() -> None:
