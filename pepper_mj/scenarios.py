@@ -168,6 +168,12 @@ class Scene:
         """The task a world judges this scene by."""
         return replace(base, wait_ends_episode=False) if self.keep_waiting else base
 
+    def waiting_kept(self, share: float, rng: np.random.Generator) -> Scene:
+        """This scene, made to keep waiting in ``share`` of the calls (a world's
+        ``keep_waiting_probability``: waiting judged as on the robot); no draw when ``share`` is 0,
+        so a world without it draws what it drew before."""
+        return replace(self, keep_waiting=True) if share and rng.random() < share else self
+
     @property
     def sound_is_voice(self) -> bool:
         """The active sound source is someone speaking (a voice), not a noise."""

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import gymnasium as gym
@@ -126,9 +126,7 @@ class MujocoEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         scene = scene_from_options(options, self.np_random, self.config.sampler)
-        keep = self.config.keep_waiting_probability
-        if keep and self.np_random.random() < keep:
-            scene = replace(scene, keep_waiting=True)
+        scene = scene.waiting_kept(self.config.keep_waiting_probability, self.np_random)
         self.sim.stage(scene, self.np_random)
         self._task = scene.task(self.config.task)
         self._last_action = None

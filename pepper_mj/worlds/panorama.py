@@ -18,7 +18,7 @@ person in it. Rewards, termination and success come from :mod:`pepper_mj.task`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, fields
 from typing import Any
 
 import gymnasium as gym
@@ -110,13 +110,13 @@ class PanoramaConfig:
     ``{"scenario": k}``) is drawn by the paper's rules of Section III.C taken literally and
     independently (:mod:`pepper_mj.worlds.panorama_literal`); 1 = always."""
     literal_d: tuple[float, float] = (0.0, 1.0)
+    """The paper-literal sampler's range of d (the paper: uniform over [0, 1])."""
     keep_waiting_probability: float = 0.0
     """Beyond the paper: the share of episodes in which waiting does not end the episode
     (``Scene.keep_waiting``), whatever the scene. On a robot, watching someone is WAIT after WAIT
     until something changes (the virtual Pepper judges it after 3 s without a move); a policy that
     reads its last action must also learn what to do after a rightful WAIT, which the paper's
     static scenes, ended by that WAIT, never show it."""
-    """The paper-literal sampler's range of d (the paper: uniform over [0, 1])."""
     body_band: bool = False
     """Beyond the paper: as in the MuJoCo world, a body whose centre has left the view is still
     reported, at the view's edge, while the middle of the torso (``spec.BODY_DETECTION_BAND`` of
@@ -213,10 +213,7 @@ class PanoramaEnv(gym.Env):
         literal = self.config.literal_probability
         if scene.scenario and literal and self.np_random.random() < literal:
             scene, targets = sample_literal(scene.scenario, self.np_random, self.config)
-        keep = self.config.keep_waiting_probability
-        if keep and self.np_random.random() < keep:
-            scene = replace(scene, keep_waiting=True)
-        self._load(scene, targets)
+        self._load(scene.waiting_kept(self.config.keep_waiting_probability, self.np_random), targets)
         if self.render_mode == "human":
             self.render()
         return self._state(), {"scenario": scene.scenario, "expected": scene.expected.value}
