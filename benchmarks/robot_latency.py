@@ -2,12 +2,14 @@
 
 The virtual Pepper (``pepper-mj robot serve``) runs in its own process at real
 time; this process runs the control loop (QiRobot + builtin:default) at
---rate-hz for --seconds and reports the loop's p50/p99 latency (issue 6
-target: p99 <= 10 ms). The peer, measured side by side on the same server: a
+--rate-hz for --seconds and reports the loop's p50/p99 latency (target:
+p99 <= 10 ms). The peer, measured side by side on the same server: a
 bare qi client doing only the loop's two reads (ALMemory.getListData of the
 percept keys and ALMotion.getRobotPosition), i.e. the protocol's floor.
 
-    .venv/bin/python benchmarks/robot_latency.py [--seconds 60] [--rate-hz 20]
+    .venv/bin/python benchmarks/robot_latency.py [--seconds 60] [--rate-hz 20] [--smoke]
+
+``--smoke`` runs for two seconds (the tests run it); its figures mean nothing.
 """
 
 from __future__ import annotations
@@ -58,7 +60,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--rate-hz", type=float, default=20.0)
+    parser.add_argument("--smoke", action="store_true", help="two seconds, to check the script runs")
     args = parser.parse_args()
+    if args.smoke:
+        args.seconds = 2.0
     quiet_qi_logs()
     url = f"tcp://127.0.0.1:{free_port()}"
     server = subprocess.Popen([sys.executable, "-m", "pepper_mj.cli", "robot", "serve", "--listen", url],
@@ -69,7 +74,7 @@ def main() -> None:
         threading.Timer(args.seconds, stop.set).start()
         with QiRobot(url) as robot:
             summary = run_loop(robot, load("builtin:default"), LoopConfig(rate_hz=args.rate_hz), stop)
-        floor = bare_reads(url, max(200, summary["steps"]))
+        floor = bare_reads(url, max(20 if args.smoke else 200, summary["steps"]))
     finally:
         server.terminate()
         server.wait()

@@ -13,15 +13,18 @@ scenario, evaluated every --eval-every env steps, evaluation time excluded)
 reaches 95 % success; then the ratios. Finally the wall time of `paper_best`
 (10 000 episodes) with our trainer.
 
-    .venv/bin/python benchmarks/train_speed.py [--budget-steps 150000] [--skip-paper-best]
+    .venv/bin/python benchmarks/train_speed.py [--budget-steps 150000] [--skip-paper-best] [--smoke]
+
+``--smoke`` runs every measurement at a size of seconds (the tests run it); its figures mean nothing.
 """
 
 from __future__ import annotations
 
 import argparse
+import subprocess
+import sys
 import tempfile
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -33,32 +36,31 @@ single_thread()
 
 import gymnasium as gym  # noqa: E402
 import torch  # noqa: E402
-from pepper_mj_training.config import TrainConfig, load_experiment  # noqa: E402
+from pepper_mj_training.config import Experiment, load_experiment  # noqa: E402
 from pepper_mj_training.trainer import Trainer  # noqa: E402
 
 from pepper_mj.evaluation import evaluate  # noqa: E402
-from pepper_mj.worlds.panorama import PanoramaEnv  # noqa: E402
+from pepper_mj.policy import Policy  # noqa: E402
+from pepper_mj.qnetwork import QNetwork  # noqa: E402
+from pepper_mj.worlds import WorldSpec  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 TARGET = 0.95
 EVAL_SEED = 777
 
 
-def greedy_success(policy) -> float:
-    return evaluate(policy, PanoramaEnv, "panorama", 20, seed=EVAL_SEED, progress=False).success_rate
+def greedy_success(policy: Policy, episodes: int) -> float:
+    return evaluate(policy, WorldSpec("panorama"), episodes, seed=EVAL_SEED, progress=False).success_rate
 
 
-class SB3Policy:
-    """Our Policy protocol over an SB3 model (deterministic predict)."""
+class SB3Policy(Policy):
+    """An SB3 model (deterministic predict) as our Policy: the paper's state, no memory."""
 
-    batched = True
-    name = "sb3-dqn"
+    spec = "sb3-dqn"
+    memory = False
 
     def __init__(self, model) -> None:
         self.model = model
-
-    def reset(self, seed=None) -> None:
-        return None
 
     def act(self, obs):
         return int(self.model.predict(obs, deterministic=True)[0])
@@ -67,9 +69,10 @@ class SB3Policy:
         return self.model.predict(obs, deterministic=True)[0]
 
 
-def ours(cfg: TrainConfig, budget: int, eval_every: int) -> dict:
+def ours(experiment: Experiment, budget: int, eval_every: int, eval_episodes: int) -> dict:
     """Our trainer, evaluated greedily every ``eval_every`` env steps (evaluation time excluded)."""
-    trainer = Trainer(replace(cfg, episodes=10**9), Path(tempfile.mkdtemp()))
+    cfg = experiment.algorithm
+    trainer = Trainer(experiment.with_settings(**{"algorithm.episodes": 10**9}), Path(tempfile.mkdtemp()))
     clock = {"eval": 0.0, "next_eval": eval_every, "reached": None, "learn_start": None}
     started = time.perf_counter()
 
@@ -79,7 +82,7 @@ def ours(cfg: TrainConfig, budget: int, eval_every: int) -> dict:
             clock["learn_start"] = (now - started - clock["eval"], t.global_step)
         if t.global_step >= clock["next_eval"]:
             clock["next_eval"] += eval_every
-            success = greedy_success(t.policy)
+            success = greedy_success(t.policy, eval_episodes)
             clock["eval"] += time.perf_counter() - now
             if success >= TARGET:
                 clock["reached"] = (now - started - clock["eval"], t.global_step)
@@ -99,14 +102,15 @@ def ours(cfg: TrainConfig, budget: int, eval_every: int) -> dict:
         "steps_per_s": learn_steps / learn_wall,
         "updates_per_s": update_rate,
         "reached": clock["reached"],
-        "torch_updates_per_s": torch_autograd_updates_per_s(cfg, batch),
+        "torch_updates_per_s": torch_autograd_updates_per_s(experiment, batch),
     }
 
 
-def sb3(cfg: TrainConfig, budget: int, eval_every: int) -> dict:
+def sb3(experiment: Experiment, budget: int, eval_every: int, eval_episodes: int) -> dict:
     from stable_baselines3 import DQN
 
-    env = gym.wrappers.TimeLimit(PanoramaEnv(), cfg.max_episode_steps)
+    cfg = experiment.algorithm
+    env = gym.wrappers.TimeLimit(WorldSpec("panorama", experiment.world).make(), experiment.world.max_episode_steps)
     model = DQN(
         "MlpPolicy",
         env,
@@ -121,7 +125,7 @@ def sb3(cfg: TrainConfig, budget: int, eval_every: int) -> dict:
         exploration_initial_eps=cfg.epsilon_start,
         exploration_final_eps=cfg.epsilon_end,
         exploration_fraction=min(1.0, 5 * cfg.epsilon_decay_steps / budget),  # linear; SB3 has no exponential
-        policy_kwargs=dict(net_arch=list(cfg.hidden), activation_fn=torch.nn.Sigmoid),
+        policy_kwargs=dict(net_arch=list(experiment.network.hidden), activation_fn=torch.nn.Sigmoid),
         seed=cfg.seed,
         device="cpu",
         verbose=0,
@@ -136,7 +140,7 @@ def sb3(cfg: TrainConfig, budget: int, eval_every: int) -> dict:
         if done > cfg.learning_starts + eval_every:
             learn_time += elapsed
             learn_steps += eval_every
-        if greedy_success(SB3Policy(model)) >= TARGET:
+        if greedy_success(SB3Policy(model), eval_episodes) >= TARGET:
             reached = (wall, done)
             break
     start = time.perf_counter()
@@ -145,13 +149,12 @@ def sb3(cfg: TrainConfig, budget: int, eval_every: int) -> dict:
     return {"steps_per_s": learn_steps / max(learn_time, 1e-9), "updates_per_s": update_rate, "reached": reached}
 
 
-def torch_autograd_updates_per_s(cfg: TrainConfig, batch) -> float:
+def torch_autograd_updates_per_s(experiment: Experiment, batch, updates: int = 500) -> float:
     """The same Double DQN update with torch autograd and torch.optim.Adam, for reference."""
     import torch.nn.functional as F
 
-    from pepper_mj.qnetwork import QNetwork
-
-    online, target = QNetwork(cfg.hidden, cfg.activation), QNetwork(cfg.hidden, cfg.activation)
+    cfg, net = experiment.algorithm, experiment.network
+    online, target = QNetwork(net.hidden, net.activation), QNetwork(net.hidden, net.activation)
     optimizer = torch.optim.Adam(online.parameters(), lr=cfg.learning_rate)
     obs, actions, rewards, next_obs, terminals = (torch.from_numpy(np.asarray(a)) for a in batch)
 
@@ -167,9 +170,9 @@ def torch_autograd_updates_per_s(cfg: TrainConfig, batch) -> float:
     for _ in range(20):
         update()
     start = time.perf_counter()
-    for _ in range(500):
+    for _ in range(updates):
         update()
-    return 500 / (time.perf_counter() - start)
+    return updates / (time.perf_counter() - start)
 
 
 PRODUCT = """
@@ -192,9 +195,6 @@ print((time.perf_counter() - start) / 2000 * 1e6)
 
 def openblas_product_us(mode: str) -> float:
     """The learner's largest product (256 x 200 x 100, float32, one thread) in a fresh process."""
-    import subprocess
-    import sys
-
     done = subprocess.run([sys.executable, "-c", PRODUCT, mode], capture_output=True, text=True, check=True)
     return float(done.stdout)
 
@@ -208,17 +208,22 @@ def main() -> None:
     parser.add_argument("--budget-steps", type=int, default=150_000, help="env steps per learner (default 150k)")
     parser.add_argument("--eval-every", type=int, default=5000, help="env steps between greedy evaluations")
     parser.add_argument("--skip-paper-best", action="store_true", help="skip the 10 000-episode paper_best run")
+    parser.add_argument("--smoke", action="store_true", help="tiny sizes, to check the script runs")
     args = parser.parse_args()
-    cfg = replace(load_experiment(ROOT / "training/configs/paper_best.toml")[0], eval_every=0, checkpoint_every=0)
+    eval_episodes = 20
+    (paper_best,) = load_experiment(ROOT / "training/configs/paper_best.toml")
+    cfg = paper_best.with_settings(**{"algorithm.eval_every": 0, "algorithm.checkpoint_every": 0})
+    if args.smoke:  # learning starts after 3000 steps: a budget just past it, one evaluation
+        args.budget_steps, args.eval_every, args.skip_paper_best, eval_episodes = 5000, 1000, True, 1
     print(f"machine: {machine()}; torch {torch.__version__}, 1 thread")
     cold, warm = openblas_product_us("cold"), openblas_product_us("warm")
     print(f"256x200x100 float32 product, fresh process: {cold:.0f} us; after threads._warm_up_openblas: "
           f"{warm:.0f} us ({cold / warm:.2f}x)")
-    mine = ours(cfg, args.budget_steps, args.eval_every)
+    mine = ours(cfg, args.budget_steps, args.eval_every, eval_episodes)
     print(f"ours (Double DQN):  {mine['steps_per_s']:8.0f} env steps/s learning, "
           f"{mine['updates_per_s']:7.0f} updates/s, to {TARGET:.0%}: {_reached(mine['reached'])}")
     print(f"  the same update with torch autograd + torch.optim.Adam: {mine['torch_updates_per_s']:7.0f} updates/s")
-    theirs = sb3(cfg, args.budget_steps, args.eval_every)
+    theirs = sb3(cfg, args.budget_steps, args.eval_every, eval_episodes)
     print(f"SB3 DQN:            {theirs['steps_per_s']:8.0f} env steps/s learning, "
           f"{theirs['updates_per_s']:7.0f} updates/s, to {TARGET:.0%}: {_reached(theirs['reached'])}")
     print(f"ratio ours/SB3: env steps/s {mine['steps_per_s'] / theirs['steps_per_s']:.2f}x (target >= 3x), "

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 import json
 import platform
 import time
@@ -13,7 +12,8 @@ from pepper_mj.evaluation import evaluate
 from pepper_mj.files import atomic_write_bytes
 from pepper_mj.policy import SHIPPED, load
 from pepper_mj.report import comparison_markdown, demo_episode_png, table_v
-from pepper_mj.worlds import make_world
+from pepper_mj.validate import validate
+from pepper_mj.worlds import WorldSpec
 
 DEMO_POLICIES = ("builtin:default", "builtin:scripted")
 DEMO_EPISODE_SCENARIO = 1
@@ -23,18 +23,15 @@ VALIDATION_EPISODES = 20
 def run_demo(out: Path, episodes_per_scenario: int = 200, seed: int = 0, progress: bool = True) -> Path:
     """Evaluate the demo policies in the panorama, validate builtin:default in MuJoCo (a short
     sim-to-sim run with baselines and videos, in ``out/validation``) and write ``out/report.md``."""
-    from pepper_mj.validate import validate
-
     started = time.perf_counter()
+    policies = [load(spec) for spec in DEMO_POLICIES]
     evaluations = []
-    for spec in DEMO_POLICIES:
-        evaluation = evaluate(load(spec), functools.partial(make_world, "panorama"), "panorama", episodes_per_scenario,
-                              seed, progress=progress)
+    for policy in policies:
+        evaluation = evaluate(policy, WorldSpec("panorama"), episodes_per_scenario, seed, progress=progress)
         print(table_v(evaluation), end="\n\n")
         evaluations.append(evaluation)
-    episode_png = demo_episode_png(functools.partial(make_world, "panorama"), load(DEMO_POLICIES[0]),
-                                   DEMO_EPISODE_SCENARIO, seed)
-    validation = validate(DEMO_POLICIES[0], out / "validation", VALIDATION_EPISODES, seed, progress=progress)
+    episode_png = demo_episode_png(WorldSpec("panorama"), policies[0], DEMO_EPISODE_SCENARIO, seed)
+    validation = validate(policies[0], out / "validation", VALIDATION_EPISODES, seed, progress=progress)
     elapsed = time.perf_counter() - started
 
     files: dict[str, bytes] = {"episode.png": episode_png}
@@ -69,7 +66,8 @@ def run_demo(out: Path, episodes_per_scenario: int = 200, seed: int = 0, progres
             f"success: panorama {100 * validation['panorama']['total']['success_rate']:.1f} %, MuJoCo "
             f"{100 * validation['mujoco']['total']['success_rate']:.1f} %.",
             "",
-            "![MuJoCo, scenario 1](validation/episode-1.mp4) (video: head camera, overview, panorama)",
+            "Video of scenario 1 in MuJoCo (head camera, overview, panorama): "
+            "[validation/episode-1.mp4](validation/episode-1.mp4)",
             "",
             f"## One episode: scenario {DEMO_EPISODE_SCENARIO}, `{DEMO_POLICIES[0]}`",
             "",

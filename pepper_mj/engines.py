@@ -26,6 +26,8 @@ from multiprocessing import get_context
 from typing import Any
 from urllib.parse import urlsplit
 
+from pepper_mj.threads import single_thread
+
 ENGINES = ("serial", "local", "ray")
 ONE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1"}
 RAY_RETRIES = 3
@@ -34,8 +36,6 @@ CLUSTER_INSTALL = "pip install -c constraints.txt 'pepper_mj[cluster]'"
 
 def _one_thread_call(fn: Callable[[Any], Any], item: Any) -> Any:
     """Run ``fn(item)`` with one compute thread (the worker side of every engine)."""
-    from pepper_mj.threads import single_thread
-
     single_thread()
     return fn(item)
 

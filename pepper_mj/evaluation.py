@@ -1,7 +1,8 @@
 """The paper's test protocol (Section IV.B.3) over any world and any policy.
 
-Five scenarios x N episodes (200 in the paper). Episode ``i`` of scenario ``k``
-is reset with a seed derived from (seed, k, i), so every policy meets the same
+Five scenarios x N episodes (200 in the paper), or the families of a scene
+file. Episode ``i`` of a case is reset with a seed derived from (seed, case, i)
+(:func:`pepper_mj.scenes.cases.episode_seed`), so every policy meets the same
 scenes. Reported per scenario: success count and rate, mean steps; overall:
 the total success rate and the positive reward rate, the share of all steps
 whose reward was positive (our reading of the paper's metric).
@@ -16,13 +17,15 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from tqdm.auto import tqdm
 
 from pepper_mj.engines import Engine
-from pepper_mj.policy import Policy
-from pepper_mj.scenarios import SCENARIOS
+from pepper_mj.policy import Policy, load, loadable
+from pepper_mj.scenes.cases import Case, episode_seed, paper_cases
+from pepper_mj.scenes.scene import SCENARIOS
 from pepper_mj.task import wrong_person
+from pepper_mj.worlds import WorldSpec
 
-EnvFactory = Callable[..., gym.Env]
 Record = tuple[int, int, str, bool, float, bool]  # steps, positive steps, outcome, success, robot seconds,
 # wrong person (greeted or watched someone other than the target)
 LOCKSTEP_BATCH = 200
@@ -88,11 +91,13 @@ class ScenarioStats:
 class Evaluation:
     """Results of one evaluation; ``to_json`` gives the evaluation JSON (docs/architecture.md, "Contracts")."""
 
-    world: str
+    world: WorldSpec
     policy: str
     seed: int
     episodes_per_scenario: int
     scenarios: dict[int | str, ScenarioStats]
+    first_episodes: dict[int | str, Record] = field(default_factory=dict)
+    """Each case's episode 0, as it ran (what a video of it must replay)."""
 
     @property
     def episodes(self) -> int:
@@ -113,7 +118,8 @@ class Evaluation:
 
     def to_json(self) -> dict[str, Any]:
         return {
-            "world": self.world,
+            "world": self.world.name,
+            "world_spec": self.world.to_json(),
             "policy": self.policy,
             "seed": self.seed,
             "episodes_per_scenario": self.episodes_per_scenario,
@@ -137,44 +143,9 @@ class Evaluation:
         }
 
 
-def episode_seed(seed: int, scenario: int, index: int) -> int:
-    """Reset seed of episode ``index`` of ``scenario`` in an evaluation seeded ``seed``."""
-    return int(np.random.SeedSequence([seed, scenario, index]).generate_state(1)[0])
-
-
-@dataclass(frozen=True)
-class Case:
-    """One row of an evaluation: a paper scenario, or a family from a scene file."""
-
-    key: int | str
-    seed_key: int
-    family: Any = None  # a pepper_mj.scene_files.SceneFamily, or None for a paper scenario
-
-    def options(self, episode_seed_: int) -> dict[str, Any]:
-        if self.family is None:
-            return {"scenario": self.key}
-        return {"scene": self.family.sample(np.random.default_rng(episode_seed_))}
-
-
-def paper_cases(scenarios: Sequence[int] = SCENARIOS) -> list[Case]:
-    return [Case(k, k) for k in scenarios]
-
-
-def family_cases(families: Sequence[Any]) -> list[Case]:
-    """Cases of a scene file's families; each family's world gets its sensors and task options."""
-    return [Case(f.name, 1000 + i, f) for i, f in enumerate(families)]
-
-
-def world_options(policy: Policy) -> dict[str, Any]:
-    """What a world factory is called with for ``policy``: the voice cue if it reads one (a factory
-    for the paper's policies is called with nothing)."""
-    return {"voice_cue": True} if getattr(policy, "voice_cue", False) else {}
-
-
 def evaluate(
     policy: Policy,
-    env_factory: EnvFactory,
-    world: str,
+    world: WorldSpec,
     episodes_per_scenario: int = 200,
     seed: int = 0,
     scenarios: Sequence[int] = SCENARIOS,
@@ -182,42 +153,45 @@ def evaluate(
     cases: Sequence[Case] | None = None,
     engine: Engine | None = None,
 ) -> Evaluation:
-    """Run the test protocol; ``env_factory()`` makes one (unwrapped) world instance (scenes bring
-    their own sensors and waiting rule, so the instances serve every case), and
-    ``env_factory(voice_cue=True)`` one for a policy that reads the voice cue.
+    """Run the test protocol of ``policy`` in ``world`` (made as the policy needs it,
+    ``world.for_policy``); scenes bring their own sensors and waiting rule, so one world instance
+    serves every case.
 
-    The episodes are cut into blocks (one lockstep batch of a batched policy, one episode
-    otherwise). Without an ``engine`` (or with the serial one) the blocks run here on
-    ``env_factory``'s worlds; with a local or Ray engine they run in its workers, which rebuild
-    the world by name and the policy from ``policy.name``. Each episode is seeded by its index
-    and the tallies are summed in case and episode order, so every engine gives the same JSON.
+    The episodes are cut into blocks (one lockstep batch of a policy without memory, a share of
+    episodes otherwise). Without an ``engine`` (or with the serial one) the blocks run here; with a
+    local or Ray engine they run in its workers, which build the world from its spec and load the
+    policy by its spec, once per process. Each episode is seeded by its index and the tallies are
+    summed in case and episode order, so every engine gives the same JSON.
     """
     if episodes_per_scenario < 1:
         raise ValueError(f"episodes per scenario must be at least 1, got {episodes_per_scenario}")
-    from tqdm.auto import tqdm
-
+    sharded = engine is not None and engine.name != "serial"
+    if sharded and not loadable(policy.spec):
+        raise ValueError(f"{policy.spec!r} was not loaded from a checkpoint or a built-in name: evaluate it on the "
+                         "serial engine")
+    world = world.for_policy(policy)
     cases = list(cases) if cases is not None else paper_cases(scenarios)
-    # a batched policy's block is one lockstep batch (its numbers may depend on the batch, so every
-    # engine batches alike); other policies play their episodes one by one, a block is just a share
-    width = min(episodes_per_scenario, LOCKSTEP_BATCH) if policy.batched else 1
-    size = width if policy.batched else min(episodes_per_scenario, EPISODES_PER_SHARE)
+    # a lockstep block is one batch (a batched policy's numbers may depend on the batch, so every
+    # engine batches alike); a policy with memory plays its episodes one by one, a block is a share
+    width = 1 if policy.memory else min(episodes_per_scenario, LOCKSTEP_BATCH)
+    size = min(episodes_per_scenario, EPISODES_PER_SHARE) if policy.memory else width
     blocks = [
-        Block(world, policy.name, case, seed, start, min(start + size, episodes_per_scenario), width,
-              policy.voice_cue)
+        Block(world, policy.spec, case, seed, start, min(start + size, episodes_per_scenario), width)
         for case in cases
         for start in range(0, episodes_per_scenario, size)
     ]
     bar = tqdm(
         total=episodes_per_scenario * len(cases),
-        desc=f"evaluate {policy.name} in {world}" + (f" ({engine.name}, {engine.workers} workers)" if engine else ""),
+        desc=f"evaluate {policy.spec} in {world.name}" + (f" ({engine.name}, {engine.workers} workers)"
+                                                           if engine else ""),
         unit="ep",
         disable=None if progress else True,  # None: off when stderr is not a terminal
         leave=False,
     )
     results: dict[tuple[int | str, int], list[Record]] = {}
     try:
-        if engine is None or engine.name == "serial":
-            envs = [env_factory(**world_options(policy)) for _ in range(width)]
+        if not sharded:
+            envs = [world.make() for _ in range(width)]
             try:
                 for block in blocks:
                     results[block.key] = block.run(envs, policy)
@@ -235,21 +209,21 @@ def evaluate(
     for block in blocks:  # canonical order, whatever order the blocks finished in
         for record in results[block.key]:
             stats[block.case.key].add(*record)
-    return Evaluation(world, policy.name, seed, episodes_per_scenario, stats)
+    first = {block.case.key: results[block.key][0] for block in blocks if block.start == 0}
+    return Evaluation(world, policy.spec, seed, episodes_per_scenario, stats, first)
 
 
 @dataclass(frozen=True)
 class Block:
     """Episodes ``start``..``stop`` of one case: the unit a worker evaluates."""
 
-    world: str
+    world: WorldSpec
     policy: str
     case: Case
     seed: int
     start: int
     stop: int
     width: int
-    voice_cue: bool = False
 
     @property
     def key(self) -> tuple[int | str, int]:
@@ -258,9 +232,9 @@ class Block:
     def run(self, envs: list[gym.Env], policy: Policy) -> list[Record]:
         seeds = [episode_seed(self.seed, self.case.seed_key, i) for i in range(self.start, self.stop)]
         options = [self.case.options(s) for s in seeds]
-        if policy.batched:
+        if not policy.memory:
             return _run_lockstep(envs[: len(seeds)], policy, seeds, options)
-        return [_run_episode(envs[0], policy, s, o) for s, o in zip(seeds, options, strict=True)]
+        return [run_episode(envs[0], policy, s, o) for s, o in zip(seeds, options, strict=True)]
 
 
 _WORKER_CACHE: dict[str, Any] = {}
@@ -268,17 +242,13 @@ _WORKER_CACHE: dict[str, Any] = {}
 
 def run_block(block: Block) -> tuple[tuple[int | str, int], list[Record]]:
     """A worker's side of a sharded evaluation: the block's policy and worlds, built once per process."""
-    from pepper_mj.policy import load
-    from pepper_mj.worlds import make_world
-
     if _WORKER_CACHE.get("policy_spec") != block.policy:
         _WORKER_CACHE.update(policy_spec=block.policy, policy=load(block.policy))
-    world = (block.world, block.width, block.voice_cue)
+    world = (block.world, block.width)
     if _WORKER_CACHE.get("world") != world:
         for env in _WORKER_CACHE.get("envs", []):
             env.close()
-        _WORKER_CACHE.update(world=world,
-                             envs=[make_world(block.world, block.voice_cue) for _ in range(block.width)])
+        _WORKER_CACHE.update(world=world, envs=[block.world.make() for _ in range(block.width)])
     return block.key, block.run(_WORKER_CACHE["envs"], _WORKER_CACHE["policy"])
 
 
@@ -287,14 +257,21 @@ def _record(steps: int, positive: int, info: dict) -> Record:
             wrong_person(info))
 
 
-def _run_episode(env: gym.Env, policy: Policy, seed: int, options: dict) -> Record:
+def run_episode(env: gym.Env, policy: Policy, seed: int, options: dict,
+                watch: Callable[[], None] | None = None) -> Record:
+    """One episode of ``policy`` in ``env`` reset with ``seed`` and ``options``: its record;
+    ``watch()`` is called after the reset and after every step (to film it, say)."""
     obs, _ = env.reset(seed=seed, options=options)
     policy.reset(seed)
     steps = positive = 0
+    if watch is not None:
+        watch()
     while True:
         obs, reward, terminated, truncated, info = env.step(policy.act(obs))
         steps += 1
         positive += reward > 0
+        if watch is not None:
+            watch()
         if terminated or truncated:
             return _record(steps, positive, info)
 

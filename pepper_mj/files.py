@@ -9,6 +9,7 @@ import os
 import shutil
 import socket
 import stat
+import sys
 import tempfile
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
@@ -150,8 +151,6 @@ class FolderLock:
             os.close(fd)
             raise FolderLocked(f"{self.folder} is in use by {holder} (lock {self.folder / LOCK_NAME}); wait for it "
                                "to finish or use another folder") from None
-        import sys
-
         os.ftruncate(fd, 0)
         os.write(fd, f"pid {os.getpid()} on {socket.gethostname()}: {' '.join(sys.argv)}\n".encode())
         self._fd = fd

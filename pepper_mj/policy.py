@@ -1,50 +1,47 @@
 """Policies: anything that maps the 6-D state to one of the nine actions.
 
-``load(SPEC)`` resolves ``builtin:NAME`` or a checkpoint path. A policy needs
-only numpy (and torch for learned ones), never the training package, so a
-robot laptop can run it.
+``load(SPEC)`` resolves ``builtin:NAME`` or a checkpoint path. A loaded policy
+says what it needs: its ``spec``, the ``state`` it reads (the paper's six
+values, or seven with the voice cue), the ``world_options`` that give that
+state, and whether it has ``memory`` (then it is asked one state at a time and
+``reset`` at every episode start). A policy needs only numpy (and torch for
+learned ones), never the training package, so a robot laptop can run it.
 """
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Protocol, runtime_checkable
+from typing import Any
 
 import numpy as np
 
 from pepper_mj import spec
 from pepper_mj.actions import BODY_STEP_DEG, HEAD_PITCH_STEP_DEG, HEAD_YAW_STEP_DEG, N_ACTIONS, NO_ACTION, Action
-from pepper_mj.observation import Observation, offset_angles, theta_bearing_deg
+from pepper_mj.observation import FIELDS, VOICE_FIELDS, Observation, offset_angles, theta_bearing_deg
 from pepper_mj.task import DEFAULT_TASK, Percept, Pose, TaskConfig, voice_attended
+from pepper_mj.threads import single_thread
 
 
-@runtime_checkable
-class Policy(Protocol):
-    """What evaluation, the worlds and the robot loop call.
+class Policy:
+    """What evaluation, the worlds and the robot loop call, and what a policy declares it needs.
 
-    ``batched`` policies are stateless and take a (N, 6) array in ``act_batch``;
-    others are asked one state at a time, with ``reset`` at every episode start.
-    ``voice_cue`` policies read the 7-D state (the voice cue after the paper's
-    six values); worlds are made for them with ``TaskConfig.voice_cue``.
+    ``spec`` is what :func:`load` resolves to this policy (a policy made in code has a label there
+    that ``load`` does not know, and is evaluated in this process only). ``state`` names the values
+    it reads: :data:`~pepper_mj.observation.FIELDS`, or
+    :data:`~pepper_mj.observation.VOICE_FIELDS` with the voice cue, which a world gives when made
+    with ``**policy.world_options``. A policy with ``memory`` is asked one state at a time and
+    ``reset`` at every episode start; one without takes a (N, len(state)) batch in ``act_batch``.
     """
 
-    name: str
-    batched: bool
-    voice_cue: bool
+    spec: str = ""
+    state: tuple[str, ...] = FIELDS
+    memory: bool = True
 
-    def reset(self, seed: int | None = None) -> None: ...
-
-    def act(self, obs: np.ndarray) -> int: ...
-
-    def act_batch(self, obs: np.ndarray) -> np.ndarray: ...
-
-
-class _OneAtATime:
-    """``act_batch`` by looping ``act``, for policies written per state."""
-
-    batched = False
-    voice_cue = False
+    @property
+    def world_options(self) -> dict[str, Any]:
+        """The world options that give this policy its state (``WorldOptions`` fields)."""
+        return {"voice_cue": True} if self.state == VOICE_FIELDS else {}
 
     def reset(self, seed: int | None = None) -> None:
         return None
@@ -54,6 +51,11 @@ class _OneAtATime:
 
     def act_batch(self, obs: np.ndarray) -> np.ndarray:
         return np.fromiter((self.act(row) for row in np.asarray(obs)), dtype=np.int64, count=len(obs))
+
+
+def loadable(spec: str) -> bool:
+    """``spec`` names a policy :func:`load` can find in another process (a built-in or a file)."""
+    return spec.startswith("builtin:") or Path(spec).is_file()
 
 
 class OwnPose:
@@ -93,7 +95,7 @@ SEARCH_DEG = 30.0
 """How far either side of a voice the oracle looks for a caller it cannot see."""
 
 
-class ScriptedPolicy(_OneAtATime):
+class ScriptedPolicy(Policy):
     """The oracle: the paper's rules written by hand (Sections III.C-D), and the who-to-greet rule.
 
     A voice (the 7-D state's cue) from where no face in view is: turn the body
@@ -115,8 +117,8 @@ class ScriptedPolicy(_OneAtATime):
     paper's.
     """
 
-    name = "builtin:scripted"
-    voice_cue = True
+    spec = "builtin:scripted"
+    state = VOICE_FIELDS
 
     def __init__(self, task: TaskConfig = DEFAULT_TASK) -> None:
         self.task = task
@@ -179,10 +181,10 @@ class ScriptedPolicy(_OneAtATime):
         return Action.HEAD_LEFT if bearing_deg > 0 else Action.HEAD_RIGHT
 
 
-class RandomPolicy(_OneAtATime):
+class RandomPolicy(Policy):
     """Uniform over the nine actions; seeded per episode by ``reset``."""
 
-    name = "builtin:random"
+    spec = "builtin:random"
 
     def __init__(self, seed: int | None = None) -> None:
         self._rng = np.random.default_rng(seed)
@@ -195,7 +197,7 @@ class RandomPolicy(_OneAtATime):
         return int(self._rng.integers(N_ACTIONS))
 
 
-class DQNPolicy:
+class DQNPolicy(Policy):
     """Greedy actions of a Q-network (or the mean Q of an ensemble), computed with numpy on
     views of the weights.
 
@@ -206,18 +208,19 @@ class DQNPolicy:
     start, like the hand-written ones.
     """
 
-    def __init__(self, nets, name: str = "dqn") -> None:
+    def __init__(self, nets, spec: str = "dqn") -> None:
+        from pepper_mj.mlp import forward
         from pepper_mj.qnetwork import numpy_params
 
+        self._forward = forward
         self.nets = list(nets) if isinstance(nets, (list, tuple)) else [nets]
-        self.name = name
+        self.spec = spec
         if len({(net.inputs, net.last_action, net.last_move) for net in self.nets}) != 1:
             raise ValueError("an ensemble's members must read the same state (and all or none the last action, "
                              "remembered alike)")
-        self.voice_cue = self.nets[0].voice_cue
+        self.state = VOICE_FIELDS if self.nets[0].voice_cue else FIELDS
         self.memory = self.nets[0].last_action
-        """The policy reads its own last action, so it is not batched."""
-        self.batched = not self.memory
+        """The policy reads its own last action, so it is asked one state at a time."""
         self._inputs = self.nets[0].inputs
         self._members = [(numpy_params(n), n.activation, n.dueling, n.network_input) for n in self.nets]
         self._last = NO_ACTION
@@ -228,14 +231,12 @@ class DQNPolicy:
     def q_values(self, obs: np.ndarray, last_actions: np.ndarray | None = None) -> np.ndarray:
         """Q(s, .) for a (N, 6) batch, (N, 7) with the voice cue (averaged over an ensemble's members);
         a policy with memory also takes each row's previous action (-1: none yet)."""
-        from pepper_mj import mlp
-
         x = np.asarray(obs, dtype=np.float32).reshape(-1, self._inputs)
         if len(self._members) == 1:
             params, activation, dueling, network_input = self._members[0]
-            return mlp.forward(params, activation, dueling, network_input(x, last_actions))
+            return self._forward(params, activation, dueling, network_input(x, last_actions))
         total = sum(
-            mlp.forward(params, act, duel, features(x, last_actions)) for params, act, duel, features in self._members
+            self._forward(params, act, duel, features(x, last_actions)) for params, act, duel, features in self._members
         )
         return total / len(self._members)
 
@@ -247,11 +248,11 @@ class DQNPolicy:
 
     def act_batch(self, obs: np.ndarray) -> np.ndarray:
         if self.memory:
-            raise TypeError(f"{self.name} remembers its last action: ask it one state at a time (act)")
+            raise TypeError(f"{self.spec} remembers its last action: ask it one state at a time (act)")
         return np.argmax(self.q_values(obs), axis=1)
 
 
-class BasicAwarenessPolicy(_OneAtATime):
+class BasicAwarenessPolicy(Policy):
     """What Pepper does by itself: NAOqi ALBasicAwareness's documented behaviour, in our actions.
 
     Stimuli in priority order people > sound (there is no touch or movement in
@@ -266,7 +267,7 @@ class BasicAwarenessPolicy(_OneAtATime):
     head and base steps, as ALBasicAwareness knows its joint angles.
     """
 
-    name = "builtin:basic-awareness"
+    spec = "builtin:basic-awareness"
 
     def __init__(self, task: TaskConfig = DEFAULT_TASK) -> None:
         self.task = task
@@ -348,7 +349,6 @@ def load(policy_spec: str) -> Policy:
 def load_checkpoint_policy(path: Path, name: str) -> DQNPolicy:
     """A greedy policy from a checkpoint file (loaded with ``weights_only=True``)."""
     from pepper_mj.qnetwork import networks_from_checkpoint
-    from pepper_mj.threads import single_thread
 
     single_thread()
     nets, _ = networks_from_checkpoint(path)

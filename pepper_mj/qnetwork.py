@@ -22,6 +22,7 @@ import io
 import json
 import os
 import pickle
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 from zipfile import BadZipFile
@@ -30,9 +31,11 @@ import numpy as np
 import torch
 from torch import nn
 
+from pepper_mj import settings
 from pepper_mj.actions import N_ACTIONS, NO_ACTION, Action
 from pepper_mj.files import atomic_write_bytes
 from pepper_mj.observation import FIELDS, VOICE_FIELDS
+from pepper_mj.task import TaskConfig
 
 D_INDEX = FIELDS.index("d")
 FX_INDEX, FY_INDEX = FIELDS.index("fx"), FIELDS.index("fy")
@@ -46,6 +49,45 @@ class CheckpointError(ValueError):
 
 
 MAX_LAYER = 4096  # the largest hidden layer a checkpoint may ask for
+
+
+@dataclass(frozen=True)
+class NetworkConfig:
+    """The Q-network's shape and the inputs it computes for itself (an experiment's ``[network]``)."""
+
+    hidden: tuple[int, int] = settings.knob((200, 100), low=1, high=MAX_LAYER)
+    """Neurons in the two hidden layers (the paper's Table VI: 150-75, 200-100, 250-125)."""
+    activation: str = "sigmoid"
+    """Hidden activation: sigmoid, relu or leaky_relu (slope 0.01)."""
+    dueling: bool = False
+    """Beyond the paper: a dueling head (value + advantages)."""
+    range_input: bool = False
+    """Beyond the paper: also read whether d is within the interaction range, a flag computed from the
+    state, so Eq. 7's step at d = 0.5 is exact (``QNetwork.range_input``)."""
+    centred_input: bool = False
+    """Beyond the paper: also read whether the face is centred (l_f below Eq. 7's threshold)."""
+    last_action: bool = False
+    """Beyond the paper: also read the previous action, one step of memory (the policy is then asked
+    one state at a time): facing a wrong sound bearing with nobody in view, it can keep sweeping the
+    way it was turning instead of turning back and forth."""
+    last_move: bool = False
+    """With ``last_action``: WAIT leaves the remembered action as it was, so a WAIT in a world that
+    does not change stays a WAIT (on a robot, watching is WAIT after WAIT)."""
+
+    def __post_init__(self) -> None:
+        settings.check(self)
+        if self.activation not in ACTIVATIONS:
+            raise ValueError(f"NetworkConfig.activation must be one of {', '.join(ACTIVATIONS)}, "
+                             f"got {self.activation!r}")
+        if self.last_move and not self.last_action:
+            raise ValueError("NetworkConfig.last_move says what the last-action input remembers: set last_action too")
+
+    def build(self, inputs: int, task: TaskConfig) -> QNetwork:
+        """The network over ``inputs`` state values, its flags at ``task``'s thresholds."""
+        return QNetwork(self.hidden, self.activation, self.dueling, inputs,
+                        range_input=task.interaction_distance if self.range_input else None,
+                        centred_input=task.centred_threshold if self.centred_input else None,
+                        last_action=self.last_action, last_move=self.last_move)
 
 
 def all_finite(net: nn.Module) -> bool:

@@ -2,15 +2,24 @@
 
 from __future__ import annotations
 
+import html
 import io
 from collections.abc import Sequence
+from pathlib import Path
+from xml.etree import ElementTree
 
+import markdown
 import numpy as np
+from markdown.extensions import Extension
+from markdown.treeprocessors import Treeprocessor
 
 from pepper_mj import spec
-from pepper_mj.evaluation import Evaluation, episode_seed, world_options
+from pepper_mj.evaluation import Evaluation, Record, run_episode
 from pepper_mj.policy import Policy
-from pepper_mj.scenarios import SCENARIO_NAMES
+from pepper_mj.scenes.cases import episode_seed
+from pepper_mj.scenes.scene import SCENARIO_NAMES
+from pepper_mj.worlds import WorldSpec
+from pepper_mj.worlds.panorama_drawing import PanoramaFigure
 
 _SCENARIO_RATES, _TOTAL, _POSITIVE = spec.PAPER_TABLE_V
 PAPER_TABLE_V = {
@@ -23,7 +32,7 @@ PAPER_TABLE_V = {
 def table_v(evaluation: Evaluation) -> str:
     """A plain-text table in the layout of the paper's Table V."""
     lines = [
-        f"{evaluation.policy} in {evaluation.world} (seed {evaluation.seed})",
+        f"{evaluation.policy} in {evaluation.world.name} (seed {evaluation.seed})",
     ]
     width = max(10, *(len(str(k)) + 2 for k in evaluation.scenarios))
     lines.append(f"{'Scenario':<{width}}{'Success Counts':>16}{'Success Rate (%)':>18}{'Mean Steps':>12}")
@@ -38,7 +47,7 @@ def table_v(evaluation: Evaluation) -> str:
 
 def comparison_markdown(evaluations: Sequence[Evaluation], paper: dict | None = PAPER_TABLE_V) -> str:
     """A Markdown table: success rate per scenario for several policies (and the paper's Table V)."""
-    header = ["Scenario", *[f"`{e.policy}` ({e.world})" for e in evaluations]]
+    header = ["Scenario", *[f"`{e.policy}` ({e.world.name})" for e in evaluations]]
     if paper is not None:
         header.append("paper Table V")
     rows = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
@@ -61,14 +70,9 @@ def comparison_markdown(evaluations: Sequence[Evaluation], paper: dict | None = 
 
 def episode_frames(env, policy: Policy, scenario: int, seed: int) -> list[np.ndarray]:
     """Play one episode in an ``rgb_array`` env and return a frame per step (and the start)."""
-    obs, _ = env.reset(seed=seed, options={"scenario": scenario})
-    policy.reset(seed)
-    frames = [env.render()]
-    while True:
-        obs, _, terminated, truncated, _ = env.step(policy.act(obs))
-        frames.append(env.render())
-        if terminated or truncated:
-            return frames
+    frames: list[np.ndarray] = []
+    run_episode(env, policy, seed, {"scenario": scenario}, watch=lambda: frames.append(env.render()))
+    return frames
 
 
 def filmstrip_png(frames: Sequence[np.ndarray], columns: int = 2, max_frames: int = 6) -> bytes:
@@ -86,44 +90,71 @@ def filmstrip_png(frames: Sequence[np.ndarray], columns: int = 2, max_frames: in
     return buffer.getvalue()
 
 
-def demo_episode_png(make_env, policy: Policy, scenario: int, seed: int) -> bytes:
+def demo_episode_png(world: WorldSpec, policy: Policy, scenario: int, seed: int) -> bytes:
     """The filmstrip of one evaluation episode (the same scene the evaluation used)."""
-    env = make_env(render_mode="rgb_array", **world_options(policy))
+    env = world.for_policy(policy).make(render_mode="rgb_array")
     try:
         return filmstrip_png(episode_frames(env, policy, scenario, episode_seed(seed, scenario, 0)))
     finally:
         env.close()
 
 
-def write_episode_video(path, env, policy: Policy, seed: int, options: dict, fps: int = 4) -> int:
-    """Play one episode in a MuJoCo ``rgb_array`` env and write it as MP4 (GIF if ffmpeg is
-    missing): head camera and overview on top, the panorama drawing with the state and the
-    action below. Returns the number of frames (the start and one per step)."""
+def write_episode_video(path: Path, env, policy: Policy, seed: int, options: dict, fps: int = 4
+                        ) -> tuple[Path, Record]:
+    """Play one episode in a MuJoCo ``rgb_array`` env, as an evaluation plays it
+    (:func:`~pepper_mj.evaluation.run_episode`), and write it as MP4 (GIF if ffmpeg is missing):
+    head camera and overview on top, the panorama drawing with the state and the action below.
+    Returns the file written and the episode's record."""
     import imageio.v2 as imageio
 
-    from pepper_mj.worlds.panorama_drawing import PanoramaFigure
-
     figure = PanoramaFigure(size_in=(6.4, 3.04))
+    frames: list[np.ndarray] = []
 
-    def frame() -> np.ndarray:
+    def film() -> None:
         top = env.render()
         bottom = figure.draw(env.snapshot())
-        return np.concatenate([top, bottom[:, : top.shape[1]]], axis=0)
+        frames.append(np.concatenate([top, bottom[:, : top.shape[1]]], axis=0))
 
-    obs, _ = env.reset(seed=seed, options=options)
-    policy.reset(seed)
-    frames, done = [frame()], False
-    while not done:
-        obs, _, terminated, truncated, _ = env.step(policy.act(obs))
-        done = terminated or truncated
-        frames.append(frame())
-    figure.close()
-    target = str(path)
     try:
-        with imageio.get_writer(target, fps=fps, codec="libx264", macro_block_size=16, quality=7) as writer:
+        record = run_episode(env, policy, seed, options, watch=film)
+    finally:
+        figure.close()
+    target = path
+    try:
+        with imageio.get_writer(str(target), fps=fps, codec="libx264", macro_block_size=16, quality=7) as writer:
             for frame in frames:
                 writer.append_data(frame)
     except (ImportError, OSError, RuntimeError):
-        target = str(path.with_suffix(".gif"))
-        imageio.mimsave(target, frames, duration=1 / fps)
-    return len(frames)
+        target = path.with_suffix(".gif")
+        imageio.mimsave(str(target), frames, duration=1 / fps)
+    return target, record
+
+
+class _VideoLinks(Treeprocessor):
+    """A link to an ``.mp4`` becomes a ``<video>`` that plays in the page (a ``.gif`` an image)."""
+
+    def run(self, root: ElementTree.Element) -> None:
+        for link in root.iter("a"):
+            href = link.get("href", "")
+            if href.endswith(".mp4"):
+                link.tag, link.text = "video", None
+                link.attrib = {"src": href, "controls": "controls", "preload": "metadata", "width": "640"}
+            elif href.endswith(".gif"):
+                link.tag, link.text = "img", None
+                link.attrib = {"src": href, "alt": href}
+
+
+class _VideoExtension(Extension):
+    def extendMarkdown(self, md: markdown.Markdown) -> None:  # noqa: N802 (Python-Markdown's name)
+        md.treeprocessors.register(_VideoLinks(md), "video_links", 0)
+
+
+REPORT_STYLE = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto}table{border-collapse:collapse}"
+                "td,th{border:1px solid #ccc;padding:3px 8px}img,video{max-width:100%}")
+
+
+def markdown_html(text: str, title: str) -> str:
+    """A self-contained HTML page of a Markdown report (Python-Markdown, tables; video links play)."""
+    body = markdown.markdown(text, extensions=["tables", _VideoExtension()])
+    return (f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
+            f"<style>{REPORT_STYLE}</style></head><body>{body}</body></html>\n")

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pepper_mj import spec
+from pepper_mj import settings, spec
 from pepper_mj.observation import SoundHold
 
 
@@ -103,23 +103,19 @@ SONAR_CUTOFF_M = 10.0
 class SoundModel:
     """How Pepper's sound localisation errs (ALSoundLocalization, about 10-20 deg on NAO)."""
 
-    noise_deg: float = 10.0
+    noise_deg: float = settings.knob(10.0, low=0.0)
     """Standard deviation of the Gaussian azimuth error."""
-    front_back_confusion: float = 0.0
+    front_back_confusion: float = settings.knob(0.0, low=0.0, high=1.0)
     """Probability that a reading is mirrored front to back (interaural-time ambiguity)."""
-    dropout: float = 0.0
+    dropout: float = settings.knob(0.0, low=0.0, high=1.0)
     """Probability that a buffer yields no reading."""
-    period_s: float = spec.SOUND_PERIOD_S
+    period_s: float = settings.knob(spec.SOUND_PERIOD_S, above=0.0)
     """One reading per audio buffer."""
-    speech_s: float = 1.0
+    speech_s: float = settings.knob(1.0, low=0.0)
     """How long a source sounds from the start of the episode; the last reading is then held."""
 
     def __post_init__(self) -> None:
-        for name, value in vars(self).items():
-            if not math.isfinite(value) or value < 0:
-                raise ValueError(f"SoundModel.{name} must be a non-negative finite number, got {value!r}")
-        if self.front_back_confusion > 1 or self.dropout > 1 or self.period_s <= 0:
-            raise ValueError("SoundModel needs probabilities in [0, 1] and a positive period")
+        settings.check(self)
 
 
 class SoundLocalizer:

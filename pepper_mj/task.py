@@ -1,27 +1,22 @@
-"""What counts as doing well: the paper's rewards (Eq. 3-8), termination and success.
+"""What counts as doing well: outcomes, the task's settings, termination and success.
 
-Everything here is a pure function of (previous percept, action, percept), so
-the panorama, the MuJoCo scene and a real Pepper score an episode the same way;
-nothing here knows which world produced the percepts.
-
-Which reward equation applies is decided by what the robot perceived when it
-chose the action (the previous percept), in the paper's order of priority:
-a face (Eq. 6-7), else a body (Eq. 5), else a sound (Eq. 4), else nothing
-(Eq. 8). The boundary penalty (Eq. 3) is checked first, on the new pose.
-Completion conditions are judged on the previous percept, the state in which
-the robot decided to wait, interact or return. Interpretations of the paper's
-typos and gaps are listed in ``docs/paper-interpretation.md``.
+Everything here is a pure function of percepts (the state and the pose), so
+the panorama, the MuJoCo scene and a real Pepper end and score an episode the
+same way; nothing here knows which world produced the percepts. The rewards
+themselves, the paper's (Eq. 3-8) and the who-to-greet set, are
+:mod:`pepper_mj.rewards`. Interpretations of the paper's typos and gaps are
+listed in ``docs/paper-interpretation.md``.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from enum import StrEnum
 from typing import Any, NamedTuple
 
-from pepper_mj import spec
-from pepper_mj.actions import BODY_STEP_DEG, BODY_TURNS, Action
+from pepper_mj import settings, spec
+from pepper_mj.actions import BODY_STEP_DEG
 from pepper_mj.observation import Observation, offset_angles, theta_bearing_deg
 
 
@@ -46,12 +41,9 @@ MODES = ("boundary", "voice", "face", "body", "sound", "idle")
 VOICE_MATCH_DEG = 15.0
 """A face within this bearing of a voice is taken for the caller's (the localiser errs by up to ~20 deg,
 less once a call's readings are averaged)."""
-CALLER_ERROR_DEG = 30.0
-"""Identity rewards: the caller's own face this far from the held voice is still attended as the
-caller's (a fifth of the readings mirrored front to back, or 30-40 deg of noise per reading, leave
-the held bearing 20-30 deg off). Farther, the voice is turned to first, as for anyone else's face,
-so no face far from a voice is ever paid for as the caller's."""
 _NO_TERMS = {f"reward_{m}": 0.0 for m in MODES}
+REWARD_SETS = ("paper", "who-to-greet")
+"""The reward sets of :mod:`pepper_mj.rewards`, by name."""
 
 
 class Pose(NamedTuple):
@@ -75,10 +67,18 @@ class Percept(NamedTuple):
     pose: Pose
 
 
+knob = settings.knob
+
+
 @dataclass(frozen=True)
 class TaskConfig:
     """Reward values and thresholds; defaults are the paper's numbers."""
 
+    rewards: str = "paper"
+    """Which reward set trains (:mod:`pepper_mj.rewards`): ``"paper"``, Eq. 3-8 as written, or
+    ``"who-to-greet"``, the rewards follow the who-to-greet rule (a caller first; INTERACT and WAIT
+    complete only at the scene's target; allowing for a localiser 20-50 deg off). Evaluation keeps
+    the paper's rewards and judges the person in ``is_success``."""
     completion_reward: float = 100.0
     """Eq. 4, 7, 8: the task is done."""
     step_penalty: float = -1.0
@@ -93,51 +93,35 @@ class TaskConfig:
     """Eq. 5: the '2' in 3 - 2 d."""
     face_closer_reward: float = 5.0
     """Eq. 7: the face moved closer to the view centre."""
-    centred_threshold: float = 0.25
+    centred_threshold: float = knob(0.25, above=0.0, high=1.0)
     """Eq. 7: l_f < 0.25, with l_f the norm of the normalised offsets (fx, fy)."""
-    reset_sound_threshold_deg: float = 15.0
-    """Eq. 4: RESET pays when the sound is within 15 deg of the front."""
-    sound_turn_min_decrease_deg: float = BODY_STEP_DEG / 2
+    reset_sound_threshold_deg: float = knob(15.0, above=0.0, high=180.0)
+    """Eq. 4: RESET pays when the sound is within 15 deg of the front. A training world may keep
+    a margin inside it, so a RESET still counts when the robot's next percept of the sound differs
+    by a few degrees; evaluation and the robot judge by 15."""
+    sound_turn_min_decrease_deg: float = knob(BODY_STEP_DEG / 2, low=0.0)
     """Eq. 4's 'theta' - theta = 5': how much |theta| must shrink for a body turn to pay."""
-    interaction_distance: float = spec.INTERACTION_DISTANCE
+    interaction_distance: float = knob(spec.INTERACTION_DISTANCE, above=0.0, high=1.0)
     """Eq. 7: d <= 0.5 is within interaction range."""
-    facing_limit_deg: float = 25.0
+    facing_limit_deg: float = knob(25.0, above=0.0, high=180.0)
     """The centred face must be within this bearing of the body axis, where the
     sonar (a +-30 deg cone on the body) measures it; see the interpretation table."""
-    head_yaw_limit_deg: float = spec.PAPER_HEAD_YAW_LIMIT_DEG
+    head_yaw_limit_deg: float = knob(spec.PAPER_HEAD_YAW_LIMIT_DEG, above=0.0)
     """Eq. 3: |mu_x| > 90 ends the episode."""
     view_y_min_deg: float = 0.0
     """Eq. 3: mu_y < 0 ends the episode."""
     view_y_max_deg: float = spec.PANORAMA_HEIGHT_DEG
     """Eq. 3: mu_y > 135 ends the episode."""
-    body_turn_limit_deg: float = spec.BODY_TURN_LIMIT_DEG
+    body_turn_limit_deg: float = knob(spec.BODY_TURN_LIMIT_DEG, above=0.0)
     """Eq. 3: |theta_robot| > 180 ends the episode."""
     voice_cue: bool = False
     """Beyond the paper: the state carries a seventh value, 1 when the held sound is a voice
     (``observation.VOICE_FIELDS``); the paper's 6-D state cannot tell a caller from a noise."""
-    identity_reward: bool = False
-    """Beyond the paper, for training: the rewards follow the who-to-greet rule. INTERACT and WAIT
-    complete (Eq. 7-8) only at the scene's target; greeting anyone else ends the episode as wrong,
-    and with someone to attend, waiting with nobody in view completes nothing and pays nothing (a
-    child close below the view is there, the sonar says so; a walker lost from view is not waited
-    for, they are looked for). A caller comes first: while a voice (the cue) comes from
-    where no face in view is, turning the body to it pays as Eq. 4's turn to a sound, and INTERACT
-    or RESET there are wrong. Evaluation keeps the paper's rewards and judges the person in
-    ``is_success``."""
-    localiser_errors: bool = False
-    """With ``identity_reward``: allow for a localiser 20-50 deg off. The caller's own face in view,
-    up to ``CALLER_ERROR_DEG`` from where the localiser put the voice, is attended as any face, and
-    with the target out of view, returning from a sound is wrong (the caller is elsewhere). Off,
-    the identity rewards are those the sixth default was trained with."""
-    voice_latch: bool = False
-    """With ``identity_reward``: once the robot has attended the held voice in an episode, the voice
-    no longer comes first (the oracle's ``caller_reached``). Without it the rule is memoryless: a
-    caller found 30 deg or more off a wrong bearing could never be greeted, for turning to centre
-    their face turns the robot off the voice again."""
     wait_ends_episode: bool = True
     """The WAIT completions (Eq. 7's watching a far face, Eq. 8's nothing there) end the episode,
-    as in the paper's static scenes; scenes where something may still come (people walking
-    in, sounds that drop out) set this False, and the robot keeps waiting until time runs out."""
+    as in the paper's static scenes; where something may still come (people walking in, sounds
+    that drop out; or judging waiting as on the robot, where watching is WAIT after WAIT) the robot
+    keeps waiting until time runs out."""
     waiting_reward: float = 5.0
     """Beyond the paper: where waiting does not end the episode, each rightful WAIT pays this
     instead of the completion reward. A completion paid every step would be worth 1 / (1 - gamma)
@@ -147,20 +131,12 @@ class TaskConfig:
     forever (50) less than a greeting (docs/paper-interpretation.md)."""
 
     def __post_init__(self) -> None:
-        for name, value in vars(self).items():
-            if not isinstance(value, bool) and not math.isfinite(value):
-                raise ValueError(f"TaskConfig.{name} must be finite, got {value!r}")
+        settings.check(self)
+        if self.rewards not in REWARD_SETS:
+            raise ValueError(f"TaskConfig.rewards must be one of {', '.join(REWARD_SETS)}, got {self.rewards!r}")
 
 
 DEFAULT_TASK = TaskConfig()
-
-
-def with_voice_cue(world_config: Any, voice_cue: bool) -> Any:
-    """A world's config whose task gives the voice cue when ``voice_cue`` (else unchanged): what a
-    world's ``voice_cue=True`` argument does."""
-    if not voice_cue or world_config.task.voice_cue:
-        return world_config
-    return replace(world_config, task=replace(world_config.task, voice_cue=True))
 
 
 class StepResult(NamedTuple):
@@ -201,34 +177,6 @@ def out_of_bounds(pose: Pose, cfg: TaskConfig = DEFAULT_TASK) -> bool:
     )
 
 
-def judge(
-    prev: Percept, action: Action, cur: Percept, cfg: TaskConfig = DEFAULT_TASK, at_target: bool = True,
-    voice_faced: bool = False,
-) -> StepResult:
-    """Reward, termination and outcome of taking ``action`` in ``prev`` and arriving at ``cur``;
-    ``at_target``: the face ``prev`` holds is the scene's target, and ``voice_faced``: the robot has
-    attended the held voice earlier in the episode (``identity_reward`` and ``voice_latch`` ask;
-    a world keeps it with :func:`faced_the_voice`)."""
-    if out_of_bounds(cur.pose, cfg):
-        return StepResult(cfg.boundary_penalty, True, Outcome.BOUNDARY, "boundary")
-    obs = prev.obs
-    caller_in_view = cfg.localiser_errors and at_target and voice_attended(prev, CALLER_ERROR_DEG)
-    latched = cfg.voice_latch and voice_faced
-    if cfg.identity_reward and obs.voice_heard and not (latched or caller_in_view or voice_attended(prev)):
-        return _turn_to_sound(prev, action, cur, cfg, "voice")  # someone calls from elsewhere: them first
-    if obs.face_seen:
-        if cfg.identity_reward and not at_target and action in (Action.INTERACT, Action.WAIT):
-            # greeting someone else ends the episode; watching them completes nothing
-            return _wrong_terminal(action, "face", cfg) or StepResult(cfg.step_penalty, False, Outcome.NONE, "face")
-        return _face_search(prev, action, cur, cfg)
-    if obs.body_seen:
-        return _body_search(prev, action, cur, cfg)
-    someone_unseen = cfg.identity_reward and not at_target
-    if obs.sound_heard:
-        return _sound_search(prev, action, cur, cfg, someone_unseen and cfg.localiser_errors)
-    return _idle(action, cfg, someone_unseen)
-
-
 def voice_attended(percept: Percept, match_deg: float = VOICE_MATCH_DEG) -> bool:
     """The robot faces the held voice (within half a body step), or the face in view is where it
     comes from (within ``match_deg``): the caller is the one attended."""
@@ -245,85 +193,6 @@ def voice_attended(percept: Percept, match_deg: float = VOICE_MATCH_DEG) -> bool
 def faced_the_voice(before: bool, percept: Percept) -> bool:
     """The latch ``judge`` reads as ``voice_faced``: ``before`` or the voice attended in ``percept``."""
     return before or (percept.obs.voice_heard and voice_attended(percept))
-
-
-def _wrong_terminal(action: Action, mode: str, cfg: TaskConfig) -> StepResult | None:
-    if action is Action.INTERACT:
-        return StepResult(cfg.step_penalty, True, Outcome.WRONG_INTERACT, mode)
-    if action is Action.RESET:
-        return StepResult(cfg.step_penalty, True, Outcome.WRONG_RESET, mode)
-    return None
-
-
-def _face_search(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig) -> StepResult:
-    """Eq. 6-7: centre the face, then interact if close or keep watching if far."""
-    if action is Action.INTERACT or action is Action.WAIT:
-        if face_centred(prev, cfg):
-            close = prev.obs.d <= cfg.interaction_distance
-            if action is Action.INTERACT and close:
-                return StepResult(cfg.completion_reward, True, Outcome.INTERACTED, "face")
-            if action is Action.WAIT and not close:
-                return StepResult(_wait_reward(cfg), cfg.wait_ends_episode, Outcome.WATCHING, "face")
-    wrong = _wrong_terminal(action, "face", cfg)
-    if wrong is not None:
-        return wrong
-    if cur.obs.face_seen and face_distance(cur.obs) < face_distance(prev.obs):
-        return StepResult(cfg.face_closer_reward, False, Outcome.NONE, "face")
-    return StepResult(cfg.step_penalty, False, Outcome.NONE, "face")
-
-
-def _body_search(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig) -> StepResult:
-    """Eq. 5: only the body is seen, so raise the view to find the face."""
-    wrong = _wrong_terminal(action, "body", cfg)
-    if wrong is not None:
-        return wrong
-    if cur.pose.view_y > prev.pose.view_y:
-        reward = cfg.look_up_reward - cfg.look_up_distance_weight * prev.obs.d
-        return StepResult(reward, False, Outcome.NONE, "body")
-    return StepResult(cfg.step_penalty, False, Outcome.NONE, "body")
-
-
-def _sound_search(
-    prev: Percept, action: Action, cur: Percept, cfg: TaskConfig, someone_unseen: bool = False
-) -> StepResult:
-    """Eq. 4: turn the body to the sound; return if nobody is there. ``someone_unseen`` (identity
-    rewards: the scene's target is out of view, say a caller the localiser put 40 deg off), so
-    returning is wrong: the robot must look further."""
-    returning = action is Action.RESET and not someone_unseen
-    if returning and abs(theta_bearing_deg(prev.obs.theta)) <= cfg.reset_sound_threshold_deg:
-        return StepResult(cfg.completion_reward, True, Outcome.RETURNED, "sound")
-    return _turn_to_sound(prev, action, cur, cfg, "sound")
-
-
-def _turn_to_sound(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig, mode: str) -> StepResult:
-    """Eq. 4's shaping: a body turn that brings the held sound closer to the front pays; INTERACT
-    and RESET end the episode as wrong (the "voice" mode: a caller elsewhere, turned to first)."""
-    wrong = _wrong_terminal(action, mode, cfg)
-    if wrong is not None:
-        return wrong
-    if action in BODY_TURNS and cur.obs.sound_heard:
-        before, after = (abs(theta_bearing_deg(p.obs.theta)) for p in (prev, cur))
-        if before - after >= cfg.sound_turn_min_decrease_deg:
-            return StepResult(cfg.sound_turn_reward, False, Outcome.NONE, mode)
-    return StepResult(cfg.step_penalty, False, Outcome.NONE, mode)
-
-
-def _idle(action: Action, cfg: TaskConfig, someone_unseen: bool = False) -> StepResult:
-    """Eq. 8: nothing to attend to, so wait; ``someone_unseen`` (identity rewards: the scene has a
-    target nobody in view is), so waiting completes and pays nothing."""
-    if action is Action.WAIT and someone_unseen:
-        return StepResult(cfg.step_penalty, False, Outcome.NONE, "idle")
-    if action is Action.WAIT:
-        return StepResult(_wait_reward(cfg), cfg.wait_ends_episode, Outcome.IDLE, "idle")
-    wrong = _wrong_terminal(action, "idle", cfg)
-    if wrong is not None:
-        return wrong
-    return StepResult(cfg.step_penalty, False, Outcome.NONE, "idle")
-
-
-def _wait_reward(cfg: TaskConfig) -> float:
-    """Eq. 7-8's completion, or the per-step waiting reward where waiting does not end the episode."""
-    return cfg.completion_reward if cfg.wait_ends_episode else cfg.waiting_reward
 
 
 def is_success(outcome: Outcome, expected: Outcome) -> bool:

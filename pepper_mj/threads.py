@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import numpy as np
+from threadpoolctl import threadpool_limits
+
 _done = False
 
 
@@ -11,7 +14,6 @@ def single_thread() -> None:
     if _done:
         return
     import torch
-    from threadpoolctl import threadpool_limits
 
     torch.set_num_threads(1)
     threadpool_limits(limits=1)
@@ -29,7 +31,6 @@ def _warm_up_openblas() -> None:
     cases (perf), so it is where OpenBLAS's packing buffers land, not the
     arithmetic. ``benchmarks/train_speed.py`` measures both in fresh processes.
     """
-    import numpy as np
 
     a = np.ones((300, 300), dtype=np.float32)
     a @ a

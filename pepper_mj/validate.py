@@ -10,20 +10,24 @@ baseline in MuJoCo), ``report.md``, ``report.html`` and the plots.
 
 from __future__ import annotations
 
-import functools
-import html
 import io
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from pepper_mj.engines import Engine
-from pepper_mj.evaluation import Evaluation, evaluate, family_cases, paper_cases, world_options
+from pepper_mj.evaluation import Evaluation, Record, evaluate
 from pepper_mj.files import FolderLock, staged_folder
-from pepper_mj.policy import load
-from pepper_mj.scenarios import SCENARIO_NAMES
-from pepper_mj.worlds import make_world
+from pepper_mj.policy import Policy, load
+from pepper_mj.report import markdown_html, write_episode_video
+from pepper_mj.scenes.cases import Case, episode_seed, paper_cases
+from pepper_mj.scenes.scene import SCENARIO_NAMES
+from pepper_mj.worlds import WorldSpec
+from pepper_mj.worlds.options import WorldOptions
 
 BASELINES = ("builtin:scripted", "builtin:basic-awareness", "builtin:random")
 STALE_VIDEOS = ("episode-*.mp4", "episode-*.gif")
@@ -47,45 +51,41 @@ def _rate(stats) -> str:
 
 
 def validate(
-    policy_spec: str,
+    policy: Policy,
     out: Path,
     episodes_per_scenario: int = 100,
     seed: int = 0,
-    scenes: Path | None = None,
+    cases: Sequence[Case] | None = None,
+    options: WorldOptions | None = None,
     baselines: tuple[str, ...] = BASELINES,
     progress: bool = True,
-    families: list[str] | None = None,
     engine: Engine | None = None,
 ) -> dict[str, Any]:
-    """Run the validation and write its files into ``out``; returns results.json's content.
-    ``scenes`` is a scene file or a bundled name; ``families`` keeps some of its families."""
-    if scenes is not None:
-        from pepper_mj.scene_files import load_scene_file
+    """Run the validation of ``policy`` over ``cases`` (default: the paper's scenarios) in worlds
+    with ``options``, and write its files into ``out``; returns results.json's content."""
+    cases = list(cases) if cases is not None else paper_cases()
+    options = options or WorldOptions()
+    panorama_world, mujoco_world = WorldSpec("panorama", options=options), WorldSpec("mujoco", options=options)
 
-        cases = family_cases(load_scene_file(scenes, families))
-    else:
-        cases = paper_cases()
-
-    def run(spec: str, world: str) -> Evaluation:
-        return evaluate(load(spec), functools.partial(make_world, world), world, episodes_per_scenario,
-                        seed, progress=progress, cases=cases, engine=engine)
+    def run(subject: Policy, world: WorldSpec) -> Evaluation:
+        return evaluate(subject, world, episodes_per_scenario, seed, progress=progress, cases=cases, engine=engine)
 
     with FolderLock(out), staged_folder(out, stale=STALE_VIDEOS, last=("report.md", "report.html")) as stage:
-        panorama = run(policy_spec, "panorama")
-        mujoco = run(policy_spec, "mujoco")
-        others = [run(spec, "mujoco") for spec in baselines if spec != policy_spec]
+        panorama = run(policy, panorama_world)
+        mujoco = run(policy, mujoco_world)
+        others = [run(load(spec), mujoco_world) for spec in baselines if spec != policy.spec]
         gap = {str(k): panorama.scenarios[k].success_rate - mujoco.scenarios[k].success_rate
                for k in panorama.scenarios}
         gap["total"] = panorama.success_rate - mujoco.success_rate
         results = {"panorama": panorama.to_json(), "mujoco": mujoco.to_json(), "gap": gap}
         baselines_json = {e.policy: _comparison_row(e) for e in [mujoco, *others]}
-        videos = _videos(policy_spec, cases, seed, stage)
-        markdown = _markdown(policy_spec, panorama, mujoco, others, gap, videos)
+        videos = episode_videos(policy, mujoco_world, cases, seed, stage)
+        markdown = _markdown(policy.spec, panorama, mujoco, others, gap, videos)
         (stage / "success.png").write_bytes(_plot(panorama, mujoco, others))
         (stage / "results.json").write_text(json.dumps(results, indent=2) + "\n")
         (stage / "baselines.json").write_text(json.dumps(baselines_json, indent=2) + "\n")
         (stage / "report.md").write_text(markdown)
-        (stage / "report.html").write_text(_html(markdown))
+        (stage / "report.html").write_text(markdown_html(markdown, f"Sim-to-sim validation of {policy.spec}"))
     return results
 
 
@@ -93,23 +93,19 @@ def _label(key: Any) -> str:
     return f"{key}: {SCENARIO_NAMES[key]}" if isinstance(key, int) else str(key)
 
 
-def _videos(spec: str, cases, seed: int, out: Path) -> dict[Any, tuple[str, int]]:
-    """One MuJoCo video per case: its first evaluation episode."""
-    from pepper_mj.evaluation import episode_seed
-    from pepper_mj.report import write_episode_video
-
+def episode_videos(policy: Policy, world: WorldSpec, cases: Sequence[Case], seed: int, out: Path
+                   ) -> dict[Any, tuple[str, Record]]:
+    """One MuJoCo video per case, of its evaluation episode 0: the same world spec and seed, replayed
+    with a camera (one renderer for all). Returns each case's file name and the replayed record."""
     videos = {}
-    policy = load(spec)
-    for case in cases:
-        env = make_world("mujoco", render_mode="rgb_array", **world_options(policy))
-        try:
+    env = world.for_policy(policy).make(render_mode="rgb_array")
+    try:
+        for case in cases:
             s = episode_seed(seed, case.seed_key, 0)
-            path = out / f"episode-{case.key}.mp4"
-            frames = write_episode_video(path, env, policy, s, case.options(s))
-            name = path.name if path.exists() else path.with_suffix(".gif").name
-            videos[case.key] = (name, frames)
-        finally:
-            env.close()
+            path, record = write_episode_video(out / f"episode-{case.key}.mp4", env, policy, s, case.options(s))
+            videos[case.key] = (path.name, record)
+    finally:
+        env.close()
     return videos
 
 
@@ -198,8 +194,10 @@ def _markdown(
         f"| **total** | {100 * panorama.success_rate:.1f} % | {100 * mujoco.success_rate:.1f} % | "
         f"{100 * gap['total']:+.1f} | | | |"
     )
-    lines += ["", "![success](success.png)", "", "## One episode per scenario in MuJoCo", ""]
-    lines += [f"- {_label(key)}: [{name}]({name}) ({frames} frames)" for key, (name, frames) in videos.items()]
+    lines += ["", "![success](success.png)", "", "## One episode per scenario in MuJoCo", "",
+              "Each scenario's first evaluation episode, replayed with a camera.", ""]
+    lines += [f"- {_label(key)}: {record[2]} after {record[0]} steps, {'a success' if record[3] else 'a failure'}: "
+              f"[{name}]({name})" for key, (name, record) in videos.items()]
     lines += ["", "## Baselines in MuJoCo", ""]
     header = ["scenario", f"`{spec}`", *[f"`{e.policy}`" for e in others]]
     lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
@@ -221,42 +219,7 @@ def _markdown(
     return "\n".join(lines) + "\n"
 
 
-def _html(markdown: str) -> str:
-    """A self-contained HTML page of the Markdown report (tables and images; no external assets)."""
-    body, table = [], []
-
-    def flush() -> None:
-        if table:
-            rows = [r for r in table if not set(r.replace("|", "").strip()) <= {"-"}]
-            cells = [[html.escape(c.strip()).replace("`", "") for c in r.strip().strip("|").split("|")] for r in rows]
-            head = "".join(f"<th>{c}</th>" for c in cells[0])
-            rest = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in row) + "</tr>" for row in cells[1:])
-            body.append(f"<table><thead><tr>{head}</tr></thead><tbody>{rest}</tbody></table>")
-            table.clear()
-
-    for line in markdown.splitlines():
-        if line.startswith("|"):
-            table.append(line)
-            continue
-        flush()
-        if line.startswith("# "):
-            body.append(f"<h1>{html.escape(line[2:]).replace('`', '')}</h1>")
-        elif line.startswith("## "):
-            body.append(f"<h2>{html.escape(line[3:])}</h2>")
-        elif line.startswith("!["):
-            alt, src = line[2:].split("](")
-            body.append(f'<img alt="{html.escape(alt)}" src="{html.escape(src.rstrip(")"))}">')
-        elif line.strip():
-            body.append(f"<p>{html.escape(line)}</p>")
-    flush()
-    style = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto}table{border-collapse:collapse}"
-             "td,th{border:1px solid #ccc;padding:3px 8px}img{max-width:100%}")
-    return f"<!doctype html><html><head><meta charset='utf-8'><title>validation</title><style>{style}</style>" \
-           f"</head><body>{''.join(body)}</body></html>\n"
-
-
 def _plot(panorama: Evaluation, mujoco: Evaluation, others: list[Evaluation]) -> bytes:
-    import numpy as np
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 

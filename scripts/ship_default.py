@@ -19,14 +19,14 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from pepper_mj_training.config import config_from_dict, config_to_toml
+from pepper_mj_training.config import experiment_from_meta, experiment_toml
 
 from pepper_mj.evaluation import evaluate
 from pepper_mj.files import atomic_write_bytes, atomic_write_text
 from pepper_mj.policy import SHIPPED, load
 from pepper_mj.qnetwork import load_checkpoint, save_checkpoint
 from pepper_mj.report import table_v
-from pepper_mj.worlds.panorama import PanoramaEnv
+from pepper_mj.worlds import WorldSpec
 
 
 def main() -> None:
@@ -42,7 +42,8 @@ def main() -> None:
     out = args.out
     out.mkdir(parents=True, exist_ok=True)
     for i, member in enumerate(members, start=1):  # written before default.pt: a source may live in out
-        atomic_write_text(out / f"default-{i}.toml", config_to_toml(config_from_dict(member.meta["config"])))
+        recipe = experiment_from_meta(member.meta["config"], f"member {i}")
+        atomic_write_text(out / f"default-{i}.toml", experiment_toml(recipe))
         atomic_write_bytes(out / f"default-{i}-curves.png", member.curves)
     atomic_write_bytes(out / "default-curves.png", members[0].curves)
     for stale in (*out.glob("default-*.toml"), *out.glob("default-*-curves.png")):  # a larger ensemble's
@@ -50,7 +51,8 @@ def main() -> None:
             stale.unlink()
     meta = {"kind": "policy", "architecture": members[0].architecture, "members": [m.meta for m in members]}
     save_checkpoint(out / "default.pt", {"ensemble": [m.weights for m in members]}, meta)
-    result = evaluate(load(str(out / "default.pt")), PanoramaEnv, "panorama", 200, seed=args.seed, progress=False)
+    shipped = load("builtin:default" if out.resolve() == SHIPPED else str(out / "default.pt"))
+    result = evaluate(shipped, WorldSpec("panorama"), 200, seed=args.seed, progress=False)
     atomic_write_text(out / "default.json", json.dumps(result.to_json(), indent=2) + "\n")
     print(table_v(result))
 

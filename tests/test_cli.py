@@ -23,10 +23,12 @@ def test_evaluate_writes_the_contract_json(tmp_path: Path) -> None:
     assert proc.returncode == 0, proc.stderr
     assert "Success Rate (%)" in proc.stdout and "Positive Reward Rate" in proc.stdout
     data = json.loads(out.read_text())
-    assert set(data) == {"world", "policy", "seed", "episodes_per_scenario", "scenarios", "total",
+    assert set(data) == {"world", "world_spec", "policy", "seed", "episodes_per_scenario", "scenarios", "total",
                          "positive_reward_rate"}
     assert (data["world"], data["policy"], data["seed"], data["episodes_per_scenario"]) == (
         "panorama", "builtin:scripted", 4, 20)
+    # the world as the policy needs it (the oracle reads the voice cue), its config the panorama's own
+    assert data["world_spec"] == {"name": "panorama", "options": {"voice_cue": True}, "config": {}}
     assert set(data["scenarios"]) == {"1", "2", "3", "4", "5"}
     for s in data["scenarios"].values():
         assert set(s) == {"episodes", "successes", "success_rate", "mean_steps", "wrong_person"}  # contract + 1
@@ -141,15 +143,16 @@ def test_validate_writes_results_and_reports(tmp_path: Path) -> None:
     report = (out / "report.md").read_text()
     assert "builtin:basic-awareness" in report and "Table IX" in report and "failure taxonomy" in report
     page = (out / "report.html").read_text()
-    assert '<img alt="success" src="success.png">' in page and "<table>" in page
+    assert '<img alt="success" src="success.png"' in page and "<table>" in page
     assert (out / "success.png").read_bytes()[:4] == b"\x89PNG"
     import re
 
     import imageio.v2 as imageio
 
-    videos = re.findall(r"\[(episode-\d\.(?:mp4|gif))\]\(\1\) \((\d+) frames\)", report)
+    videos = re.findall(r"after (\d+) steps, a (?:success|failure): \[(episode-\d\.(?:mp4|gif))\]\(\2\)", report)
     assert len(videos) == 5
-    for name, frames in videos:
+    for steps, name in videos:
+        frames = int(steps) + 1  # the start and one per step
         with imageio.get_reader(out / name) as reader:
-            assert reader.count_frames() == int(frames), name
-            assert reader.get_data(int(frames) - 1).shape == (544, 640, 3), "the last frame decodes"
+            assert reader.count_frames() == frames, name
+            assert reader.get_data(frames - 1).shape == (544, 640, 3), "the last frame decodes"

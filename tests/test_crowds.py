@@ -2,25 +2,24 @@
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 import pytest
 
 from pepper_mj import spec
-from pepper_mj.crowds import (
+from pepper_mj.evaluation import evaluate
+from pepper_mj.policy import ScriptedPolicy
+from pepper_mj.scenes.cases import crowd_case
+from pepper_mj.scenes.crowds import (
     EDGE_BAND_DEG,
     STOP_BEARING_DEG,
     TARGET_CLEAR_DEG,
     clear,
-    crowd_case,
     sample_crowd,
     sample_walker,
 )
-from pepper_mj.evaluation import evaluate
-from pepper_mj.policy import ScriptedPolicy
-from pepper_mj.scenarios import Outcome, Scene, expected_outcome, who_to_greet
-from pepper_mj.worlds import make_world
+from pepper_mj.scenes.scene import Scene, expected_outcome, who_to_greet
+from pepper_mj.task import Outcome
+from pepper_mj.worlds import WorldSpec
 
 
 def test_the_same_seed_draws_the_same_crowd() -> None:
@@ -49,7 +48,7 @@ def test_crowds_keep_to_the_rule_and_its_clear_cases() -> None:
 
 
 def test_clear_refuses_a_caller_hidden_behind_a_nearer_person() -> None:
-    from pepper_mj.scenarios import Person
+    from pepper_mj.scenes.people import Person
 
     caller = Person(azimuth_deg=90.0, distance_m=2.5, speaking=True)
     nearer = Person(azimuth_deg=90.0 + TARGET_CLEAR_DEG / 2, distance_m=1.2)
@@ -59,7 +58,7 @@ def test_clear_refuses_a_caller_hidden_behind_a_nearer_person() -> None:
 
 @pytest.mark.parametrize("world, episodes", [("panorama", 300), ("mujoco", 60)])
 def test_the_scripted_oracle_greets_the_right_person_in_crowds(world: str, episodes: int) -> None:
-    result = evaluate(ScriptedPolicy(), functools.partial(make_world, world), world, episodes, seed=31,
+    result = evaluate(ScriptedPolicy(), WorldSpec(world), episodes, seed=31,
                       progress=False, cases=[crowd_case()])
     row = result.scenarios["crowd"]
     assert row.success_rate >= 0.97 and row.wrong_person <= 0.01 * episodes, (row.success_rate, row.outcomes)
@@ -85,14 +84,14 @@ def test_walkers_come_up_from_anywhere_and_the_scene_names_them_with_the_outcome
 
 @pytest.mark.parametrize("world, episodes", [("panorama", 200), ("mujoco", 30)])
 def test_the_scripted_oracle_greets_or_watches_walkers_as_they_stop(world: str, episodes: int) -> None:
-    result = evaluate(ScriptedPolicy(), functools.partial(make_world, world), world, episodes, seed=32,
+    result = evaluate(ScriptedPolicy(), WorldSpec(world), episodes, seed=32,
                       progress=False, cases=[crowd_case(kind="walker")])
     row = result.scenarios["walker"]
     assert row.success_rate >= 0.97, (row.success_rate, row.outcomes)
 
 
 def test_people_at_the_tablet_stand_close_in_front_to_be_greeted_and_children_may_be_below_the_view() -> None:
-    from pepper_mj.crowds import AT_THE_TABLET_DEG, AT_THE_TABLET_M, sample_at_the_tablet
+    from pepper_mj.scenes.crowds import AT_THE_TABLET_DEG, AT_THE_TABLET_M, sample_at_the_tablet
     from pepper_mj.worlds.panorama import PanoramaEnv
 
     rng = np.random.default_rng(4)

@@ -21,15 +21,15 @@ import pytest
 ray = pytest.importorskip("ray")
 
 from pepper_mj.engines import RayEngine, make_engine  # noqa: E402
-from pepper_mj.evaluation import evaluate, family_cases  # noqa: E402
+from pepper_mj.evaluation import evaluate  # noqa: E402
 from pepper_mj.policy import load  # noqa: E402
-from pepper_mj.scene_files import load_scene_file  # noqa: E402
-from pepper_mj.worlds.mujoco import MujocoEnv  # noqa: E402
-from pepper_mj.worlds.panorama import PanoramaEnv  # noqa: E402
+from pepper_mj.scenes.cases import family_cases  # noqa: E402
+from pepper_mj.scenes.scene_files import load_scene_file  # noqa: E402
+from pepper_mj.worlds import WorldSpec  # noqa: E402
 
 PEPPER_MJ = [sys.executable, "-m", "pepper_mj"]
-TINY = ("episodes = 20\nhidden = [16, 8]\nbuffer_size = 200\nlearning_starts = 64\nbatch_size = 32\n"
-        "eval_every = 0\ncheckpoint_every = 10\n")
+TINY = ("[algorithm]\nepisodes = 20\nbuffer_size = 200\nlearning_starts = 64\nbatch_size = 32\n"
+        "eval_every = 0\ncheckpoint_every = 10\n[network]\nhidden = [16, 8]\n")
 
 
 # Ray workers import the project from their own environment (the editable install here); this test
@@ -74,13 +74,13 @@ def test_a_task_whose_worker_is_killed_is_retried_and_completes(ray_engine, tmp_
 
 def test_an_evaluation_sharded_over_two_ray_workers_equals_the_serial_json(ray_engine) -> None:
     default = load("builtin:default")
-    serial = evaluate(default, PanoramaEnv, "panorama", 60, seed=3, progress=False)
-    sharded = evaluate(default, PanoramaEnv, "panorama", 60, seed=3, progress=False, engine=ray_engine)
+    serial = evaluate(default, WorldSpec("panorama"), 60, seed=3, progress=False)
+    sharded = evaluate(default, WorldSpec("panorama"), 60, seed=3, progress=False, engine=ray_engine)
     assert sharded.to_json() == serial.to_json()
     cases = family_cases(load_scene_file("lobby", ["caller-behind-a-near-silent-one", "door-bangs", "at-the-tablet"]))
     scripted = load("builtin:scripted")
-    serial = evaluate(scripted, MujocoEnv, "mujoco", 6, seed=8, progress=False, cases=cases)
-    sharded = evaluate(scripted, MujocoEnv, "mujoco", 6, seed=8, progress=False, cases=cases, engine=ray_engine)
+    serial = evaluate(scripted, WorldSpec("mujoco"), 6, seed=8, progress=False, cases=cases)
+    sharded = evaluate(scripted, WorldSpec("mujoco"), 6, seed=8, progress=False, cases=cases, engine=ray_engine)
     assert sharded.to_json() == serial.to_json()
 
 
@@ -94,8 +94,8 @@ def _sweep(tmp_path: Path, engine: str, out: Path) -> subprocess.CompletedProces
 
 
 def test_a_sweep_through_ray_writes_what_the_local_pool_writes(tmp_path: Path) -> None:
-    (tmp_path / "relu.toml").write_text('name = "relu"\nactivation = "relu"\n' + TINY)
-    (tmp_path / "sigmoid.toml").write_text('name = "sigmoid"\nactivation = "sigmoid"\n' + TINY)
+    (tmp_path / "relu.toml").write_text('name = "relu"\n' + TINY + 'activation = "relu"\n')
+    (tmp_path / "sigmoid.toml").write_text('name = "sigmoid"\n' + TINY + 'activation = "sigmoid"\n')
     local, remote = tmp_path / "local", tmp_path / "ray"
     for engine, out in (("local", local), ("ray", remote)):
         proc = _sweep(tmp_path, engine, out)

@@ -134,13 +134,17 @@ expected = "idle"
 def test_a_validate_rerun_killed_mid_way_leaves_the_earlier_report_whole(tmp_path: Path) -> None:
     import time
 
+    from pepper_mj.policy import load
+    from pepper_mj.scenes.cases import family_cases
+    from pepper_mj.scenes.scene_files import load_scene_file
     from pepper_mj.validate import validate
 
     out = tmp_path / "val"
     first, second = tmp_path / "first.toml", tmp_path / "second.toml"
     first.write_text(SCENES.format("first"))
     second.write_text(SCENES.format("second"))
-    validate("builtin:scripted", out, 1, scenes=first, baselines=(), progress=False)
+    validate(load("builtin:scripted"), out, 1, cases=family_cases(load_scene_file(first)), baselines=(),
+             progress=False)
     before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file() and p.name != ".lock"}
     assert {"report.md", "episode-first-near.mp4", "episode-first-empty.mp4"} <= set(before)
     rerun = subprocess.Popen([sys.executable, "-m", "pepper_mj", "validate", "--policy", "builtin:random",
@@ -154,7 +158,8 @@ def test_a_validate_rerun_killed_mid_way_leaves_the_earlier_report_whole(tmp_pat
     assert list(out.glob(".staging-*")), "the rerun was killed while it wrote its videos"
     after = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file() and p.name != ".lock"}
     assert after == before, "the earlier report and its videos, unchanged and alone"
-    validate("builtin:random", out, 1, scenes=second, baselines=(), progress=False)
+    validate(load("builtin:random"), out, 1, cases=family_cases(load_scene_file(second)), baselines=(),
+             progress=False)
     names = {p.name for p in out.iterdir()}
     assert "episode-second-near.mp4" in names and not any(n.startswith("episode-first") for n in names)
     assert not any(n.startswith(".staging-") for n in names), "the killed run's half is gone"

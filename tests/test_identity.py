@@ -15,11 +15,13 @@ import pytest
 
 from pepper_mj import spec
 from pepper_mj.actions import Action
-from pepper_mj.evaluation import family_cases
 from pepper_mj.naoqi import keys
+from pepper_mj.observation import FIELDS
 from pepper_mj.policy import ScriptedPolicy
-from pepper_mj.scenarios import Outcome, scene_from_dict, who_to_greet
-from pepper_mj.task import wrong_person
+from pepper_mj.scenes.cases import family_cases
+from pepper_mj.scenes.dicts import scene_from_dict
+from pepper_mj.scenes.scene import who_to_greet
+from pepper_mj.task import Outcome, wrong_person
 from pepper_mj.worlds.mujoco import MujocoEnv
 from pepper_mj.worlds.panorama import PanoramaEnv
 
@@ -99,7 +101,7 @@ def test_the_state_holds_the_nearest_person_in_view(world) -> None:
 # -- the virtual robot's judge, through its NAOqi services (in process, no transport) ----------------
 def test_the_virtual_robots_judge_checks_whom_it_greeted() -> None:
     from pepper_mj.naoqi.virtual import VirtualConfig, VirtualPepper, services
-    from pepper_mj.scene_files import SceneFamily
+    from pepper_mj.scenes.scene_files import SceneFamily
 
     family = SceneFamily("caller-left", spec=SILENT_IN_FRONT_CALLER_LEFT)
     robot = VirtualPepper(family_cases([family]), VirtualConfig(time_factor=20.0, intermission_s=0.5))
@@ -126,13 +128,14 @@ def test_the_virtual_robots_judge_checks_whom_it_greeted() -> None:
 
 def test_the_evaluation_json_counts_wrong_person_outcomes() -> None:
     from pepper_mj.evaluation import evaluate
-    from pepper_mj.scene_files import SceneFamily
+    from pepper_mj.scenes.scene_files import SceneFamily
+    from pepper_mj.worlds import WorldSpec
 
     class PaperOracle(ScriptedPolicy):
-        voice_cue = False  # the paper's 6-D state: no voice cue, so the face in view wins
+        state = FIELDS  # the paper's 6-D state: no voice cue, so the face in view wins
 
     families = [SceneFamily("caller-left", spec=SILENT_IN_FRONT_CALLER_LEFT)]
-    result = evaluate(PaperOracle(), PanoramaEnv, "panorama", 5, seed=0, progress=False,
+    result = evaluate(PaperOracle(), WorldSpec("panorama"), 5, seed=0, progress=False,
                       cases=family_cases(families)).to_json()
     row = result["scenarios"]["caller-left"]
     assert row["successes"] == 0 and row["wrong_person"] == 5 and result["total"]["wrong_person"] == 5

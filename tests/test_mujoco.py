@@ -15,11 +15,14 @@ from pepper_mj import spec
 from pepper_mj.actions import Action
 from pepper_mj.evaluation import evaluate
 from pepper_mj.policy import load
-from pepper_mj.scenarios import FIGURE, SCENARIOS
+from pepper_mj.scenes.people import FIGURE
+from pepper_mj.scenes.scene import SCENARIOS
 from pepper_mj.sensors import SoundModel
 from pepper_mj.task import Outcome, TaskConfig
+from pepper_mj.worlds import WorldSpec
 from pepper_mj.worlds.mujoco import MujocoConfig, MujocoEnv
 from pepper_mj.worlds.mujoco_scene import asset_dir
+from pepper_mj.worlds.options import WorldOptions
 from pepper_mj.worlds.pepper_sim import SimConfig
 
 FOLDER = asset_dir()
@@ -329,20 +332,17 @@ def test_rgb_array_render_composes_head_and_overview_cameras() -> None:
 
 
 def test_keep_waiting_episodes_go_on_after_a_rightful_wait() -> None:
-    """With ``keep_waiting_probability = 1`` a WAIT with nobody there pays the waiting reward and the
-    episode goes on, as on the robot; by default it is Eq. 8's completion and the end."""
-    keep = MujocoConfig(keep_waiting_probability=1.0)
-    for config, expected in ((MujocoConfig(), (100.0, True)), (keep, (5.0, False))):
-        world = MujocoEnv(config)
+    """With ``keep_waiting`` a WAIT with nobody there pays the waiting reward and the episode goes on,
+    as on the robot; by default it is Eq. 8's completion and the end."""
+    for keep, expected in ((False, (100.0, True)), (True, (5.0, False))):
+        world = WorldSpec("mujoco", options=WorldOptions(keep_waiting=keep)).make()
         world.reset(seed=3, options={"scenario": 5})
         _, reward, terminated, _, info = world.step(Action.WAIT)
         assert (reward, terminated) == expected and info["outcome"] == Outcome.IDLE
-    with pytest.raises(ValueError, match="keep_waiting_probability"):
-        MujocoConfig(keep_waiting_probability=2.0)
 
 
 def test_scripted_oracle_in_mujoco_with_default_noise() -> None:
-    result = evaluate(load("builtin:scripted"), MujocoEnv, "mujoco", 100, seed=0, progress=False)
+    result = evaluate(load("builtin:scripted"), WorldSpec("mujoco"), 100, seed=0, progress=False)
     for k in SCENARIOS:
         assert result.scenarios[k].success_rate >= 0.97, (k, dict(result.scenarios[k].outcomes))
 

@@ -382,7 +382,7 @@ def test_a_short_memory_reply_or_a_nan_heading_is_a_fault_and_no_command(call, t
 @pytest.mark.parametrize("scenario, voice", [(1, 1.0), (3, 0.0)])
 def test_a_callers_voice_and_a_noise_reach_the_bridge_as_the_voice_cue(scenario, voice):
     """Scenario 1's caller is heard with SpeechDetected = 1, scenario 3's noise with 0: the 7th value."""
-    from pepper_mj.evaluation import Case
+    from pepper_mj.scenes.cases import Case
 
     with virtual_pepper([Case(scenario, scenario)]) as (robot, url):
         client = QiRobot(url)

@@ -11,9 +11,8 @@ import pytest
 import pepper_mj  # noqa: F401  (registers the environments)
 from pepper_mj import spec
 from pepper_mj.actions import Action
-from pepper_mj.evaluation import evaluate
-from pepper_mj.policy import load
-from pepper_mj.scenarios import Person, Scene, Sound
+from pepper_mj.scenes.people import Person, Sound
+from pepper_mj.scenes.scene import Scene
 from pepper_mj.task import Outcome
 from pepper_mj.worlds.mujoco import MujocoConfig, MujocoEnv
 from pepper_mj.worlds.panorama import PanoramaConfig, PanoramaEnv
@@ -242,44 +241,33 @@ def test_sound_outliers_err_uniformly_up_to_their_bound_in_their_share_of_episod
 
 
 def test_keep_waiting_episodes_go_on_after_a_rightful_wait_and_end_as_that_wait() -> None:
-    """In its share of episodes a rightful WAIT pays the waiting reward and the episode goes on until
-    time runs out, judged a success (as waiting on the robot is); wrong moves still end it. With no
-    share asked for, the draws are the ones before."""
+    """With ``keep_waiting`` a rightful WAIT pays the waiting reward and the episode goes on until
+    time runs out, judged a success (as waiting on the robot is); wrong moves still end it. The option
+    draws nothing: the scenes are those of a world without it."""
     nobody = Scene(expected=Outcome.IDLE)
-    env = PanoramaEnv(PanoramaConfig(keep_waiting_probability=0.4, max_episode_steps=10))
-    went_on = []
-    for s in range(400):
-        env.reset(seed=s, options={"scene": nobody})
+    env = PanoramaEnv(PanoramaConfig(max_episode_steps=10), keep_waiting=True)
+    env.reset(seed=0, options={"scene": nobody})
+    for step in range(10):
         _, reward, terminated, truncated, info = env.step(Action.WAIT)
-        went_on.append(not terminated)
-        assert (reward, terminated) == ((5.0, False) if not terminated else (100.0, True))
-        if not terminated and s % 4 == 0:
-            for _ in range(9):
-                _, reward, terminated, truncated, info = env.step(Action.WAIT)
-                assert reward == 5.0 and not terminated
-            assert truncated and info["outcome"] == Outcome.IDLE and info["is_success"]
-    assert np.mean(went_on) == pytest.approx(0.4, abs=0.06)
-    always = PanoramaEnv(PanoramaConfig(keep_waiting_probability=1.0))
-    always.reset(seed=0, options={"scene": nobody})
-    always.step(Action.WAIT)
-    _, _, terminated, _, info = always.step(Action.INTERACT)
+        assert (reward, terminated, truncated) == (5.0, False, step == 9)
+    assert info["outcome"] == Outcome.IDLE and info["is_success"]
+    env.reset(seed=0, options={"scene": nobody})
+    env.step(Action.WAIT)
+    _, _, terminated, _, info = env.step(Action.INTERACT)
     assert terminated and info["outcome"] == Outcome.WRONG_INTERACT
-    plain, same = PanoramaEnv(PanoramaConfig()), PanoramaEnv(PanoramaConfig(keep_waiting_probability=0.0))
+    plain, keep = PanoramaEnv(), PanoramaEnv(keep_waiting=True)
     for s in range(5):
-        np.testing.assert_array_equal(plain.reset(seed=s)[0], same.reset(seed=s)[0])
-    with pytest.raises(ValueError, match="keep_waiting_probability"):
-        PanoramaConfig(keep_waiting_probability=-0.1)
+        np.testing.assert_array_equal(plain.reset(seed=s)[0], keep.reset(seed=s)[0])
+    assert plain.config.task.wait_ends_episode and not keep.config.task.wait_ends_episode
 
 
-@pytest.mark.parametrize("latch", [False, True])
-def test_the_voice_latch_lets_the_caller_found_off_a_wrong_bearing_be_greeted(latch: bool) -> None:
+def test_once_faced_the_voice_no_longer_comes_first_so_a_caller_off_a_wrong_bearing_is_greeted() -> None:
     """The held voice 35-45 deg left of a caller in front: the robot turns to it (nobody there), then
-    back to the caller and greets them. With the latch the voice no longer comes first once faced,
-    so the greeting completes; without it the caller's face, over 30 deg from the voice, is taken
-    for someone else's and the greeting is wrong."""
+    back to the caller and greets them. The who-to-greet rewards latch: once the voice was faced it no
+    longer comes first, so the caller's face, over 30 deg from the voice, can be greeted."""
     from pepper_mj.task import TaskConfig
 
-    task = TaskConfig(voice_cue=True, identity_reward=True, voice_latch=latch)
+    task = TaskConfig(voice_cue=True, rewards="who-to-greet")
     env = PanoramaEnv(PanoramaConfig(sound_outlier_probability=1.0, sound_outlier_deg=45.0, task=task))
     scene = Scene(people=(Person(0.0, 1.2, 1.7, speaking=True),), expected=Outcome.INTERACTED, target=0)
     seed = next(s for s in range(500) if 35 <= env.reset(seed=s, options={"scene": scene})[0][4] * 180 <= 45)
@@ -292,14 +280,13 @@ def test_the_voice_latch_lets_the_caller_found_off_a_wrong_bearing_be_greeted(la
     while env.percept.pose.body_yaw > 0:  # back to the caller
         obs, _, _, _, info = env.step(Action.BODY_RIGHT)
         modes.append(info["mode"])
-    assert ("voice" in modes) is not latch
+    assert "voice" not in modes
     for _ in range(20):  # raise the view to the face
         if obs[0] != -1.0 and math.hypot(obs[0], obs[1]) < 0.25:
             break
         obs, *_ = env.step(Action.LOOK_UP if obs[1] < 0 or obs[0] == -1.0 else Action.LOOK_DOWN)
     _, reward, terminated, _, info = env.step(Action.INTERACT)
-    expected = Outcome.INTERACTED if latch else Outcome.WRONG_INTERACT
-    assert terminated and info["outcome"] == expected and info["greeted"] == 0
+    assert terminated and info["outcome"] == Outcome.INTERACTED and info["greeted"] == 0
 
 
 def test_random_start_pitch_is_off_by_default_and_in_look_steps_when_on() -> None:
@@ -344,34 +331,6 @@ def test_the_voice_cue_is_the_seventh_value_only_when_asked_for() -> None:
     obs, _ = env.reset(seed=0, options={"scenario": 5})
     assert obs[6] == 0.0, "no sound, no voice"
     assert env.observation_space.contains(obs)
-
-
-def test_the_paper_literal_sampler_draws_the_papers_rules_independently() -> None:
-    from pepper_mj.worlds.panorama_literal import FACE_ABOVE_BODY_DEG, FACE_OFF_BODY_DEG, sample_literal
-
-    config = PanoramaConfig(literal_probability=1.0)
-    rng = np.random.default_rng(4)
-    gaps, ds = [], []
-    for _ in range(400):
-        scene, targets = sample_literal(int(rng.integers(1, 6)), rng, config)
-        assert len(targets) == len(scene.people)
-        for person, t in zip(scene.people, targets, strict=True):
-            assert FACE_ABOVE_BODY_DEG[0] <= t.face_y - t.body_y <= FACE_ABOVE_BODY_DEG[1]
-            assert abs(t.face_dx) <= FACE_OFF_BODY_DEG and abs(t.body_y - 65.0) <= config.sampler.body_view_margin_deg
-            assert t.sonar_range == pytest.approx(person.sonar_range_m) and t.azimuth == person.azimuth_deg
-            gaps.append(t.face_y - t.body_y)
-            ds.append(t.sonar_range / 3.0)
-    # independent draws: the face-body gap says nothing about the distance (the project's sampler ties them)
-    assert abs(np.corrcoef(gaps, ds)[0, 1]) < 0.15 and min(ds) < 0.05 and max(ds) > 0.95
-
-
-@pytest.mark.parametrize("band", [(0.0, 1.0), (0.45, 0.55)])
-def test_the_scripted_oracle_holds_under_the_paper_literal_sampler(band) -> None:
-    config = PanoramaConfig(literal_probability=1.0, literal_d=band)
-    result = evaluate(load("builtin:scripted"), lambda **kw: PanoramaEnv(config, **kw), "panorama", 150, seed=2,
-                      progress=False)
-    for k, stats in result.scenarios.items():
-        assert stats.success_rate >= 0.97, (band, k, stats.outcomes)
 
 
 def test_walkers_move_their_dots_along_the_waypoints_as_in_mujoco() -> None:

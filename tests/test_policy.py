@@ -2,19 +2,24 @@
 
 from __future__ import annotations
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
+import pepper_mj  # noqa: F401  (registers the environments)
 from pepper_mj.actions import Action
 from pepper_mj.evaluation import evaluate
+from pepper_mj.observation import FIELDS, VOICE_FIELDS
 from pepper_mj.policy import Policy, RandomPolicy, ScriptedPolicy, load
-from pepper_mj.scenarios import SCENARIOS
-from pepper_mj.worlds.panorama import PanoramaConfig, PanoramaEnv
+from pepper_mj.scenes.scene import SCENARIOS
+from pepper_mj.worlds import WorldSpec
+from pepper_mj.worlds.options import WorldOptions
+from pepper_mj.worlds.panorama import PanoramaConfig
 
 
 @pytest.mark.parametrize("seed", [0, 12345])
 def test_scripted_oracle_solves_every_scenario(seed: int) -> None:
-    result = evaluate(load("builtin:scripted"), PanoramaEnv, "panorama", 200, seed=seed, progress=False)
+    result = evaluate(load("builtin:scripted"), WorldSpec("panorama"), 200, seed=seed, progress=False)
     for k in SCENARIOS:
         stats = result.scenarios[k]
         assert stats.episodes == 200
@@ -67,9 +72,9 @@ def test_waiting_that_goes_on_is_kept_up_as_on_the_robot(spec: str) -> None:
     """On the robot watching is WAIT after WAIT (the virtual Pepper judges it after 3 s without a
     move). Judged so in the panorama (``evaluate --keep-waiting``), the shipped default and the oracle
     are still rightly waiting when time runs out: a policy with memory that alternated WAIT and a move
-    there (greet_13-14, 65 % in scenario 1) failed the qi acceptance the same way."""
-    config = PanoramaConfig(keep_waiting_probability=1.0, max_episode_steps=100)
-    result = evaluate(load(spec), lambda **kw: PanoramaEnv(config, **kw), "panorama", 30, seed=8, progress=False)
+    there (65 % in scenario 1) failed the qi acceptance the same way."""
+    world = WorldSpec("panorama", PanoramaConfig(max_episode_steps=100), WorldOptions(keep_waiting=True))
+    result = evaluate(load(spec), world, 30, seed=8, progress=False)
     for key, row in result.scenarios.items():
         assert row.success_rate >= 0.95, (key, dict(row.outcomes))
     assert result.scenarios[5].mean_steps == 100, "nobody there: WAIT until time runs out"
@@ -85,12 +90,23 @@ def test_random_policy_is_seeded_per_episode() -> None:
     assert set(seq_a) <= set(range(9)) and len(set(seq_a)) > 3
 
 
-def test_builtins_satisfy_the_policy_protocol() -> None:
-    for spec in ("builtin:scripted", "builtin:random"):
-        policy = load(spec)
-        assert isinstance(policy, Policy) and policy.name == spec
-        actions = policy.act_batch(np.tile(np.array([-1, -1, -1, -1, -2, 1.0], dtype=np.float32), (4, 1)))
-        assert actions.shape == (4,)
+@pytest.mark.parametrize("spec, state, memory", [
+    ("builtin:default", VOICE_FIELDS, True),
+    ("builtin:scripted", VOICE_FIELDS, True),
+    ("builtin:basic-awareness", FIELDS, True),
+    ("builtin:random", FIELDS, True),
+])
+def test_a_loaded_policy_says_what_it_needs(spec: str, state: tuple, memory: bool) -> None:
+    """Its spec, the state it reads and the world options that give it, and whether it has memory; a
+    world made with those options gives it states of that size."""
+    policy = load(spec)
+    assert isinstance(policy, Policy) and policy.spec == spec
+    assert (policy.state, policy.memory) == (state, memory)
+    assert policy.world_options == ({"voice_cue": True} if state == VOICE_FIELDS else {})
+    env = gym.make("pepper_mj/Panorama-v0", **policy.world_options)
+    obs, _ = env.reset(seed=0)
+    policy.reset(0)
+    assert obs.shape == (len(state),) and 0 <= policy.act(obs) < 9
 
 
 @pytest.mark.parametrize("spec", ["builtin:nope", "scripted", "", "builtin:"])
@@ -100,14 +116,14 @@ def test_unknown_policies_are_refused(spec: str) -> None:
 
 
 def test_basic_awareness_finds_and_engages_people_but_looks_at_sounds_with_its_head() -> None:
-    result = evaluate(load("builtin:basic-awareness"), PanoramaEnv, "panorama", 100, seed=3, progress=False)
+    result = evaluate(load("builtin:basic-awareness"), WorldSpec("panorama"), 100, seed=3, progress=False)
     for k in (1, 2, 4, 5):
         assert result.scenarios[k].success_rate >= 0.95, (k, dict(result.scenarios[k].outcomes))
     # scenario 3: it looks at the empty source with the head and goes back without turning its body,
     # which the paper does not count as "turning towards the sound source" (Eq. 4: |theta| <= 15)
     assert result.scenarios[3].outcomes["wrong_reset"] >= 80
     assert result.scenarios[1].mean_steps > 3 * evaluate(
-        load("builtin:scripted"), PanoramaEnv, "panorama", 100, seed=3, progress=False
+        load("builtin:scripted"), WorldSpec("panorama"), 100, seed=3, progress=False
     ).scenarios[1].mean_steps, "head-first looking at 1 deg a step is slow"
 
 

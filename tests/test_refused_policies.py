@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 import torch
 
+from pepper_mj.observation import VOICE_FIELDS
 from pepper_mj.policy import load
 from pepper_mj.qnetwork import CheckpointError, QNetwork, save_checkpoint
 
@@ -52,8 +53,9 @@ def test_a_crafted_architecture_with_a_valid_digest_is_a_clear_error(tmp_path: P
 
 def test_a_diverging_training_stops_with_a_one_line_error_and_writes_no_policy(tmp_path: Path) -> None:
     config = tmp_path / "diverge.toml"
-    config.write_text('name = "diverge"\nepisodes = 60\nhidden = [16, 8]\nbuffer_size = 200\nlearning_starts = 64\n'
-                      'batch_size = 32\neval_every = 0\ncheckpoint_every = 0\nlearning_rate = 1e30\n')
+    config.write_text('name = "diverge"\n[algorithm]\nepisodes = 60\nbuffer_size = 200\nlearning_starts = 64\n'
+                      'batch_size = 32\neval_every = 0\ncheckpoint_every = 0\nlearning_rate = 1e30\n'
+                      '[network]\nhidden = [16, 8]\n')
     out = tmp_path / "run"
     done = subprocess.run([*PEPPER_MJ, "train", "--config", str(config), "--out", str(out), "--no-progress",
                            "--no-tensorboard"], capture_output=True, text=True, timeout=300)
@@ -66,8 +68,8 @@ def test_two_trainings_into_one_folder_one_runs_the_other_stops_at_once(tmp_path
     import time
 
     config = tmp_path / "long.toml"
-    config.write_text('name = "long"\nepisodes = 5000\nhidden = [16, 8]\nbuffer_size = 200\nlearning_starts = 64\n'
-                      'batch_size = 32\neval_every = 0\ncheckpoint_every = 20\n')
+    config.write_text('name = "long"\n[algorithm]\nepisodes = 5000\nbuffer_size = 200\nlearning_starts = 64\n'
+                      'batch_size = 32\neval_every = 0\ncheckpoint_every = 20\n[network]\nhidden = [16, 8]\n')
     out = tmp_path / "run"
     command = [*PEPPER_MJ, "train", "--config", str(config), "--out", str(out), "--no-progress", "--no-tensorboard"]
     first = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -125,7 +127,7 @@ def test_bad_input_is_one_line_naming_what_is_wrong(tmp_path: Path) -> None:
 def test_ctrl_d_or_ctrl_c_at_the_password_prompt_is_a_robot_error(monkeypatch, key) -> None:
     import getpass
 
-    from pepper_mj.naoqi.qi_robot import credentials
+    from pepper_mj.naoqi.reach import credentials
     from pepper_mj.naoqi.robot import RobotError
 
     def interrupted(prompt: str) -> str:
@@ -151,15 +153,23 @@ def test_an_unusable_gl_backend_is_one_line_before_any_evaluation(tmp_path: Path
     assert not out.exists(), "nothing was run or written"
 
 
-@pytest.mark.parametrize("key, value, message", [
-    ("hidden", (True, True), "hidden must be two positive sizes"),
-    ("eval_episodes_per_scenario", 0, "eval_episodes_per_scenario must be at least 1"),
+@pytest.mark.parametrize("table, key, value, message", [
+    ("network", "hidden", [True, True], r"\[network\].hidden\[0\] must be an integer"),
+    ("network", "hidden", [0, 8], r"NetworkConfig.hidden must be within \[1, 4096\]"),
+    ("algorithm", "eval_episodes_per_scenario", 0, "TrainConfig.eval_episodes_per_scenario must be at least 1"),
+    ("world.task", "rewards", "identity", "TaskConfig.rewards must be one of paper, who-to-greet"),
 ])
-def test_odd_training_configs_are_refused(key: str, value, message: str) -> None:
-    from pepper_mj_training.config import TrainConfig
+def test_odd_training_configs_are_refused(table: str, key: str, value, message: str) -> None:
+    from pepper_mj_training.config import experiment_from_tables
 
+    *parents, last = table.split(".")
+    tables: dict = {}
+    inner = tables
+    for name in (*parents, last):
+        inner = inner.setdefault(name, {})
+    inner[key] = value
     with pytest.raises(ValueError, match=message):
-        TrainConfig(**{key: value})
+        experiment_from_tables(tables, "config")
 
 
 @pytest.mark.parametrize("url", ["tcp://127.0.0.1:99999", "tcp://127.0.0.1:abc", "http://127.0.0.1:9559"])
@@ -178,10 +188,10 @@ def test_a_seven_input_network_round_trips_and_other_input_counts_are_refused(tm
     assert net.architecture()["inputs"] == 7 and "inputs" not in QNetwork().architecture()
     assert QNetwork.from_architecture(net.architecture()).inputs == 7
     policy = DQNPolicy(net, "seven")
-    assert policy.voice_cue and policy.q_values(np.zeros(7)).shape == (1, 9)
+    assert policy.state == VOICE_FIELDS and policy.q_values(np.zeros(7)).shape == (1, 9)
     for inputs in (5, 8, True, 7.0):
         with pytest.raises(CheckpointError):
             QNetwork.from_architecture({**net.architecture(), "inputs": inputs})
     path = tmp_path / "seven.pt"
     save_checkpoint(path, {"q": net.state_dict()}, {"kind": "policy", "architecture": net.architecture()})
-    assert load(str(path)).voice_cue
+    assert load(str(path)).world_options == {"voice_cue": True}

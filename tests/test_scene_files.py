@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pepper_mj.scene_files import SceneFileError, load_scene_file
+from pepper_mj.scenes.scene_files import SceneFileError, load_scene_file
 from pepper_mj.task import Outcome
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -105,7 +105,7 @@ def test_bad_targets_and_families_are_one_line_errors_with_nothing_run(tmp_path:
 
 
 def test_numpy_numbers_are_numbers_and_odd_values_are_errors() -> None:
-    from pepper_mj.scenarios import scene_from_dict
+    from pepper_mj.scenes.dicts import scene_from_dict
 
     scene = scene_from_dict({"people": [{"azimuth_deg": np.float32(10.0), "distance_m": np.int64(2)}],
                              "obstacles": [{"center": np.array([1.0, 0.0, 0.5]), "size": [0.1, 0.1, 0.1]}]})

@@ -16,7 +16,7 @@ import numpy as np
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from pepper_mj.scene_files import load_scene_file
+from pepper_mj.scenes.scene_files import load_scene_file
 from pepper_mj.worlds.panorama import PanoramaEnv
 
 SCENE_KEYS = ["name", "expected", "target", "keep_waiting", "scenario", "sensors", "people", "sounds", "obstacles"]

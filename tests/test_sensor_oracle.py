@@ -18,7 +18,8 @@ import pytest
 trimesh = pytest.importorskip("trimesh")
 
 from pepper_mj import spec  # noqa: E402
-from pepper_mj.scenarios import FIGURE, Obstacle, Person, Scene  # noqa: E402
+from pepper_mj.scenes.people import FIGURE, Obstacle, Person  # noqa: E402
+from pepper_mj.scenes.scene import Scene  # noqa: E402
 from pepper_mj.sensors import cone_directions, line_of_sight, sonar_range_m  # noqa: E402
 from pepper_mj.worlds.mujoco_scene import RAY_GROUPS  # noqa: E402
 from pepper_mj.worlds.pepper_sim import PepperSim  # noqa: E402

@@ -9,16 +9,17 @@ import pytest
 
 from pepper_mj.actions import Action
 from pepper_mj.observation import NO_SOUND, NOT_SEEN, Observation
+from pepper_mj.rewards import REWARDS, judge
 from pepper_mj.task import (
     DEFAULT_TASK,
     MODES,
+    REWARD_SETS,
     Outcome,
     Percept,
     Pose,
     TaskConfig,
     face_centred,
     is_success,
-    judge,
 )
 
 NOTHING = Observation()
@@ -224,8 +225,15 @@ def test_defaults_are_the_papers_numbers() -> None:
     assert NOT_SEEN == -1.0 and NO_SOUND == -2.0
 
 
-# -- beyond the paper: the voice cue and identity rewards ------------------------------------------
-VOICE_TASK = TaskConfig(voice_cue=True, identity_reward=True)
+# -- beyond the paper: the voice cue and the who-to-greet rewards ----------------------------------
+VOICE_TASK = TaskConfig(voice_cue=True, rewards="who-to-greet")
+
+
+def test_rewards_are_chosen_by_name_and_an_unknown_name_is_refused() -> None:
+    assert tuple(REWARDS) == REWARD_SETS == ("paper", "who-to-greet")
+    assert DEFAULT_TASK.rewards == "paper"
+    with pytest.raises(ValueError, match="TaskConfig.rewards must be one of paper, who-to-greet"):
+        TaskConfig(rewards="identity")
 
 
 def test_a_voice_from_where_no_face_is_is_turned_to_as_eq4_and_nothing_completes_there() -> None:
@@ -284,23 +292,18 @@ def test_with_someone_to_attend_waiting_with_nobody_in_view_completes_nothing() 
     assert (watched.reward, watched.terminated, watched.outcome) == (5.0, False, Outcome.WATCHING)
 
 
-ERRORS_TASK = replace(VOICE_TASK, localiser_errors=True)
-
-
 def test_the_callers_own_face_is_attended_up_to_30_deg_off_the_voice() -> None:
     """A front/back confusion left the held voice 25 deg right of the caller, whose centred close face
     is in view: greeting them completes (identity rewards know whose face it is); had the same face
     been someone else's, the voice would still come first. 35 deg off, the voice comes first even
     for the caller's face, so no face that far from a voice is paid for as the caller's."""
     caller = Observation(fx=0.0, fy=0.0, bx=0.0, by=0.2, theta=-25 / 180, d=0.4, v=1.0)
-    greeted = judge(percept(caller), Action.INTERACT, percept(caller), ERRORS_TASK, at_target=True)
+    greeted = judge(percept(caller), Action.INTERACT, percept(caller), VOICE_TASK, at_target=True)
     assert (greeted.outcome, greeted.reward, greeted.mode) == (Outcome.INTERACTED, 100.0, "face")
-    without = judge(percept(caller), Action.INTERACT, percept(caller), VOICE_TASK, at_target=True)
-    assert without.outcome is Outcome.WRONG_INTERACT, "without localiser_errors the sixth default's rewards"
-    assert judge(percept(caller), Action.INTERACT, percept(caller), ERRORS_TASK, at_target=False).outcome is (
+    assert judge(percept(caller), Action.INTERACT, percept(caller), VOICE_TASK, at_target=False).outcome is (
         Outcome.WRONG_INTERACT)
     # the head turned 10 deg left: the same centred face is now 10 + 25 = 35 deg from the voice
-    beyond = judge(percept(caller, head_yaw=10.0), Action.INTERACT, percept(caller), ERRORS_TASK, at_target=True)
+    beyond = judge(percept(caller, head_yaw=10.0), Action.INTERACT, percept(caller), VOICE_TASK, at_target=True)
     assert (beyond.outcome, beyond.mode) == (Outcome.WRONG_INTERACT, "voice")
 
 
@@ -308,26 +311,22 @@ def test_returning_from_a_sound_while_the_target_is_out_of_view_is_wrong() -> No
     """Facing the held voice with nobody in view: where the caller stands out of view (the bearing was
     off), RESET ends the episode as wrong; where nobody is to be attended, it is Eq. 4's return."""
     facing = Observation(theta=2 / 180, d=1.0, v=1.0)
-    missed = judge(percept(facing), Action.RESET, percept(facing), ERRORS_TASK, at_target=False)
+    missed = judge(percept(facing), Action.RESET, percept(facing), VOICE_TASK, at_target=False)
     assert (missed.outcome, missed.reward, missed.terminated) == (Outcome.WRONG_RESET, -1.0, True)
-    nobody = judge(percept(facing), Action.RESET, percept(facing), ERRORS_TASK, at_target=True)
+    nobody = judge(percept(facing), Action.RESET, percept(facing), VOICE_TASK, at_target=True)
     assert (nobody.outcome, nobody.reward) == (Outcome.RETURNED, 100.0)
-    without = judge(percept(facing), Action.RESET, percept(facing), VOICE_TASK, at_target=False)
-    assert without.outcome is Outcome.RETURNED, "without localiser_errors the sixth default's rewards"
     paper = judge(percept(facing), Action.RESET, percept(facing), DEFAULT_TASK, at_target=False)
     assert paper.outcome is Outcome.RETURNED, "the paper's rewards do not look at identity"
 
 
-def test_once_the_voice_was_faced_the_latch_lets_any_face_be_attended() -> None:
-    """``voice_latch``: after the robot has attended the held voice, a centred close face 40 deg from it
-    is judged by Eq. 7 and identity alone (the caller's completes, someone else's is wrong); without
-    the latch, or before the voice was faced, the voice still comes first."""
+def test_once_the_voice_was_faced_any_face_is_attended() -> None:
+    """The caller-first latch: after the robot has attended the held voice, a centred close face 40 deg
+    from it is judged by Eq. 7 and identity alone (the caller's completes, someone else's is wrong);
+    before the voice was faced, the voice still comes first."""
     face = Observation(fx=0.0, fy=0.0, bx=0.0, by=0.2, theta=40 / 180, d=0.4, v=1.0)
-    latch = replace(VOICE_TASK, voice_latch=True)
-    greeted = judge(percept(face), Action.INTERACT, percept(face), latch, at_target=True, voice_faced=True)
+    greeted = judge(percept(face), Action.INTERACT, percept(face), VOICE_TASK, at_target=True, voice_faced=True)
     assert (greeted.outcome, greeted.mode) == (Outcome.INTERACTED, "face")
-    other = judge(percept(face), Action.INTERACT, percept(face), latch, at_target=False, voice_faced=True)
+    other = judge(percept(face), Action.INTERACT, percept(face), VOICE_TASK, at_target=False, voice_faced=True)
     assert other.outcome is Outcome.WRONG_INTERACT and other.mode == "face"
-    for task, faced in ((latch, False), (VOICE_TASK, True)):
-        result = judge(percept(face), Action.INTERACT, percept(face), task, at_target=True, voice_faced=faced)
-        assert (result.outcome, result.mode) == (Outcome.WRONG_INTERACT, "voice")
+    before = judge(percept(face), Action.INTERACT, percept(face), VOICE_TASK, at_target=True, voice_faced=False)
+    assert (before.outcome, before.mode) == (Outcome.WRONG_INTERACT, "voice")

@@ -1,318 +1,345 @@
-"""Experiment configuration: one flat dataclass, read from TOML files in ``training/configs``.
+"""Experiment files: TOML tables, each parsed straight into the dataclass that owns it.
 
-A file holds the fields of :class:`TrainConfig` at top level. A ``[grid]``
-table turns it into a sweep: each key lists values, and every combination is
-one run (the paper's Table VI is ``hidden`` x ``episodes`` x ``activation``).
+    name = "paper_best"            # optional; default: the file's name
+    extends = "paper_best.toml"    # optional: start from another file's tables (path relative to this one)
+
+    [algorithm]        TrainConfig: the Double DQN's own settings (the paper's Table III)
+    [network]          pepper_mj.qnetwork.NetworkConfig: the Q-network's shape and inputs
+    [world]            pepper_mj.worlds.panorama.PanoramaConfig: the panorama trained in
+    [world.task]       pepper_mj.task.TaskConfig: the reward set, thresholds, the voice cue
+    [world.sampler]    pepper_mj.scenes.paper.SamplerConfig: the scenes training draws
+    [grid]             "table.key" = [values, ...]: one run per combination (a sweep; Table VI)
+
+stable-baselines3's split (algorithm arguments, ``policy_kwargs``, env
+arguments) is the model. A file of the old flat form (every key at the top) is
+refused with a line naming the table each key moved to;
+:func:`convert_flat` (``pepper-mj train --convert FILE``) rewrites one.
+See docs/training.md.
 """
 
 from __future__ import annotations
 
 import itertools
-import math
 import tomllib
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from pepper_mj.observation import sonar_state
-from pepper_mj.qnetwork import ACTIVATIONS
-from pepper_mj.scenarios import DEFAULT_SAMPLER
-from pepper_mj.scene_files import check_magnitudes
-from pepper_mj.task import DEFAULT_TASK
+from pepper_mj import settings
+from pepper_mj.qnetwork import NetworkConfig
+from pepper_mj.scenes.paper import DEFAULT_SAMPLER
 from pepper_mj.worlds.panorama import PanoramaConfig
+
+knob = settings.knob
+LOSSES = ("mse", "huber")
 
 
 @dataclass(frozen=True)
 class TrainConfig:
-    """Double DQN hyper-parameters (paper Table III unless noted)."""
+    """The Double DQN's own settings (paper Table III unless noted): an experiment's ``[algorithm]``."""
 
-    name: str = "run"
-    """Run name, used in folder names and logs."""
-    episodes: int = 10_000
+    episodes: int = knob(10_000, low=1)
     """Training episodes."""
-    hidden: tuple[int, int] = (200, 100)
-    """Neurons in the two hidden layers."""
-    activation: str = "sigmoid"
-    """Hidden activation: sigmoid, relu or leaky_relu (slope 0.01)."""
-    dueling: bool = False
-    """Beyond the paper: a dueling head (value + advantages)."""
-    learning_rate: float = 1e-3
+    learning_rate: float = knob(1e-3, above=0.0)
     """Adam step size."""
-    final_learning_rate: float = 0.0
+    final_learning_rate: float = knob(0.0, low=0.0)
     """Beyond the paper: if > 0, the step size falls linearly to this by the last episode
     (quieter updates late in training; 0 keeps it constant, the paper)."""
-    gamma: float = 0.9
+    gamma: float = knob(0.9, low=0.0, high=1.0)
     """Discount factor."""
-    buffer_size: int = 3000
+    buffer_size: int = knob(3000, low=1)
     """Replay memory capacity."""
-    learning_starts: int = 3000
+    learning_starts: int = knob(3000, low=1)
     """Transitions collected before the first update (the paper: when the memory is full)."""
-    batch_size: int = 128
+    batch_size: int = knob(128, low=1)
     """Transitions per update."""
-    target_update: int = 100
+    target_update: int = knob(100, low=1)
     """Learner updates between copies of the online net into the target net."""
-    train_frequency: int = 1
+    train_frequency: int = knob(1, low=1)
     """Environment steps per learner update."""
-    epsilon_start: float = 0.9
+    epsilon_start: float = knob(0.9, low=0.0, high=1.0)
     """Exploration at the start (epsilon_max)."""
-    epsilon_end: float = 0.05
+    epsilon_end: float = knob(0.05, low=0.0, high=1.0)
     """Exploration floor (epsilon_min)."""
-    epsilon_decay_steps: float = 10_000.0
+    epsilon_decay_steps: float = knob(10_000.0, above=0.0)
     """Time constant of the exponential decay, in environment steps:
     eps = end + (start - end) * exp(-step / decay); 10 000 steps is about the
     first thousand episodes (see docs/paper-interpretation.md)."""
     loss: str = "mse"
     """TD loss: mse (the paper) or huber."""
-    max_grad_norm: float = 0.0
+    max_grad_norm: float = knob(0.0, low=0.0)
     """Clip the gradient norm to this (0 = no clipping, the paper)."""
-    max_episode_steps: int = 300
-    """Steps before an episode is truncated."""
-    sound_noise_deg: float = 0.0
-    """Beyond the paper: train with a noisy held sound bearing (PanoramaConfig.sound_noise_deg)."""
-    sound_outlier_probability: float = 0.0
-    """Beyond the paper: the share of training episodes whose held sound bearing errs by up to
-    ``sound_outlier_deg`` (PanoramaConfig.sound_outlier_probability)."""
-    sound_outlier_deg: float = 50.0
-    detection_jitter: float = 0.0
-    """Beyond the paper: train with jittered face and body offsets (PanoramaConfig.detection_jitter)."""
-    start_pitch_steps: int = 0
-    """Beyond the paper: half of the training episodes start with the view pitched 1..N LOOK steps
-    up or down (PanoramaConfig.start_pitch_steps)."""
-    min_height_m: float = 1.5
-    """Beyond the paper: the shortest person the scene sampler draws (the paper's scenes are adults;
-    1.0 adds children). The tallest stays 1.95 m."""
-    near_range_max_m: float = DEFAULT_SAMPLER.near_range_m[1]
-    """Beyond the paper: the farthest sonar range of a person drawn within interaction range. The
-    paper-faithful sampler keeps 0.15 m clear of the 1.5 m edge on both sides; drawing up to it
-    teaches the d <= 0.5 boundary where only the distance tells near from far (a child at 1.45 m)."""
-    far_range_min_m: float = DEFAULT_SAMPLER.far_range_m[0]
-    """Beyond the paper: the nearest sonar range of a person drawn beyond interaction range."""
-    voice_cue: bool = False
-    """Beyond the paper: the state carries the voice cue (7 values; ``TaskConfig.voice_cue``), so the
-    policy can tell a caller from a noise, and turning to a voice pays."""
-    identity_reward: bool = False
-    """Beyond the paper: INTERACT and WAIT complete only at the scene's target
-    (``TaskConfig.identity_reward``)."""
-    localiser_errors: bool = False
-    """Beyond the paper, with ``identity_reward``: the rewards allow for a localiser 20-50 deg off
-    (``TaskConfig.localiser_errors``)."""
-    voice_latch: bool = False
-    """Beyond the paper, with ``identity_reward``: once the robot has attended the held voice, the voice
-    no longer comes first (``TaskConfig.voice_latch``)."""
-    keep_waiting_probability: float = 0.0
-    """Beyond the paper: the share of training episodes in which a rightful WAIT does not end the
-    episode, as on the robot (``PanoramaConfig.keep_waiting_probability``); for a policy with
-    ``last_action_input``, which otherwise never sees a step after that WAIT."""
-    reset_sound_threshold_deg: float = DEFAULT_TASK.reset_sound_threshold_deg
-    """Training only: RESET at a sound pays within this bearing of the front (Eq. 4's 15 deg by
-    default). Smaller keeps a margin inside the 15 deg that evaluation and the robot judge by, so a
-    RESET still counts when the robot's next percept of the sound differs by a few degrees."""
-    crowd_probability: float = 0.0
-    """Beyond the paper: the share of training episodes that are random crowds
-    (:mod:`pepper_mj.crowds`) instead of the paper's scenarios; periodic evaluations then add a
-    ``crowd`` row."""
-    walker_probability: float = 0.0
-    """Beyond the paper: the share of training episodes with someone walking up to the robot
-    (:func:`pepper_mj.crowds.sample_walker`); periodic evaluations then add a ``walker`` row."""
-    close_probability: float = 0.0
-    """Beyond the paper: the share of training episodes with someone silent close in front, as at the
-    tablet (:func:`pepper_mj.crowds.sample_at_the_tablet`); periodic evaluations add a ``close`` row."""
-    body_band: bool = False
-    """Beyond the paper: the panorama reports a body at the view's edge while the middle of its torso
-    is in view, as the MuJoCo world does (``PanoramaConfig.body_band``)."""
-    literal_probability: float = 0.0
-    """Beyond the paper: the share of paper-scenario episodes drawn by the paper-literal sampler
-    (``PanoramaConfig.literal_probability``: the paper's rules of Section III.C, independently)."""
-    range_input: bool = False
-    """Beyond the paper: the network also reads whether d is within the interaction range, a flag it
-    computes from the state (``QNetwork.range_input``), so Eq. 7's step at d = 0.5 is exact."""
-    centred_input: bool = False
-    """Beyond the paper: the network also reads whether the face is centred (l_f below Eq. 7's
-    threshold), a flag it computes from the state (``QNetwork.centred_input``)."""
-    last_action_input: bool = False
-    """Beyond the paper: the network also reads its previous action (``QNetwork.last_action``), one
-    step of memory: facing a wrong sound bearing with nobody in view, it can keep sweeping the way it
-    was turning instead of turning back and forth."""
-    last_move_input: bool = False
-    """Beyond the paper, with ``last_action_input``: WAIT leaves the remembered action as it was
-    (``QNetwork.last_move``), so a WAIT in a world that does not change stays a WAIT. With the last
-    action itself, a policy alternated WAIT and a head turn at a far face it was watching, over qi,
-    where watching is WAIT after WAIT."""
-    eval_every: int = 1000
+    eval_every: int = knob(1000, low=0)
     """Greedy evaluation every this many episodes (0 = never)."""
-    eval_episodes_per_scenario: int = 20
+    eval_episodes_per_scenario: int = knob(20, low=1)
     """Episodes per scenario in each periodic evaluation."""
     keep_best: bool = False
     """Beyond the paper: also save ``best.pt``, the policy of the periodic evaluation with the
     highest worst-scenario success (then total; the first of equals). Validation scenes differ
     from test scenes."""
-    checkpoint_every: int = 1000
+    checkpoint_every: int = knob(1000, low=0)
     """Full checkpoint every this many episodes (and at the end)."""
-    seed: int = 0
+    seed: int = knob(0, low=0)
     """Seeds the network, the exploration and the training scenes."""
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, float) and not math.isfinite(value):
-                raise ValueError(f"config {f.name} must be finite, got {value!r}")
-        positive = ("episodes", "buffer_size", "batch_size", "target_update", "train_frequency", "max_episode_steps",
-                    "eval_episodes_per_scenario")
-        for name in positive:
-            if getattr(self, name) < 1:
-                raise ValueError(f"config {name} must be at least 1, got {getattr(self, name)!r}")
-        if self.activation not in ACTIVATIONS:
-            raise ValueError(f"config activation must be one of {', '.join(ACTIVATIONS)}, got {self.activation!r}")
-        if self.loss not in ("mse", "huber"):
-            raise ValueError(f"config loss must be mse or huber, got {self.loss!r}")
-        if len(self.hidden) != 2 or not all(type(n) is int for n in self.hidden) or min(self.hidden) < 1:
-            raise ValueError(f"config hidden must be two positive sizes, got {self.hidden!r}")
-        if not 0 <= self.epsilon_end <= self.epsilon_start <= 1:
-            raise ValueError("config needs 0 <= epsilon_end <= epsilon_start <= 1")
-        if self.epsilon_decay_steps <= 0 or self.learning_rate <= 0 or not 0 <= self.gamma <= 1:
-            raise ValueError("config needs epsilon_decay_steps > 0, learning_rate > 0 and 0 <= gamma <= 1")
+        settings.check(self)
+        if self.loss not in LOSSES:
+            raise ValueError(f"TrainConfig.loss must be one of {', '.join(LOSSES)}, got {self.loss!r}")
+        if self.epsilon_end > self.epsilon_start:
+            raise ValueError("TrainConfig needs epsilon_end <= epsilon_start")
         if self.learning_starts < self.batch_size or self.buffer_size < self.batch_size:
-            raise ValueError("config needs learning_starts and buffer_size of at least batch_size")
-        for name in ("eval_every", "checkpoint_every", "seed", "max_grad_norm", "sound_noise_deg", "detection_jitter",
-                     "start_pitch_steps"):
-            if getattr(self, name) < 0:
-                raise ValueError(f"config {name} must not be negative")
-        for name in ("crowd_probability", "walker_probability", "close_probability", "literal_probability",
-                     "sound_outlier_probability", "keep_waiting_probability"):
-            if not 0.0 <= getattr(self, name) <= 1.0:
-                raise ValueError(f"config {name} must be in [0, 1], got {getattr(self, name)!r}")
-        if self.last_move_input and not self.last_action_input:
-            raise ValueError("config last_move_input says what the last-action input remembers: set "
-                             "last_action_input too")
-        if not 0 < self.reset_sound_threshold_deg <= DEFAULT_TASK.reset_sound_threshold_deg:
-            raise ValueError("config reset_sound_threshold_deg must be in (0, "
-                             f"{DEFAULT_TASK.reset_sound_threshold_deg:g}] deg, got {self.reset_sound_threshold_deg!r}")
-        if not 0.5 <= self.min_height_m <= DEFAULT_SAMPLER.height_m[1]:
-            raise ValueError(f"config min_height_m must be within [0.5, {DEFAULT_SAMPLER.height_m[1]}] m")
-        edge = DEFAULT_TASK.interaction_distance  # Eq. 7, on d = sonar_state(range)
-        low, high = DEFAULT_SAMPLER.near_range_m[0], DEFAULT_SAMPLER.far_range_m[1]
-        if not (low < self.near_range_max_m and sonar_state(self.near_range_max_m) < edge):
-            raise ValueError(f"config near_range_max_m must be above {low} m and keep d below {edge}")
-        if not (sonar_state(self.far_range_min_m) > edge and self.far_range_min_m < high):
-            raise ValueError(f"config far_range_min_m must give d above {edge} and stay below {high} m")
-
-    def world_config(self) -> PanoramaConfig:
-        """The panorama this run trains and is periodically evaluated in."""
-        return PanoramaConfig(
-            max_episode_steps=self.max_episode_steps,
-            sound_noise_deg=self.sound_noise_deg,
-            sound_outlier_probability=self.sound_outlier_probability,
-            sound_outlier_deg=self.sound_outlier_deg,
-            detection_jitter=self.detection_jitter,
-            start_pitch_steps=self.start_pitch_steps,
-            literal_probability=self.literal_probability,
-            keep_waiting_probability=self.keep_waiting_probability,
-            body_band=self.body_band,
-            task=replace(DEFAULT_TASK, voice_cue=self.voice_cue, identity_reward=self.identity_reward,
-                         localiser_errors=self.localiser_errors, voice_latch=self.voice_latch,
-                         reset_sound_threshold_deg=self.reset_sound_threshold_deg),
-            sampler=replace(
-                DEFAULT_SAMPLER,
-                height_m=(self.min_height_m, DEFAULT_SAMPLER.height_m[1]),
-                near_range_m=(DEFAULT_SAMPLER.near_range_m[0], self.near_range_max_m),
-                far_range_m=(self.far_range_min_m, DEFAULT_SAMPLER.far_range_m[1]),
-                crowd_probability=self.crowd_probability,
-                walker_probability=self.walker_probability,
-                close_probability=self.close_probability,
-            ),
-        )
-
-    def to_dict(self) -> dict[str, Any]:
-        data = asdict(self)
-        data["hidden"] = list(self.hidden)
-        return data
+            raise ValueError("TrainConfig needs learning_starts and buffer_size of at least batch_size")
 
 
-_TYPES = {f.name: f.type for f in fields(TrainConfig)}
+TABLES = {"algorithm": TrainConfig, "network": NetworkConfig, "world": PanoramaConfig}
 
 
-def config_from_dict(data: dict[str, Any], where: str = "config") -> TrainConfig:
-    """Build a config from plain data, naming the key at fault on any error."""
-    defaults = TrainConfig()
-    values: dict[str, Any] = {}
-    for key, value in data.items():
-        if key not in _TYPES:
-            raise ValueError(f"{where}: unknown key {key!r}")
-        default = getattr(defaults, key)
-        try:
-            if isinstance(default, bool):
-                if not isinstance(value, bool):
-                    raise TypeError
-                values[key] = value
-            elif isinstance(default, tuple):
-                if not isinstance(value, (list, tuple)) or not all(isinstance(v, int) for v in value):
-                    raise TypeError
-                values[key] = tuple(value)
-            elif isinstance(default, int):
-                if isinstance(value, bool) or not isinstance(value, int):
-                    raise TypeError
-                values[key] = value
-            elif isinstance(default, float):
-                if isinstance(value, bool) or not isinstance(value, (int, float)):
-                    raise TypeError
-                values[key] = float(value)
-            else:
-                if not isinstance(value, str):
-                    raise TypeError
-                values[key] = value
-        except TypeError:
-            raise ValueError(f"{where}: key {key!r} must be like {default!r}, got {value!r}") from None
-    try:
-        return replace(defaults, **values)
-    except ValueError as exc:
-        raise ValueError(f"{where}: {exc}") from None
+@dataclass(frozen=True)
+class Experiment:
+    """One training run: its name and the owners of its settings."""
+
+    name: str = "run"
+    algorithm: TrainConfig = field(default_factory=TrainConfig)
+    network: NetworkConfig = field(default_factory=NetworkConfig)
+    world: PanoramaConfig = field(default_factory=PanoramaConfig)
+
+    def with_settings(self, **values: Any) -> Experiment:
+        """This experiment with settings changed by path: ``with_settings(**{"algorithm.seed": 3})``."""
+        tables = self.to_tables()
+        for path, value in values.items():
+            *parents, key = path.split(".")
+            table = tables
+            for parent in parents:
+                table = table[parent]
+            table[key] = list(value) if isinstance(value, tuple) else value
+        return experiment_from_tables(tables, "experiment")
+
+    def to_tables(self) -> dict[str, Any]:
+        """Every setting, as the tables of an experiment file (and of a checkpoint's metadata)."""
+        return {"name": self.name, **{table: settings.to_table(getattr(self, table)) for table in TABLES}}
 
 
-def _run_name(base: str, combo: dict[str, Any]) -> str:
-    parts = []
-    for key, value in combo.items():
-        text = "-".join(str(v) for v in value) if isinstance(value, (list, tuple)) else str(value)
-        parts.append(f"{key}{text}" if key != "activation" else text)
-    return "_".join([base, *parts])
+def _refuse_flat(data: dict[str, Any], where: str, allowed: tuple[str, ...] = ()) -> None:
+    flat = [key for key in data if key not in ("name", *TABLES, *allowed)]
+    if flat:
+        raise ValueError(f"{where}: {_moved(flat)}")
 
 
-def load_experiment(path: str | Path) -> list[TrainConfig]:
-    """All runs a TOML file describes: one, or one per ``[grid]`` combination."""
+def experiment_from_tables(data: dict[str, Any], where: str) -> Experiment:
+    """An experiment from an experiment file's tables (``extends`` and ``[grid]`` already resolved)."""
+    _refuse_flat(data, where)
+    name = data.get("name", "run")
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"{where}: name must be a non-empty string, got {name!r}")
+    tables = {table: settings.from_table(cls, data.get(table, {}), f"{where} [{table}]")
+              for table, cls in TABLES.items()}
+    return Experiment(name, **tables)
+
+
+def load_experiment(path: str | Path) -> list[Experiment]:
+    """All runs an experiment file describes: one, or one per ``[grid]`` combination."""
     file = Path(path)
+    data = _read(file, ())
+    data.setdefault("name", file.stem)
+    _refuse_flat(data, str(file), allowed=("grid",))
+    grid = data.pop("grid", None)
+    if grid is None:
+        return [experiment_from_tables(data, str(file))]
+    axes = _grid_axes(grid, str(file))
+    runs = []
+    for values in itertools.product(*axes.values()):
+        combo = dict(zip(axes, values, strict=True))
+        tables = _with_paths(data, combo)
+        tables["name"] = _run_name(data["name"], combo)
+        runs.append(experiment_from_tables(tables, f"{file} [grid]"))
+    return runs
+
+
+def _read(file: Path, seen: tuple[Path, ...]) -> dict[str, Any]:
+    """A file's tables, on top of the file it ``extends``."""
     if not file.is_file():
         raise ValueError(f"config file {file} does not exist")
+    if file.resolve() in seen:
+        raise ValueError(f"{file}: extends itself (through {' -> '.join(str(s) for s in seen)})")
     try:
         data = tomllib.loads(file.read_text())
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{file}: {exc}") from None
     try:
-        check_magnitudes(data, "")
+        settings.check_magnitudes(data, "")
     except ValueError as exc:
         raise ValueError(f"{file}: {exc}") from None
+    base = data.pop("extends", None)
+    if base is None:
+        return data
+    if not isinstance(base, str):
+        raise ValueError(f"{file}: extends must be the path of another experiment file, got {base!r}")
+    parent = _read(file.parent / base, (*seen, file.resolve()))
+    parent.pop("name", None)
+    return _merged(parent, data)
+
+
+def _merged(base: dict[str, Any], top: dict[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for key, value in top.items():
+        out[key] = _merged(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+    return out
+
+
+def _grid_axes(grid: Any, where: str) -> dict[str, list[Any]]:
+    """``[grid]``'s axes by path (``"network.hidden"``), in the file's order."""
+    if not isinstance(grid, dict) or not grid:
+        raise ValueError(f"{where}: [grid] must map setting paths to non-empty lists of values")
+    axes: dict[str, list[Any]] = {}
+
+    def walk(table: dict[str, Any], prefix: str) -> None:
+        for key, value in table.items():
+            path = f"{prefix}{key}"
+            if isinstance(value, dict):
+                walk(value, path + ".")
+            elif isinstance(value, list) and value:
+                axes[path] = value
+            else:
+                raise ValueError(f"{where}: [grid] {path} must be a non-empty list of values, got {value!r}")
+
+    walk(grid, "")
+    for path in axes:
+        if path.split(".")[0] not in TABLES or "." not in path:
+            raise ValueError(f"{where}: [grid] {path!r} names no setting: use a path such as \"network.hidden\" "
+                             f"(tables: {', '.join(TABLES)})")
+    return axes
+
+
+def _with_paths(data: dict[str, Any], combo: dict[str, Any]) -> dict[str, Any]:
+    tables = _merged(data, {})
+    for path, value in combo.items():
+        *parents, key = path.split(".")
+        table = tables
+        for parent in parents:
+            table = table.setdefault(parent, {})
+            if not isinstance(table, dict):
+                raise ValueError(f"[grid] {path}: {parent} is not a table")
+        table[key] = value
+    return tables
+
+
+def _run_name(base: str, combo: dict[str, Any]) -> str:
+    parts = []
+    for path, value in combo.items():
+        key = path.split(".")[-1]
+        text = "-".join(str(v) for v in value) if isinstance(value, (list, tuple)) else str(value)
+        parts.append(f"{key}{text}" if key != "activation" else text)
+    return "_".join([base, *parts])
+
+
+def experiment_toml(experiment: Experiment) -> str:
+    """The experiment as an experiment file that :func:`load_experiment` reads back."""
+    return settings.toml_text(experiment.to_tables())
+
+
+# -- the old flat form ----------------------------------------------------------------------
+_SAME = {
+    "algorithm": ("episodes", "learning_rate", "final_learning_rate", "gamma", "buffer_size", "learning_starts",
+                  "batch_size", "target_update", "train_frequency", "epsilon_start", "epsilon_end",
+                  "epsilon_decay_steps", "loss", "max_grad_norm", "eval_every", "eval_episodes_per_scenario",
+                  "keep_best", "checkpoint_every", "seed"),
+    "network": ("hidden", "activation", "dueling", "range_input", "centred_input"),
+    "world": ("max_episode_steps", "sound_noise_deg", "sound_outlier_probability", "sound_outlier_deg",
+              "detection_jitter", "start_pitch_steps", "body_band"),
+    "world.task": ("voice_cue", "reset_sound_threshold_deg"),
+    "world.sampler": ("crowd_probability", "walker_probability", "close_probability", "literal_probability"),
+}
+FLAT_KEYS: dict[str, str] = {key: f"{table}.{key}" for table, keys in _SAME.items() for key in keys}
+"""Where each key of the old flat form went (a path of the tables)."""
+FLAT_KEYS.update({
+    "last_action_input": "network.last_action",
+    "last_move_input": "network.last_move",
+    "min_height_m": "world.sampler.height_m",
+    "near_range_max_m": "world.sampler.near_range_m",
+    "far_range_min_m": "world.sampler.far_range_m",
+    "identity_reward": "world.task.rewards",
+    "localiser_errors": "world.task.rewards",
+    "voice_latch": "world.task.rewards",
+})
+REWARD_FLAGS = ("identity_reward", "localiser_errors", "voice_latch")
+
+
+def _moved(keys: list[str]) -> str:
+    places = ", ".join(
+        f"{key} -> [{FLAT_KEYS[key].rsplit('.', 1)[0]}] {FLAT_KEYS[key].rsplit('.', 1)[1]}" if key in FLAT_KEYS
+        else f"{key} (not a setting)" for key in keys)
+    return (f"keys outside the tables are the old flat form ({places}); `pepper-mj train --convert FILE` prints "
+            "the file in tables (docs/training.md)")
+
+
+def convert_flat(data: dict[str, Any], where: str) -> dict[str, Any]:
+    """An experiment file of the old flat form (and its ``[grid]``), as tables."""
+    data = dict(data)
     grid = data.pop("grid", None)
-    data.setdefault("name", file.stem)
-    if grid is None:
-        return [config_from_dict(data, str(file))]
-    if not isinstance(grid, dict) or not grid or not all(isinstance(v, list) and v for v in grid.values()):
-        raise ValueError(f"{file}: [grid] must map keys to non-empty lists of values")
-    runs = []
-    for values in itertools.product(*grid.values()):
-        combo = dict(zip(grid, values, strict=False))
-        runs.append(config_from_dict({**data, **combo, "name": _run_name(data["name"], combo)}, f"{file} [grid]"))
-    return runs
+    tables: dict[str, Any] = {"name": data.pop("name")} if "name" in data else {}
+    if "extends" in data:
+        tables["extends"] = data.pop("extends")
+    flags = {flag: data.pop(flag) for flag in REWARD_FLAGS if flag in data}
+    if any(flags.values()):
+        if not all(flags.get(flag) for flag in REWARD_FLAGS):
+            raise ValueError(f"{where}: {', '.join(f'{k} = {v}' for k, v in flags.items())} is a reward set no kept "
+                             "policy trains with; the kept sets are rewards = \"paper\" (none of the three) and "
+                             "\"who-to-greet\" (all three)")
+        _put(tables, "world.task.rewards", "who-to-greet")
+    waiting = data.pop("keep_waiting_probability", 0.0)
+    if waiting:
+        raise ValueError(f"{where}: keep_waiting_probability = {waiting} is no longer a training setting (judge "
+                         "waiting as on the robot with evaluate --keep-waiting)")
+    for key, value in data.items():
+        if key not in FLAT_KEYS:
+            raise ValueError(f"{where}: unknown key {key!r}")
+        _put(tables, FLAT_KEYS[key], _flat_value(key, value))
+    if grid is not None:
+        if not isinstance(grid, dict):
+            raise ValueError(f"{where}: [grid] must be a table")
+        tables["grid"] = {FLAT_KEYS.get(key, key): value for key, value in grid.items()}
+    return tables
 
 
-def config_to_toml(cfg: TrainConfig) -> str:
-    """The config as a TOML file that :func:`load_experiment` reads back."""
-    lines = []
-    for key, value in cfg.to_dict().items():
-        if isinstance(value, bool):
-            text = "true" if value else "false"
-        elif isinstance(value, str):
-            text = f'"{value}"'
-        elif isinstance(value, list):
-            text = "[" + ", ".join(str(v) for v in value) + "]"
-        else:
-            text = repr(value)
-        lines.append(f"{key} = {text}")
-    return "\n".join(lines) + "\n"
+def _flat_value(key: str, value: Any) -> Any:
+    """A flat key's value in its new place (the sampler's ranges were given by one end)."""
+    if key == "min_height_m":
+        return [value, DEFAULT_SAMPLER.height_m[1]]
+    if key == "near_range_max_m":
+        return [DEFAULT_SAMPLER.near_range_m[0], value]
+    if key == "far_range_min_m":
+        return [value, DEFAULT_SAMPLER.far_range_m[1]]
+    return value
+
+
+def _put(tables: dict[str, Any], path: str, value: Any) -> None:
+    *parents, key = path.split(".")
+    for parent in parents:
+        tables = tables.setdefault(parent, {})
+    tables[key] = value
+
+
+def convert_file(path: Path) -> str:
+    """An experiment file of the old flat form, in tables, as TOML text (``pepper-mj train --convert``)."""
+    if not path.is_file():
+        raise ValueError(f"config file {path} does not exist")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+    tables = convert_flat(data, str(path))
+    grid = tables.pop("grid", None)
+    text = settings.toml_text(tables)
+    if grid is not None:
+        text += "\n[grid]\n" + "".join(f"{settings.toml_text({key: value})}" for key, value in grid.items())
+    return text
+
+
+def experiment_from_meta(data: dict[str, Any], where: str) -> Experiment:
+    """The experiment a checkpoint's metadata records (tables; a checkpoint of the flat form is
+    read through :func:`convert_flat`)."""
+    if "algorithm" not in data and any(key in FLAT_KEYS for key in data):
+        data = convert_flat(data, where)
+    return experiment_from_tables(data, where)
+

@@ -14,43 +14,41 @@ config.toml) are meant to be committed.
 
 from __future__ import annotations
 
-import functools
 import json
 import time
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from pepper_mj_training.config import TrainConfig, load_experiment
+from pepper_mj_training.config import Experiment, load_experiment
+from pepper_mj_training.trainer import Trainer
+from tqdm.auto import tqdm
 
 from pepper_mj.engines import Engine
+from pepper_mj.evaluation import evaluate
 from pepper_mj.files import FolderLock, atomic_write_text
+from pepper_mj.policy import load
+from pepper_mj.worlds import WorldSpec
 
 EVAL_SEED_BASE = 10_000
 
 
-def train_and_evaluate(job: tuple[TrainConfig, Path, int]) -> dict[str, Any]:
-    """Train one run ``(config, folder, episodes per scenario)`` and evaluate its final policy;
+def train_and_evaluate(job: tuple[Experiment, Path, int]) -> dict[str, Any]:
+    """Train one run ``(experiment, folder, episodes per scenario)`` and evaluate its final policy;
     returns the summary row (also written to ``folder/evaluation.json``)."""
-    cfg, out, episodes_per_scenario = job
-    from pepper_mj_training.trainer import Trainer
-
-    from pepper_mj.evaluation import evaluate
-    from pepper_mj.policy import load
-    from pepper_mj.worlds import make_world
-
+    experiment, out, episodes_per_scenario = job
+    cfg = experiment.algorithm
     started = time.perf_counter()
-    trainer = Trainer.resume(out, cfg.episodes) if (out / "checkpoint.pt").exists() else Trainer(cfg, out)
+    resuming = (out / "checkpoint.pt").exists()
+    trainer = Trainer.resume(out, cfg.episodes) if resuming else Trainer(experiment, out)
     policy_path = trainer.run(progress=False, tensorboard=False)
     wall = time.perf_counter() - started
     eval_seed = EVAL_SEED_BASE + cfg.seed
-    result = evaluate(load(str(policy_path)), functools.partial(make_world, "panorama"), "panorama",
-                      episodes_per_scenario, eval_seed, progress=False)
+    result = evaluate(load(str(policy_path)), WorldSpec("panorama"), episodes_per_scenario, eval_seed, progress=False)
     row = {
-        "name": cfg.name,
+        "name": experiment.name,
         "seed": cfg.seed,
-        "hidden": list(cfg.hidden),
-        "activation": cfg.activation,
+        "hidden": list(experiment.network.hidden),
+        "activation": experiment.network.activation,
         "episodes": cfg.episodes,
         "train_wall_s": wall,
         "env_steps": trainer.global_step,
@@ -60,9 +58,9 @@ def train_and_evaluate(job: tuple[TrainConfig, Path, int]) -> dict[str, Any]:
     return row
 
 
-def _run_key(cfg: TrainConfig) -> str:
+def _run_key(experiment: Experiment) -> str:
     """What makes two runs the same run: every setting but the name."""
-    return json.dumps({**cfg.to_dict(), "name": None}, sort_keys=True)
+    return json.dumps({**experiment.to_tables(), "name": None}, sort_keys=True)
 
 
 def _finished_runs(out: Path) -> dict[str, Path]:
@@ -92,15 +90,13 @@ def run_sweep(
 
 
 def _run_sweep(configs: list[Path], seeds: list[int], engine: Engine, out: Path, episodes_per_scenario: int) -> Path:
-    from tqdm.auto import tqdm
-
     finished = _finished_runs(out)
     jobs, queued = [], set()
     for config in configs:
-        runs = sorted(load_experiment(config), key=lambda c: c.episodes)
-        for cfg in runs:
+        runs = sorted(load_experiment(config), key=lambda run: run.algorithm.episodes)
+        for experiment in runs:
             for seed in seeds:
-                run = replace(cfg, seed=seed)
+                run = experiment.with_settings(**{"algorithm.seed": seed})
                 key = _run_key(run)
                 if key not in queued:
                     queued.add(key)

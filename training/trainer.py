@@ -17,7 +17,6 @@ bit-identically: networks, optimizer, replay, RNG states, counters),
 from __future__ import annotations
 
 import csv
-import functools
 import math
 import time
 from collections.abc import Callable
@@ -26,20 +25,21 @@ from typing import Any
 
 import numpy as np
 import torch
-from pepper_mj_training.config import TrainConfig, config_from_dict, config_to_toml
+from pepper_mj_training.config import Experiment, TrainConfig, experiment_from_meta, experiment_toml
+from pepper_mj_training.curves import plot_curves
 from pepper_mj_training.learner import DoubleDQNLearner
 from pepper_mj_training.replay import ReplayBuffer
+from tqdm.auto import tqdm
 
 from pepper_mj.actions import N_ACTIONS, NO_ACTION
-from pepper_mj.crowds import crowd_case
-from pepper_mj.evaluation import evaluate, paper_cases
+from pepper_mj.evaluation import evaluate
 from pepper_mj.files import FolderLock, atomic_write_text
 from pepper_mj.observation import state_size
 from pepper_mj.policy import DQNPolicy
-from pepper_mj.qnetwork import QNetwork, all_finite, load_checkpoint, save_checkpoint
+from pepper_mj.qnetwork import all_finite, load_checkpoint, save_checkpoint
+from pepper_mj.scenes.cases import crowd_case, paper_cases
 from pepper_mj.threads import single_thread
-from pepper_mj.worlds import make_world
-from pepper_mj.worlds.panorama import PanoramaEnv
+from pepper_mj.worlds import WorldSpec
 
 CSV_COLUMNS = ("episode", "global_step", "scenario", "return", "steps", "success", "outcome", "epsilon", "loss")
 EVAL_SEED_OFFSET = 1_000_003  # periodic evaluations use scenes the training stream never draws
@@ -55,23 +55,18 @@ def epsilon(cfg: TrainConfig, step: int) -> float:
 
 
 class Trainer:
-    """One training run; ``Trainer(cfg, out).run()`` or ``Trainer.resume(out).run()``."""
+    """One training run; ``Trainer(experiment, out).run()`` or ``Trainer.resume(out).run()``."""
 
-    def __init__(self, cfg: TrainConfig, out: Path) -> None:
+    def __init__(self, experiment: Experiment, out: Path) -> None:
         single_thread()
-        self.cfg = cfg
+        self.experiment = experiment
+        self.cfg = cfg = experiment.algorithm
+        self.world = WorldSpec("panorama", experiment.world)
         self.out = Path(out)
         torch.manual_seed(cfg.seed)
-        inputs = state_size(cfg.voice_cue)
-        task = cfg.world_config().task
-        net = functools.partial(
-            QNetwork, cfg.hidden, cfg.activation, cfg.dueling, inputs,
-            range_input=task.interaction_distance if cfg.range_input else None,
-            centred_input=task.centred_threshold if cfg.centred_input else None,
-            last_action=cfg.last_action_input,
-            last_move=cfg.last_move_input,
-        )
-        self.q, self.target = net(), net()
+        task = experiment.world.task
+        inputs = state_size(task.voice_cue)
+        self.q, self.target = experiment.network.build(inputs, task), experiment.network.build(inputs, task)
         self.replay = ReplayBuffer(cfg.buffer_size, self.q.features)  # holds what the network reads
         # the memo of target values pays when fewer slots exist than rows are sampled between syncs
         memo = self.replay.next_obs if cfg.buffer_size < cfg.batch_size * cfg.target_update else None
@@ -79,9 +74,9 @@ class Trainer:
             self.q, self.target, cfg.learning_rate, cfg.gamma, cfg.loss, cfg.max_grad_norm, memo_storage=memo
         )
         self.rng = np.random.default_rng(cfg.seed)
-        self.env = PanoramaEnv(cfg.world_config())
+        self.env = self.world.make()
         self.env.reset(seed=cfg.seed)  # seeds the scene stream; every episode below resets unseeded
-        self.policy = DQNPolicy(self.q, name=cfg.name)
+        self.policy = DQNPolicy(self.q, spec=f"{experiment.name} (training)")
         self.episode = 0
         self.global_step = 0
         self.learner_steps = 0
@@ -100,15 +95,13 @@ class Trainer:
             return self._run(progress, tensorboard, callback)
 
     def _run(self, progress: bool, tensorboard: bool, callback: Callable[[Trainer], bool] | None) -> Path:
-        from tqdm.auto import tqdm
-
-        cfg = self.cfg
-        atomic_write_text(self.out / "config.toml", config_to_toml(cfg))
+        cfg, name = self.cfg, self.experiment.name
+        atomic_write_text(self.out / "config.toml", experiment_toml(self.experiment))
         csv_file, writer = self._open_csv()
         board = _tensorboard(self.out) if tensorboard else None
         recent = np.zeros(100, dtype=bool)  # success of the last 100 episodes
         bar = tqdm(
-            total=cfg.episodes, initial=self.episode, desc=cfg.name, unit="ep", disable=None if progress else True
+            total=cfg.episodes, initial=self.episode, desc=name, unit="ep", disable=None if progress else True
         )
         started = time.perf_counter()
         try:
@@ -183,9 +176,7 @@ class Trainer:
             if board is not None:
                 board.close()
         self.save_policy(self.out / "policy.pt")
-        from pepper_mj_training.curves import plot_curves
-
-        plot_curves(self.out / "metrics.csv", self.out / "curves.png", title=cfg.name)
+        plot_curves(self.out / "metrics.csv", self.out / "curves.png", title=name)
         return self.out / "policy.pt"
 
     def update(self) -> float:
@@ -200,8 +191,7 @@ class Trainer:
     def _periodic_eval(self, board: Any) -> None:
         result = evaluate(
             self.policy,
-            functools.partial(make_world, "panorama", config=self.cfg.world_config()),
-            "panorama",
+            self.world,
             self.cfg.eval_episodes_per_scenario,
             seed=EVAL_SEED_OFFSET + self.cfg.seed,
             progress=False,
@@ -222,8 +212,9 @@ class Trainer:
 
     def _scene_rows(self) -> list:
         """The periodic evaluation's rows beyond the paper's scenarios: the random scenes trained on."""
-        sampler, cfg = self.cfg.world_config().sampler, self.cfg
-        shares = {"crowd": cfg.crowd_probability, "walker": cfg.walker_probability, "close": cfg.close_probability}
+        sampler = self.experiment.world.sampler
+        shares = {"crowd": sampler.crowd_probability, "walker": sampler.walker_probability,
+                  "close": sampler.close_probability}
         return [crowd_case(sampler, kind) for kind, share in shares.items() if share]
 
     def _open_csv(self):
@@ -249,7 +240,7 @@ class Trainer:
         meta = {
             "kind": "policy",
             "architecture": self.q.architecture(),
-            "config": self.cfg.to_dict(),
+            "config": self.experiment.to_tables(),
             "episodes": self.episode,
             "global_step": self.global_step,
         }
@@ -268,7 +259,7 @@ class Trainer:
         meta = {
             "kind": "trainer",
             "architecture": self.q.architecture(),
-            "config": self.cfg.to_dict(),
+            "config": self.experiment.to_tables(),
             "episode": self.episode,
             "global_step": self.global_step,
             "learner_steps": self.learner_steps,
@@ -289,10 +280,10 @@ class Trainer:
         tensors, meta = load_checkpoint(Path(out) / "checkpoint.pt")
         if meta.get("kind") != "trainer":
             raise ValueError(f"{out}/checkpoint.pt is not a trainer checkpoint")
-        cfg = config_from_dict(meta["config"], f"{out}/checkpoint.pt")
+        experiment = experiment_from_meta(meta["config"], f"{out}/checkpoint.pt")
         if episodes is not None:
-            cfg = config_from_dict({**cfg.to_dict(), "episodes": episodes})
-        self = cls(cfg, out)
+            experiment = experiment.with_settings(**{"algorithm.episodes": episodes})
+        self = cls(experiment, out)
         self.q.load_state_dict(tensors["q"])
         self.target.load_state_dict(tensors["target"])
         learner = tensors["learner"] if "learner" in tensors else tensors["adam"]  # "adam" before the memo

@@ -10,9 +10,18 @@ import sys
 import threading
 import time
 from dataclasses import replace
+from pathlib import Path
 from typing import Any
 
+from pepper_mj.arguments import cases, scene_arguments, seed
 from pepper_mj.files import atomic_write_text, check_output
+from pepper_mj.naoqi.loop import LoopConfig, run_loop
+from pepper_mj.naoqi.qi_robot import QiRobot, QiRobotConfig
+from pepper_mj.naoqi.qi_session import close_session, quiet_qi_logs
+from pepper_mj.naoqi.robot import RobotError
+from pepper_mj.policy import load
+from pepper_mj.rendering import check_mujoco
+from pepper_mj.scenes.cases import paper_cases
 
 EXIT_CODES = {"max_seconds": 0, "fault": 1, "fall": 3}
 """``robot run``'s exit code by how it ended; after a signal it is 128 + the signal's number, as a shell's."""
@@ -38,26 +47,63 @@ def _restore(previous: dict) -> None:
         signal.signal(sig, handler)
 
 
-def serve_command(args: argparse.Namespace) -> int:
-    from pepper_mj.rendering import check_mujoco
+def add_robot_commands(sub: Any) -> None:
+    """``pepper-mj robot serve`` and ``pepper-mj robot run``, on the command's subparsers."""
+    ro = sub.add_parser(
+        "robot",
+        help="deployment: run a policy on a Pepper over NAOqi, or serve a MuJoCo-backed virtual Pepper",
+        description="Drive a real Pepper (NAOqi 2.5 over tcp://HOST:9559, 2.9 over tcps://HOST:9503) with a "
+        "policy, or host a virtual Pepper that speaks the same qi protocol. See docs/deployment.md.",
+    )
+    robot_sub = ro.add_subparsers(dest="robot_command", required=True, metavar="ACTION")
+    rs = robot_sub.add_parser(
+        "serve",
+        help="host a virtual Pepper (NAOqi services backed by the MuJoCo world)",
+        description="Serve ALMotion, ALMemory, the perception extractors, speech, posture, Autonomous Life and "
+        "BasicAwareness on a qi standalone session, backed by the MuJoCo scene stepping in real time (or "
+        "--time-factor times faster). Stages the paper's five scenarios in turn (or the families of --scenes), "
+        "a new one after each INTERACT or RESET, and reports each scene's outcome. Runs until Ctrl-C or "
+        "--episodes scenes are judged.",
+    )
+    rs.add_argument("--listen", default="tcp://127.0.0.1:9559", metavar="URL", help="default tcp://127.0.0.1:9559")
+    scene_arguments(rs)
+    rs.add_argument("--time-factor", type=float, default=1.0, metavar="X", help="robot seconds per second (default 1)")
+    rs.add_argument("--seed", type=seed, default=0, help="scene seed (default 0)")
+    rs.add_argument("--episodes", type=int, default=0, metavar="N", help="stop after N judged scenes (default: never)")
+    rs.add_argument("--json", type=Path, metavar="FILE", help="write the scene records and success per scene here")
+    rs.set_defaults(func=serve_command)
+    rr = robot_sub.add_parser(
+        "run",
+        help="the deployment loop: percepts -> policy -> commands at a fixed rate, with a watchdog",
+        description="Connect to a Pepper (or a virtual one), quiet Autonomous Life and BasicAwareness, stand up, "
+        "and act at --rate-hz; continue with the next stimulus after each INTERACT or RESET. For tcps:// the "
+        "user and password come from PEPPER_USER (default nao) and PEPPER_PASSWORD, or a prompt. Ctrl-C stops "
+        "the robot, turns the head to neutral and gives Autonomous Life back, within 2 s; every call to the robot "
+        "has a deadline. Exit status: 0 after --max-seconds, 1 fault (start failed, robot unreachable), 3 a fall "
+        "or a failed move, 128+N after signal N.",
+    )
+    rr.add_argument("--url", required=True, metavar="URL", help="tcp://HOST:9559 (NAOqi 2.5) or tcps://HOST:9503 (2.9)")
+    rr.add_argument("--policy", default="builtin:default", metavar="SPEC", help="default builtin:default")
+    rr.add_argument("--max-seconds", type=float, default=0.0, metavar="N",
+                    help="end the run after N seconds, the start included (default: never)")
+    rr.add_argument("--rate-hz", type=float, default=5.0, metavar="HZ", help="decisions per second (default 5)")
+    rr.add_argument("--json", type=Path, metavar="FILE", help="write the run summary here")
+    rr.add_argument("--greeting", metavar="TEXT", help="what INTERACT says (ALAnimatedSpeech text)")
+    rr.add_argument("--force", action="store_true", help="move even with external collision protection off")
+    rr.set_defaults(func=run_command)
 
+
+def serve_command(args: argparse.Namespace) -> int:
     check_mujoco(render=False)
     check_output(args.json, "--json")
-    from pepper_mj.evaluation import family_cases, paper_cases
-    from pepper_mj.naoqi.qi_session import close_session, quiet_qi_logs
     from pepper_mj.naoqi.virtual import VirtualConfig, VirtualPepper, episode_summary, serve
 
     if args.episodes < 0:
         raise ValueError(f"--episodes must not be negative, got {args.episodes}")
     config = VirtualConfig(seed=args.seed, time_factor=args.time_factor, episodes=args.episodes)
-    if args.scenes is not None:
-        from pepper_mj.scene_files import load_scene_file
-
-        cases = family_cases(load_scene_file(args.scenes, args.family))
-    else:
-        cases = paper_cases()
+    staged = cases(args) or paper_cases()
     quiet_qi_logs()
-    robot = VirtualPepper(cases, config)
+    robot = VirtualPepper(staged, config)
     session = serve(robot, args.listen)
     robot.start()
     endpoints = ", ".join(session.endpoints())
@@ -108,12 +154,6 @@ def run_command(args: argparse.Namespace) -> int:
     """Run the loop on the robot at ``--url``; ends the process with a code saying how the run ended
     (:data:`EXIT_CODES`), after the robot was given back and the summary written."""
     started = time.monotonic()
-    from pepper_mj.naoqi.loop import LoopConfig, run_loop
-    from pepper_mj.naoqi.qi_robot import QiRobot, QiRobotConfig
-    from pepper_mj.naoqi.qi_session import quiet_qi_logs
-    from pepper_mj.naoqi.robot import RobotError
-    from pepper_mj.policy import load
-
     check_output(args.json, "--json")  # before anything connects: the summary must have a place to go
     loop_config = LoopConfig(rate_hz=args.rate_hz, max_seconds=args.max_seconds)
     policy = load(args.policy)  # a bad SPEC fails here, before anything connects
@@ -133,7 +173,7 @@ def run_command(args: argparse.Namespace) -> int:
         if args.max_seconds:
             timer.start()
         with robot:
-            print(f"connected to {args.url}; running {policy.name} at {args.rate_hz:g} Hz (Ctrl-C stops)", flush=True)
+            print(f"connected to {args.url}; running {policy.spec} at {args.rate_hz:g} Hz (Ctrl-C stops)", flush=True)
             summary = run_loop(robot, policy, loop_config, stop)
     except RobotError as err:
         error = str(err)
@@ -149,7 +189,7 @@ def run_command(args: argparse.Namespace) -> int:
         summary["ended"] = "fault"
     elif summary["ended"] == "signal":  # stop was set, but by the timer
         summary["ended"] = "max_seconds"
-    summary.update(policy=policy.name, url=args.url, wall_seconds=round(time.monotonic() - started, 3))
+    summary.update(policy=policy.spec, url=args.url, wall_seconds=round(time.monotonic() - started, 3))
     if received:
         summary["signal"] = signal.Signals(received[0]).name
     if args.json is not None:

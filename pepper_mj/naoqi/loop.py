@@ -30,6 +30,7 @@ import numpy as np
 
 from pepper_mj.actions import Action
 from pepper_mj.naoqi.robot import Disconnected, Interrupted, Robot, RobotError
+from pepper_mj.observation import VOICE_FIELDS
 from pepper_mj.policy import Policy
 
 log = logging.getLogger("pepper_mj.robot")
@@ -126,7 +127,7 @@ def run_loop(
                 action, sent = Action.WAIT, time.perf_counter()
             else:
                 holding = False
-                action = Action(int(policy.act(reading.obs.to_array(policy.voice_cue))))
+                action = Action(int(policy.act(reading.obs.to_array(policy.state == VOICE_FIELDS))))
                 sent = robot.execute(action) or time.perf_counter()
                 if action in (Action.INTERACT, Action.RESET):
                     interactions += action is Action.INTERACT

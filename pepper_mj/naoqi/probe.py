@@ -4,7 +4,7 @@ libqi can abort the whole process (``Fatal Python error: Aborted``) on a peer
 that is not NAOqi (an HTTP server, bytes without qi's magic), and a peer that
 accepts and never answers holds ``Session.connect``. So the control process
 first lets this child connect: a crash or a hang here is a one-line error
-there (:func:`pepper_mj.naoqi.qi_robot.check_peer`), and the robot is left
+there (:func:`pepper_mj.naoqi.reach.check_peer`), and the robot is left
 untouched.
 
 Protocol: ``python -m pepper_mj.naoqi.probe URL TIMEOUT_S``; the credentials
@@ -20,12 +20,7 @@ import os
 import sys
 import time
 
-from pepper_mj.naoqi.qi_session import new_session, quiet_qi_logs
-
-
-def _reason(err: BaseException) -> str:
-    lines = [line.strip() for line in str(err).strip().splitlines() if line.strip()]
-    return lines[-1] if lines else type(err).__name__
+from pepper_mj.naoqi.qi_session import error_reason, new_session, quiet_qi_logs
 
 
 def probe(url: str, timeout_s: float, credentials: tuple[str, str] | None) -> str:
@@ -41,7 +36,7 @@ def probe(url: str, timeout_s: float, credentials: tuple[str, str] | None) -> st
                 return f"no qi answer within {timeout_s:g} s"
             future.value()
     except RuntimeError as err:
-        return _reason(err)
+        return error_reason(err)
     return "ok"
 
 

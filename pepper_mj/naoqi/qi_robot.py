@@ -11,7 +11,8 @@ the held sound is dropped after INTERACT and RESET (the stimulus is
 consumed) and ``sound_hold_s`` of robot time after its last reading.
 
 Commands: head steps through ``setAngles`` at ``head_speed_fraction``,
-clamped to the joint ranges, then a short wait until the head is there; base steps through ``moveTo(0, 0, theta)``;
+clamped to the joint ranges, then a short wait until the head is there; base steps
+through ``moveTo(0, 0, theta)``;
 RESET is ``goToPosture("StandInit")`` and a turn back to the heading the
 episode started at; INTERACT is ``ALAnimatedSpeech.say`` with a wave.
 
@@ -19,30 +20,19 @@ Every call has a deadline (``call_timeout_s``, ``motion_timeout_s`` for the
 blocking motions and speech) and is cut short when the run ends (the
 ``interrupt`` event: a signal, ``--max-seconds``): calls go out as qi futures
 and are waited on in short slices. A call past its deadline raises
-:class:`~pepper_mj.naoqi.robot.Stalled`. Before libqi sees a peer, a child
-process completes the qi handshake with it (:mod:`pepper_mj.naoqi.probe`), so a
-peer that never answers, an HTTP server or a wrong service on the port is a
-one-line error and never hangs or aborts this process.
-
-Credentials for ``tcps://`` (NAOqi 2.9) come from ``PEPPER_USER`` (default
-``nao``) and ``PEPPER_PASSWORD``, or a prompt; they are never logged, and reach
-the peer check through a pipe, not its arguments or environment.
+:class:`~pepper_mj.naoqi.robot.Stalled`. The URL, the credentials of
+``tcps://`` and the check of the peer before libqi sees it are
+:mod:`pepper_mj.naoqi.reach`'s.
 """
 
 from __future__ import annotations
 
-import getpass
-import json
 import logging
 import math
-import os
-import subprocess
-import sys
 import threading
 import time
 from dataclasses import dataclass
 from typing import Any
-from urllib.parse import urlsplit
 
 from pepper_mj import spec
 from pepper_mj.actions import Action, joint_step
@@ -56,7 +46,8 @@ from pepper_mj.naoqi.percepts import (
     speech_detected,
     timestamp_s,
 )
-from pepper_mj.naoqi.qi_session import close_session, new_session
+from pepper_mj.naoqi.qi_session import close_session, error_reason, new_session
+from pepper_mj.naoqi.reach import POLL_S, PORT_HINT, check_peer, check_url, credentials
 from pepper_mj.naoqi.robot import Disconnected, Interrupted, Reading, Robot, RobotError, Stalled
 from pepper_mj.observation import SoundHold, sensed_state
 
@@ -70,9 +61,6 @@ HEAD_RANGE_RAD = {
 }
 VOICE_EXTRACTOR = "ALSpeechRecognition"
 """Its SpeechDetected key is the voice cue; a robot whose recogniser will not start still runs, without it."""
-POLL_S = 0.02
-"""How often a wait on a call looks at its deadline and the interrupt."""
-PORT_HINT = "is this NAOqi's port? 9559 for NAOqi 2.5 (tcp://), 9503 for 2.9 (tcps://)"
 
 
 @dataclass(frozen=True)
@@ -101,87 +89,6 @@ class QiRobotConfig:
     within 2 s of Ctrl-C."""
     force: bool = False
     """Move even when external collision protection is off."""
-
-
-def check_url(url: str) -> str:
-    """A qi URL without credentials in it: ``tcp://host:port`` or ``tcps://host:port``."""
-    parts = urlsplit(url)
-    if parts.scheme not in ("tcp", "tcps") or not parts.hostname:
-        raise RobotError(f"robot URL must look like tcp://HOST:9559 (NAOqi 2.5) or tcps://HOST:9503 (2.9), got {url!r}")
-    if parts.username or parts.password:
-        raise RobotError("put no credentials in the robot URL: use PEPPER_USER and PEPPER_PASSWORD")
-    try:
-        port = parts.port
-    except ValueError:
-        port = None
-    if port is None:
-        raise RobotError(f"robot URL needs a port (9559 for tcp, 9503 for tcps), got {url!r}")
-    return url
-
-
-def credentials(interactive: bool | None = None) -> tuple[str, str]:
-    """User and password for tcps, from the environment or a prompt (never echoed, never logged)."""
-    user = os.environ.get("PEPPER_USER", "nao")
-    password = os.environ.get("PEPPER_PASSWORD")
-    if password is None:
-        if not (sys.stdin.isatty() if interactive is None else interactive):
-            raise RobotError("tcps:// needs a password: set PEPPER_PASSWORD (and PEPPER_USER, default nao)")
-        try:
-            password = getpass.getpass(f"password for {user} on the robot: ")
-        except (EOFError, KeyboardInterrupt):  # Ctrl-D or Ctrl-C at the prompt
-            raise RobotError("no password given; nothing was sent to the robot") from None
-    return user, password
-
-
-def _reason(err: BaseException) -> str:
-    """The robot's own message in a qi error: the text before the remote traceback ("At: file(line)"),
-    without the remote exception's type name."""
-    lines = [line.strip() for line in str(err).strip().splitlines()]
-    if "At:" in lines:
-        lines = lines[: lines.index("At:")]
-    lines = [line for line in lines if line]
-    if not lines:
-        return type(err).__name__
-    return lines[-1].removeprefix("RuntimeError: ")
-
-
-def check_peer(url: str, credentials: tuple[str, str] | None, timeout_s: float,
-               interrupt: threading.Event) -> None:
-    """Let a child process complete qi's handshake with ``url`` (see :mod:`pepper_mj.naoqi.probe`);
-    raises :class:`Disconnected` saying why when it does not, :class:`Interrupted` when the run ends."""
-    child = subprocess.Popen(
-        [sys.executable, "-m", "pepper_mj.naoqi.probe", url, str(timeout_s)],
-        stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )
-    try:
-        child.stdin.write(json.dumps(credentials) + "\n")
-        child.stdin.close()
-        deadline = time.monotonic() + timeout_s + 5.0  # the child's own start (imports) on a busy machine
-        while child.poll() is None:
-            if interrupt.is_set():
-                raise Interrupted(f"while checking {url}")
-            if time.monotonic() > deadline:
-                raise Disconnected(f"cannot connect to {url}: no qi answer within {timeout_s:g} s ({PORT_HINT})")
-            time.sleep(POLL_S)
-        said = child.stdout.read() + child.stderr.read()  # libqi logs on stdout; the answer is the last line
-        lines = said.strip().splitlines()
-        answer = lines[-1].strip() if lines else ""
-    finally:
-        if child.poll() is None:
-            child.kill()
-            child.wait()
-        for stream in (child.stdout, child.stderr):
-            stream.close()
-    if answer == "ok":
-        return
-    if "Incorrect magic" in said or child.returncode:
-        why = "the peer does not speak qi"
-        if child.returncode:
-            why += " (libqi aborted on its reply)"
-        raise Disconnected(f"cannot connect to {url}: {why}; {PORT_HINT}")
-    if answer.startswith("no qi answer") or answer in ("disconnected", ""):
-        raise Disconnected(f"cannot connect to {url}: {answer or 'the peer closed the connection'} ({PORT_HINT})")
-    raise Disconnected(f"cannot connect to {url}: {answer}")
 
 
 class QiRobot(Robot):
@@ -313,7 +220,7 @@ class QiRobot(Robot):
                 stalled.add(service)
                 log.warning("on close, %s: %s", what, err)
             except Exception as err:  # closing must go on whatever fails
-                log.warning("on close, %s failed: %s", what, _reason(err))
+                log.warning("on close, %s failed: %s", what, error_reason(err))
         self._drop_session()
 
     def reconnect(self) -> None:
@@ -328,10 +235,10 @@ class QiRobot(Robot):
 
     def _error(self, err: RuntimeError) -> RobotError:
         if not self._s:  # still connecting
-            return Disconnected(f"cannot connect to {self.url}: {_reason(err)}")
+            return Disconnected(f"cannot connect to {self.url}: {error_reason(err)}")
         if self._session is None or not self._session.isConnected():
-            return Disconnected(f"lost the robot: {_reason(err)}")
-        return RobotError(_reason(err))
+            return Disconnected(f"lost the robot: {error_reason(err)}")
+        return RobotError(error_reason(err))
 
     def _await(self, future: Any, what: str, timeout_s: float | None = None, interruptible: bool = True) -> Any:
         """The future's value, waited on in slices of ``POLL_S``: :class:`Stalled` past the deadline

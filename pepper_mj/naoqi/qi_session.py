@@ -61,6 +61,18 @@ def quiet_qi_logs() -> None:
     qi.logging.setFilters("-qi.path.sdklayout")
 
 
+def error_reason(err: BaseException) -> str:
+    """The robot's own message in a qi error: the text before the remote traceback ("At: file(line)"),
+    without the remote exception's type name."""
+    lines = [line.strip() for line in str(err).strip().splitlines()]
+    if "At:" in lines:
+        lines = lines[: lines.index("At:")]
+    lines = [line for line in lines if line]
+    if not lines:
+        return type(err).__name__
+    return lines[-1].removeprefix("RuntimeError: ")
+
+
 def close_session(session: Any) -> None:
     """Close a qi session, waiting at most ``CLOSE_TIMEOUT_S`` (a stalled peer can hold ``close``),
     then give libqi's threads a moment to finish with it: a process that exits right after ``close``

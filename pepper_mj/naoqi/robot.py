@@ -14,8 +14,9 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 from pepper_mj.actions import Action
-from pepper_mj.evaluation import Case, episode_seed, paper_cases
 from pepper_mj.observation import Observation
+from pepper_mj.scenes.cases import Case, episode_seed, paper_cases
+from pepper_mj.worlds import WorldSpec
 
 
 class RobotError(RuntimeError):
@@ -86,12 +87,10 @@ class Robot(Protocol):
 class MujocoRobot(Robot):
     """The MuJoCo world as a Robot, in process: each action is one world step."""
 
-    def __init__(self, cases: list[Case] | None = None, seed: int = 0, env=None) -> None:
-        from pepper_mj.worlds import make_world
-
+    def __init__(self, cases: list[Case] | None = None, seed: int = 0, world: WorldSpec | None = None) -> None:
         self.cases = cases or paper_cases()
         self.seed = seed
-        self.env = env or make_world("mujoco")
+        self.env = (world or WorldSpec("mujoco")).make()
         self.records: list[dict] = []
         self._index = -1
         self._counts = [0] * len(self.cases)

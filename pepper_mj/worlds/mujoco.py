@@ -15,17 +15,19 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
-from pepper_mj import spec
+from pepper_mj import settings, spec
 from pepper_mj.actions import N_ACTIONS, Action, joint_step, to_action
 from pepper_mj.observation import Observation, observation_space
-from pepper_mj.scenarios import DEFAULT_SAMPLER, SCENARIO_NAMES, SamplerConfig
-from pepper_mj.scene_files import scene_from_options
+from pepper_mj.rewards import judge
+from pepper_mj.scenes.paper import DEFAULT_SAMPLER, SamplerConfig
+from pepper_mj.scenes.scene import SCENARIO_NAMES
+from pepper_mj.scenes.source import episode_scene
 from pepper_mj.task import (
     DEFAULT_TASK,
     Outcome,
@@ -36,10 +38,9 @@ from pepper_mj.task import (
     end_step,
     faced_the_voice,
     greeted,
-    judge,
-    with_voice_cue,
 )
 from pepper_mj.worlds.mujoco_scene import mujoco
+from pepper_mj.worlds.options import WorldOptions
 from pepper_mj.worlds.pepper_sim import JOINTS, PepperSim, SimConfig
 
 log = logging.getLogger("pepper_mj")
@@ -47,39 +48,34 @@ log = logging.getLogger("pepper_mj")
 RENDER_CAMERAS = ("composite", "head", "overview")
 
 
+knob = settings.knob
+
+
 @dataclass(frozen=True)
 class MujocoConfig:
-    """The 3-D world's parameters; the task and the scenario sampler are the panorama's."""
+    """The 3-D world's parameters; the task and the scene sampler are the panorama's."""
 
     sim: SimConfig = field(default_factory=SimConfig)
     """The simulated robot: sound model, servo speeds, face detector."""
     task: TaskConfig = DEFAULT_TASK
     sampler: SamplerConfig = DEFAULT_SAMPLER
-    max_episode_steps: int = spec.MAX_EPISODE_STEPS
-    wait_s: float = 0.2
+    max_episode_steps: int = knob(spec.MAX_EPISODE_STEPS, low=1)
+    wait_s: float = knob(0.2, above=0.0)
     """How long WAIT lets the world run."""
-    max_motion_s: float = 3.0
+    max_motion_s: float = knob(3.0, above=0.0)
     """A motion ends after this long even if the servos have not settled."""
-    render_width: int = 320
-    render_height: int = 240
+    render_width: int = knob(320, low=1)
+    render_height: int = knob(240, low=1)
     render_camera: str = "composite"
     """composite (head camera | overview side by side), head, or overview."""
-    keep_waiting_probability: float = 0.0
-    """The share of episodes in which a rightful WAIT does not end the episode, as on the robot
-    (the panorama's ``PanoramaConfig.keep_waiting_probability``; 1 for ``evaluate --keep-waiting``)."""
 
     def __post_init__(self) -> None:
-        if not 0.0 <= self.keep_waiting_probability <= 1.0:
-            raise ValueError("MujocoConfig.keep_waiting_probability must be in [0, 1], "
-                             f"got {self.keep_waiting_probability!r}")
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if f.name != "keep_waiting_probability" and isinstance(value, (int, float)) and not isinstance(
-                value, bool
-            ) and not (math.isfinite(value) and value > 0):
-                raise ValueError(f"MujocoConfig.{f.name} must be a positive finite number, got {value!r}")
+        settings.check(self)
         if self.render_camera not in RENDER_CAMERAS:
             raise ValueError(f"MujocoConfig.render_camera must be one of {RENDER_CAMERAS}, got {self.render_camera!r}")
+        if self.sampler.literal_probability:
+            raise ValueError("the paper-literal sampler draws panorama points, which the MuJoCo world cannot "
+                             "place as bodies: use it in the panorama")
 
 
 class MujocoEnv(gym.Env):
@@ -91,11 +87,10 @@ class MujocoEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
-    def __init__(self, config: MujocoConfig | None = None, render_mode: str | None = None,
-                 voice_cue: bool = False) -> None:
+    def __init__(self, config: MujocoConfig | None = None, render_mode: str | None = None, **options: Any) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
-        self.config = with_voice_cue(config or MujocoConfig(), voice_cue)
+        self.config = WorldOptions(**options).apply(config or MujocoConfig())
         self.render_mode = render_mode
         self.observation_space = observation_space(self.config.task.voice_cue)
         self.action_space = gym.spaces.Discrete(N_ACTIONS)
@@ -125,8 +120,7 @@ class MujocoEnv(gym.Env):
     # -- Gymnasium API ------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        scene = scene_from_options(options, self.np_random, self.config.sampler)
-        scene = scene.waiting_kept(self.config.keep_waiting_probability, self.np_random)
+        scene = episode_scene(options, self.np_random, self.config.sampler)
         self.sim.stage(scene, self.np_random)
         self._task = scene.task(self.config.task)
         self._last_action = None

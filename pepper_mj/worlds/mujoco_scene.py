@@ -2,7 +2,7 @@
 
 The model is compiled once per environment (``build_model``) with a fixed
 number of slots, each a mocap body; ``SceneSlots.apply`` places a
-:class:`~pepper_mj.scenarios.Scene` into them at reset by moving the bodies
+:class:`~pepper_mj.scenes.scene.Scene` into them at reset by moving the bodies
 and resizing their primitive geoms, so the same model, data and renderer
 serve every episode. Unused slots are parked far below the floor.
 
@@ -26,7 +26,9 @@ import mujoco
 import numpy as np
 
 from pepper_mj import spec
-from pepper_mj.scenarios import FIGURE, Obstacle, Person, Scene, walk
+from pepper_mj.scenes.people import FIGURE, Obstacle, Person
+from pepper_mj.scenes.scene import Scene
+from pepper_mj.scenes.walking import walk
 
 PARKED = np.array([0.0, 0.0, -50.0])
 RAY_GROUPS = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)  # sensor rays see group 0 only
@@ -189,7 +191,7 @@ class SceneSlots:
 
 def walk_people(scene: Scene, slots: SceneSlots, data: mujoco.MjData, progress: list[int], dt: float) -> None:
     """Move each walking person's mocap body ``dt`` seconds along their waypoints
-    (:func:`pepper_mj.scenarios.walk`; ``progress[i]`` is the next waypoint of person i)."""
+    (:func:`pepper_mj.scenes.walking.walk`; ``progress[i]`` is the next waypoint of person i)."""
     for i, (person, slot) in enumerate(zip(scene.people, slots.people, strict=False)):
         if not person.waypoints:
             continue

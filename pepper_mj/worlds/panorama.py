@@ -8,7 +8,7 @@ rectangle centred on (mu_x, mu_y) = (head yaw, 65 + look-up angle). Turning the
 body shifts the whole world by the opposite bearing; turning the head moves the
 rectangle between the head limits.
 
-People and sounds come from a :class:`~pepper_mj.scenarios.Scene`; each person
+People and sounds come from a :class:`~pepper_mj.scenes.scene.Scene`; each person
 is projected to a face and a body dot from their distance and stature, and
 walkers move ``action_s`` seconds along their waypoints per action. The
 sonar looks along the body's front (a 60 deg cone) and reads the nearest
@@ -18,13 +18,13 @@ person in it. Rewards, termination and success come from :mod:`pepper_mj.task`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
-from pepper_mj import spec
+from pepper_mj import settings, spec
 from pepper_mj.actions import (
     BODY_STEP_DEG,
     HEAD_PITCH_STEP_DEG,
@@ -44,20 +44,13 @@ from pepper_mj.observation import (
     sonar_state,
     sound_state,
 )
-from pepper_mj.scenarios import (
-    DEFAULT_SAMPLER,
-    SCENARIO_NAMES,
-    Person,
-    SamplerConfig,
-    Scene,
-    bearing_point,
-    elevation_deg,
-    panorama_body,
-    panorama_face,
-    standing_at,
-    walk,
-)
-from pepper_mj.scene_files import scene_from_options
+from pepper_mj.rewards import judge
+from pepper_mj.scenes.paper import DEFAULT_SAMPLER, SamplerConfig
+from pepper_mj.scenes.people import Person
+from pepper_mj.scenes.projection import elevation_deg, panorama_body, panorama_face
+from pepper_mj.scenes.scene import SCENARIO_NAMES, PanoramaPoints, Scene
+from pepper_mj.scenes.source import episode_scene
+from pepper_mj.scenes.walking import bearing_point, standing_at, walk
 from pepper_mj.sensors import sonar_reading_m
 from pepper_mj.task import (
     DEFAULT_TASK,
@@ -67,79 +60,55 @@ from pepper_mj.task import (
     end_step,
     faced_the_voice,
     greeted,
-    judge,
-    with_voice_cue,
 )
-from pepper_mj.worlds.panorama_literal import sample_literal
+from pepper_mj.worlds.options import WorldOptions
+from pepper_mj.worlds.panorama_drawing import PanoramaFigure
 
 _wrap = spec.wrap_deg
+
+
+knob = settings.knob
 
 
 @dataclass(frozen=True)
 class PanoramaConfig:
     """Everything the panorama world is parameterised by; defaults are the paper's."""
 
-    view_width_deg: float = spec.VIEW_WIDTH_DEG
+    view_width_deg: float = knob(spec.VIEW_WIDTH_DEG, above=0.0, high=360.0)
     """Width of the view rectangle (the paper's 55.7 deg)."""
-    view_height_deg: float = spec.VIEW_HEIGHT_DEG
+    view_height_deg: float = knob(spec.VIEW_HEIGHT_DEG, above=0.0, high=spec.PANORAMA_HEIGHT_DEG)
     """Height of the view rectangle (43.7 deg)."""
-    body_step_deg: float = BODY_STEP_DEG
-    head_yaw_step_deg: float = HEAD_YAW_STEP_DEG
-    pitch_step_deg: float = HEAD_PITCH_STEP_DEG
-    sonar_half_cone_deg: float = spec.SONAR_CONE_DEG / 2
+    body_step_deg: float = knob(BODY_STEP_DEG, above=0.0)
+    head_yaw_step_deg: float = knob(HEAD_YAW_STEP_DEG, above=0.0)
+    pitch_step_deg: float = knob(HEAD_PITCH_STEP_DEG, above=0.0)
+    sonar_half_cone_deg: float = knob(spec.SONAR_CONE_DEG / 2, above=0.0, high=180.0)
     """The sonar sees people within this bearing of the body's front."""
-    max_episode_steps: int = spec.MAX_EPISODE_STEPS
-    action_s: float = 0.2
+    max_episode_steps: int = knob(spec.MAX_EPISODE_STEPS, low=1)
+    action_s: float = knob(0.2, above=0.0)
     """Seconds of the world one action takes, for people walking their waypoints (the MuJoCo
     world's WAIT; its head and body steps take about as long)."""
-    sound_noise_deg: float = 0.0
+    sound_noise_deg: float = knob(0.0, low=0.0)
     """Beyond the paper (closing the sim-to-sim gap): Gaussian error of the held sound bearing,
     drawn once per episode, like the MuJoCo localiser's last reading (0 = the paper's exact sound)."""
-    sound_outlier_probability: float = 0.0
+    sound_outlier_probability: float = knob(0.0, low=0.0, high=1.0)
     """Beyond the paper: the share of episodes whose held bearing errs by up to ``sound_outlier_deg``
     (uniformly) instead of ``sound_noise_deg``: a reading mirrored front to back, or a few noisy
     ones, leave the MuJoCo localiser's and a real Pepper's held bearing 20-50 deg off the caller."""
-    sound_outlier_deg: float = 50.0
-    detection_jitter: float = 0.0
+    sound_outlier_deg: float = knob(50.0, low=0.0, high=180.0)
+    detection_jitter: float = knob(0.0, low=0.0)
     """Beyond the paper: Gaussian noise (normalised image units) on every seen face and body offset."""
-    start_pitch_steps: int = 0
+    start_pitch_steps: int = knob(0, low=0)
     """Beyond the paper: half of the episodes start with the view pitched 1..N LOOK steps up or down
     (a robot may begin looking anywhere, e.g. after tracking someone); 0 = the paper's neutral start."""
-    literal_probability: float = 0.0
-    """Beyond the project's own sampler: with this probability a paper scenario (drawn or asked for by
-    ``{"scenario": k}``) is drawn by the paper's rules of Section III.C taken literally and
-    independently (:mod:`pepper_mj.worlds.panorama_literal`); 1 = always."""
-    literal_d: tuple[float, float] = (0.0, 1.0)
-    """The paper-literal sampler's range of d (the paper: uniform over [0, 1])."""
-    keep_waiting_probability: float = 0.0
-    """Beyond the paper: the share of episodes in which waiting does not end the episode
-    (``Scene.keep_waiting``), whatever the scene. On a robot, watching someone is WAIT after WAIT
-    until something changes (the virtual Pepper judges it after 3 s without a move); a policy that
-    reads its last action must also learn what to do after a rightful WAIT, which the paper's
-    static scenes, ended by that WAIT, never show it."""
     body_band: bool = False
     """Beyond the paper: as in the MuJoCo world, a body whose centre has left the view is still
     reported, at the view's edge, while the middle of the torso (``spec.BODY_DETECTION_BAND`` of
-    stature either side of the centre) is in view; the paper's body is a point (row 40)."""
+    stature either side of the centre) is in view; the paper's body is a point."""
     task: TaskConfig = DEFAULT_TASK
     sampler: SamplerConfig = DEFAULT_SAMPLER
 
     def __post_init__(self) -> None:
-        low, high = self.literal_d
-        if not (0.0 <= self.literal_probability <= 1.0 and 0.0 <= low <= high <= 1.0):
-            raise ValueError("PanoramaConfig.literal_probability must be in [0, 1] and literal_d within [0, 1]")
-        for name in ("sound_outlier_probability", "keep_waiting_probability"):
-            if not 0.0 <= getattr(self, name) <= 1.0:
-                raise ValueError(f"PanoramaConfig.{name} must be in [0, 1]")
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                continue
-            noise = f.name in ("sound_noise_deg", "detection_jitter", "start_pitch_steps", "literal_probability",
-                               "sound_outlier_probability", "keep_waiting_probability")
-            if not math.isfinite(value) or value < 0 or (value == 0 and not noise):
-                kind = "non-negative" if noise else "positive"
-                raise ValueError(f"PanoramaConfig.{f.name} must be a {kind} finite number, got {value!r}")
+        settings.check(self)
 
 
 @dataclass(frozen=True, slots=True)
@@ -159,8 +128,11 @@ class Target:
     """Panorama y of the bottom and top of the torso's middle band (None: the body is a point)."""
 
     @classmethod
-    def of(cls, person: Person) -> Target:
-        """Where a person of the scene stands on the panorama."""
+    def of(cls, person: Person, points: PanoramaPoints | None = None) -> Target:
+        """Where a person of the scene stands on the panorama: by their figure, or at the points the
+        paper-literal sampler drew for them."""
+        if points is not None:
+            return cls(person.azimuth_deg, points.face_y, points.body_y, person.sonar_range_m, True, points.face_dx)
         band = spec.BODY_DETECTION_BAND * person.height_m
         torso_y = tuple(spec.VIEW_REFERENCE_Y_DEG + elevation_deg(person.body_height_m + dz, person.distance_m)
                         for dz in (-band, band))
@@ -178,11 +150,10 @@ class PanoramaEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 8}
 
-    def __init__(self, config: PanoramaConfig | None = None, render_mode: str | None = None,
-                 voice_cue: bool = False) -> None:
+    def __init__(self, config: PanoramaConfig | None = None, render_mode: str | None = None, **options: Any) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
-        self.config = with_voice_cue(config or PanoramaConfig(), voice_cue)
+        self.config = WorldOptions(**options).apply(config or PanoramaConfig())
         self._deltas = {
             a: pose_delta(a, self.config.body_step_deg, self.config.head_yaw_step_deg, self.config.pitch_step_deg)
             for a in Action
@@ -208,12 +179,8 @@ class PanoramaEnv(gym.Env):
     # -- Gymnasium API -------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        scene = scene_from_options(options, self.np_random, self.config.sampler)
-        targets = None  # a paper scenario may be redrawn by the paper's rules, taken literally
-        literal = self.config.literal_probability
-        if scene.scenario and literal and self.np_random.random() < literal:
-            scene, targets = sample_literal(scene.scenario, self.np_random, self.config)
-        self._load(scene.waiting_kept(self.config.keep_waiting_probability, self.np_random), targets)
+        scene = episode_scene(options, self.np_random, self.config.sampler)
+        self._load(scene)
         if self.render_mode == "human":
             self.render()
         return self._state(), {"scenario": scene.scenario, "expected": scene.expected.value}
@@ -254,10 +221,8 @@ class PanoramaEnv(gym.Env):
         if self.render_mode is None:
             gym.logger.warn("PanoramaEnv.render() called without a render_mode")
             return None
-        from pepper_mj.worlds import panorama_drawing
-
         if self._figure is None:
-            self._figure = panorama_drawing.PanoramaFigure(interactive=self.render_mode == "human")
+            self._figure = PanoramaFigure(interactive=self.render_mode == "human")
         frame = self._figure.draw(self.snapshot())
         return frame if self.render_mode == "rgb_array" else None
 
@@ -296,13 +261,14 @@ class PanoramaEnv(gym.Env):
             return float(self.np_random.uniform(-cfg.sound_outlier_deg, cfg.sound_outlier_deg))
         return float(self.np_random.normal(0.0, cfg.sound_noise_deg)) if cfg.sound_noise_deg > 0 else 0.0
 
-    def _load(self, scene: Scene, targets: tuple[Target, ...] | None = None) -> None:
-        """Stage ``scene``; ``targets`` (the paper-literal sampler's) place its people on the panorama
-        instead of their figures."""
+    def _load(self, scene: Scene) -> None:
+        """Stage ``scene``: its people where their figures (or the paper-literal sampler's points) put
+        them on the panorama."""
         self.scene = scene
         self._task = scene.task(self.config.task)
-        self._targets = targets if targets is not None else tuple(Target.of(p) for p in scene.people)
-        self._walkers = {} if targets is not None else {
+        points = scene.points or (None,) * len(scene.people)
+        self._targets = tuple(Target.of(p, q) for p, q in zip(scene.people, points, strict=True))
+        self._walkers = {} if scene.points is not None else {
             i: (bearing_point(p.azimuth_deg, p.distance_m), 0) for i, p in enumerate(scene.people) if p.waypoints
         }
         self._voice_faced = False
@@ -321,7 +287,7 @@ class PanoramaEnv(gym.Env):
         self._percept = Percept(obs, self._pose)
 
     def _walk(self, seconds: float) -> None:
-        """Move the walkers' dots ``seconds`` along their waypoints (:func:`pepper_mj.scenarios.walk`)."""
+        """Move the walkers' dots ``seconds`` along their waypoints (:func:`pepper_mj.scenes.walking.walk`)."""
         if not self._walkers:
             return
         targets = list(self._targets)

@@ -17,14 +17,14 @@ from :mod:`pepper_mj.sensors`). Two drivers hold one:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
 
-from pepper_mj import spec
+from pepper_mj import settings, spec
 from pepper_mj.observation import Angles, sensed_state
-from pepper_mj.scenarios import Scene
+from pepper_mj.scenes.scene import Scene
 from pepper_mj.sensors import (
     SoundLocalizer,
     SoundModel,
@@ -62,20 +62,18 @@ class SimConfig:
     """The simulated robot's physical parameters."""
 
     sound: SoundModel = field(default_factory=SoundModel)
-    base_speed_rad_s: float = spec.BASE_ANGULAR_SPEED_DEFAULT_RAD_S
+    base_speed_rad_s: float = settings.knob(spec.BASE_ANGULAR_SPEED_DEFAULT_RAD_S, above=0.0,
+                                            high=spec.BASE_ANGULAR_SPEED_MAX_RAD_S)
     """Base rotation speed (ALMotion's default 1 rad/s)."""
-    head_speed_fraction: float = spec.HEAD_SPEED_FRACTION
+    head_speed_fraction: float = settings.knob(spec.HEAD_SPEED_FRACTION, above=0.0, high=1.0)
     """Head speed as a fraction of the joints' maximum (as ALMotion.setAngles' fractionMaxSpeed)."""
-    settle_tolerance_deg: float = 0.3
+    settle_tolerance_deg: float = settings.knob(0.3, above=0.0)
     """A motion ends when every servo is this close to its target and nearly still."""
-    face_max_turn_deg: float = spec.FACE_DETECTION_MAX_TURN_DEG
+    face_max_turn_deg: float = settings.knob(spec.FACE_DETECTION_MAX_TURN_DEG, above=0.0, high=180.0)
     """A face turned further than this from the camera is not detected (frontal face detector)."""
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, (int, float)) and not (math.isfinite(value) and value > 0):
-                raise ValueError(f"SimConfig.{f.name} must be a positive finite number, got {value!r}")
+        settings.check(self)
 
 
 class Sensed(NamedTuple):
@@ -143,6 +141,9 @@ class PepperSim:
     def stage(self, scene: Scene, rng: np.random.Generator) -> None:
         """Start ``scene``: the home pose, the people, sounds and obstacles in their slots, a fresh
         sound localiser drawing from ``rng`` (with the scene's sound model, if it has one)."""
+        if scene.points is not None:
+            raise ValueError("a scene of panorama points (the paper-literal sampler's) has no bodies to place: "
+                             "show it in the panorama")
         self.scene = scene
         self.localizer.model = scene.sound or self.config.sound
         mujoco.mj_resetDataKeyframe(self.model, self.data, self._home)

@@ -19,7 +19,6 @@ from typing import Any
 
 from pepper_mj import spec
 from pepper_mj.actions import Action
-from pepper_mj.evaluation import Case, paper_cases
 from pepper_mj.naoqi import keys
 from pepper_mj.naoqi.percepts import (
     Pose6D,
@@ -31,6 +30,7 @@ from pepper_mj.naoqi.percepts import (
     stamp_value,
 )
 from pepper_mj.naoqi.virtual.staging import Stager, VirtualConfig
+from pepper_mj.scenes.cases import Case, paper_cases
 from pepper_mj.task import Outcome, Percept
 from pepper_mj.worlds.pepper_sim import CONTROL_TICK_S, JOINTS, WAVE, WAVE_S, Sensed
 

@@ -18,16 +18,18 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from pepper_mj.actions import Action
-from pepper_mj.evaluation import Case, episode_seed
-from pepper_mj.scenarios import Scene
-from pepper_mj.scene_files import scene_from_options
-from pepper_mj.task import COMPLETIONS, DEFAULT_TASK, Outcome, Percept, greeted, is_success, judge, out_of_bounds
+from pepper_mj.rewards import judge
+from pepper_mj.scenes.cases import Case, episode_seed
+from pepper_mj.scenes.scene import Scene
+from pepper_mj.scenes.source import episode_scene
+from pepper_mj.task import COMPLETIONS, Outcome, Percept, greeted, is_success, out_of_bounds
+from pepper_mj.worlds import WorldSpec
 from pepper_mj.worlds.pepper_sim import PepperSim
 
 log = logging.getLogger("pepper_mj.virtual")
@@ -47,6 +49,8 @@ class VirtualConfig:
     intermission_s: float = 15.0
     episodes: int = 0
     """Stop staging after this many judged scenes (0 = forever)."""
+    world: WorldSpec = field(default_factory=lambda: WorldSpec("mujoco"))
+    """The MuJoCo world whose simulated robot, task and scene sampler the scenes are staged with."""
 
     def __post_init__(self) -> None:
         for name in ("time_factor", "wait_judge_s", "scene_timeout_s"):
@@ -80,8 +84,9 @@ class Stager:
         """Counts stagings, so a blocking call can tell that its scene is gone."""
         self._on_stage = on_stage
         self._on_record = on_record
-        self.sim = PepperSim()
-        self.task = DEFAULT_TASK
+        self.world = config.world.world_config()
+        self.sim = PepperSim(self.world.sim)
+        self.task = self.world.task
         self._case_index = -1
         self._episode_counts = [0] * len(self.cases)
         self._scene_start = 0.0
@@ -101,9 +106,9 @@ class Stager:
         """Stage the scene ``options`` asks for, drawn and then heard with one generator seeded
         ``seed``, as the MuJoCo env's ``reset(seed=seed, options=options)`` does."""
         rng = np.random.default_rng(seed)
-        scene = scene_from_options(options, rng)
+        scene = episode_scene(options, rng, self.world.sampler)
         self.sim.stage(scene, rng)
-        self.task = scene.task(DEFAULT_TASK)
+        self.task = scene.task(self.world.task)
         self._scene_start = clock
         self._pending = None
         self.serial += 1

@@ -1,0 +1,104 @@
+"""The flags several ``pepper-mj`` commands share, and what they turn into: numbers checked as
+they are parsed, the engine, the rows of an evaluation (``--scenes``, ``--family``) and the world
+options (``--sampler``, ``--literal-d``, ``--keep-waiting``)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+from pepper_mj.engines import ENGINES, Engine, make_engine
+from pepper_mj.scenes.cases import Case, family_cases
+from pepper_mj.scenes.scene_files import load_scene_file
+from pepper_mj.worlds.options import SAMPLERS, WorldOptions
+
+MAX_SEED = 2**63 - 1  # what torch and numpy take as a seed
+MAX_EPISODES = 10_000_000
+SCENES_HELP = ("a scene file (docs/scene-files.md) or the name of a bundled one: lobby, harder, "
+               "sensor-sweeps, close-range, paper")
+
+
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer seed, got {text!r}") from None
+    if not 0 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"expected a seed in 0..2**63-1, got {text!r}")
+    return value
+
+
+def episodes(text: str) -> int:
+    value = positive_int(text)
+    if value > MAX_EPISODES:
+        raise argparse.ArgumentTypeError(f"expected at most {MAX_EPISODES:,} episodes, got {text!r}")
+    return value
+
+
+def engine_arguments(parser: argparse.ArgumentParser, default: str) -> None:
+    parser.add_argument("--engine", choices=ENGINES, default=default,
+                        help=f"where the work runs: here (serial), a process pool (local) or Ray (ray); "
+                        f"default {default} (docs/cluster.md)")
+    parser.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, metavar="N",
+                        help="processes or Ray CPUs (default: this machine's cores)")
+    parser.add_argument("--address", metavar="ADDR",
+                        help="with --engine ray: join the cluster at HOST:PORT (default: start a local Ray)")
+
+
+def engine(args: argparse.Namespace) -> Engine:
+    """The engine the flags ask for; checked (Ray installed, the cluster reachable) before any work."""
+    return make_engine(args.engine, args.workers, args.address)
+
+
+def scene_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--scenes", type=Path, metavar="FILE",
+                        help=SCENES_HELP + ": its families instead of the paper's five scenarios")
+    parser.add_argument("--family", action="append", metavar="NAME",
+                        help="only this family of --scenes (repeat for more; default all)")
+
+
+def cases(args: argparse.Namespace) -> list[Case] | None:
+    """The rows ``--scenes`` and ``--family`` ask for (None: the paper's scenarios); the file is
+    read once, and refused as a whole if anything in it is wrong."""
+    if args.scenes is None:
+        if args.family:
+            raise ValueError("--family picks families of a scene file: give --scenes too")
+        return None
+    return family_cases(load_scene_file(args.scenes, args.family))
+
+
+def world_arguments(parser: argparse.ArgumentParser) -> None:
+    """The world options (:class:`~pepper_mj.worlds.options.WorldOptions`) as flags."""
+    parser.add_argument("--sampler", choices=SAMPLERS, default="project",
+                        help="how the panorama draws the paper's scenarios: the project's figures (default), or the "
+                        "paper's rules of Section III.C taken literally and independently "
+                        "(docs/paper-interpretation.md)")
+    parser.add_argument("--literal-d", type=float, nargs=2, metavar=("LOW", "HIGH"),
+                        help="with --sampler paper-literal: its range of the sonar state d (default 0 1)")
+    parser.add_argument("--keep-waiting", action="store_true",
+                        help="judge waiting as the robot does: a rightful WAIT (watching a far face, or nothing there) "
+                        "never ends the episode, which succeeds if the robot is still rightly waiting when time runs "
+                        "out. The paper ends the episode at that WAIT; a policy with memory can pass there and still "
+                        "drift off a person it was watching")
+
+
+def world_options(args: argparse.Namespace) -> WorldOptions:
+    if args.literal_d is None:
+        return WorldOptions(keep_waiting=args.keep_waiting, sampler=args.sampler)
+    low, high = args.literal_d
+    if args.sampler != "paper-literal":
+        raise ValueError("--literal-d is the paper-literal sampler's range of d: give --sampler paper-literal too")
+    if not 0.0 <= low <= high <= 1.0:
+        raise ValueError(f"--literal-d needs 0 <= LOW <= HIGH <= 1, got {low:g} {high:g}")
+    return WorldOptions(keep_waiting=args.keep_waiting, sampler=args.sampler, literal_d=(low, high))

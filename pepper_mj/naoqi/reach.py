@@ -1,0 +1,95 @@
+"""Reaching a Pepper: its URL, the credentials of NAOqi 2.9, and a qi handshake before libqi sees it.
+
+Before libqi connects to a peer, a child process completes the qi handshake
+with it (:mod:`pepper_mj.naoqi.probe`), so a peer that never answers, an HTTP
+server or a wrong service on the port is a one-line error and never hangs or
+aborts this process. Credentials for ``tcps://`` come from ``PEPPER_USER``
+(default ``nao``) and ``PEPPER_PASSWORD``, or a prompt; they are never logged,
+and reach the child through a pipe, not its arguments or environment.
+"""
+
+from __future__ import annotations
+
+import getpass
+import json
+import os
+import subprocess
+import sys
+import threading
+import time
+from urllib.parse import urlsplit
+
+from pepper_mj.naoqi.robot import Disconnected, Interrupted, RobotError
+
+POLL_S = 0.02
+"""How often a wait on a call looks at its deadline and the interrupt."""
+PORT_HINT = "is this NAOqi's port? 9559 for NAOqi 2.5 (tcp://), 9503 for 2.9 (tcps://)"
+
+
+def check_url(url: str) -> str:
+    """A qi URL without credentials in it: ``tcp://host:port`` or ``tcps://host:port``."""
+    parts = urlsplit(url)
+    if parts.scheme not in ("tcp", "tcps") or not parts.hostname:
+        raise RobotError(f"robot URL must look like tcp://HOST:9559 (NAOqi 2.5) or tcps://HOST:9503 (2.9), got {url!r}")
+    if parts.username or parts.password:
+        raise RobotError("put no credentials in the robot URL: use PEPPER_USER and PEPPER_PASSWORD")
+    try:
+        port = parts.port
+    except ValueError:
+        port = None
+    if port is None:
+        raise RobotError(f"robot URL needs a port (9559 for tcp, 9503 for tcps), got {url!r}")
+    return url
+
+
+def credentials(interactive: bool | None = None) -> tuple[str, str]:
+    """User and password for tcps, from the environment or a prompt (never echoed, never logged)."""
+    user = os.environ.get("PEPPER_USER", "nao")
+    password = os.environ.get("PEPPER_PASSWORD")
+    if password is None:
+        if not (sys.stdin.isatty() if interactive is None else interactive):
+            raise RobotError("tcps:// needs a password: set PEPPER_PASSWORD (and PEPPER_USER, default nao)")
+        try:
+            password = getpass.getpass(f"password for {user} on the robot: ")
+        except (EOFError, KeyboardInterrupt):  # Ctrl-D or Ctrl-C at the prompt
+            raise RobotError("no password given; nothing was sent to the robot") from None
+    return user, password
+
+
+def check_peer(url: str, credentials: tuple[str, str] | None, timeout_s: float,
+               interrupt: threading.Event) -> None:
+    """Let a child process complete qi's handshake with ``url`` (see :mod:`pepper_mj.naoqi.probe`);
+    raises :class:`Disconnected` saying why when it does not, :class:`Interrupted` when the run ends."""
+    child = subprocess.Popen(
+        [sys.executable, "-m", "pepper_mj.naoqi.probe", url, str(timeout_s)],
+        stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        child.stdin.write(json.dumps(credentials) + "\n")
+        child.stdin.close()
+        deadline = time.monotonic() + timeout_s + 5.0  # the child's own start (imports) on a busy machine
+        while child.poll() is None:
+            if interrupt.is_set():
+                raise Interrupted(f"while checking {url}")
+            if time.monotonic() > deadline:
+                raise Disconnected(f"cannot connect to {url}: no qi answer within {timeout_s:g} s ({PORT_HINT})")
+            time.sleep(POLL_S)
+        said = child.stdout.read() + child.stderr.read()  # libqi logs on stdout; the answer is the last line
+        lines = said.strip().splitlines()
+        answer = lines[-1].strip() if lines else ""
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.wait()
+        for stream in (child.stdout, child.stderr):
+            stream.close()
+    if answer == "ok":
+        return
+    if "Incorrect magic" in said or child.returncode:
+        why = "the peer does not speak qi"
+        if child.returncode:
+            why += " (libqi aborted on its reply)"
+        raise Disconnected(f"cannot connect to {url}: {why}; {PORT_HINT}")
+    if answer.startswith("no qi answer") or answer in ("disconnected", ""):
+        raise Disconnected(f"cannot connect to {url}: {answer or 'the peer closed the connection'} ({PORT_HINT})")
+    raise Disconnected(f"cannot connect to {url}: {answer}")

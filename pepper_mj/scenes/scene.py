@@ -1,0 +1,122 @@
+"""A scene (what is around the robot at the start of an episode) and the who-to-greet rule.
+
+A :class:`Scene` says what is physically there and which
+:class:`~pepper_mj.task.Outcome` the robot should end with, and for whom. Both
+worlds build from the same scene: the panorama projects it to angles, the
+MuJoCo world places bodies. :func:`who_to_greet` is the one written rule that
+names the person an episode concerns (docs/paper-interpretation.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import NamedTuple
+
+import numpy as np
+
+from pepper_mj import spec
+from pepper_mj.observation import sonar_state
+from pepper_mj.scenes.people import Obstacle, Person, Sound
+from pepper_mj.sensors import SoundModel
+from pepper_mj.task import DEFAULT_TASK, Outcome, TaskConfig
+
+SCENARIOS = (1, 2, 3, 4, 5)
+SCENARIO_NAMES = {
+    1: "sound with a person present",
+    2: "sound but person in front",
+    3: "sound but no person at the source",
+    4: "no sound but person in front",
+    5: "no sound and no person",
+}
+
+
+class PanoramaPoints(NamedTuple):
+    """A person drawn as the paper draws panorama points (:mod:`pepper_mj.scenes.literal`): face and
+    body heights on the 0..135 scale, and how far the face's x is off the body's."""
+
+    face_y: float
+    body_y: float
+    face_dx: float
+
+
+@dataclass(frozen=True)
+class Scene:
+    """What is around the robot at the start of an episode."""
+
+    people: tuple[Person, ...] = ()
+    sounds: tuple[Sound, ...] = ()
+    obstacles: tuple[Obstacle, ...] = ()
+    expected: Outcome = Outcome.IDLE
+    scenario: int = 0  # 1..5 for the paper's scenarios, 0 for any other scene
+    target: int | None = None
+    """Index of the person the episode concerns (who must be greeted or watched); None for a
+    return or a wait. :func:`who_to_greet` gives it unless a scene names it."""
+    sound: SoundModel | None = None
+    """The sound localiser's errors in this scene (None: the world's own); the MuJoCo world and
+    the virtual robot use it, the panorama keeps its exact (or configured) bearing."""
+    keep_waiting: bool = False
+    """Waiting does not end the episode (people walk in, sounds drop out): the robot keeps
+    waiting until time runs out."""
+    points: tuple[PanoramaPoints, ...] | None = None
+    """The people as panorama points drawn by the paper's rules (one per person), instead of their
+    figures; only the panorama can show such a scene."""
+
+    def task(self, base: TaskConfig) -> TaskConfig:
+        """The task a world judges this scene by."""
+        return replace(base, wait_ends_episode=False) if self.keep_waiting else base
+
+    @property
+    def sound_is_voice(self) -> bool:
+        """The active sound source is someone speaking (a voice), not a noise."""
+        return any(person.speaking for person in self.people)
+
+    @property
+    def sound_azimuth_deg(self) -> float | None:
+        """Bearing of the active sound source: a speaking person first, else the first sound."""
+        for person in self.people:
+            if person.speaking:
+                return person.azimuth_deg
+        return self.sounds[0].azimuth_deg if self.sounds else None
+
+
+def check_scenario(value: object) -> int:
+    """Validate a scenario number given by a user or an ``options`` dict."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or int(value) not in SCENARIOS:
+        raise ValueError(f"unknown scenario {value!r}: the paper's scenarios are 1..5")
+    return int(value)
+
+
+def expected_outcome(person: Person) -> Outcome:
+    """Interact with a person within range, keep watching one beyond it."""
+    close = sonar_state(person.sonar_range_m) <= DEFAULT_TASK.interaction_distance
+    return Outcome.INTERACTED if close else Outcome.WATCHING
+
+
+def in_view_at_start(person: Person) -> bool:
+    """The robot can see this person from where it stands: within the camera's width of its start
+    heading, and facing it closely enough for a face detector (a turned back shows no face)."""
+    return (
+        abs(spec.wrap_deg(person.azimuth_deg)) <= spec.VIEW_WIDTH_DEG / 2
+        and abs(spec.wrap_deg(person.facing_deg)) <= spec.FACE_DETECTION_MAX_TURN_DEG
+    )
+
+
+def who_to_greet(scene: Scene) -> tuple[int | None, Outcome]:
+    """The one written who-to-greet rule (docs/paper-interpretation.md): the person an episode
+    concerns and the outcome it calls for.
+
+    1. Someone speaking comes first: they are calling for the robot.
+    2. Otherwise the nearest person the robot can see from where it stands (``in_view_at_start``).
+    3. That person is greeted (INTERACT) within the interaction range and watched (WAIT while
+       centred) beyond it.
+    4. With nobody to attend, a sound with nobody at it means return (RESET), and nothing at all
+       means wait.
+    """
+    for i, person in enumerate(scene.people):
+        if person.speaking:
+            return i, expected_outcome(person)
+    seen = [i for i, person in enumerate(scene.people) if in_view_at_start(person)]
+    if seen:
+        nearest = min(seen, key=lambda i: scene.people[i].distance_m)
+        return nearest, expected_outcome(scene.people[nearest])
+    return None, Outcome.RETURNED if scene.sounds else Outcome.IDLE

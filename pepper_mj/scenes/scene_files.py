@@ -1,0 +1,283 @@
+"""Scene files: TOML descriptions of scenes and scene families (docs/scene-files.md).
+
+Each ``[[scene]]`` table is a family: its people, sounds and obstacles, the
+sensor model and the outcome expected. Any number may be given as
+``[low, high]``: it is drawn uniformly for every episode, so one table
+describes a family of scenes. ``scenario = k`` draws from the paper's
+scenario k instead. A malformed file is refused as a whole, with its line and
+key named, before anything runs.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pepper_mj.scenes.dicts import scene_from_dict
+from pepper_mj.scenes.paper import DEFAULT_SAMPLER, sample_scene
+from pepper_mj.scenes.scene import Scene, check_scenario
+from pepper_mj.sensors import SoundModel
+from pepper_mj.settings import check_magnitudes
+
+SCENE_KEYS = {"name", "expected", "target", "keep_waiting", "scenario", "sensors", "people", "sounds", "obstacles"}
+SENSOR_KEYS = {"sound_noise_deg": "noise_deg", "front_back_confusion": "front_back_confusion",
+               "sound_dropout": "dropout", "speech_s": "speech_s"}
+VECTOR_KEYS = {"center", "size"}
+OUTCOMES = ("interacted", "watching", "returned", "idle")
+
+
+class SceneFileError(ValueError):
+    """A scene file that cannot be used; the message names the file, line and key."""
+
+
+@dataclass(frozen=True)
+class SceneFamily:
+    """One ``[[scene]]`` table: how to draw an episode's scene, with its sensors and task options."""
+
+    name: str
+    index: int = 0
+    spec: dict[str, Any] = field(default_factory=dict)
+    scenario: int | None = None
+    expected: str | None = None
+    keep_waiting: bool = False
+    sensors: dict[str, Any] = field(default_factory=dict)
+    """The family's sensors table (numbers or [low, high] ranges; empty: the world's own)."""
+    target: int | bool | None = None
+    where: str = ""
+
+    def sample(self, rng: np.random.Generator) -> Scene:
+        """Draw one episode's scene (ranges resolved with ``rng``), with the family's sensors and
+        waiting rule."""
+        if self.scenario is not None:
+            scene = sample_scene(self.scenario, rng, DEFAULT_SAMPLER)
+        else:
+            spec = _resolve(self.spec, _uniform(rng))
+            if self.expected is not None:
+                spec["expected"] = self.expected
+            if self.target is not None:
+                spec["target"] = self.target
+            scene = scene_from_dict(spec, self.where or f"scene[{self.index}]")
+        return replace(scene, sound=self.sound(rng), keep_waiting=self.keep_waiting)
+
+    def sound(self, rng: np.random.Generator | None = None) -> SoundModel | None:
+        """The sound model of one episode (ranges drawn with ``rng``; None: no sensors table)."""
+        if not self.sensors:
+            return None
+        values = _resolve(self.sensors, _uniform(rng)) if rng is not None else self.sensors
+        return SoundModel(**{SENSOR_KEYS[k]: float(v) for k, v in values.items()})
+
+
+def _resolve(value: Any, pick: Callable[[list], float], key: str = "") -> Any:
+    """Replace every ``[low, high]`` range by ``pick(range)`` (a uniform draw, or one of its ends);
+    vectors (center, size) and waypoint pairs are lists whose components may each be a range."""
+    if isinstance(value, dict):
+        return {k: _resolve(v, pick, k) for k, v in value.items()}
+    if key in VECTOR_KEYS and isinstance(value, list):
+        return [pick(v) if _is_range(v) else v for v in value]
+    if key == "waypoints" and isinstance(value, list):
+        return [[pick(c) if _is_range(c) else c for c in pair] if isinstance(pair, list) else pair for pair in value]
+    if isinstance(value, list):
+        return pick(value) if _is_range(value) else [_resolve(v, pick) for v in value]
+    return value
+
+
+def _uniform(rng: np.random.Generator) -> Callable[[list], float]:
+    return lambda bounds: float(rng.uniform(bounds[0], bounds[1]))
+
+
+def _is_range(value: Any) -> bool:
+    return (
+        isinstance(value, list)
+        and len(value) == 2
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+    )
+
+
+def _check_ranges(value: Any, path: str, key: str = "") -> None:
+    """Every range is [low, high] with finite low <= high."""
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _check_ranges(v, f"{path}.{k}", k)
+        return
+    if not isinstance(value, list):
+        return
+    if key in VECTOR_KEYS:
+        components = [(f"{path}[{i}]", v) for i, v in enumerate(value)]
+    elif key == "waypoints":
+        components = [
+            (f"{path}[{i}][{j}]", c)
+            for i, pair in enumerate(value)
+            if isinstance(pair, list)
+            for j, c in enumerate(pair)
+        ]
+    elif _is_range(value):
+        components = [(path, value)]
+    else:
+        for i, v in enumerate(value):
+            _check_ranges(v, f"{path}[{i}]")
+        return
+    for where, component in components:
+        if _is_range(component):
+            low, high = component
+            if not (math.isfinite(low) and math.isfinite(high) and low <= high):
+                raise ValueError(f"{where} range must be [low, high] with low <= high, got {component!r}")
+
+
+def bundled_scene_files() -> dict[str, Path]:
+    """The scene files that come with pepper_mj, by name: the copy inside an installed wheel
+    (``pepper_mj/scenes/bundled``), or ``scenarios/*.toml`` of a checkout."""
+    here = Path(__file__).resolve().parent
+    for folder in (here / "bundled", here.parent.parent / "scenarios"):
+        files = sorted(folder.glob("*.toml"))
+        if files:
+            return {f.stem: f for f in files}
+    return {}
+
+
+def scene_file_path(value: str | Path) -> Path:
+    """A scene file's path: an existing file, or the name of a bundled one (``lobby``, ``harder``)."""
+    file = Path(value)
+    if file.is_file():
+        return file
+    bundled = bundled_scene_files()
+    if file.suffix == "" and len(file.parts) == 1:
+        if file.name in bundled:
+            return bundled[file.name]
+        raise SceneFileError(f"unknown scene file {str(value)!r}: give a path or one of {', '.join(bundled)}")
+    raise SceneFileError(f"{file}: no such scene file")
+
+
+def load_scene_file(path: str | Path, only: list[str] | None = None) -> list[SceneFamily]:
+    """Every family of a scene file (a path or a bundled name), validated as a whole (one bad key
+    refuses the file); ``only`` keeps the named families, in the file's order."""
+    file = scene_file_path(path)
+    text = file.read_text()
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneFileError(f"{file}: {exc}") from None
+    unknown = set(data) - {"scene"}
+    if unknown:
+        key = sorted(unknown)[0]
+        raise SceneFileError(f"{file}:{_line_of(text, key)}: unknown top-level key {key!r} (use [[scene]] tables)")
+    tables = data.get("scene")
+    if not isinstance(tables, list) or not tables:
+        raise SceneFileError(f"{file}: no [[scene]] table")
+    families, names = [], set()
+    for index, table in enumerate(tables):
+        try:
+            family = family_from_table(table, index)
+            for end in (0, 1):  # every range at its low end, then at its high end: the bounds the worlds may see
+                ends = replace(family, spec=_resolve(family.spec, lambda bounds, end=end: bounds[end]))
+                ends.sample(np.random.default_rng(0))
+        except ValueError as exc:
+            raise SceneFileError(f"{file}:{_locate(text, index, str(exc))}: {exc}") from None
+        if family.name in names:
+            message = f"scene[{index}].name {family.name!r} repeats"
+            raise SceneFileError(f"{file}:{_locate(text, index, message)}: {message}")
+        names.add(family.name)
+        families.append(family)
+    if only:
+        unknown = [name for name in only if name not in names]
+        if unknown:
+            raise SceneFileError(f"{file}: unknown family {unknown[0]!r} (--family): it has {', '.join(sorted(names))}")
+        families = [f for f in families if f.name in only]
+    return families
+
+
+def family_from_table(table: dict[str, Any], index: int, where: str | None = None, named: bool = True) -> SceneFamily:
+    """One family from a ``[[scene]]`` table (or a scene dict, ``named=False``: ``name`` optional)."""
+    where = where or f"scene[{index}]"
+    if not isinstance(table, dict):
+        raise ValueError(f"{where} must be a table of keys, got {type(table).__name__}")
+    check_magnitudes(table, where)
+    unknown = set(table) - SCENE_KEYS
+    if unknown:
+        raise ValueError(f"{where}: unknown key {sorted(unknown)[0]!r} (known: {', '.join(sorted(SCENE_KEYS))})")
+    name = table.get("name", None if named else "scene")
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"{where}.name must be a non-empty string")
+    expected = table.get("expected")
+    if expected is not None and (not isinstance(expected, str) or expected not in OUTCOMES):
+        raise ValueError(f"{where}.expected must be one of {', '.join(OUTCOMES)}, got {expected!r}")
+    keep_waiting = table.get("keep_waiting", False)
+    if not isinstance(keep_waiting, bool):
+        raise ValueError(f"{where}.keep_waiting must be true or false, got {keep_waiting!r}")
+    sensors = table.get("sensors", {})
+    if not isinstance(sensors, dict) or set(sensors) - set(SENSOR_KEYS):
+        bad = sorted(set(sensors) - set(SENSOR_KEYS))[0] if isinstance(sensors, dict) else sensors
+        raise ValueError(f"{where}.sensors: unknown key {bad!r} (known: {', '.join(SENSOR_KEYS)})")
+    _check_ranges(sensors, f"{where}.sensors")
+    for end in (0, 1):  # both ends of every range make a valid sound model
+        try:
+            SoundModel(**{SENSOR_KEYS[k]: float(v[end] if _is_range(v) else v) for k, v in sensors.items()})
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{where}.sensors: {exc}") from None
+    scenario = table.get("scenario")
+    spec = {k: table[k] for k in ("people", "sounds", "obstacles") if k in table}
+    target = table.get("target")
+    if scenario is not None:
+        if spec or target is not None:
+            raise ValueError(f"{where}.scenario draws the paper's scene; it cannot be combined with "
+                             "people, sounds, obstacles or target")
+        scenario = check_scenario(scenario)
+    _check_ranges(spec, where)
+    return SceneFamily(name, index, spec, scenario, expected, keep_waiting, dict(sensors), target, where)
+
+
+_ARRAY_HEADER = re.compile(r"^\s*\[\[\s*([A-Za-z0-9_.]+)\s*\]\]")
+_KEY = re.compile(r"scene\[\d+\](?:\.(people|sounds|obstacles)\[(\d+)\])?\.?([A-Za-z_]+)?")
+
+
+def _line_of(text: str, key: str) -> int:
+    for number, line in enumerate(text.splitlines(), start=1):
+        if re.match(rf"^\s*{re.escape(key)}\s*[=.\[]", line) or line.strip().startswith(f"[{key}"):
+            return number
+    return 1
+
+
+def _locate(text: str, scene_index: int, message: str) -> int:
+    """The line of the key an error message names, inside the scene_index-th [[scene]] table."""
+    match = _KEY.search(message)
+    part, part_index, key = (match.group(1), match.group(2), match.group(3)) if match else (None, None, None)
+    if key is None:  # "scene[0]: unknown key 'x'" names the key in quotes
+        quoted = re.search(r"key '([^']+)'", message)
+        key = quoted.group(1) if quoted else None
+    lines = text.splitlines()
+    scene_seen, part_seen, inside = -1, -1, False
+    for number, line in enumerate(lines, start=1):
+        header = _ARRAY_HEADER.match(line)
+        if header:
+            table = header.group(1)
+            if table == "scene":
+                scene_seen += 1
+                part_seen = -1
+                inside = scene_seen == scene_index and part is None
+            elif table == f"scene.{part}" and scene_seen == scene_index:
+                part_seen += 1
+                inside = part_seen == int(part_index)
+            else:
+                inside = False
+            if inside and key is None:
+                return number
+            continue
+        if line.strip().startswith("[") and not line.strip().startswith("[["):
+            inside = inside and part is None and scene_seen == scene_index
+        if inside and key and re.match(rf"^\s*{re.escape(key)}\s*=", line):
+            return number
+    # the key may be missing (a required key) or inside an inline table: point at the table
+    scene_seen = -1
+    for number, line in enumerate(lines, start=1):
+        header = _ARRAY_HEADER.match(line)
+        if header and header.group(1) == "scene":
+            scene_seen += 1
+            if scene_seen == scene_index:
+                return number
+    return 1

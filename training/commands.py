@@ -1,0 +1,57 @@
+"""``pepper-mj train`` and ``pepper-mj sweep``: the CLI's side of the trainer (the ``train`` extra)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from pepper_mj_training.config import convert_file, load_experiment
+from pepper_mj_training.sweep import run_sweep
+from pepper_mj_training.trainer import Trainer
+
+from pepper_mj.engines import Engine
+from pepper_mj.files import check_output, check_unlocked
+
+
+def train_command(args: argparse.Namespace) -> int:
+    if args.convert is not None:
+        if args.config is not None or args.resume is not None:
+            raise ValueError("--convert prints a converted file and exits: give it alone")
+        print(convert_file(args.convert), end="")
+        return 0
+    check_output(args.out, "--out", folder=True)
+    if args.resume is not None:
+        if args.config is not None or args.seed is not None:
+            raise ValueError("--resume continues a run as it was configured; drop --config and --seed")
+        check_unlocked(args.resume)
+        trainer = Trainer.resume(args.resume, episodes=args.episodes)
+    else:
+        if args.config is None:
+            raise ValueError("give --config FILE (or --resume DIR)")
+        runs = load_experiment(args.config)
+        if len(runs) != 1:
+            raise ValueError(f"{args.config} describes {len(runs)} runs ([grid]); use pepper-mj sweep")
+        experiment = runs[0]
+        overrides = {f"algorithm.{key}": value for key, value in (("seed", args.seed), ("episodes", args.episodes))
+                     if value is not None}
+        if overrides:
+            experiment = experiment.with_settings(**overrides)
+        out = args.out or Path("runs") / f"{experiment.name}-seed{experiment.algorithm.seed}"
+        check_unlocked(out)
+        if (out / "checkpoint.pt").exists():
+            raise ValueError(f"{out} already holds a run; use --resume {out} or another --out")
+        trainer = Trainer(experiment, out)
+    policy = trainer.run(progress=not args.no_progress, tensorboard=not args.no_tensorboard)
+    print(f"wrote {policy} (use: pepper-mj evaluate --policy {policy})")
+    return 0
+
+
+def check_sweep(args: argparse.Namespace) -> None:
+    """Every config of the sweep reads, before any engine starts."""
+    for config in args.config:
+        load_experiment(config)
+
+
+def sweep_command(args: argparse.Namespace, engine: Engine) -> int:
+    run_sweep(args.config, args.seeds, engine, args.out, args.episodes_per_scenario)
+    return 0
