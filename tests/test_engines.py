@@ -84,6 +84,33 @@ def test_an_evaluation_sharded_over_two_ray_workers_equals_the_serial_json(ray_e
     assert sharded.to_json() == serial.to_json()
 
 
+@pytest.mark.parametrize("flags, options", [
+    (["--keep-waiting"], {"voice_cue": True, "keep_waiting": True}),
+    (["--sampler", "paper-literal", "--literal-d", "0.45", "0.55"],
+     {"voice_cue": True, "sampler": "paper-literal", "literal_d": [0.45, 0.55]}),
+    (["--world", "mujoco", "--scenes", "lobby", "--family", "caller-behind-a-near-silent-one", "--family",
+      "door-bangs"], {"voice_cue": True}),
+], ids=["keep-waiting", "paper-literal", "scenes-and-families"])
+def test_every_option_of_evaluate_gives_the_same_json_on_every_engine(ray_engine, tmp_path: Path, flags: list,
+                                                                       options: dict) -> None:
+    """``pepper-mj evaluate`` with an option, on the serial engine, a process pool and Ray (the running
+    instance): the same JSON, whose header records the options."""
+    from pepper_mj.cli import main
+
+    outputs = {}
+    for engine in ("serial", "local", "ray"):
+        out = tmp_path / f"{engine}.json"
+        args = ["evaluate", "--policy", "builtin:default", "--episodes-per-scenario", "8", "--seed", "5",
+                "--engine", engine, "--workers", "2", "--json", str(out), "--no-progress", *flags]
+        assert main(args) == 0
+        outputs[engine] = json.loads(out.read_text())
+    assert outputs["serial"] == outputs["local"] == outputs["ray"]
+    assert outputs["serial"]["world_spec"]["options"] == options
+    if "--scenes" in flags:
+        assert set(outputs["serial"]["scenarios"]) == {"caller-behind-a-near-silent-one", "door-bangs"}
+        assert outputs["serial"]["world"] == "mujoco"
+
+
 def _sweep(tmp_path: Path, engine: str, out: Path) -> subprocess.CompletedProcess:
     return subprocess.run(
         [*PEPPER_MJ, "sweep", "--config", str(tmp_path / "relu.toml"), str(tmp_path / "sigmoid.toml"),

@@ -31,9 +31,10 @@ def test_torch_is_pinned_to_the_cpu_build() -> None:
     assert "torch==2.13.0" in pins
 
 
-def test_the_wheel_installed_in_a_fresh_venv_loads_the_scene_and_has_no_generic_top_level(tmp_path: Path) -> None:
+def test_the_wheel_installed_in_a_fresh_venv_loads_the_scene_and_runs_the_readme_example(tmp_path: Path) -> None:
     """``pip wheel .``, installed into a new venv (its dependencies borrowed from this one through a
-    path entry, so nothing is downloaded), loads the MJCF scene from site-packages, not from here."""
+    path entry, so nothing is downloaded), loads the MJCF scene and the bundled scene files from
+    site-packages, not from here, and runs the README's Python example as a user would copy it."""
     import subprocess
     import sys
     import sysconfig
@@ -49,7 +50,8 @@ def test_the_wheel_installed_in_a_fresh_venv_loads_the_scene_and_has_no_generic_
     names = set(zipfile.ZipFile(wheel).namelist())
     for name in ("pepper_mj/assets/pepper_mjcf/scene.xml", "pepper_mj/assets/pepper_mjcf/pepper.xml",
                  "pepper_mj/assets/pepper_mjcf/README.md", "pepper_mj/assets/pepper_mjcf/LICENSE",
-                 "pepper_mj/policies/default.pt", "pepper_mj_training/configs/paper_best.toml"):
+                 "pepper_mj/policies/default.pt", "pepper_mj_training/configs/paper_best.toml",
+                 "pepper_mj/scenes/bundled/lobby.toml"):
         assert name in names, name
     top_level = {name.split("/")[0] for name in names if not name.split("/")[0].endswith((".dist-info", ".data"))}
     assert top_level == {"pepper_mj", "pepper_mj_training"}, top_level
@@ -67,12 +69,21 @@ def test_the_wheel_installed_in_a_fresh_venv_loads_the_scene_and_has_no_generic_
     check = (
         "import pepper_mj, importlib.util as u\n"
         "from pepper_mj.worlds.mujoco_scene import asset_dir, build_model\n"
+        "from pepper_mj.scenes.scene_files import scene_file_path\n"
         "assert build_model().nbody > 10\n"
-        "print(pepper_mj.__file__, asset_dir(), u.find_spec('training'), u.find_spec('pepper_mj_training').origin)\n"
+        "print(pepper_mj.__file__, asset_dir(), scene_file_path('lobby'), u.find_spec('training'),\n"
+        "      u.find_spec('pepper_mj_training').origin)\n"
     )
     done = subprocess.run([python, "-c", check], capture_output=True, text=True, cwd=tmp_path, timeout=300,
                           env={"PATH": "/usr/bin:/bin", "MUJOCO_GL": "egl"})
     assert done.returncode == 0, done.stderr
-    package, folder, training, trainer = done.stdout.split()
-    assert package.startswith(site) and folder.startswith(site) and trainer.startswith(site), done.stdout
+    package, folder, lobby, training, trainer = done.stdout.split()
+    assert all(path.startswith(site) for path in (package, folder, lobby, trainer)), done.stdout
     assert training == "None", "no top-level 'training' module is installed"
+    example = re.search(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S).group(1)
+    (tmp_path / "example.py").write_text(example)
+    ran = subprocess.run([python, "-W", "error", "example.py"], capture_output=True, text=True, cwd=tmp_path,
+                         timeout=300, env={"PATH": "/usr/bin:/bin", "MUJOCO_GL": "egl"})
+    assert ran.returncode == 0, ran.stderr[-3000:]
+    outcome, success, seconds = ran.stdout.split()
+    assert outcome in ("interacted", "watching") and success in ("True", "False") and float(seconds) > 0
