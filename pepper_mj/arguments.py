@@ -6,11 +6,13 @@ from __future__ import annotations
 
 import argparse
 import os
+from dataclasses import replace
 from pathlib import Path
 
 from pepper_mj.engines import ENGINES, Engine, make_engine
 from pepper_mj.scenes.cases import Case, family_cases
 from pepper_mj.scenes.scene_files import load_scene_file
+from pepper_mj.worlds import WorldSpec, world_classes
 from pepper_mj.worlds.options import SAMPLERS, WorldOptions
 
 MAX_SEED = 2**63 - 1  # what torch and numpy take as a seed
@@ -93,12 +95,16 @@ def world_arguments(parser: argparse.ArgumentParser) -> None:
                         "drift off a person it was watching")
 
 
-def world_options(args: argparse.Namespace) -> WorldOptions:
+def world(args: argparse.Namespace, name: str) -> WorldSpec:
+    """The world called ``name`` as the flags ask for it: their options, and ``--literal-d`` in its
+    sampler's config."""
+    options = WorldOptions(keep_waiting=args.keep_waiting, sampler=args.sampler)
     if args.literal_d is None:
-        return WorldOptions(keep_waiting=args.keep_waiting, sampler=args.sampler)
+        return WorldSpec(name, options=options)
     low, high = args.literal_d
     if args.sampler != "paper-literal":
         raise ValueError("--literal-d is the paper-literal sampler's range of d: give --sampler paper-literal too")
     if not 0.0 <= low <= high <= 1.0:
         raise ValueError(f"--literal-d needs 0 <= LOW <= HIGH <= 1, got {low:g} {high:g}")
-    return WorldOptions(keep_waiting=args.keep_waiting, sampler=args.sampler, literal_d=(low, high))
+    config = world_classes(name)[1]()
+    return WorldSpec(name, replace(config, sampler=replace(config.sampler, literal_d=(low, high))), options)

@@ -21,8 +21,8 @@ from pepper_mj.arguments import (
     positive_int,
     scene_arguments,
     seed,
+    world,
     world_arguments,
-    world_options,
 )
 from pepper_mj.demo import run_demo
 from pepper_mj.evaluation import evaluate
@@ -32,7 +32,7 @@ from pepper_mj.policy import load
 from pepper_mj.rendering import check_mujoco
 from pepper_mj.report import table_v
 from pepper_mj.validate import validate
-from pepper_mj.worlds import WORLDS, WorldSpec
+from pepper_mj.worlds import WORLDS
 
 DESCRIPTION = """\
 pepper_mj: a Pepper robot that looks for people who want to interact.
@@ -144,11 +144,11 @@ def _evaluate(args: argparse.Namespace) -> int:
     check_output(args.json, "--json")
     if args.world == "mujoco":
         check_mujoco(render=False)
-    world = WorldSpec(args.world, options=world_options(args))
+    spec = world(args, args.world)
     rows = cases(args)
     policy = load(args.policy)
     with engine(args) as pool:
-        result = evaluate(policy, world, args.episodes_per_scenario, args.seed, progress=not args.no_progress,
+        result = evaluate(policy, spec, args.episodes_per_scenario, args.seed, progress=not args.no_progress,
                           cases=rows, engine=pool)
     print(table_v(result))
     if args.json is not None:
@@ -160,9 +160,8 @@ def _evaluate(args: argparse.Namespace) -> int:
 def _validate(args: argparse.Namespace) -> int:
     check_output(args.out, "--out", folder=True)
     check_unlocked(args.out)
-    options = world_options(args)
     check_mujoco(render=True)  # the report's videos: fail now, not after every evaluation has run
-    WorldSpec("mujoco", options=options)  # options the MuJoCo world cannot take fail now
+    options = world(args, "mujoco").options  # options the MuJoCo world cannot take fail now
     rows = cases(args)
     policy = load(args.policy)
     with engine(args) as pool:

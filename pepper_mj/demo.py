@@ -9,7 +9,7 @@ from pathlib import Path
 
 from pepper_mj import __version__
 from pepper_mj.evaluation import evaluate
-from pepper_mj.files import atomic_write_bytes
+from pepper_mj.files import FolderLock, atomic_write_bytes
 from pepper_mj.policy import SHIPPED, load
 from pepper_mj.report import comparison_markdown, demo_episode_png, table_v
 from pepper_mj.validate import validate
@@ -22,7 +22,13 @@ VALIDATION_EPISODES = 20
 
 def run_demo(out: Path, episodes_per_scenario: int = 200, seed: int = 0, progress: bool = True) -> Path:
     """Evaluate the demo policies in the panorama, validate builtin:default in MuJoCo (a short
-    sim-to-sim run with baselines and videos, in ``out/validation``) and write ``out/report.md``."""
+    sim-to-sim run with baselines and videos, in ``out/validation``) and write ``out/report.md``,
+    holding ``out``'s lock throughout (another command writing there stops at once)."""
+    with FolderLock(out):
+        return _run_demo(out, episodes_per_scenario, seed, progress)
+
+
+def _run_demo(out: Path, episodes_per_scenario: int, seed: int, progress: bool) -> Path:
     started = time.perf_counter()
     policies = [load(spec) for spec in DEMO_POLICIES]
     evaluations = []

@@ -84,15 +84,15 @@ def test_an_evaluation_sharded_over_two_ray_workers_equals_the_serial_json(ray_e
     assert sharded.to_json() == serial.to_json()
 
 
-@pytest.mark.parametrize("flags, options", [
-    (["--keep-waiting"], {"voice_cue": True, "keep_waiting": True}),
-    (["--sampler", "paper-literal", "--literal-d", "0.45", "0.55"],
-     {"voice_cue": True, "sampler": "paper-literal", "literal_d": [0.45, 0.55]}),
+@pytest.mark.parametrize("flags, options, config", [
+    (["--keep-waiting"], {"voice_cue": True, "keep_waiting": True}, {}),
+    (["--sampler", "paper-literal", "--literal-d", "0.45", "0.55"], {"voice_cue": True, "sampler": "paper-literal"},
+     {"sampler": {"literal_d": [0.45, 0.55]}}),
     (["--world", "mujoco", "--scenes", "lobby", "--family", "caller-behind-a-near-silent-one", "--family",
-      "door-bangs"], {"voice_cue": True}),
+      "door-bangs"], {"voice_cue": True}, {}),
 ], ids=["keep-waiting", "paper-literal", "scenes-and-families"])
 def test_every_option_of_evaluate_gives_the_same_json_on_every_engine(ray_engine, tmp_path: Path, flags: list,
-                                                                       options: dict) -> None:
+                                                                       options: dict, config: dict) -> None:
     """``pepper-mj evaluate`` with an option, on the serial engine, a process pool and Ray (the running
     instance): the same JSON, whose header records the options."""
     from pepper_mj.cli import main
@@ -106,6 +106,7 @@ def test_every_option_of_evaluate_gives_the_same_json_on_every_engine(ray_engine
         outputs[engine] = json.loads(out.read_text())
     assert outputs["serial"] == outputs["local"] == outputs["ray"]
     assert outputs["serial"]["world_spec"]["options"] == options
+    assert outputs["serial"]["world_spec"]["config"] == config
     if "--scenes" in flags:
         assert set(outputs["serial"]["scenarios"]) == {"caller-behind-a-near-silent-one", "door-bangs"}
         assert outputs["serial"]["world"] == "mujoco"

@@ -200,3 +200,12 @@ def test_sweep_runs_each_distinct_run_once_and_resumes(tmp_path: Path) -> None:
     assert all(r["evaluation"]["episodes_per_scenario"] == 4 for r in rows)
     again = subprocess.run(command, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0 and "(2 already done)" in again.stdout
+
+
+def test_the_configs_in_the_tree_are_a_users_guide() -> None:
+    """The paper's experiments, the shipped default's recipe and an example to copy, each loading."""
+    files = sorted(CONFIGS.glob("*.toml"))
+    assert len(files) <= 12, [f.name for f in files]
+    assert {"paper_best.toml", "paper_grid.toml", "default.toml", "default_2.toml"} <= {f.name for f in files}
+    for file in files:
+        assert load_experiment(file), file

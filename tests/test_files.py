@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from pepper_mj.files import atomic_write_text
+from pepper_mj.files import FolderLock, atomic_write_text
 
 EVALUATE = [sys.executable, "-m", "pepper_mj", "evaluate", "--policy", "builtin:scripted",
             "--episodes-per-scenario", "1", "--no-progress", "--json"]
@@ -164,3 +164,13 @@ def test_a_validate_rerun_killed_mid_way_leaves_the_earlier_report_whole(tmp_pat
     assert "episode-second-near.mp4" in names and not any(n.startswith("episode-first") for n in names)
     assert not any(n.startswith(".staging-") for n in names), "the killed run's half is gone"
     assert "builtin:random" in (out / "report.md").read_text()
+
+
+def test_demo_keeps_to_the_folder_lock(tmp_path: Path) -> None:
+    """While another command holds the report folder, ``demo --out`` into it stops at once, in one line."""
+    out = tmp_path / "shared"
+    with FolderLock(out):
+        done = subprocess.run([sys.executable, "-m", "pepper_mj", "demo", "--out", str(out), "--episodes-per-scenario",
+                               "1", "--no-progress"], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1 and "is in use by pid" in done.stderr, done.stderr
+    assert sorted(p.name for p in out.iterdir()) == [".lock"], "nothing was written"

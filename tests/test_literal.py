@@ -13,7 +13,7 @@ from pepper_mj.scenes.paper import SamplerConfig
 from pepper_mj.worlds import WorldSpec
 from pepper_mj.worlds.mujoco import MujocoEnv
 from pepper_mj.worlds.options import WorldOptions
-from pepper_mj.worlds.panorama import PanoramaEnv
+from pepper_mj.worlds.panorama import PanoramaConfig, PanoramaEnv
 
 
 def test_the_paper_literal_sampler_draws_the_papers_rules_independently() -> None:
@@ -46,7 +46,8 @@ def test_a_paper_literal_scene_is_refused_by_the_mujoco_world() -> None:
 
 @pytest.mark.parametrize("band", [(0.0, 1.0), (0.45, 0.55)])
 def test_the_scripted_oracle_holds_under_the_paper_literal_sampler(band) -> None:
-    world = WorldSpec("panorama", options=WorldOptions(sampler="paper-literal", literal_d=band))
+    config = PanoramaConfig(sampler=SamplerConfig(literal_d=band))
+    world = WorldSpec("panorama", config, WorldOptions(sampler="paper-literal"))
     result = evaluate(load("builtin:scripted"), world, 150, seed=2, progress=False)
     for k, stats in result.scenarios.items():
         assert stats.success_rate >= 0.97, (band, k, stats.outcomes)

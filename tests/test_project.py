@@ -87,3 +87,13 @@ def test_the_wheel_installed_in_a_fresh_venv_loads_the_scene_and_runs_the_readme
     assert ran.returncode == 0, ran.stderr[-3000:]
     outcome, success, seconds = ran.stdout.split()
     assert outcome in ("interacted", "watching") and success in ("True", "False") and float(seconds) > 0
+
+
+def test_no_shipped_file_holds_a_path_of_the_machine_that_built_it() -> None:
+    """Everything under pepper_mj/ (the policies' JSON and checkpoints too) is free of this checkout's
+    absolute path and of home, temporary or root folders."""
+    marks = [str(ROOT).encode(), b"/home/", b"/tmp/", b"/root/"]
+    found = [(str(path.relative_to(ROOT)), mark.decode()) for path in sorted((ROOT / "pepper_mj").rglob("*"))
+             if path.is_file() and "__pycache__" not in path.parts
+             for mark in marks if mark in path.read_bytes()]
+    assert not found, found

@@ -21,20 +21,17 @@ class WorldOptions:
     """``voice_cue``: the state carries the seventh value (``TaskConfig.voice_cue``).
     ``keep_waiting``: a rightful WAIT never ends the episode, as on the robot
     (``TaskConfig.wait_ends_episode`` off). ``sampler = "paper-literal"``: every paper scenario's
-    people are drawn by the paper's rules taken literally, with d in ``literal_d``
-    (``SamplerConfig.literal_probability`` 1; the panorama's only)."""
+    people are drawn by the paper's rules taken literally (``SamplerConfig.literal_probability``
+    1, d within the config's ``SamplerConfig.literal_d``; the panorama's only)."""
 
     voice_cue: bool = False
     keep_waiting: bool = False
     sampler: str = "project"
-    literal_d: tuple[float, float] = settings.knob((0.0, 1.0), low=0.0, high=1.0, ordered=True)
 
     def __post_init__(self) -> None:
         settings.check(self)
         if self.sampler not in SAMPLERS:
             raise ValueError(f"unknown sampler {self.sampler!r}: use one of {', '.join(SAMPLERS)}")
-        if self.sampler == "project" and self.literal_d != (0.0, 1.0):
-            raise ValueError("literal_d is the paper-literal sampler's range of d: set sampler = 'paper-literal'")
 
     def apply(self, config: Any) -> Any:
         """``config`` (a world's) with these options set; options left at their defaults change nothing."""
@@ -45,7 +42,7 @@ class WorldOptions:
             task = replace(task, wait_ends_episode=False)
         sampler = config.sampler
         if self.sampler == "paper-literal":
-            sampler = replace(sampler, literal_probability=1.0, literal_d=self.literal_d)
+            sampler = replace(sampler, literal_probability=1.0)
         if task is config.task and sampler is config.sampler:
             return config
         return replace(config, task=task, sampler=sampler)
