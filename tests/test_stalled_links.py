@@ -25,7 +25,7 @@ from qi_peers import PEPPER_MJ, CountingQiRobot, free_port, loop_in_thread, virt
 
 HTTP_400 = b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\nConnection: close\r\n\r\n"
 GRACE_S = 3.0
-"""How long after --max-seconds the run may take to end (the issue's bound)."""
+"""How long after --max-seconds the run may take to end (the bound the deployment docs promise)."""
 SIGINT_S = 2.0
 """How long after SIGINT or SIGTERM the run may take to end."""
 
