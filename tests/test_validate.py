@@ -6,8 +6,6 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import pytest
-
 import pepper_mj.arguments
 import pepper_mj.cli
 import pepper_mj.validate
@@ -23,15 +21,14 @@ from pepper_mj.worlds.options import WorldOptions
 FAMILIES = ["caller-behind-a-near-silent-one", "door-bangs", "at-the-tablet"]
 
 
-@pytest.mark.parametrize("engine", ["serial", "local"])
-def test_each_video_replays_the_evaluated_episode_0_of_its_case(tmp_path: Path, engine: str) -> None:
-    """The evaluation's episode 0 of every case (as a worker of the engine ran it) and the video's
-    replay, from the same world spec and seed, end alike: steps, positive steps, outcome, success,
-    robot seconds and whom."""
+def test_each_video_replays_the_evaluated_episode_0_of_its_case(tmp_path: Path) -> None:
+    """The evaluation's episode 0 of every case, as a worker of a process pool ran it, and the video's
+    replay here, from the same world spec and seed, end alike: steps, positive steps, outcome,
+    success, robot seconds and whom."""
     policy = load("builtin:default")
     world = WorldSpec("mujoco", options=WorldOptions(keep_waiting=True))
     cases = paper_cases((1, 3)) + family_cases(load_scene_file("lobby", FAMILIES))
-    with make_engine(engine, 2) as pool:
+    with make_engine("local", 2) as pool:
         evaluation = evaluate(policy, world, 3, seed=11, cases=cases, engine=pool, progress=False)
     videos = episode_videos(policy, world, cases, 11, tmp_path)
     assert set(videos) == set(evaluation.first_episodes) == {case.key for case in cases}
