@@ -66,7 +66,7 @@ def main() -> None:
         args.seconds = 2.0
     quiet_qi_logs()
     url = f"tcp://127.0.0.1:{free_port()}"
-    server = subprocess.Popen([sys.executable, "-m", "pepper_mj.cli", "robot", "serve", "--listen", url],
+    server = subprocess.Popen([sys.executable, "-m", "pepper_mj", "robot", "serve", "--listen", url],
                               stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     try:
         server.stdout.readline()

@@ -41,6 +41,31 @@ def seed(text: str) -> int:
     return value
 
 
+MAX_SECONDS = 1e8  # three years: any longer run is a typing mistake (and past what a timer can hold)
+
+
+def seconds(text: str) -> float:
+    """A duration in seconds: finite, not negative, at most ``MAX_SECONDS`` (0 is "never")."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
+    if not 0.0 <= value <= MAX_SECONDS:  # nan fails both comparisons
+        raise argparse.ArgumentTypeError(f"expected seconds in 0..{MAX_SECONDS:g}, got {text!r}")
+    return value
+
+
+def rate(text: str) -> float:
+    """A positive, finite rate (per second)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not 0.0 < value <= 1000.0:
+        raise argparse.ArgumentTypeError(f"expected a rate above 0 and at most 1000, got {text!r}")
+    return value
+
+
 def episodes(text: str) -> int:
     value = positive_int(text)
     if value > MAX_EPISODES:

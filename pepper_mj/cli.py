@@ -27,7 +27,8 @@ from pepper_mj.arguments import (
 from pepper_mj.demo import run_demo
 from pepper_mj.evaluation import evaluate
 from pepper_mj.files import atomic_write_text, check_output, check_unlocked
-from pepper_mj.naoqi.commands import add_robot_commands
+from pepper_mj.interrupts import Interrupts
+from pepper_mj.naoqi.commands import ROBOT_COMMANDS, add_robot_commands
 from pepper_mj.policy import load
 from pepper_mj.rendering import check_mujoco
 from pepper_mj.report import table_v
@@ -202,10 +203,18 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, held: Interrupts | None = None) -> int:
+    """Run the command; ``held``: the ending signals the entry point held while the program loaded,
+    which a robot command adopts and every other command releases (a signal received meanwhile acts
+    now)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        if held is not None:
+            if args.func in ROBOT_COMMANDS:
+                args.interrupts = held
+            else:
+                held.release()
         return args.func(args)
     except KeyboardInterrupt:
         print("pepper-mj: interrupted", file=sys.stderr)
@@ -216,6 +225,3 @@ def main(argv: list[str] | None = None) -> int:
         print(f"pepper-mj: error: {exc}", file=sys.stderr)
         return 2
 
-
-if __name__ == "__main__":
-    sys.exit(main())

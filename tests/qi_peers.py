@@ -17,7 +17,7 @@ from pepper_mj.naoqi.virtual import VirtualConfig, VirtualPepper, serve
 from pepper_mj.policy import load
 
 quiet_qi_logs()
-PEPPER_MJ = [sys.executable, "-m", "pepper_mj.cli"]
+PEPPER_MJ = [sys.executable, "-m", "pepper_mj"]
 
 
 @contextmanager

@@ -239,7 +239,7 @@ def refusing_tls_peer(tmp_path):
 def test_tcps_needs_a_password_and_a_refused_authentication_is_a_clean_error(monkeypatch, caplog, tmp_path):
     monkeypatch.delenv("PEPPER_PASSWORD", raising=False)
     with pytest.raises(RobotError, match="PEPPER_PASSWORD"):
-        QiRobot("tcps://127.0.0.1:9503", interactive=False)
+        QiRobot("tcps://127.0.0.1:9503")  # no terminal under pytest: the environment must say
     secret = "s3cr3t-pepper"
     monkeypatch.setenv("PEPPER_PASSWORD", secret)
     monkeypatch.setenv("PEPPER_USER", "nao")
@@ -258,7 +258,7 @@ def test_tcps_needs_a_password_and_a_refused_authentication_is_a_clean_error(mon
 def test_bad_robot_urls_are_rejected_before_connecting():
     for url in ("http://pepper:9559", "tcp://pepper", "tcp://nao:pw@pepper:9559", "pepper"):
         with pytest.raises(RobotError):
-            QiRobot(url, interactive=False)
+            QiRobot(url)
 
 
 def test_server_killed_mid_run_stops_commands_and_the_loop_reconnects(tmp_path):

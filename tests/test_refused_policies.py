@@ -123,22 +123,6 @@ def test_bad_input_is_one_line_naming_what_is_wrong(tmp_path: Path) -> None:
         PanoramaEnv().reset(options={"scene": {"people": [{"azimuth_deg": 0, "distance_m": int(huge)}]}})
 
 
-@pytest.mark.parametrize("key", [EOFError, KeyboardInterrupt])
-def test_ctrl_d_or_ctrl_c_at_the_password_prompt_is_a_robot_error(monkeypatch, key) -> None:
-    import getpass
-
-    from pepper_mj.naoqi.reach import credentials
-    from pepper_mj.naoqi.robot import RobotError
-
-    def interrupted(prompt: str) -> str:
-        raise key
-
-    monkeypatch.delenv("PEPPER_PASSWORD", raising=False)
-    monkeypatch.setattr(getpass, "getpass", interrupted)
-    with pytest.raises(RobotError, match="no password given"):
-        credentials(interactive=True)
-
-
 @pytest.mark.parametrize("backend", ["bogus", "glx"])
 def test_an_unusable_gl_backend_is_one_line_before_any_evaluation(tmp_path: Path, backend: str) -> None:
     import os

@@ -98,7 +98,7 @@ def test_bad_targets_and_families_are_one_line_errors_with_nothing_run(tmp_path:
         (["--scenes", "lobby", "--family", "ballroom"], "unknown family 'ballroom'"),
         (["--scenes", "lobbby"], "unknown scene file 'lobbby'"),
     ):
-        done = subprocess.run([sys.executable, "-m", "pepper_mj.cli", "evaluate", "--policy", "builtin:scripted",
+        done = subprocess.run([sys.executable, "-m", "pepper_mj", "evaluate", "--policy", "builtin:scripted",
                                "--json", str(out), *args], capture_output=True, text=True, timeout=120)
         assert done.returncode == 2 and done.stderr.count("\n") == 1 and text in done.stderr, done.stderr
         assert not out.exists()

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import signal
 import sys
 import threading
 import time
@@ -13,38 +12,19 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from pepper_mj.arguments import cases, scene_arguments, seed
+from pepper_mj.arguments import cases, rate, scene_arguments, seconds, seed
 from pepper_mj.files import atomic_write_text, check_output
+from pepper_mj.interrupts import Interrupts
 from pepper_mj.naoqi.loop import LoopConfig, run_loop
 from pepper_mj.naoqi.qi_robot import QiRobot, QiRobotConfig
 from pepper_mj.naoqi.qi_session import close_session, quiet_qi_logs
-from pepper_mj.naoqi.robot import RobotError
+from pepper_mj.naoqi.robot import Interrupted, RobotError
 from pepper_mj.policy import load
 from pepper_mj.rendering import check_mujoco
 from pepper_mj.scenes.cases import paper_cases
 
 EXIT_CODES = {"max_seconds": 0, "fault": 1, "fall": 3}
 """``robot run``'s exit code by how it ended; after a signal it is 128 + the signal's number, as a shell's."""
-
-
-def _on_sigint(stop: threading.Event, received: list[int] | None = None) -> Any:
-    """Ctrl-C (and SIGTERM) set ``stop`` so the loop can bring the robot to a safe state; the
-    signal's number goes into ``received``."""
-    previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
-
-    def handler(signum: int, _frame: Any) -> None:
-        if received is not None:
-            received.append(signum)
-        stop.set()
-
-    for sig in previous:
-        signal.signal(sig, handler)
-    return previous
-
-
-def _restore(previous: dict) -> None:
-    for sig, handler in previous.items():
-        signal.signal(sig, handler)
 
 
 def add_robot_commands(sub: Any) -> None:
@@ -67,10 +47,14 @@ def add_robot_commands(sub: Any) -> None:
     )
     rs.add_argument("--listen", default="tcp://127.0.0.1:9559", metavar="URL", help="default tcp://127.0.0.1:9559")
     scene_arguments(rs)
-    rs.add_argument("--time-factor", type=float, default=1.0, metavar="X", help="robot seconds per second (default 1)")
+    rs.add_argument("--time-factor", type=rate, default=1.0, metavar="X", help="robot seconds per second (default 1)")
     rs.add_argument("--seed", type=seed, default=0, help="scene seed (default 0)")
     rs.add_argument("--episodes", type=int, default=0, metavar="N", help="stop after N judged scenes (default: never)")
     rs.add_argument("--json", type=Path, metavar="FILE", help="write the scene records and success per scene here")
+    rs.add_argument("--inject", action="append", metavar="SPEC",
+                    help="faults to rehearse: CALL=KIND[@START][+FOR], comma-separated or repeated; KIND "
+                    "fail[:MESSAGE], hang, short or nan; START and FOR in seconds (e.g. "
+                    "wakeUp=fail,getListData=hang@10s+5s; docs/deployment.md)")
     rs.set_defaults(func=serve_command)
     rr = robot_sub.add_parser(
         "run",
@@ -84,9 +68,9 @@ def add_robot_commands(sub: Any) -> None:
     )
     rr.add_argument("--url", required=True, metavar="URL", help="tcp://HOST:9559 (NAOqi 2.5) or tcps://HOST:9503 (2.9)")
     rr.add_argument("--policy", default="builtin:default", metavar="SPEC", help="default builtin:default")
-    rr.add_argument("--max-seconds", type=float, default=0.0, metavar="N",
+    rr.add_argument("--max-seconds", type=seconds, default=0.0, metavar="N",
                     help="end the run after N seconds, the start included (default: never)")
-    rr.add_argument("--rate-hz", type=float, default=5.0, metavar="HZ", help="decisions per second (default 5)")
+    rr.add_argument("--rate-hz", type=rate, default=5.0, metavar="HZ", help="decisions per second (default 5)")
     rr.add_argument("--json", type=Path, metavar="FILE", help="write the run summary here")
     rr.add_argument("--greeting", metavar="TEXT", help="what INTERACT says (ALAnimatedSpeech text)")
     rr.add_argument("--force", action="store_true", help="move even with external collision protection off")
@@ -94,9 +78,12 @@ def add_robot_commands(sub: Any) -> None:
 
 
 def serve_command(args: argparse.Namespace) -> int:
+    interrupts = adopted(args)
+    stop = interrupts.event
     check_mujoco(render=False)
     check_output(args.json, "--json")
     from pepper_mj.naoqi.virtual import VirtualConfig, VirtualPepper, episode_summary, serve
+    from pepper_mj.naoqi.virtual.faults import parse_faults, schedule
 
     if args.episodes < 0:
         raise ValueError(f"--episodes must not be negative, got {args.episodes}")
@@ -104,12 +91,12 @@ def serve_command(args: argparse.Namespace) -> int:
     staged = cases(args) or paper_cases()
     quiet_qi_logs()
     robot = VirtualPepper(staged, config)
+    faults = [fault for spec in args.inject or () for fault in parse_faults(spec, robot)]
     session = serve(robot, args.listen)
     robot.start()
+    timers = schedule(faults, robot)
     endpoints = ", ".join(session.endpoints())
     print(f"virtual Pepper listening on {endpoints} (time factor {config.time_factor:g})", flush=True)
-    stop = threading.Event()
-    previous = _on_sigint(stop)
     seen = 0
 
     def report() -> int:
@@ -128,7 +115,9 @@ def serve_command(args: argparse.Namespace) -> int:
             stop.wait(0.2)
         report()
     finally:
-        _restore(previous)
+        for timer in timers:
+            timer.cancel()
+        interrupts.restore()
         robot.stop()
         close_session(session)
     records = list(robot.memory["PepperMJ/Episodes"])
@@ -150,10 +139,18 @@ def _exit_now(code: int) -> None:
     os._exit(code)
 
 
+def adopted(args: argparse.Namespace) -> Interrupts:
+    """The ending signals, caught from now on (and those the command held while it loaded)."""
+    return (getattr(args, "interrupts", None) or Interrupts()).install()
+
+
 def run_command(args: argparse.Namespace) -> int:
     """Run the loop on the robot at ``--url``; ends the process with a code saying how the run ended
-    (:data:`EXIT_CODES`), after the robot was given back and the summary written."""
+    (:data:`EXIT_CODES`), after the robot was given back and the summary written. A signal at any
+    moment (SIGINT, SIGTERM, a closing terminal's SIGHUP) ends the run the same way."""
     started = time.monotonic()
+    interrupts = adopted(args)
+    stop, received = interrupts.event, interrupts.received
     check_output(args.json, "--json")  # before anything connects: the summary must have a place to go
     loop_config = LoopConfig(rate_hz=args.rate_hz, max_seconds=args.max_seconds)
     policy = load(args.policy)  # a bad SPEC fails here, before anything connects
@@ -161,17 +158,16 @@ def run_command(args: argparse.Namespace) -> int:
     if args.greeting is not None:
         config = replace(config, greeting=args.greeting)
     quiet_qi_logs()
-    stop = threading.Event()
-    received: list[int] = []
-    previous = _on_sigint(stop, received)
     # --max-seconds bounds the whole command, the start and any call in flight included
     timer = threading.Timer(max(args.max_seconds - (time.monotonic() - started), 0.0), stop.set)
     summary: dict[str, Any] = {"steps": 0, "interactions": 0, "faults": []}
-    error = None
+    error, robot = None, None
     try:
-        robot = QiRobot(args.url, config, interrupt=stop)
         if args.max_seconds:
             timer.start()
+        if stop.is_set():
+            raise Interrupted("before the robot was reached")
+        robot = QiRobot(args.url, config, interrupt=stop)  # asks for the password of tcps://
         with robot:
             print(f"connected to {args.url}; running {policy.spec} at {args.rate_hz:g} Hz (Ctrl-C stops)", flush=True)
             summary = run_loop(robot, policy, loop_config, stop)
@@ -181,7 +177,7 @@ def run_command(args: argparse.Namespace) -> int:
             error = f"the robot was not started within --max-seconds {args.max_seconds:g} ({error})"
         summary["faults"] = [*summary["faults"], {"fault": f"start: {error}", "count": 1}]
     finally:
-        _restore(previous)
+        interrupts.restore()
         timer.cancel()
     if received:
         summary["ended"] = "signal"
@@ -189,9 +185,12 @@ def run_command(args: argparse.Namespace) -> int:
         summary["ended"] = "fault"
     elif summary["ended"] == "signal":  # stop was set, but by the timer
         summary["ended"] = "max_seconds"
-    summary.update(policy=policy.spec, url=args.url, wall_seconds=round(time.monotonic() - started, 3))
+    given_back = [] if robot is None else robot.give_back_faults
+    summary["faults"] = [*summary["faults"], *({"fault": f"give back: {f}", "count": 1} for f in given_back)]
+    summary.update(gave_back=not given_back, policy=policy.spec, url=args.url,
+                   wall_seconds=round(time.monotonic() - started, 3))
     if received:
-        summary["signal"] = signal.Signals(received[0]).name
+        summary["signal"] = interrupts.signal_name
     if args.json is not None:
         atomic_write_text(args.json, json.dumps(summary, indent=2))
     if error is not None:
@@ -201,5 +200,12 @@ def run_command(args: argparse.Namespace) -> int:
         p99 = "n/a" if lat["p99"] is None else f"{lat['p99']:.1f} ms"
         print(f"{summary['steps']} steps, {summary['interactions']} interactions, latency p99 {p99}, "
               f"{len(summary['faults'])} fault entries; ended: {summary['ended']}")
-    _exit_now(128 + received[0] if received else EXIT_CODES[summary["ended"]])
+    if given_back:
+        print(f"pepper-mj: robot: could not give the robot back: {'; '.join(given_back)}", file=sys.stderr)
+    code = 128 + received[0] if received else EXIT_CODES[summary["ended"]]
+    _exit_now(code or (EXIT_CODES["fault"] if given_back else 0))
     return 0  # not reached
+
+
+ROBOT_COMMANDS = (serve_command, run_command)
+"""The commands that adopt the ending signals held while the program loaded."""

@@ -83,9 +83,9 @@ class QiRobotConfig:
     connect_timeout_s: float = 5.0
     """Longest wait for the peer to complete qi's handshake (in the child process, then here)."""
     close_step_s: float = 0.3
-    """Longest wait for one step of ``close`` (the command is sent either way)."""
+    """Longest wait to open a session again when ``close`` finds the link lost."""
     close_budget_s: float = 1.2
-    """Longest time ``close`` spends giving the robot back over a stalled link: a run must end
+    """Longest time ``close`` waits for the give-back calls, all sent at once: a run must end
     within 2 s of Ctrl-C."""
     force: bool = False
     """Move even when external collision protection is off."""
@@ -94,13 +94,13 @@ class QiRobotConfig:
 class QiRobot(Robot):
     """The Robot protocol over a qi session. Set ``interrupt`` to cut every wait short (the run ends)."""
 
-    def __init__(self, url: str, config: QiRobotConfig | None = None, interactive: bool | None = None,
-                 interrupt: threading.Event | None = None) -> None:
+    def __init__(self, url: str, config: QiRobotConfig | None = None, interrupt: threading.Event | None = None
+                 ) -> None:
         self.url = check_url(url)
         self.config = config or QiRobotConfig()
         self.interrupt = interrupt or threading.Event()
         self._secure = self.url.startswith("tcps://")
-        self._credentials = credentials(interactive) if self._secure else None
+        self._credentials = credentials(self.interrupt) if self._secure else None
         self._session: Any = None
         self._s: dict[str, Any] = {}
         self._restore: dict[str, Any] = {}
@@ -112,6 +112,8 @@ class QiRobot(Robot):
         self._sound_floor = -math.inf
         self._last_sound_stamp: float | None = None
         self._newest_stamp: float | None = None
+        self.give_back_faults: list[str] = []
+        """What ``close`` could not give back (a call that failed or did not answer in time)."""
 
     # -- connection ---------------------------------------------------------------------
     def connect(self) -> None:
@@ -177,10 +179,11 @@ class QiRobot(Robot):
     def close(self) -> None:
         """Stop, head to neutral, unsubscribe, give Life and BasicAwareness back; never raises.
 
-        Runs however the run ended, and is not interruptible, but is bounded: each step waits at
-        most ``close_step_s`` (a step that times out was still sent), all of them ``close_budget_s``,
-        a service that stalled once is not called again, and two stalled services mean the link
-        is down. A session lost mid-run is opened once more to give the robot back."""
+        Runs however the run ended, and is not interruptible, but is bounded: every give-back call
+        goes out at once (the stop first) and they are waited on together, for ``close_budget_s`` at
+        most, so a call that hangs holds back none of the others. What did not answer, or failed, is
+        in ``give_back_faults``. A session lost mid-run is opened once more to give the robot back."""
+        self.give_back_faults = []
         if self._session is None and not self._restore:
             return  # nothing on the robot was changed
         step_s = self.config.close_step_s
@@ -189,7 +192,7 @@ class QiRobot(Robot):
             try:
                 self._open_session(step_s, step_s, interruptible=False)
             except RobotError as err:
-                log.warning("on close, the robot could not be reached to give it back: %s", err)
+                self._give_back_failed("reaching the robot to give it back", err)
                 self._drop_session()
                 return
         steps = [
@@ -198,30 +201,47 @@ class QiRobot(Robot):
             *[(name, "unsubscribe", (CLIENT_NAME,)) for name in keys.EXTRACTORS],
         ]
         if "awareness" in self._restore:
-            steps.append(("ALBasicAwareness", None, (bool(self._restore["awareness"]),)))
+            enable = bool(self._restore["awareness"])
+            steps.append(("ALBasicAwareness", ("setEnabled", "startAwareness" if enable else "stopAwareness"),
+                          (enable,)))
         if "life" in self._restore:
             steps.append(("ALAutonomousLife", "setState", (self._restore["life"],)))
-        budget_end = time.monotonic() + self.config.close_budget_s
-        stalled: set[str] = set()
-        for service, method, args in steps:
-            what = f"{service}.{method or 'setEnabled'}"
-            left = min(budget_end - time.monotonic(), step_s)
-            skip = ("no time left" if left <= 0 else "it stalled before" if service in stalled
-                    else "the link stalled" if len(stalled) >= 2 else None)
-            if skip is not None:
-                log.warning("on close, %s skipped: %s", what, skip)
+        budget = self.config.close_budget_s
+        deadline = time.monotonic() + budget
+        calls = [self._send_give_back(service, method, args) for service, method, args in steps]
+        sent = [(what, future) for what, future in calls if future is not None]
+        while time.monotonic() < deadline and not all(future.isFinished() for _, future in sent):
+            time.sleep(POLL_S)
+        for what, future in sent:
+            if not future.isFinished():
+                self._give_back_failed(what, Stalled(f"no answer within {budget:g} s"))
                 continue
             try:
-                if method is None:
-                    self._awareness(*args, timeout_s=left, interruptible=False)
-                else:
-                    self._call(service, method, *args, timeout_s=left, interruptible=False)
-            except Stalled as err:
-                stalled.add(service)
-                log.warning("on close, %s: %s", what, err)
-            except Exception as err:  # closing must go on whatever fails
-                log.warning("on close, %s failed: %s", what, error_reason(err))
+                future.value()
+            except RuntimeError as err:
+                self._give_back_failed(what, err)
         self._drop_session()
+
+    def _send_give_back(self, service: str, method: str | tuple[str, str], args: tuple) -> tuple[str, Any]:
+        """Send one give-back call (a method NAOqi 2.9 names and 2.5 does not is sent by its 2.5 name);
+        returns what it is and its future (None: it could not be sent)."""
+        names = (method,) if isinstance(method, str) else method
+        for i, name in enumerate(names):
+            what = f"{service}.{name}"
+            try:
+                return what, self._send(service, name, *(args if i == 0 else ()))
+            except AttributeError:  # not a method of this NAOqi: the next name
+                continue
+            except Exception as err:
+                self._give_back_failed(what, err)
+                return what, None
+        self._give_back_failed(f"{service}.{names[0]}", RobotError("no such method on this robot"))
+        return names[0], None
+
+    def _give_back_failed(self, what: str, err: BaseException) -> None:
+        reason = str(err) if isinstance(err, RobotError) else error_reason(err)
+        log.warning("on close, %s: %s", what, reason)
+        self.give_back_faults.append(f"{what}: {reason}")
 
     def reconnect(self) -> None:
         self._drop_session()

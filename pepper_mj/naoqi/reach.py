@@ -10,11 +10,12 @@ and reach the child through a pipe, not its arguments or environment.
 
 from __future__ import annotations
 
-import getpass
 import json
 import os
+import select
 import subprocess
 import sys
+import termios
 import threading
 import time
 from urllib.parse import urlsplit
@@ -42,18 +43,49 @@ def check_url(url: str) -> str:
     return url
 
 
-def credentials(interactive: bool | None = None) -> tuple[str, str]:
-    """User and password for tcps, from the environment or a prompt (never echoed, never logged)."""
+def credentials(interrupt: threading.Event | None = None) -> tuple[str, str]:
+    """User and password for tcps, from the environment or a prompt on the terminal (never echoed,
+    never logged); the prompt gives up as soon as ``interrupt`` is set (Ctrl-C, --max-seconds). An
+    empty password is refused wherever it comes from."""
     user = os.environ.get("PEPPER_USER", "nao")
     password = os.environ.get("PEPPER_PASSWORD")
     if password is None:
-        if not (sys.stdin.isatty() if interactive is None else interactive):
+        if not sys.stdin.isatty():
             raise RobotError("tcps:// needs a password: set PEPPER_PASSWORD (and PEPPER_USER, default nao)")
-        try:
-            password = getpass.getpass(f"password for {user} on the robot: ")
-        except (EOFError, KeyboardInterrupt):  # Ctrl-D or Ctrl-C at the prompt
-            raise RobotError("no password given; nothing was sent to the robot") from None
+        password = ask(f"password for {user} on the robot: ", interrupt or threading.Event())
+    if not password:
+        raise RobotError("the password is empty: give the robot's (PEPPER_PASSWORD, or at the prompt); nothing "
+                         "was sent to the robot")
     return user, password
+
+
+def ask(prompt: str, interrupt: threading.Event) -> str:
+    """One line from the terminal without echo, polled so that it gives up as soon as ``interrupt``
+    is set; the terminal is left as it was."""
+    try:
+        tty = os.open("/dev/tty", os.O_RDWR | os.O_NOCTTY)
+    except OSError:
+        raise RobotError("no terminal to ask the password on: set PEPPER_PASSWORD") from None
+    before = termios.tcgetattr(tty)
+    quiet = termios.tcgetattr(tty)
+    quiet[3] &= ~termios.ECHO  # local modes: no echo; the line discipline still makes Ctrl-C a SIGINT
+    try:
+        termios.tcsetattr(tty, termios.TCSAFLUSH, quiet)
+        os.write(tty, prompt.encode())
+        answer = b""
+        while b"\n" not in answer:
+            if interrupt.is_set():
+                raise Interrupted("at the password prompt; nothing was sent to the robot")
+            if select.select([tty], [], [], POLL_S)[0]:
+                chunk = os.read(tty, 1024)
+                if not chunk:  # Ctrl-D
+                    raise RobotError("no password given; nothing was sent to the robot")
+                answer += chunk
+        return answer.split(b"\n")[0].decode("utf-8", "replace").rstrip("\r")
+    finally:
+        termios.tcsetattr(tty, termios.TCSAFLUSH, before)
+        os.write(tty, b"\n")
+        os.close(tty)
 
 
 def check_peer(url: str, credentials: tuple[str, str] | None, timeout_s: float,
