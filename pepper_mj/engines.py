@@ -124,9 +124,11 @@ class RayEngine(Engine):
             self._ray.shutdown()
 
 
-def check_reachable(address: str, timeout_s: float = 3.0) -> None:
+def check_reachable(address: str, timeout_s: float = 3.0, handshake_s: float = 5.0) -> None:
     """A one-line error, before Ray tries (and retries) for minutes, when nothing answers at ``address``
-    (``HOST:PORT`` of the head's GCS, ``ray://HOST:PORT`` of a Ray client server, or ``auto``)."""
+    (``HOST:PORT`` of the head's GCS, ``ray://HOST:PORT`` of a Ray client server, or ``auto``), or when
+    what answers is not Ray: both speak gRPC, so the port must complete an HTTP/2 handshake (a
+    silent listener or a web server on the port does not)."""
     if address == "auto":
         return
     parts = urlsplit(address if "://" in address else f"tcp://{address}")
@@ -141,6 +143,16 @@ def check_reachable(address: str, timeout_s: float = 3.0) -> None:
             pass
     except OSError as err:
         raise ValueError(f"cannot reach the Ray cluster at {address}: {err.strerror or err}") from None
+    import grpc  # Ray's own dependency
+
+    channel = grpc.insecure_channel(f"{parts.hostname}:{port}")
+    try:
+        grpc.channel_ready_future(channel).result(timeout=handshake_s)
+    except grpc.FutureTimeoutError:
+        raise ValueError(f"{address} answers, but not as Ray does (no gRPC handshake within {handshake_s:g} s): "
+                         "is it the head's GCS port (6379) or a Ray client server (ray://HOST:10001)?") from None
+    finally:
+        channel.close()
 
 
 def make_engine(name: str, workers: int | None = None, address: str | None = None) -> Engine:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import errno
 import fcntl
 import glob
+import hashlib
 import os
 import shutil
 import socket
@@ -18,11 +19,12 @@ from pathlib import Path
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
     """Write ``data`` to ``path``: a regular file (or a new path) is written to a temporary file beside
-    it and renamed into place; a symlink keeps being a symlink (what it points to is written); a
-    device, FIFO or socket is written through in place, never replaced by a file."""
+    it and renamed into place, keeping the file's mode; a symlink keeps being a symlink (what it
+    points to is written); a device, FIFO or socket is written through in place, never replaced by
+    a file. A file with other hard links is refused: replacing it would split them."""
     target = Path(path)
     if target.is_symlink():
-        target = target.resolve()
+        target = Path(os.path.realpath(target, strict=True))
     try:
         mode = target.stat().st_mode
     except FileNotFoundError:
@@ -35,10 +37,22 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
         _write_through(target, data)
 
 
+TEMP_NAME_BYTES = 100
+"""How much of a file's name its temporary file repeats (a file system takes names of 255 bytes)."""
+
+
+def _temp_stem(name: str) -> str:
+    """The start of a temporary file's name for ``name``: short enough that the whole stays within
+    any file system's limit, and still the same for the same name."""
+    if len(name.encode()) <= TEMP_NAME_BYTES:
+        return f".{name}."
+    return f".{name.encode()[:60].decode('utf-8', 'ignore')}-{hashlib.sha256(name.encode()).hexdigest()[:12]}."
+
+
 def _temp_prefix(name: str, pid: int | None = None) -> str:
     """Temporary files carry their writer's host and pid, so one a killed writer left can be told
     from one being written."""
-    return f".{name}.{socket.gethostname()}.{os.getpid() if pid is None else pid}."
+    return f"{_temp_stem(name)}{socket.gethostname()[:40]}.{os.getpid() if pid is None else pid}."
 
 
 def _alive(pid: int) -> bool:
@@ -53,7 +67,7 @@ def _alive(pid: int) -> bool:
 
 def remove_stale_temps(target: Path) -> None:
     """Remove the temporary files of ``target`` that a writer on this host left when it was killed."""
-    mine = f".{target.name}.{socket.gethostname()}."
+    mine = f"{_temp_stem(target.name)}{socket.gethostname()[:40]}."
     for tmp in target.parent.glob(glob.escape(mine) + "*.tmp"):
         pid = tmp.name[len(mine):].split(".", 1)[0]
         if pid.isdigit() and not _alive(int(pid)):
@@ -62,12 +76,18 @@ def remove_stale_temps(target: Path) -> None:
 
 def _replace(target: Path, data: bytes) -> None:
     target.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        before = target.stat()
+    except FileNotFoundError:
+        before = None
+    if before is not None and before.st_nlink > 1:
+        raise OSError(errno.EMLINK, _LINKED.format(before.st_nlink), str(target))
     remove_stale_temps(target)
     fd, tmp = tempfile.mkstemp(prefix=_temp_prefix(target.name), suffix=".tmp", dir=target.parent)
     umask = os.umask(0)
     os.umask(umask)
     try:
-        os.fchmod(fd, 0o666 & ~umask)
+        os.fchmod(fd, stat.S_IMODE(before.st_mode) if before is not None else 0o666 & ~umask)
         with os.fdopen(fd, "wb") as handle:
             handle.write(data)
             handle.flush()
@@ -78,14 +98,28 @@ def _replace(target: Path, data: bytes) -> None:
         raise
 
 
-def _write_through(target: Path, data: bytes) -> None:
-    """Write into a device, FIFO or socket as it is; a FIFO nobody reads is an error, not a hang."""
+_LINKED = "has {} hard links: replacing it would split them (give another name, or remove the other links)"
+_HELD: dict[str, int] = {}
+"""FIFOs opened for writing when a command checked its outputs, by path: kept open until written, so
+their reader, found then, does not see the end of the stream meanwhile."""
+
+
+def _open_for_writing(target: Path) -> int:
+    """A write descriptor of a device, FIFO or socket; a FIFO nobody reads is an error, not a hang."""
     try:
         fd = os.open(target, os.O_WRONLY | os.O_NONBLOCK)
     except OSError as err:
         if err.errno == errno.ENXIO:
             raise OSError(errno.ENXIO, "a FIFO with no reader", str(target)) from None
         raise
+    return fd
+
+
+def _write_through(target: Path, data: bytes) -> None:
+    """Write into a device, FIFO or socket as it is (a FIFO held since the outputs were checked)."""
+    fd = _HELD.pop(str(target), None)
+    if fd is None:
+        fd = _open_for_writing(target)
     try:
         fcntl.fcntl(fd, fcntl.F_SETFL, fcntl.fcntl(fd, fcntl.F_GETFL) & ~os.O_NONBLOCK)
         view = memoryview(data)
@@ -176,10 +210,20 @@ def check_unlocked(folder: str | os.PathLike[str]) -> None:
 
 def check_output(path: str | os.PathLike[str] | None, flag: str, folder: bool = False) -> None:
     """Refuse an output path that cannot be written, before any work is done: a file where a folder
-    is needed (or the reverse), a parent that is a file, or a place this user cannot write."""
+    is needed (or the reverse), a parent that is a file, a place this user cannot write, a symlink
+    that loops, a name longer than the file system takes, a read-only file, a file with other hard
+    links, a FIFO nobody reads (one that is read is held open until it is written)."""
     if path is None:
         return
     target = Path(path)
+    _check_name_lengths(target, flag)
+    try:
+        os.stat(target)
+    except OSError as err:  # a missing path, one through a file or too long a name: said below
+        if err.errno == errno.ELOOP:
+            raise ValueError(f"{flag} {target} is a symlink loop") from None
+    if target.is_symlink() and target.exists():
+        target = Path(os.path.realpath(target))
     if target.exists():
         if folder and not target.is_dir():
             raise ValueError(f"{flag} {target} exists and is not a folder")
@@ -192,3 +236,27 @@ def check_output(path: str | os.PathLike[str] | None, flag: str, folder: bool = 
         raise ValueError(f"{flag} {target}: {ancestor} is a file, not a folder")
     if not os.access(ancestor, os.W_OK | os.X_OK):
         raise ValueError(f"{flag} {target}: cannot write in {ancestor}")
+    if folder or not target.exists():
+        return
+    mode = target.stat()
+    if stat.S_ISREG(mode.st_mode):
+        if not mode.st_mode & stat.S_IWUSR:  # (the mode, not os.access: root may write anything)
+            raise ValueError(f"{flag} {target} is read-only: make it writable, or give another name")
+        if mode.st_nlink > 1:
+            raise ValueError(f"{flag} {target} {_LINKED.format(mode.st_nlink)}")
+    elif stat.S_ISFIFO(mode.st_mode) and str(target) not in _HELD:
+        try:
+            _HELD[str(target)] = _open_for_writing(target)
+        except OSError as err:
+            raise ValueError(f"{flag} {target}: {err.strerror}") from None
+
+
+def _check_name_lengths(target: Path, flag: str) -> None:
+    """Refuse a path with a name longer than its file system takes (before anything looks it up)."""
+    parts = target.absolute().parts
+    existing = next(Path(*parts[:n]) for n in range(len(parts), 0, -1) if os.path.exists(Path(*parts[:n])))
+    longest = os.pathconf(existing, "PC_NAME_MAX")
+    for part in parts:
+        if len(part.encode()) > longest:
+            raise ValueError(f"{flag} {target}: the name {part[:20]}... is {len(part.encode())} bytes, longer than "
+                             f"this file system takes ({longest})")

@@ -171,3 +171,44 @@ def test_make_engine_refuses_what_it_cannot_run() -> None:
         make_engine("threads", 2)
     with pytest.raises(ValueError, match="at least 1"):
         make_engine("serial", 0)
+
+
+@pytest.mark.parametrize("kind", ["silent", "http"])
+def test_an_address_that_answers_but_is_not_ray_is_one_line_within_ten_seconds(kind: str) -> None:
+    import threading
+    import time
+
+    listener = socket.create_server(("127.0.0.1", 0))
+    port = listener.getsockname()[1]
+    accepted: list[socket.socket] = []
+
+    def serve() -> None:
+        while True:
+            try:
+                conn, _ = listener.accept()
+            except OSError:
+                return
+            accepted.append(conn)
+            if kind == "http":
+                conn.recv(4096)
+                conn.sendall(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\nConnection: close\r\n\r\n")
+                conn.close()
+
+    threading.Thread(target=serve, daemon=True).start()
+    try:
+        began = time.monotonic()
+        done = subprocess.run([*PEPPER_MJ, "evaluate", "--policy", "builtin:scripted", "--engine", "ray", "--address",
+                               f"127.0.0.1:{port}", "--no-progress"], capture_output=True, text=True, timeout=120)
+        took = time.monotonic() - began
+    finally:
+        listener.close()
+        for conn in accepted:
+            conn.close()
+    assert took <= 10.0, took
+    assert done.returncode == 2 and done.stderr.count("\n") == 1 and "not as Ray does" in done.stderr, done.stderr
+
+
+def test_the_running_ray_gcs_passes_the_address_check(ray_engine) -> None:
+    from pepper_mj.engines import check_reachable
+
+    check_reachable(ray.get_runtime_context().gcs_address)

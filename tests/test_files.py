@@ -174,3 +174,58 @@ def test_demo_keeps_to_the_folder_lock(tmp_path: Path) -> None:
                                "1", "--no-progress"], capture_output=True, text=True, timeout=120)
     assert done.returncode == 2 and done.stderr.count("\n") == 1 and "is in use by pid" in done.stderr, done.stderr
     assert sorted(p.name for p in out.iterdir()) == [".lock"], "nothing was written"
+
+
+def _evaluate_into(target: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([*EVALUATE, str(target)], capture_output=True, text=True, timeout=120)
+
+
+def test_a_symlink_loop_as_json_or_out_is_one_line_before_any_work(tmp_path: Path) -> None:
+    loop = tmp_path / "loop.json"
+    os.symlink(loop, loop)
+    done = _evaluate_into(loop)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1 and "is a symlink loop" in done.stderr, done.stderr
+    assert "Success" not in done.stdout, "nothing ran"
+    folder = tmp_path / "report"
+    os.symlink(folder, folder)
+    done = subprocess.run([sys.executable, "-m", "pepper_mj", "validate", "--policy", "builtin:scripted", "--out",
+                           str(folder)], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1 and "is a symlink loop" in done.stderr, done.stderr
+
+
+def test_a_long_file_name_keeps_its_result_and_a_too_long_one_is_refused_first(tmp_path: Path) -> None:
+    long = tmp_path / ("r" * 245 + ".json")
+    done = _evaluate_into(long)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(long.read_text())["total"]["episodes"] == 5
+    assert [p.name for p in tmp_path.iterdir()] == [long.name], "no temporary file left"
+    too_long = tmp_path / ("r" * 256 + ".json")
+    done = _evaluate_into(too_long)
+    assert done.returncode == 2 and "longer than this file system takes (255)" in done.stderr
+    assert "Success" not in done.stdout
+
+
+def test_a_replaced_file_keeps_its_mode_and_a_read_only_or_linked_one_is_refused_first(tmp_path: Path) -> None:
+    private = tmp_path / "private.json"
+    private.write_text("{}")
+    private.chmod(0o600)
+    assert _evaluate_into(private).returncode == 0
+    assert stat.S_IMODE(private.stat().st_mode) == 0o600 and json.loads(private.read_text())["total"]
+    frozen = tmp_path / "frozen.json"
+    frozen.write_text("kept")
+    frozen.chmod(0o444)
+    done = _evaluate_into(frozen)
+    assert done.returncode == 2 and "is read-only" in done.stderr and frozen.read_text() == "kept"
+    linked, other = tmp_path / "linked.json", tmp_path / "other.json"
+    linked.write_text("kept")
+    os.link(linked, other)
+    done = _evaluate_into(linked)
+    assert done.returncode == 2 and "has 2 hard links" in done.stderr and "Success" not in done.stdout
+    assert linked.read_text() == other.read_text() == "kept" and linked.stat().st_ino == other.stat().st_ino
+
+
+def test_a_fifo_nobody_reads_is_found_before_the_work(tmp_path: Path) -> None:
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    done = _evaluate_into(fifo)
+    assert done.returncode == 2 and "no reader" in done.stderr and "Success" not in done.stdout, "before the work"
