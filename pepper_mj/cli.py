@@ -207,6 +207,8 @@ def main(argv: list[str] | None = None, held: Interrupts | None = None) -> int:
     """Run the command; ``held``: the ending signals the entry point held while the program loaded,
     which a robot command adopts and every other command releases (a signal received meanwhile acts
     now)."""
+    if sys.stderr is None:  # started with standard error closed (2>&-): errors and progress go nowhere
+        sys.stderr = open(os.devnull, "w")  # kept open for the life of the process
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

@@ -49,6 +49,7 @@ class CheckpointError(ValueError):
 
 
 MAX_LAYER = 4096  # the largest hidden layer a checkpoint may ask for
+MAX_MEMBERS = 64  # the most networks an ensemble checkpoint may hold
 
 
 @dataclass(frozen=True)
@@ -315,6 +316,8 @@ def networks_from_checkpoint(path: str | os.PathLike[str]) -> tuple[list[QNetwor
     members = tensors.get("ensemble", [tensors["q"]] if "q" in tensors else None)
     if not isinstance(meta, dict) or not isinstance(members, list) or not members or "architecture" not in meta:
         raise CheckpointError(f"checkpoint {path} holds no Q-network")
+    if len(members) > MAX_MEMBERS:
+        raise CheckpointError(f"checkpoint {path} holds an ensemble of {len(members)} networks; at most {MAX_MEMBERS}")
     nets = []
     for weights in members:
         net = QNetwork.from_architecture(meta["architecture"])

@@ -15,12 +15,15 @@ import dataclasses
 import json
 import math
 import numbers
+import tomllib
 import types
 import typing
 from functools import cache
+from pathlib import Path
 from typing import Any
 
 LARGEST_NUMBER = 1e15  # no scene or training number is anywhere near; a 400-digit integer is a mistake
+MAX_DEPTH = 32  # no setting or scene nests half as deep
 
 
 def knob(default: Any, *, low: float | None = None, high: float | None = None, above: float | None = None,
@@ -195,16 +198,44 @@ def _plain(value: Any) -> Any:
 
 
 def check_magnitudes(value: Any, where: str) -> None:
-    """Refuse numbers no float can hold (a 400-digit TOML integer), naming the key, before any
-    arithmetic on them overflows somewhere without a name."""
-    if isinstance(value, dict):
-        for key, item in value.items():
-            check_magnitudes(item, f"{where}.{key}" if where else str(key))
-    elif isinstance(value, list):
-        for i, item in enumerate(value):
-            check_magnitudes(item, f"{where}[{i}]")
-    elif isinstance(value, int) and not isinstance(value, bool) and abs(value) > LARGEST_NUMBER:
-        raise ValueError(f"{where} must be a number of ordinary size, got a {len(str(abs(value)))}-digit integer")
+    """Refuse numbers no float can hold (a 400-digit TOML integer) and tables or lists nested deeper
+    than ``MAX_DEPTH``, naming the key, before any arithmetic overflows or any recursion runs out
+    somewhere without a name. (It walks the data with a stack of its own: no recursion here.)"""
+    stack = [(value, where, 0)]
+    while stack:
+        item, at, depth = stack.pop()
+        if isinstance(item, (dict, list, tuple)):
+            if depth >= MAX_DEPTH:
+                raise ValueError(f"{at or 'the data'} nests deeper than {MAX_DEPTH} levels")
+            children = item.items() if isinstance(item, dict) else enumerate(item)
+            for key, child in children:
+                name = f"{at}[{key}]" if not isinstance(item, dict) else f"{at}.{key}" if at else str(key)
+                stack.append((child, name, depth + 1))
+        elif isinstance(item, int) and not isinstance(item, bool) and abs(item) > LARGEST_NUMBER:
+            raise ValueError(f"{at} must be a number of ordinary size, got a {len(str(abs(item)))}-digit integer")
+
+
+def read_toml(file: Path, error: type[ValueError] = ValueError, magnitudes: bool = True) -> tuple[str, dict[str, Any]]:
+    """A TOML file's text and data, every way it can be unreadable an ``error`` naming the file: not
+    UTF-8, not TOML, nested deeper than Python's parser reaches, and (``magnitudes``; a reader that
+    checks each table itself, to name the line, does without) nested deeper than ``MAX_DEPTH`` or
+    with numbers no float holds."""
+    try:
+        text = file.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise error(f"{file}: not UTF-8 text (byte {exc.start}: {exc.reason})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{file}: {exc}") from None
+    except RecursionError:
+        raise error(f"{file}: nests deeper than {MAX_DEPTH} levels") from None
+    try:
+        if magnitudes:
+            check_magnitudes(data, "")
+    except ValueError as exc:
+        raise error(f"{file}: {exc}") from None
+    return text, data
 
 
 def toml_text(tables: dict[str, Any]) -> str:

@@ -140,7 +140,7 @@ def test_an_unusable_gl_backend_is_one_line_before_any_evaluation(tmp_path: Path
 @pytest.mark.parametrize("table, key, value, message", [
     ("network", "hidden", [True, True], r"\[network\].hidden\[0\] must be an integer"),
     ("network", "hidden", [0, 8], r"NetworkConfig.hidden must be within \[1, 4096\]"),
-    ("algorithm", "eval_episodes_per_scenario", 0, "TrainConfig.eval_episodes_per_scenario must be at least 1"),
+    ("algorithm", "eval_episodes_per_scenario", 0, r"TrainConfig.eval_episodes_per_scenario must be within \[1, "),
     ("world.task", "rewards", "identity", "TaskConfig.rewards must be one of paper, who-to-greet"),
 ])
 def test_odd_training_configs_are_refused(table: str, key: str, value, message: str) -> None:

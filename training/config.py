@@ -20,7 +20,6 @@ See docs/training.md.
 from __future__ import annotations
 
 import itertools
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -38,7 +37,7 @@ LOSSES = ("mse", "huber")
 class TrainConfig:
     """The Double DQN's own settings (paper Table III unless noted): an experiment's ``[algorithm]``."""
 
-    episodes: int = knob(10_000, low=1)
+    episodes: int = knob(10_000, low=1, high=100_000_000)
     """Training episodes."""
     learning_rate: float = knob(1e-3, above=0.0)
     """Adam step size."""
@@ -47,21 +46,21 @@ class TrainConfig:
     (quieter updates late in training; 0 keeps it constant, the paper)."""
     gamma: float = knob(0.9, low=0.0, high=1.0)
     """Discount factor."""
-    buffer_size: int = knob(3000, low=1)
+    buffer_size: int = knob(3000, low=1, high=5_000_000)
     """Replay memory capacity."""
-    learning_starts: int = knob(3000, low=1)
+    learning_starts: int = knob(3000, low=1, high=5_000_000)
     """Transitions collected before the first update (the paper: when the memory is full)."""
-    batch_size: int = knob(128, low=1)
+    batch_size: int = knob(128, low=1, high=65_536)
     """Transitions per update."""
-    target_update: int = knob(100, low=1)
+    target_update: int = knob(100, low=1, high=100_000_000)
     """Learner updates between copies of the online net into the target net."""
-    train_frequency: int = knob(1, low=1)
+    train_frequency: int = knob(1, low=1, high=100_000)
     """Environment steps per learner update."""
     epsilon_start: float = knob(0.9, low=0.0, high=1.0)
     """Exploration at the start (epsilon_max)."""
     epsilon_end: float = knob(0.05, low=0.0, high=1.0)
     """Exploration floor (epsilon_min)."""
-    epsilon_decay_steps: float = knob(10_000.0, above=0.0)
+    epsilon_decay_steps: float = knob(10_000.0, above=0.0, high=1e12)
     """Time constant of the exponential decay, in environment steps:
     eps = end + (start - end) * exp(-step / decay); 10 000 steps is about the
     first thousand episodes (see docs/paper-interpretation.md)."""
@@ -69,17 +68,17 @@ class TrainConfig:
     """TD loss: mse (the paper) or huber."""
     max_grad_norm: float = knob(0.0, low=0.0)
     """Clip the gradient norm to this (0 = no clipping, the paper)."""
-    eval_every: int = knob(1000, low=0)
+    eval_every: int = knob(1000, low=0, high=100_000_000)
     """Greedy evaluation every this many episodes (0 = never)."""
-    eval_episodes_per_scenario: int = knob(20, low=1)
+    eval_episodes_per_scenario: int = knob(20, low=1, high=100_000)
     """Episodes per scenario in each periodic evaluation."""
     keep_best: bool = False
     """Beyond the paper: also save ``best.pt``, the policy of the periodic evaluation with the
     highest worst-scenario success (then total; the first of equals). Validation scenes differ
     from test scenes."""
-    checkpoint_every: int = knob(1000, low=0)
+    checkpoint_every: int = knob(1000, low=0, high=100_000_000)
     """Full checkpoint every this many episodes (and at the end)."""
-    seed: int = knob(0, low=0)
+    seed: int = knob(0, low=0, high=2**63 - 1)
     """Seeds the network, the exploration and the training scenes."""
 
     def __post_init__(self) -> None:
@@ -162,14 +161,7 @@ def _read(file: Path, seen: tuple[Path, ...]) -> dict[str, Any]:
         raise ValueError(f"config file {file} does not exist")
     if file.resolve() in seen:
         raise ValueError(f"{file}: extends itself (through {' -> '.join(str(s) for s in seen)})")
-    try:
-        data = tomllib.loads(file.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{file}: {exc}") from None
-    try:
-        settings.check_magnitudes(data, "")
-    except ValueError as exc:
-        raise ValueError(f"{file}: {exc}") from None
+    _, data = settings.read_toml(file)
     base = data.pop("extends", None)
     if base is None:
         return data
@@ -324,10 +316,7 @@ def convert_file(path: Path) -> str:
     """An experiment file of the old flat form, in tables, as TOML text (``pepper-mj train --convert``)."""
     if not path.is_file():
         raise ValueError(f"config file {path} does not exist")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{path}: {exc}") from None
+    _, data = settings.read_toml(path)
     tables = convert_flat(data, str(path))
     grid = tables.pop("grid", None)
     text = settings.toml_text(tables)

@@ -34,6 +34,8 @@ def check_url(url: str) -> str:
         raise RobotError(f"robot URL must look like tcp://HOST:9559 (NAOqi 2.5) or tcps://HOST:9503 (2.9), got {url!r}")
     if parts.username or parts.password:
         raise RobotError("put no credentials in the robot URL: use PEPPER_USER and PEPPER_PASSWORD")
+    if ":" in parts.hostname:
+        raise RobotError(f"IPv6 addresses are not supported (libqi takes IPv4 addresses and host names), got {url!r}")
     try:
         port = parts.port
     except ValueError:

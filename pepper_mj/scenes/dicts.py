@@ -126,6 +126,10 @@ def scene_from_dict(spec_: dict, where: str = "scene") -> Scene:
         expected = names[spec_["expected"]]
         if expected in (Outcome.RETURNED, Outcome.IDLE) and "target" not in spec_:
             target = None  # a return or a wait concerns nobody
+        if expected in (Outcome.INTERACTED, Outcome.WATCHING) and target is None:
+            raise ValueError(f"{where}.expected = {expected.value!r} concerns a person, but the who-to-greet rule "
+                             "finds nobody to attend from where the robot starts (no caller, nobody in view): name "
+                             "them with target (someone who walks in is judged where they stop)")
     return Scene(scene.people, scene.sounds, scene.obstacles, expected=expected, scenario=0, target=target)
 
 

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 import re
-import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -24,7 +23,7 @@ from pepper_mj.scenes.dicts import scene_from_dict
 from pepper_mj.scenes.paper import DEFAULT_SAMPLER, sample_scene
 from pepper_mj.scenes.scene import Scene, check_scenario
 from pepper_mj.sensors import SoundModel
-from pepper_mj.settings import check_magnitudes
+from pepper_mj.settings import check_magnitudes, read_toml
 
 SCENE_KEYS = {"name", "expected", "target", "keep_waiting", "scenario", "sensors", "people", "sounds", "obstacles"}
 SENSOR_KEYS = {"sound_noise_deg": "noise_deg", "front_back_confusion": "front_back_confusion",
@@ -92,12 +91,12 @@ def _uniform(rng: np.random.Generator) -> Callable[[list], float]:
     return lambda bounds: float(rng.uniform(bounds[0], bounds[1]))
 
 
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
 def _is_range(value: Any) -> bool:
-    return (
-        isinstance(value, list)
-        and len(value) == 2
-        and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
-    )
+    return isinstance(value, list) and len(value) == 2 and all(_is_number(v) for v in value)
 
 
 def _check_ranges(value: Any, path: str, key: str = "") -> None:
@@ -158,11 +157,7 @@ def load_scene_file(path: str | Path, only: list[str] | None = None) -> list[Sce
     """Every family of a scene file (a path or a bundled name), validated as a whole (one bad key
     refuses the file); ``only`` keeps the named families, in the file's order."""
     file = scene_file_path(path)
-    text = file.read_text()
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SceneFileError(f"{file}: {exc}") from None
+    text, data = read_toml(file, SceneFileError, magnitudes=False)  # each table's, with its line, below
     unknown = set(data) - {"scene"}
     if unknown:
         key = sorted(unknown)[0]
@@ -202,8 +197,8 @@ def family_from_table(table: dict[str, Any], index: int, where: str | None = Non
     if unknown:
         raise ValueError(f"{where}: unknown key {sorted(unknown)[0]!r} (known: {', '.join(sorted(SCENE_KEYS))})")
     name = table.get("name", None if named else "scene")
-    if not isinstance(name, str) or not name:
-        raise ValueError(f"{where}.name must be a non-empty string")
+    if not isinstance(name, str) or not name or not name.isprintable():
+        raise ValueError(f"{where}.name must be a non-empty string of printable characters, got {name!r}")
     expected = table.get("expected")
     if expected is not None and (not isinstance(expected, str) or expected not in OUTCOMES):
         raise ValueError(f"{where}.expected must be one of {', '.join(OUTCOMES)}, got {expected!r}")
@@ -214,6 +209,9 @@ def family_from_table(table: dict[str, Any], index: int, where: str | None = Non
     if not isinstance(sensors, dict) or set(sensors) - set(SENSOR_KEYS):
         bad = sorted(set(sensors) - set(SENSOR_KEYS))[0] if isinstance(sensors, dict) else sensors
         raise ValueError(f"{where}.sensors: unknown key {bad!r} (known: {', '.join(SENSOR_KEYS)})")
+    for key, value in sensors.items():
+        if not (_is_range(value) or _is_number(value)):
+            raise ValueError(f"{where}.sensors.{key} must be a number or [low, high], got {value!r}")
     _check_ranges(sensors, f"{where}.sensors")
     for end in (0, 1):  # both ends of every range make a valid sound model
         try:

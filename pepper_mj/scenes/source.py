@@ -26,6 +26,9 @@ def scene_from_options(options: dict | None, rng: np.random.Generator, cfg: Samp
     unknown = set(options) - set(RESET_OPTIONS)
     if unknown:
         raise ValueError(f"unknown reset option(s) {sorted(unknown)}: use 'scenario' or 'scene'")
+    if len(options) > 1:
+        raise ValueError("reset options 'scenario' and 'scene' are one or the other: a scene file's family draws a "
+                         "paper scenario with scenario = k inside the scene")
     if "scene" in options:
         scene = options["scene"]
         if isinstance(scene, Scene):

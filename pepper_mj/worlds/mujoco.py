@@ -59,13 +59,13 @@ class MujocoConfig:
     """The simulated robot: sound model, servo speeds, face detector."""
     task: TaskConfig = DEFAULT_TASK
     sampler: SamplerConfig = DEFAULT_SAMPLER
-    max_episode_steps: int = knob(spec.MAX_EPISODE_STEPS, low=1)
+    max_episode_steps: int = knob(spec.MAX_EPISODE_STEPS, low=1, high=1_000_000)
     wait_s: float = knob(0.2, above=0.0)
     """How long WAIT lets the world run."""
     max_motion_s: float = knob(3.0, above=0.0)
     """A motion ends after this long even if the servos have not settled."""
-    render_width: int = knob(320, low=1)
-    render_height: int = knob(240, low=1)
+    render_width: int = knob(320, low=1, high=8192)
+    render_height: int = knob(240, low=1, high=8192)
     render_camera: str = "composite"
     """composite (head camera | overview side by side), head, or overview."""
 

@@ -83,7 +83,7 @@ class PanoramaConfig:
     pitch_step_deg: float = knob(HEAD_PITCH_STEP_DEG, above=0.0)
     sonar_half_cone_deg: float = knob(spec.SONAR_CONE_DEG / 2, above=0.0, high=180.0)
     """The sonar sees people within this bearing of the body's front."""
-    max_episode_steps: int = knob(spec.MAX_EPISODE_STEPS, low=1)
+    max_episode_steps: int = knob(spec.MAX_EPISODE_STEPS, low=1, high=1_000_000)
     action_s: float = knob(0.2, above=0.0)
     """Seconds of the world one action takes, for people walking their waypoints (the MuJoCo
     world's WAIT; its head and body steps take about as long)."""
@@ -97,7 +97,7 @@ class PanoramaConfig:
     sound_outlier_deg: float = knob(50.0, low=0.0, high=180.0)
     detection_jitter: float = knob(0.0, low=0.0)
     """Beyond the paper: Gaussian noise (normalised image units) on every seen face and body offset."""
-    start_pitch_steps: int = knob(0, low=0)
+    start_pitch_steps: int = knob(0, low=0, high=100)
     """Beyond the paper: half of the episodes start with the view pitched 1..N LOOK steps up or down
     (a robot may begin looking anywhere, e.g. after tracking someone); 0 = the paper's neutral start."""
     body_band: bool = False

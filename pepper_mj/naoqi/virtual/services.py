@@ -334,6 +334,9 @@ def serve(robot: VirtualPepper, listen_url: str) -> Any:
         port = None
     if parts.scheme not in ("tcp", "tcps") or not parts.hostname or port is None:
         raise ValueError(f"--listen must be tcp://HOST:PORT with a port 0..65535 (0: any free one), got {listen_url!r}")
+    if ":" in parts.hostname:
+        raise ValueError(f"--listen: IPv6 addresses are not supported (libqi takes IPv4 addresses and host names), "
+                         f"got {listen_url!r}")
     session = qi.Session()
     try:
         session.listenStandalone(listen_url)
