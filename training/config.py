@@ -142,6 +142,8 @@ def load_experiment(path: str | Path) -> list[Experiment]:
     data = _read(file, ())
     data.setdefault("name", file.stem)
     _refuse_flat(data, str(file), allowed=("grid",))
+    if not isinstance(data["name"], str) or not data["name"]:
+        raise ValueError(f"{file}: name must be a non-empty string, got {data['name']!r}")
     grid = data.pop("grid", None)
     if grid is None:
         return [experiment_from_tables(data, str(file))]

@@ -81,10 +81,10 @@ def run_loop(
     """Drive ``robot`` (already connected) with ``policy``; returns the run's summary."""
     cfg = config or LoopConfig()
     stop = stop or threading.Event()
-    start = time.monotonic()
+    start, start_perf = time.monotonic(), time.perf_counter()
     faults = _Faults(start)
     actions: Counter[str] = Counter()
-    latencies: list[float] = []
+    latencies: list[tuple[float, float]] = []  # (seconds since the start, decision latency in seconds)
     steps = interactions = reconnects = 0
     holding = False
     last_stamp: float | None = None
@@ -132,7 +132,7 @@ def run_loop(
                 if action in (Action.INTERACT, Action.RESET):
                     interactions += action is Action.INTERACT
                     policy.reset()
-            latencies.append(sent - t0)
+            latencies.append((t0 - start_perf, sent - t0))
             actions[action.name] += 1
             steps += 1
         except Interrupted as err:
@@ -194,16 +194,23 @@ def _reconnect(robot: Robot, cfg: LoopConfig, stop: threading.Event, faults: _Fa
     return 0
 
 
+def _percentiles(ms: np.ndarray) -> dict[str, float | None]:
+    return {"p50": float(np.percentile(ms, 50)) if ms.size else None,
+            "p99": float(np.percentile(ms, 99)) if ms.size else None}
+
+
 def _summary(steps, interactions, actions, latencies, faults, reconnects, halted, start) -> dict[str, Any]:
-    ms = np.asarray(latencies) * 1000.0
+    when, ms = (np.asarray([x[i] for x in latencies], dtype=float) for i in (0, 1))
+    ms *= 1000.0
+    minutes = (when // 60).astype(int)
+    by_minute = [{"minute": int(m), "decisions": int((minutes == m).sum()), **_percentiles(ms[minutes == m])}
+                 for m in np.unique(minutes)]
     return {
         "steps": steps,
         "interactions": interactions,
         "actions": {a.name: actions.get(a.name, 0) for a in Action},
-        "latency_ms": {
-            "p50": float(np.percentile(ms, 50)) if ms.size else None,
-            "p99": float(np.percentile(ms, 99)) if ms.size else None,
-        },
+        "latency_ms": _percentiles(ms),
+        "latency_ms_by_minute": by_minute,
         "faults": faults,
         "reconnects": reconnects,
         "halted": halted,
