@@ -22,6 +22,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from array import array
 from collections import Counter
 from dataclasses import dataclass
 from typing import Any
@@ -84,7 +85,8 @@ def run_loop(
     start, start_perf = time.monotonic(), time.perf_counter()
     faults = _Faults(start)
     actions: Counter[str] = Counter()
-    latencies: list[tuple[float, float]] = []  # (seconds since the start, decision latency in seconds)
+    # each decision's time since the start and its latency (seconds), 8 bytes a decision: a run of days stays small
+    latencies = (array("f"), array("f"))
     steps = interactions = reconnects = 0
     holding = False
     last_stamp: float | None = None
@@ -132,7 +134,8 @@ def run_loop(
                 if action in (Action.INTERACT, Action.RESET):
                     interactions += action is Action.INTERACT
                     policy.reset()
-            latencies.append((t0 - start_perf, sent - t0))
+            latencies[0].append(t0 - start_perf)
+            latencies[1].append(sent - t0)
             actions[action.name] += 1
             steps += 1
         except Interrupted as err:
@@ -200,8 +203,7 @@ def _percentiles(ms: np.ndarray) -> dict[str, float | None]:
 
 
 def _summary(steps, interactions, actions, latencies, faults, reconnects, halted, start) -> dict[str, Any]:
-    when, ms = (np.asarray([x[i] for x in latencies], dtype=float) for i in (0, 1))
-    ms *= 1000.0
+    when, ms = np.asarray(latencies[0], dtype=float), np.asarray(latencies[1], dtype=float) * 1000.0
     minutes = (when // 60).astype(int)
     by_minute = [{"minute": int(m), "decisions": int((minutes == m).sum()), **_percentiles(ms[minutes == m])}
                  for m in np.unique(minutes)]
