@@ -72,7 +72,7 @@ class SB3Policy(Policy):
 def ours(experiment: Experiment, budget: int, eval_every: int, eval_episodes: int) -> dict:
     """Our trainer, evaluated greedily every ``eval_every`` env steps (evaluation time excluded)."""
     cfg = experiment.algorithm
-    trainer = Trainer(experiment.with_settings(**{"algorithm.episodes": 10**9}), Path(tempfile.mkdtemp()))
+    trainer = Trainer(experiment.with_settings(**{"algorithm.episodes": 10**8}), Path(tempfile.mkdtemp()))
     clock = {"eval": 0.0, "next_eval": eval_every, "reached": None, "learn_start": None}
     started = time.perf_counter()
 

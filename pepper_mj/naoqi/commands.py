@@ -153,7 +153,6 @@ def run_command(args: argparse.Namespace) -> int:
     stop, received = interrupts.event, interrupts.received
     check_output(args.json, "--json")  # before anything connects: the summary must have a place to go
     loop_config = LoopConfig(rate_hz=args.rate_hz, max_seconds=args.max_seconds)
-    policy = load(args.policy)  # a bad SPEC fails here, before anything connects
     config = QiRobotConfig(force=args.force)
     if args.greeting is not None:
         config = replace(config, greeting=args.greeting)
@@ -161,10 +160,12 @@ def run_command(args: argparse.Namespace) -> int:
     # --max-seconds bounds the whole command, the start and any call in flight included
     timer = threading.Timer(max(args.max_seconds - (time.monotonic() - started), 0.0), stop.set)
     summary: dict[str, Any] = {"steps": 0, "interactions": 0, "faults": []}
-    error, robot = None, None
+    error, robot, policy = None, None, None
     try:
         if args.max_seconds:
             timer.start()
+        if not stop.is_set():  # a signal while the program loaded: no network to load for nothing
+            policy = load(args.policy)  # a bad SPEC fails here, before anything connects
         if stop.is_set():
             raise Interrupted("before the robot was reached")
         robot = QiRobot(args.url, config, interrupt=stop)  # asks for the password of tcps://
@@ -187,7 +188,7 @@ def run_command(args: argparse.Namespace) -> int:
         summary["ended"] = "max_seconds"
     given_back = [] if robot is None else robot.give_back_faults
     summary["faults"] = [*summary["faults"], *({"fault": f"give back: {f}", "count": 1} for f in given_back)]
-    summary.update(gave_back=not given_back, policy=policy.spec, url=args.url,
+    summary.update(gave_back=not given_back, policy=args.policy if policy is None else policy.spec, url=args.url,
                    wall_seconds=round(time.monotonic() - started, 3))
     if received:
         summary["signal"] = interrupts.signal_name
