@@ -11,7 +11,12 @@ from __future__ import annotations
 import os
 import sys
 
-import gymnasium as gym
+from pepper_mj import interrupts
+
+if interrupts.launched_as_command(sys.argv):  # before anything heavy loads (pepper_mj.interrupts)
+    interrupts.hold()
+
+import gymnasium as gym  # noqa: E402
 
 
 def _default_offscreen_gl() -> None:

@@ -1,17 +1,20 @@
 """The flags several ``pepper-mj`` commands share, and what they turn into: numbers checked as
 they are parsed, the engine, the rows of an evaluation (``--scenes``, ``--family``) and the world
-options (``--sampler``, ``--literal-d``, ``--keep-waiting``)."""
+options (``--sampler``, ``--literal-d``, ``--keep-waiting``, ``--hearing``, ``--room``)."""
 
 from __future__ import annotations
 
 import argparse
 import os
+import tomllib
 from dataclasses import replace
 from pathlib import Path
 
 from pepper_mj.engines import ENGINES, Engine, make_engine
+from pepper_mj.hearing import HEARINGS, Room
 from pepper_mj.scenes.cases import Case, family_cases
 from pepper_mj.scenes.scene_files import load_scene_file
+from pepper_mj.settings import from_table
 from pepper_mj.worlds import WorldSpec, world_classes
 from pepper_mj.worlds.options import SAMPLERS, WorldOptions
 
@@ -118,18 +121,57 @@ def world_arguments(parser: argparse.ArgumentParser) -> None:
                         "never ends the episode, which succeeds if the robot is still rightly waiting when time runs "
                         "out. The paper ends the episode at that WAIT; a policy with memory can pass there and still "
                         "drift off a person it was watching")
+    hearing_arguments(parser)
+
+
+def hearing_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--hearing`` and ``--room``: how the MuJoCo world (and the virtual Pepper) localises sound."""
+    parser.add_argument("--hearing", choices=HEARINGS, default="model",
+                        help="how the MuJoCo world localises sound: each reading's error drawn from a model (default), "
+                        "or acoustic: Pepper's four microphones simulated in a room and located by SRP-PHAT "
+                        "(docs/hearing.md)")
+    parser.add_argument("--room", type=room, metavar="KEYS",
+                        help="with --hearing acoustic: the room of scenes that name none, as a scene file's "
+                        "[scene.room] keys, e.g. 'size_m = [10, 8, 3], rt60_s = 0.6, noise_db = 45' (default: the "
+                        "free field)")
+
+
+def room(text: str) -> Room:
+    """A room from ``[scene.room]`` keys written inline (``size_m = [8, 6, 3], rt60_s = 0.6``)."""
+    try:
+        table = tomllib.loads(f"room = {{{text}}}")["room"]
+    except tomllib.TOMLDecodeError as exc:
+        raise argparse.ArgumentTypeError(f"expected keys like 'size_m = [8, 6, 3], rt60_s = 0.6', got {text!r} "
+                                         f"({exc})") from None
+    for key in ("size_m", "robot_m"):
+        if isinstance(table.get(key), list):
+            table[key] = tuple(table[key])
+    try:
+        return from_table(Room, table, "--room")
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def world(args: argparse.Namespace, name: str) -> WorldSpec:
-    """The world called ``name`` as the flags ask for it: their options, and ``--literal-d`` in its
-    sampler's config."""
-    options = WorldOptions(keep_waiting=args.keep_waiting, sampler=args.sampler)
-    if args.literal_d is None:
-        return WorldSpec(name, options=options)
-    low, high = args.literal_d
-    if args.sampler != "paper-literal":
-        raise ValueError("--literal-d is the paper-literal sampler's range of d: give --sampler paper-literal too")
-    if not 0.0 <= low <= high <= 1.0:
-        raise ValueError(f"--literal-d needs 0 <= LOW <= HIGH <= 1, got {low:g} {high:g}")
+    """The world called ``name`` as the flags ask for it: their options, ``--literal-d`` in its
+    sampler's config and ``--room`` in its robot's."""
+    options = WorldOptions(keep_waiting=args.keep_waiting, sampler=args.sampler, hearing=args.hearing)
     config = world_classes(name)[1]()
-    return WorldSpec(name, replace(config, sampler=replace(config.sampler, literal_d=(low, high))), options)
+    if args.literal_d is not None:
+        low, high = args.literal_d
+        if args.sampler != "paper-literal":
+            raise ValueError("--literal-d is the paper-literal sampler's range of d: give --sampler paper-literal too")
+        if not 0.0 <= low <= high <= 1.0:
+            raise ValueError(f"--literal-d needs 0 <= LOW <= HIGH <= 1, got {low:g} {high:g}")
+        config = replace(config, sampler=replace(config.sampler, literal_d=(low, high)))
+    if args.room is not None:
+        if args.hearing != "acoustic":
+            raise ValueError("--room is where acoustic hearing listens: give --hearing acoustic too")
+        config = replace(config, sim=replace(config.sim, room=args.room))
+    return WorldSpec(name, config, options)
+
+
+def hearing_world(args: argparse.Namespace) -> WorldSpec:
+    """The MuJoCo world as ``--hearing`` and ``--room`` ask for it (``robot serve``)."""
+    args.keep_waiting, args.sampler, args.literal_d = False, "project", None
+    return world(args, "mujoco")

@@ -162,11 +162,11 @@ def _validate(args: argparse.Namespace) -> int:
     check_output(args.out, "--out", folder=True)
     check_unlocked(args.out)
     check_mujoco(render=True)  # the report's videos: fail now, not after every evaluation has run
-    options = world(args, "mujoco").options  # options the MuJoCo world cannot take fail now
+    mujoco_world = world(args, "mujoco")  # options the MuJoCo world cannot take fail now
     rows = cases(args)
     policy = load(args.policy)
     with engine(args) as pool:
-        results = validate(policy, args.out, args.episodes_per_scenario, args.seed, rows, options,
+        results = validate(policy, args.out, args.episodes_per_scenario, args.seed, rows, mujoco_world,
                            progress=not args.no_progress, engine=pool)
     print(f"panorama {100 * results['panorama']['total']['success_rate']:.1f} %, "
           f"MuJoCo {100 * results['mujoco']['total']['success_rate']:.1f} %; wrote {args.out / 'report.md'}")

@@ -3,8 +3,10 @@
 ``robot run`` and ``robot serve`` must give the robot back however they end, so
 they do not let a signal raise in the middle of a qi call: :class:`Interrupts`
 records it and sets an event the run waits on. The ``pepper-mj`` command holds
-them from its first line (:func:`hold`, in ``pepper_mj.__main__``), before the
-program loads, so a signal that comes while it loads is not lost; a robot
+them from its first line (:func:`hold`), before the program loads: the package's
+``__init__`` starts holding when the process is the command (``python -m pepper_mj``
+or the ``pepper-mj`` script), since it is imported before ``pepper_mj.__main__``.
+A signal that comes while it loads is not lost; a robot
 command adopts what is held, every other command :meth:`~Interrupts.release`\\ s
 it and a signal that came meanwhile acts as it would have.
 """
@@ -59,6 +61,18 @@ class Interrupts:
         os.kill(os.getpid(), first)
 
 
+_held: Interrupts | None = None
+
+
 def hold() -> Interrupts:
-    """Start holding the ending signals (the command's first step)."""
-    return Interrupts().install()
+    """Start holding the ending signals (the command's first step); once per process."""
+    global _held
+    if _held is None:
+        _held = Interrupts().install()
+    return _held
+
+
+def launched_as_command(argv: list[str]) -> bool:
+    """Whether this process is the ``pepper-mj`` command: ``python -m pepper_mj`` (argv[0] is
+    ``-m`` while the package is imported) or the console script."""
+    return bool(argv) and (argv[0] == "-m" or os.path.basename(argv[0]) == "pepper-mj")

@@ -133,6 +133,18 @@ def sonar_state(range_m: float | None) -> float:
     return min(max(range_m / spec.SONAR_NORMALISER_M, 0.0), 1.0)
 
 
+OWN_BODY_ELEVATION_DEG = -45.0
+"""Sound from further below the head than this comes from the robot itself: its neck and wheel motors
+sit under its microphones, while a person's mouth, even a child's at half a metre, is less than 30 deg
+below them."""
+
+
+def from_own_body(elevation_deg: float) -> bool:
+    """Whether a sound reading (its elevation in the head frame) is the robot's own noise, which the
+    state never holds."""
+    return elevation_deg < OWN_BODY_ELEVATION_DEG
+
+
 class SoundHold:
     """The sound bearing the state holds: the readings of one sound, fused, until a new sound comes.
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -48,6 +49,15 @@ def camera_angles(point: np.ndarray, cam_pos: np.ndarray, cam_mat: np.ndarray) -
 def horizontal_fov_deg(vfov_deg: float, aspect: float) -> float:
     """Horizontal field of view of a pinhole camera from its vertical one and width/height."""
     return 2.0 * math.degrees(math.atan(math.tan(math.radians(vfov_deg) / 2.0) * aspect))
+
+
+def face_width_px(depth_m: float, face_width_m: float = spec.FACE_WIDTH_M,
+                  image_width_px: int = spec.FACE_DETECTION_IMAGE_WIDTH_PX,
+                  hfov_deg: float = spec.CAMERA_HFOV_DEG) -> float:
+    """How many pixels wide a face ``depth_m`` in front of the camera is (pinhole: focal length in
+    pixels times width over depth)."""
+    focal_px = image_width_px / 2.0 / math.tan(math.radians(hfov_deg) / 2.0)
+    return focal_px * face_width_m / depth_m if depth_m > 0 else math.inf
 
 
 def in_frustum(angles: tuple[float, float] | None, hfov_deg: float, vfov_deg: float) -> bool:
@@ -118,6 +128,39 @@ class SoundModel:
         settings.check(self)
 
 
+class Ears(NamedTuple):
+    """What a sound localiser hears from at one control tick: the geometry of the microphones, the
+    active source and the robot's own noise makers (world frame), and whether the robot moves."""
+
+    source: np.ndarray | None
+    """Where the active source is (a speaking person's mouth, or a sound); None: silence."""
+    voice: bool
+    """The source is someone speaking (a voice), not a noise."""
+    head: np.ndarray
+    """The head's yaw axis (where the model's bearings are taken from)."""
+    mics: np.ndarray
+    """The four head microphones, one per row."""
+    head_world_yaw_deg: float
+    """Base yaw plus HeadYaw: what turns a head-frame azimuth into a world bearing."""
+    fan: np.ndarray | None = None
+    neck_motors: np.ndarray | None = None
+    wheel_motors: np.ndarray | None = None
+    head_moving: bool = False
+    base_moving: bool = False
+
+
+class Capture(NamedTuple):
+    """A reading as ALSoundLocalization/SoundLocated reports it, with the head's world yaw when it was
+    taken (angles in degrees, in the head frame at capture time)."""
+
+    time_s: float
+    azimuth_deg: float
+    elevation_deg: float
+    confidence: float
+    energy: float
+    head_world_yaw_deg: float
+
+
 class SoundLocalizer:
     """Readings of the active source at the localiser's cadence, held between readings.
 
@@ -130,24 +173,34 @@ class SoundLocalizer:
         self.model = model
         self.rng = rng
         self.hold = SoundHold()
-        self.capture: tuple[float, float, float] | None = None
-        """The held reading as the robot reports it: (capture time s, azimuth in the head frame deg,
-        head world yaw at capture deg)."""
+        self.capture: Capture | None = None
+        """The newest reading as the robot reports it."""
         self.readings = 0
         self._next_capture_s = 0.0
 
-    def reset(self, rng: np.random.Generator) -> None:
+    def reset(self, rng: np.random.Generator, model: SoundModel | None = None, room: object = None) -> None:
+        """A new scene: a fresh hold, ``rng`` for the errors, the scene's sound model (``room`` is
+        acoustic hearing's; the model has none)."""
         self.rng = rng
+        self.model = model or self.model
         self.hold.clear()
         self.capture = None
         self.readings = 0
         self._next_capture_s = 0.0
 
-    def update(self, time_s: float, source_bearing_deg: float | None, head_world_yaw_deg: float,
-               voice: bool = False) -> None:
-        """Take every reading due by ``time_s`` (``source_bearing_deg`` is the source's true world bearing;
-        ``voice``: the source is someone speaking)."""
+    def due(self, time_s: float, head_moving: bool = False, base_moving: bool = False) -> bool:
+        """Whether a reading is due by ``time_s``."""
+        return self._next_capture_s <= time_s
+
+    def update(self, time_s: float, ears: Ears) -> None:
+        """Take every reading due by ``time_s``: the source's true bearing from the head plus the
+        model's errors."""
         m = self.model
+        source_bearing_deg = None
+        if ears.source is not None:
+            head = ears.head
+            source_bearing_deg = math.degrees(math.atan2(ears.source[1] - head[1], ears.source[0] - head[0]))
+        head_world_yaw_deg = ears.head_world_yaw_deg
         while self._next_capture_s <= time_s:
             capture = self._next_capture_s
             self._next_capture_s += m.period_s
@@ -158,10 +211,16 @@ class SoundLocalizer:
             in_head = spec.wrap_deg(source_bearing_deg - head_world_yaw_deg) + self.rng.normal(0.0, m.noise_deg)
             if m.front_back_confusion and self.rng.random() < m.front_back_confusion:
                 in_head = 180.0 - in_head
-            self.hold.add(capture, spec.wrap_deg(in_head + head_world_yaw_deg), voice)
-            self.capture = (capture, spec.wrap_deg(in_head), head_world_yaw_deg)
+            self.hold.add(capture, spec.wrap_deg(in_head + head_world_yaw_deg), ears.voice)
+            self.capture = Capture(capture, spec.wrap_deg(in_head), 0.0, MODEL_CONFIDENCE, MODEL_ENERGY,
+                                   head_world_yaw_deg)
             self.readings += 1
 
     def theta_bearing_deg(self, body_yaw_deg: float) -> float | None:
         """The held reading relative to the body now (None before any reading)."""
         return self.hold.body_bearing_deg(body_yaw_deg)
+
+
+MODEL_CONFIDENCE = 0.7
+MODEL_ENERGY = 0.5
+"""What the model's readings report as confidence and energy (it has no signal to measure them on)."""

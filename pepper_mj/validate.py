@@ -1,15 +1,18 @@
 """``pepper-mj validate``: sim-to-sim validation of a policy, panorama against MuJoCo.
 
 The same policy, the same scenes (paper scenarios or a scene file's
-families, the same episode seeds) in both worlds; beside it the baselines
-(scripted, random, basic-awareness) in MuJoCo. Writes ``results.json``
-(both evaluations as evaluation JSON, docs/architecture.md, and the gap),
+families, the same episode seeds) in both worlds; with acoustic hearing, the
+MuJoCo world twice, hearing by the model and by its microphones. Beside it the
+baselines (scripted, random, basic-awareness) in the MuJoCo world asked for.
+Writes ``results.json`` (the evaluations as evaluation JSON,
+docs/architecture.md, and the gap),
 ``baselines.json`` (success and time to interaction of the policy and each
 baseline in MuJoCo), ``report.md``, ``report.html`` and the plots.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import json
 import math
@@ -27,7 +30,6 @@ from pepper_mj.report import markdown_html, write_episode_video
 from pepper_mj.scenes.cases import Case, episode_seed, paper_cases
 from pepper_mj.scenes.scene import SCENARIO_NAMES
 from pepper_mj.worlds import WorldSpec
-from pepper_mj.worlds.options import WorldOptions
 
 BASELINES = ("builtin:scripted", "builtin:basic-awareness", "builtin:random")
 STALE_VIDEOS = ("episode-*.mp4", "episode-*.gif")
@@ -56,32 +58,38 @@ def validate(
     episodes_per_scenario: int = 100,
     seed: int = 0,
     cases: Sequence[Case] | None = None,
-    options: WorldOptions | None = None,
+    world: WorldSpec | None = None,
     baselines: tuple[str, ...] = BASELINES,
     progress: bool = True,
     engine: Engine | None = None,
 ) -> dict[str, Any]:
-    """Run the validation of ``policy`` over ``cases`` (default: the paper's scenarios) in worlds
-    with ``options``, and write its files into ``out``; returns results.json's content."""
+    """Run the validation of ``policy`` over ``cases`` (default: the paper's scenarios) in the MuJoCo
+    ``world`` (default: its defaults) and the panorama with the same options, and write its files
+    into ``out``; returns results.json's content."""
     cases = list(cases) if cases is not None else paper_cases()
-    options = options or WorldOptions()
-    panorama_world, mujoco_world = WorldSpec("panorama", options=options), WorldSpec("mujoco", options=options)
+    mujoco_world = world or WorldSpec("mujoco")
+    acoustic = mujoco_world.options.hearing == "acoustic"
+    model_options = dataclasses.replace(mujoco_world.options, hearing="model")
+    panorama_world = WorldSpec("panorama", options=model_options)
 
     def run(subject: Policy, world: WorldSpec) -> Evaluation:
         return evaluate(subject, world, episodes_per_scenario, seed, progress=progress, cases=cases, engine=engine)
 
     with FolderLock(out), staged_folder(out, stale=STALE_VIDEOS, last=("report.md", "report.html")) as stage:
         panorama = run(policy, panorama_world)
+        model = run(policy, dataclasses.replace(mujoco_world, options=model_options)) if acoustic else None
         mujoco = run(policy, mujoco_world)
         others = [run(load(spec), mujoco_world) for spec in baselines if spec != policy.spec]
         gap = {str(k): panorama.scenarios[k].success_rate - mujoco.scenarios[k].success_rate
                for k in panorama.scenarios}
         gap["total"] = panorama.success_rate - mujoco.success_rate
         results = {"panorama": panorama.to_json(), "mujoco": mujoco.to_json(), "gap": gap}
+        if model is not None:
+            results["mujoco_model_hearing"] = model.to_json()
         baselines_json = {e.policy: _comparison_row(e) for e in [mujoco, *others]}
         videos = episode_videos(policy, mujoco_world, cases, seed, stage)
-        markdown = _markdown(policy.spec, panorama, mujoco, others, gap, videos)
-        (stage / "success.png").write_bytes(_plot(panorama, mujoco, others))
+        markdown = _markdown(policy.spec, panorama, mujoco, others, gap, videos, model)
+        (stage / "success.png").write_bytes(_plot(panorama, mujoco, others, model))
         (stage / "results.json").write_text(json.dumps(results, indent=2) + "\n")
         (stage / "baselines.json").write_text(json.dumps(baselines_json, indent=2) + "\n")
         (stage / "report.md").write_text(markdown)
@@ -169,29 +177,34 @@ def _against_basic_awareness(mujoco: Evaluation, aware: Evaluation) -> list[str]
 
 
 def _markdown(
-    spec: str, panorama: Evaluation, mujoco: Evaluation, others: list[Evaluation], gap: dict, videos: dict
+    spec: str, panorama: Evaluation, mujoco: Evaluation, others: list[Evaluation], gap: dict, videos: dict,
+    model: Evaluation | None = None,
 ) -> str:
+    """``model``: the MuJoCo world with model hearing, when ``mujoco`` hears acoustically."""
+    name = "MuJoCo, acoustic hearing" if model is not None else "MuJoCo"
     lines = [
         f"# Sim-to-sim validation of `{spec}`",
         "",
         f"{panorama.episodes_per_scenario} episodes per scenario, evaluation seed {panorama.seed}; the same scenes "
-        "in both worlds. Success with its 95 % Wilson interval.",
+        "in every world. Success with its 95 % Wilson interval.",
         "",
         "## Success, panorama against MuJoCo",
         "",
-        "| scenario | panorama | MuJoCo | gap (points) | MuJoCo mean steps | MuJoCo robot seconds "
-        "| paper Table IX real robot |",
-        "|---|---|---|---|---|---|---|",
+        f"| scenario | panorama |{' MuJoCo, model hearing |' if model is not None else ''} {name} | gap (points) "
+        "| MuJoCo mean steps | MuJoCo robot seconds | paper Table IX real robot |",
+        "|---|---|---|---|---|---|---|" + ("---|" if model is not None else ""),
     ]
     for key, p in panorama.scenarios.items():
         m = mujoco.scenarios[key]
         real = PAPER_TABLE_IX_REAL_S.get(key) if isinstance(key, int) else None
+        middle = f" {_rate(model.scenarios[key])} |" if model is not None else ""
         lines.append(
-            f"| {_label(key)} | {_rate(p)} | {_rate(m)} | {100 * gap[str(key)]:+.1f} | {m.mean_steps:.1f} | "
+            f"| {_label(key)} | {_rate(p)} |{middle} {_rate(m)} | {100 * gap[str(key)]:+.1f} | {m.mean_steps:.1f} | "
             f"{m.mean_robot_seconds:.1f} s | {f'{real:.1f} s' if real else '—'} |"
         )
+    middle = f" {100 * model.success_rate:.1f} % |" if model is not None else ""
     lines.append(
-        f"| **total** | {100 * panorama.success_rate:.1f} % | {100 * mujoco.success_rate:.1f} % | "
+        f"| **total** | {100 * panorama.success_rate:.1f} % |{middle} {100 * mujoco.success_rate:.1f} % | "
         f"{100 * gap['total']:+.1f} | | | |"
     )
     lines += ["", "![success](success.png)", "", "## One episode per scenario in MuJoCo", "",
@@ -219,12 +232,17 @@ def _markdown(
     return "\n".join(lines) + "\n"
 
 
-def _plot(panorama: Evaluation, mujoco: Evaluation, others: list[Evaluation]) -> bytes:
+def _plot(panorama: Evaluation, mujoco: Evaluation, others: list[Evaluation], model: Evaluation | None = None) -> bytes:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     keys = list(panorama.scenarios)
-    series = [("panorama", panorama), ("MuJoCo", mujoco)] + [(f"{e.policy} (MuJoCo)", e) for e in others]
+    series = [("panorama", panorama)]
+    if model is not None:
+        series += [("MuJoCo, model hearing", model), ("MuJoCo, acoustic hearing", mujoco)]
+    else:
+        series += [("MuJoCo", mujoco)]
+    series += [(f"{e.policy} (MuJoCo)", e) for e in others]
     fig = Figure(figsize=(10, 4), dpi=100)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 1, 1)

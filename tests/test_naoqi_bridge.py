@@ -324,9 +324,14 @@ def test_robot_run_with_a_bad_policy_is_one_line_and_touches_nothing():
         assert robot.motion_log == [] and robot.life_state == "solitary"
 
 
+ACOUSTIC_ROOM = ["--hearing", "acoustic", "--room", "size_m = [12, 10, 3], rt60_s = 0.6, noise_db = 45"]
+
+
 @pytest.mark.slow
-def test_robot_serve_and_run_complete_every_paper_scenario(tmp_path):
-    """The acceptance run: >= 20 runs of each staged paper scenario, >= 95 % success each, all over qi."""
+@pytest.mark.parametrize("hearing", [[], ACOUSTIC_ROOM], ids=["model-hearing", "acoustic-hearing"])
+def test_robot_serve_and_run_complete_every_paper_scenario(tmp_path, hearing):
+    """The acceptance run: >= 20 runs of each staged paper scenario, >= 95 % success each, all over qi;
+    with acoustic hearing, the virtual Pepper serves what its simulated microphones locate."""
     port = free_port()
     url = f"tcp://127.0.0.1:{port}"
     serve_json, run_json = tmp_path / "serve.json", tmp_path / "run.json"
@@ -334,7 +339,7 @@ def test_robot_serve_and_run_complete_every_paper_scenario(tmp_path):
     with open(log, "w") as out:
         server = subprocess.Popen(
             [*PEPPER_MJ, "robot", "serve", "--listen", url, "--time-factor", "8", "--episodes", "100",
-             "--json", str(serve_json)],
+             "--json", str(serve_json), *hearing],
             stdout=out, stderr=subprocess.STDOUT,
         )
     assert wait_for(lambda: "listening" in log.read_text(), 60.0)

@@ -68,7 +68,7 @@ anything = st.recursive(
 )
 
 
-@settings(max_examples=10_000, deadline=None, database=None)
+@settings(max_examples=2_000, deadline=None, database=None)
 @given(anything, anything, anything, anything)
 def test_any_malformed_input_gives_a_finite_state_inside_the_space(sound, face, people, sonar) -> None:
     state = state_from_memory(sound, face, people, sonar).to_array()

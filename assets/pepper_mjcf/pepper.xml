@@ -55,6 +55,8 @@
       <geom class="collision" type="cylinder" size="0.22 0.15" pos="0 0 0.15"/>
       <site name="SonarFront" pos="0.225 0 0.23" euler="0 -0.32289 0" size="0.015" rgba="1 0.4 0 1" group="4"/>
       <site name="SonarBack" pos="-0.225 0 0.23" euler="0 -0.32289 3.14159" size="0.015" rgba="1 0.4 0 1" group="4"/>
+      <!-- the wheel motors, a source of the robot's own noise while the base turns -->
+      <site name="WheelMotors" pos="0 0 0.07" size="0.015" rgba="0.6 0.6 0.6 1" group="4"/>
       <body name="Tibia" pos="0 0 0.334" gravcomp="1">
         <geom class="collision" type="capsule" size="0.11 0.15" pos="0 0 0.12"/>
         <body name="Hip" pos="0 0 0.268" gravcomp="1">
@@ -70,6 +72,8 @@
             <body name="Head" pos="-0.038 0 0.3089" gravcomp="1">
               <joint name="HeadYaw" class="head" axis="0 0 1" range="-2.08567 2.08567"/>
               <geom class="visual" type="capsule" size="0.04 0.03" pos="0 0 0.0" material="grey"/>
+              <!-- the neck's HeadYaw and HeadPitch motors (noise while the head moves) -->
+              <site name="NeckMotors" pos="0 0 0.02" size="0.012" rgba="0.6 0.6 0.6 1" group="4"/>
               <body name="HeadPitchLink" gravcomp="1">
                 <joint name="HeadPitch" class="head" axis="0 1 0" range="-0.706858 0.637045"/>
                 <body name="head_shell" gravcomp="1">
@@ -81,6 +85,13 @@
                 <geom name="eye_right" class="visual" type="sphere" size="0.018" pos="0.078 -0.035 0.12" material="eye"/>
                 <geom class="collision" type="sphere" size="0.09" pos="0 0 0.13"/>
                 <camera name="CameraTop" pos="0.0868 0 0.1631" xyaxes="0 -1 0 0 0 1" fovy="43.7" resolution="640 480"/>
+                <!-- the four head microphones: NAO's documented layout, raised by the top cameras' height
+                     difference (README.md, Microphones); the head fan behind them -->
+                <site name="MicroFront" pos="0.0489 0 0.1711" size="0.006" rgba="0.1 0.8 0.1 1" group="4"/>
+                <site name="MicroRear" pos="-0.046 0 0.1766" size="0.006" rgba="0.1 0.8 0.1 1" group="4"/>
+                <site name="MicroLeft" pos="-0.0195 0.0606 0.1283" size="0.006" rgba="0.1 0.8 0.1 1" group="4"/>
+                <site name="MicroRight" pos="-0.0195 -0.0606 0.1283" size="0.006" rgba="0.1 0.8 0.1 1" group="4"/>
+                <site name="HeadFan" pos="-0.06 0 0.12" size="0.01" rgba="0.6 0.6 0.6 1" group="4"/>
               </body>
             </body>
             <body name="RShoulder" pos="-0.057 -0.14974 0.08682" gravcomp="1">

@@ -12,7 +12,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from pepper_mj.arguments import cases, rate, scene_arguments, seconds, seed
+from pepper_mj.arguments import cases, hearing_arguments, hearing_world, rate, scene_arguments, seconds, seed
 from pepper_mj.files import atomic_write_text, check_output
 from pepper_mj.interrupts import Interrupts
 from pepper_mj.naoqi.loop import LoopConfig, run_loop
@@ -47,6 +47,7 @@ def add_robot_commands(sub: Any) -> None:
     )
     rs.add_argument("--listen", default="tcp://127.0.0.1:9559", metavar="URL", help="default tcp://127.0.0.1:9559")
     scene_arguments(rs)
+    hearing_arguments(rs)
     rs.add_argument("--time-factor", type=rate, default=1.0, metavar="X", help="robot seconds per second (default 1)")
     rs.add_argument("--seed", type=seed, default=0, help="scene seed (default 0)")
     rs.add_argument("--episodes", type=int, default=0, metavar="N", help="stop after N judged scenes (default: never)")
@@ -87,7 +88,8 @@ def serve_command(args: argparse.Namespace) -> int:
 
     if args.episodes < 0:
         raise ValueError(f"--episodes must not be negative, got {args.episodes}")
-    config = VirtualConfig(seed=args.seed, time_factor=args.time_factor, episodes=args.episodes)
+    config = VirtualConfig(seed=args.seed, time_factor=args.time_factor, episodes=args.episodes,
+                           world=hearing_world(args))
     staged = cases(args) or paper_cases()
     quiet_qi_logs()
     robot = VirtualPepper(staged, config)

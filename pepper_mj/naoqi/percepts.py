@@ -31,7 +31,8 @@ from typing import Any
 
 from pepper_mj import spec
 from pepper_mj.naoqi import keys
-from pepper_mj.observation import Observation, sensed_state
+from pepper_mj.observation import Observation, from_own_body, sensed_state
+from pepper_mj.sensors import MODEL_CONFIDENCE, MODEL_ENERGY
 
 MAX_CAMERA_ANGLE_RAD = math.radians(90.0)
 
@@ -84,13 +85,20 @@ def body_angles(people_detected: Any) -> tuple[float, float] | None:
 
 
 def sound_bearing_deg(sound_located: Any) -> float | None:
-    """Bearing of the located sound from the body (degrees, left +), or None."""
+    """Bearing of the located sound from the body (degrees, left +), or None; None too for a reading
+    from below the head, which is the robot's own motors (``observation.from_own_body``)."""
     try:
         azimuth = _number(sound_located[1][0])
         head_yaw = _number(sound_located[3][5])
     except (TypeError, IndexError, KeyError):
         return None
     if azimuth is None or head_yaw is None:
+        return None
+    try:
+        elevation = _number(sound_located[1][1])
+    except (TypeError, IndexError, KeyError):
+        elevation = None
+    if elevation is not None and from_own_body(spec.deg(elevation)):
         return None
     return spec.wrap_deg(spec.deg(azimuth + head_yaw))
 
@@ -181,10 +189,12 @@ def people_detected_value(stamp: Stamp, body_deg: tuple[float, float] | None, ca
     return [stamp, people, camera, camera, 0]
 
 
-def sound_located_value(stamp: Stamp, azimuth_deg: float, head: Pose6D) -> list:
-    """ALSoundLocalization/SoundLocated: a source at ``azimuth_deg`` in the head frame, heard with
-    the head at ``head`` (Position6D in the torso and the robot frame alike: no torso motion)."""
-    return [stamp, [spec.rad(azimuth_deg), 0.0, 0.7, 0.5], head, head]
+def sound_located_value(stamp: Stamp, azimuth_deg: float, head: Pose6D, elevation_deg: float = 0.0,
+                        confidence: float = MODEL_CONFIDENCE, energy: float = MODEL_ENERGY) -> list:
+    """ALSoundLocalization/SoundLocated: a source at ``azimuth_deg`` (and ``elevation_deg``) in the
+    head frame, heard with the head at ``head`` (Position6D in the torso and the robot frame alike:
+    no torso motion)."""
+    return [stamp, [spec.rad(azimuth_deg), spec.rad(elevation_deg), confidence, energy], head, head]
 
 
 def speech_detected_value(voice: bool) -> int:

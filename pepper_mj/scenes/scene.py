@@ -15,6 +15,7 @@ from typing import NamedTuple
 import numpy as np
 
 from pepper_mj import spec
+from pepper_mj.hearing.room import Room
 from pepper_mj.observation import sonar_state
 from pepper_mj.scenes.people import Obstacle, Person, Sound
 from pepper_mj.sensors import SoundModel
@@ -54,6 +55,8 @@ class Scene:
     sound: SoundModel | None = None
     """The sound localiser's errors in this scene (None: the world's own); the MuJoCo world and
     the virtual robot use it, the panorama keeps its exact (or configured) bearing."""
+    room: Room | None = None
+    """The room the scene stands in, for acoustic hearing (None: the world's own)."""
     keep_waiting: bool = False
     """Waiting does not end the episode (people walk in, sounds drop out): the robot keeps
     waiting until time runs out."""
@@ -64,6 +67,18 @@ class Scene:
     def task(self, base: TaskConfig) -> TaskConfig:
         """The task a world judges this scene by."""
         return replace(base, wait_ends_episode=False) if self.keep_waiting else base
+
+    def outside(self, room: Room) -> str | None:
+        """Who or what of this scene stands outside ``room`` (or within a wall of it), said in a line;
+        None when everything is inside."""
+        places = [(f"person {i}", p.azimuth_deg, p.distance_m) for i, p in enumerate(self.people)]
+        places += [(f"sound {i}", s.azimuth_deg, s.distance_m) for i, s in enumerate(self.sounds)]
+        for name, azimuth, distance in places:
+            at = np.array([distance * np.cos(np.radians(azimuth)), distance * np.sin(np.radians(azimuth)), 0.0])
+            if not room.contains(at):
+                size = " x ".join(f"{v:g}" for v in room.size_m or ())
+                return f"{name} ({distance:g} m at {azimuth:g} deg) stands outside the {size} m room"
+        return None
 
     @property
     def sound_is_voice(self) -> bool:

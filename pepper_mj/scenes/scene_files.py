@@ -19,16 +19,19 @@ from typing import Any
 
 import numpy as np
 
+from pepper_mj.hearing.room import Room
 from pepper_mj.scenes.dicts import scene_from_dict
 from pepper_mj.scenes.paper import DEFAULT_SAMPLER, sample_scene
 from pepper_mj.scenes.scene import Scene, check_scenario
 from pepper_mj.sensors import SoundModel
 from pepper_mj.settings import check_magnitudes, read_toml
 
-SCENE_KEYS = {"name", "expected", "target", "keep_waiting", "scenario", "sensors", "people", "sounds", "obstacles"}
+SCENE_KEYS = {"name", "expected", "target", "keep_waiting", "scenario", "sensors", "room", "people", "sounds",
+              "obstacles"}
 SENSOR_KEYS = {"sound_noise_deg": "noise_deg", "front_back_confusion": "front_back_confusion",
                "sound_dropout": "dropout", "speech_s": "speech_s"}
-VECTOR_KEYS = {"center", "size"}
+ROOM_KEYS = ("size_m", "rt60_s", "noise_db", "robot_m")
+VECTOR_KEYS = {"center", "size", "size_m", "robot_m"}
 OUTCOMES = ("interacted", "watching", "returned", "idle")
 
 
@@ -50,6 +53,8 @@ class SceneFamily:
     """The family's sensors table (numbers or [low, high] ranges; empty: the world's own)."""
     target: int | bool | None = None
     where: str = ""
+    room_table: dict[str, Any] = field(default_factory=dict)
+    """The family's room table (numbers, vectors or [low, high] ranges; empty: the world's own room)."""
 
     def sample(self, rng: np.random.Generator) -> Scene:
         """Draw one episode's scene (ranges resolved with ``rng``), with the family's sensors and
@@ -63,7 +68,7 @@ class SceneFamily:
             if self.target is not None:
                 spec["target"] = self.target
             scene = scene_from_dict(spec, self.where or f"scene[{self.index}]")
-        return replace(scene, sound=self.sound(rng), keep_waiting=self.keep_waiting)
+        return replace(scene, sound=self.sound(rng), room=self.room(rng), keep_waiting=self.keep_waiting)
 
     def sound(self, rng: np.random.Generator | None = None) -> SoundModel | None:
         """The sound model of one episode (ranges drawn with ``rng``; None: no sensors table)."""
@@ -71,6 +76,78 @@ class SceneFamily:
             return None
         values = _resolve(self.sensors, _uniform(rng)) if rng is not None else self.sensors
         return SoundModel(**{SENSOR_KEYS[k]: float(v) for k, v in values.items()})
+
+
+    def room(self, rng: np.random.Generator | None = None) -> Room | None:
+        """The room of one episode (ranges drawn with ``rng``; None: no room table)."""
+        if not self.room_table:
+            return None
+        values = _resolve(self.room_table, _uniform(rng)) if rng is not None else self.room_table
+        return _room(values)
+
+
+def _room(values: dict[str, Any]) -> Room:
+    return Room(**{k: tuple(float(c) for c in v) if isinstance(v, list) else float(v) for k, v in values.items()})
+
+
+def _check_room(table: Any, spec: dict[str, Any], where: str) -> dict[str, Any]:
+    """A ``[scene.room]`` table: known keys, numbers or ranges, a valid room at every end of its ranges,
+    and the scene's people, sounds and waypoints inside it, clear of its walls, however it is drawn."""
+    if not isinstance(table, dict):
+        raise ValueError(f"{where}.room must be a table of keys, got {table!r}")
+    for key, value in table.items():
+        if key not in ROOM_KEYS:
+            raise ValueError(f"{where}.room: unknown key {key!r} (known: {', '.join(ROOM_KEYS)})")
+        parts = value if key in VECTOR_KEYS and isinstance(value, list) else [value]
+        if key in VECTOR_KEYS and (not isinstance(value, list) or len(value) != (3 if key == "size_m" else 2)):
+            raise ValueError(f"{where}.room.{key} must be a list of {3 if key == 'size_m' else 2} numbers or "
+                             f"[low, high] ranges, got {value!r}")
+        for part in parts:
+            if not (_is_range(part) or _is_number(part)):
+                raise ValueError(f"{where}.room.{key} must be a number or [low, high], got {value!r}")
+    _check_ranges(table, f"{where}.room")
+    for end in (0, 1):
+        values = _resolve(table, lambda bounds, end=end: float(bounds[end]))
+        try:
+            room = _room(values)
+        except ValueError as exc:
+            named = re.search(r"Room\.(\w+)", str(exc))
+            key = f".{named.group(1)}" if named else ""
+            raise ValueError(f"{where}.room{key}: {exc}") from None
+        for name, azimuths, distance in _places(spec):
+            for azimuth in azimuths:
+                angle = math.radians(azimuth)
+                point = np.array([distance * math.cos(angle), distance * math.sin(angle), 0.0])
+                if not room.contains(point):
+                    size = " x ".join(f"{v:g}" for v in room.size_m or ())
+                    raise ValueError(f"{where}.room.size_m: the {size} m room does not hold {name} "
+                                     f"({distance:g} m at {azimuth:g} deg from the robot)")
+    return dict(table)
+
+
+def _places(spec: dict[str, Any]) -> list[tuple[str, list[float], float]]:
+    """Where the people, sounds and waypoints of a scene table may stand: (name, azimuths along the
+    azimuth range, the farthest distance)."""
+    def arc(value: Any) -> list[float]:
+        if _is_range(value):
+            return list(np.linspace(value[0], value[1], max(2, int(abs(value[1] - value[0]) // 5) + 2)))
+        return [float(value)] if _is_number(value) else []
+
+    def far(value: Any) -> float:
+        return float(value[1]) if _is_range(value) else float(value) if _is_number(value) else 0.0
+
+    places = []
+    for part in ("people", "sounds"):
+        entries = spec.get(part, [])
+        for i, entry in enumerate(entries if isinstance(entries, list) else []):
+            if not isinstance(entry, dict):
+                continue
+            name = f"{part[:-1] if part == 'sounds' else 'person'} {i}"
+            places.append((name, arc(entry.get("azimuth_deg")), far(entry.get("distance_m", 2.0))))
+            for j, point in enumerate(entry.get("waypoints", []) if isinstance(entry.get("waypoints"), list) else []):
+                if isinstance(point, list) and len(point) == 2:
+                    places.append((f"{name}'s waypoint {j}", arc(point[0]), far(point[1])))
+    return places
 
 
 def _resolve(value: Any, pick: Callable[[list], float], key: str = "") -> Any:
@@ -227,11 +304,12 @@ def family_from_table(table: dict[str, Any], index: int, where: str | None = Non
                              "people, sounds, obstacles or target")
         scenario = check_scenario(scenario)
     _check_ranges(spec, where)
-    return SceneFamily(name, index, spec, scenario, expected, keep_waiting, dict(sensors), target, where)
+    room = _check_room(table["room"], spec, where) if "room" in table else {}
+    return SceneFamily(name, index, spec, scenario, expected, keep_waiting, dict(sensors), target, where, room)
 
 
 _ARRAY_HEADER = re.compile(r"^\s*\[\[\s*([A-Za-z0-9_.]+)\s*\]\]")
-_KEY = re.compile(r"scene\[\d+\](?:\.(people|sounds|obstacles)\[(\d+)\])?\.?([A-Za-z_]+)?")
+_KEY = re.compile(r"scene\[\d+\](?:\.(people|sounds|obstacles)\[(\d+)\])?(?:\.room\b)?\.?([A-Za-z_0-9]+)?")
 
 
 def _line_of(text: str, key: str) -> int:
@@ -266,8 +344,8 @@ def _locate(text: str, scene_index: int, message: str) -> int:
             if inside and key is None:
                 return number
             continue
-        if line.strip().startswith("[") and not line.strip().startswith("[["):
-            inside = inside and part is None and scene_seen == scene_index
+        if line.strip().startswith("[") and not line.strip().startswith("[["):  # [scene.room], [scene.sensors]
+            inside = part is None and scene_seen == scene_index
         if inside and key and re.match(rf"^\s*{re.escape(key)}\s*=", line):
             return number
     # the key may be missing (a required key) or inside an inline table: point at the table

@@ -12,6 +12,7 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from pepper_mj import settings
+from pepper_mj.hearing import HEARINGS
 
 SAMPLERS = ("project", "paper-literal")
 
@@ -22,16 +23,21 @@ class WorldOptions:
     ``keep_waiting``: a rightful WAIT never ends the episode, as on the robot
     (``TaskConfig.wait_ends_episode`` off). ``sampler = "paper-literal"``: every paper scenario's
     people are drawn by the paper's rules taken literally (``SamplerConfig.literal_probability``
-    1, d within the config's ``SamplerConfig.literal_d``; the panorama's only)."""
+    1, d within the config's ``SamplerConfig.literal_d``; the panorama's only). ``hearing =
+    "acoustic"``: sound located from simulated microphones in a room (``SimConfig.hearing``; the
+    MuJoCo world's only)."""
 
     voice_cue: bool = False
     keep_waiting: bool = False
     sampler: str = "project"
+    hearing: str = "model"
 
     def __post_init__(self) -> None:
         settings.check(self)
         if self.sampler not in SAMPLERS:
             raise ValueError(f"unknown sampler {self.sampler!r}: use one of {', '.join(SAMPLERS)}")
+        if self.hearing not in HEARINGS:
+            raise ValueError(f"unknown hearing {self.hearing!r}: use one of {', '.join(HEARINGS)}")
 
     def apply(self, config: Any) -> Any:
         """``config`` (a world's) with these options set; options left at their defaults change nothing."""
@@ -43,6 +49,14 @@ class WorldOptions:
         sampler = config.sampler
         if self.sampler == "paper-literal":
             sampler = replace(sampler, literal_probability=1.0)
-        if task is config.task and sampler is config.sampler:
-            return config
-        return replace(config, task=task, sampler=sampler)
+        changed = {}
+        if self.hearing != "model":
+            if not hasattr(config, "sim"):
+                raise ValueError(f"{self.hearing} hearing simulates Pepper's microphones, which only the MuJoCo world "
+                                 "has: the panorama hears the paper's exact bearings")
+            changed["sim"] = replace(config.sim, hearing=self.hearing)
+        if task is not config.task:
+            changed["task"] = task
+        if sampler is not config.sampler:
+            changed["sampler"] = sampler
+        return replace(config, **changed) if changed else config

@@ -5,8 +5,9 @@ This is dm_control's Physics half. :class:`PepperSim` owns the compiled scene
 :mod:`pepper_mj.worlds.mujoco_scene`), moves the servo commands towards their
 targets at Pepper's speeds every 20 ms tick (ALMotion runs at 50 Hz), walks
 the people, and senses: camera frustum plus occlusion rays for faces and
-bodies, a ray fan for the front sonar, a noisy held bearing for sound (all
-from :mod:`pepper_mj.sensors`). Two drivers hold one:
+bodies, a ray fan for the front sonar (:mod:`pepper_mj.sensors`), a held sound
+bearing from the model or the microphones (:mod:`pepper_mj.hearing`). Two
+drivers hold one:
 
 * :class:`pepper_mj.worlds.mujoco.MujocoEnv` turns the nine discrete actions
   into joint steps and judges each step with :mod:`pepper_mj.task`;
@@ -23,13 +24,17 @@ from typing import NamedTuple
 import numpy as np
 
 from pepper_mj import settings, spec
+from pepper_mj.hearing import HEARINGS, AcousticLocalizer, AcousticModel, Room
 from pepper_mj.observation import Angles, sensed_state
 from pepper_mj.scenes.scene import Scene
 from pepper_mj.sensors import (
+    Capture,
+    Ears,
     SoundLocalizer,
     SoundModel,
     camera_angles,
     cone_directions,
+    face_width_px,
     horizontal_fov_deg,
     in_frustum,
     line_of_sight,
@@ -62,6 +67,11 @@ class SimConfig:
     """The simulated robot's physical parameters."""
 
     sound: SoundModel = field(default_factory=SoundModel)
+    hearing: str = "model"
+    """``model``: each reading's error drawn from ``sound``; ``acoustic``: the microphones in ``room``."""
+    acoustic: AcousticModel = field(default_factory=AcousticModel)
+    room: Room = field(default_factory=Room)
+    """The room a scene without its own stands in (acoustic hearing; default the free field)."""
     base_speed_rad_s: float = settings.knob(spec.BASE_ANGULAR_SPEED_DEFAULT_RAD_S, above=0.0,
                                             high=spec.BASE_ANGULAR_SPEED_MAX_RAD_S)
     """Base rotation speed (ALMotion's default 1 rad/s)."""
@@ -71,9 +81,18 @@ class SimConfig:
     """A motion ends when every servo is this close to its target and nearly still."""
     face_max_turn_deg: float = settings.knob(spec.FACE_DETECTION_MAX_TURN_DEG, above=0.0, high=180.0)
     """A face turned further than this from the camera is not detected (frontal face detector)."""
+    camera_range: bool = False
+    """Faces only when ``spec.FACE_DETECTION_MIN_PX`` wide in ALFaceDetection's image, bodies within
+    ALPeoplePerception's 3.5 m; off in this version (docs/hearing.md)."""
 
     def __post_init__(self) -> None:
         settings.check(self)
+        if self.hearing not in HEARINGS:
+            raise ValueError(f"unknown hearing {self.hearing!r}: use one of {', '.join(HEARINGS)}")
+
+
+MICROPHONES = ("MicroFront", "MicroRear", "MicroLeft", "MicroRight")
+MOVING_RAD_S = 0.05  # a joint turning faster than this runs its motors (their noise reaches the microphones)
 
 
 class Sensed(NamedTuple):
@@ -131,7 +150,14 @@ class PepperSim:
         self._sonar_directions = cone_directions(spec.SONAR_CONE_DEG / 2)
         self._home = m.key("home").id
         self._substeps = max(1, round(CONTROL_TICK_S / m.opt.timestep))
-        self.localizer = SoundLocalizer(self.config.sound, np.random.default_rng(0))
+        self._mics = np.array([m.site(name).id for name in MICROPHONES])
+        self._fan, self._neck, self._wheels = (m.site(name).id for name in ("HeadFan", "NeckMotors", "WheelMotors"))
+        self.localizer: SoundLocalizer | AcousticLocalizer
+        if self.config.hearing == "acoustic":
+            self.localizer = AcousticLocalizer(self.config.acoustic, self.config.sound, self.config.room,
+                                               m.site_pos[self._mics].copy(), np.random.default_rng(0))
+        else:
+            self.localizer = SoundLocalizer(self.config.sound, np.random.default_rng(0))
         self.scene = Scene()
         self._target = np.zeros(3)
         self._waypoint_progress: list[int] = []
@@ -144,15 +170,17 @@ class PepperSim:
         if scene.points is not None:
             raise ValueError("a scene of panorama points (the paper-literal sampler's) has no bodies to place: "
                              "show it in the panorama")
+        room = scene.room or self.config.room
+        if self.config.hearing == "acoustic" and (stray := scene.outside(room)):
+            raise ValueError(stray)
         self.scene = scene
-        self.localizer.model = scene.sound or self.config.sound
         mujoco.mj_resetDataKeyframe(self.model, self.data, self._home)
         self.slots.apply(scene, self.data)
         mujoco.mj_forward(self.model, self.data)
         self._target = self.data.qpos[self._qpos].copy()
         self._waypoint_progress = [0] * len(scene.people)
         self._fault = None
-        self.localizer.reset(rng)
+        self.localizer.reset(rng, scene.sound or self.config.sound, room)
         self._listen()
 
     @property
@@ -253,12 +281,18 @@ class PepperSim:
 
     # -- sensing --------------------------------------------------------------------------
     def _listen(self) -> None:
-        """Feed the sound localiser the true bearing of the active source, seen from the head."""
-        head = self.data.xpos[self._head_body]
-        source = self._sound_source_position()
-        bearing = None if source is None else math.degrees(math.atan2(source[1] - head[1], source[0] - head[0]))
-        head_yaw = math.degrees(self.data.qpos[self._qpos[0]] + self.data.qpos[self._qpos[1]])
-        self.localizer.update(self.data.time, bearing, head_yaw, self.scene.sound_is_voice)
+        """Let the sound localiser hear this tick: whether the motors run, and, when a buffer is due,
+        the microphones, the active source and the robot's own noise makers where they are now."""
+        d = self.data
+        qvel, (base, yaw, pitch) = d.qvel, self._qvel
+        head_moving = abs(qvel[yaw]) > MOVING_RAD_S or abs(qvel[pitch]) > MOVING_RAD_S
+        base_moving = abs(qvel[base]) > MOVING_RAD_S
+        if self.localizer.due(d.time, head_moving, base_moving):
+            site = d.site_xpos
+            self.localizer.update(d.time, Ears(
+                self._sound_source_position(), self.scene.sound_is_voice, d.xpos[self._head_body], site[self._mics],
+                math.degrees(d.qpos[self._qpos[0]] + d.qpos[self._qpos[1]]), site[self._fan], site[self._neck],
+                site[self._wheels], head_moving, base_moving))
 
     def _sound_source_position(self) -> np.ndarray | None:
         for i, person in enumerate(self.scene.people):
@@ -274,9 +308,8 @@ class PepperSim:
         return self.localizer.readings
 
     @property
-    def sound_capture(self) -> tuple[float, float, float] | None:
-        """The newest reading as the robot reports it: (capture time s, azimuth in the head frame deg,
-        head world yaw at capture deg)."""
+    def sound_capture(self) -> Capture | None:
+        """The newest reading as ALSoundLocalization reports it, with the head's world yaw then."""
         return self.localizer.capture
 
     def detections(self) -> tuple[Angles | None, Angles | None, int | None]:
@@ -294,6 +327,7 @@ class PepperSim:
             face = camera_angles(face_point, cam_pos, cam_mat)
             face_ok = (
                 in_frustum(face, self._hfov, self._vfov)
+                and self._large_enough(face_point, cam_pos, cam_mat)
                 and self._faces_camera(slot.mocap, face_point, cam_pos)
                 and line_of_sight(m, d, cam_pos, face_point, slot.body, RAY_GROUPS)
             )
@@ -306,6 +340,11 @@ class PepperSim:
                 best = (distance, face if face_ok else None, body if body_ok else None, i)
         return (None, None, None) if best is None else best[1:]
 
+    def _large_enough(self, face_point: np.ndarray, cam_pos: np.ndarray, cam_mat: np.ndarray) -> bool:
+        """The face is at least the detector's minimum width in its image (with ``camera_range``)."""
+        depth = float(-(cam_mat.reshape(3, 3).T @ (face_point - cam_pos))[2])
+        return not self.config.camera_range or face_width_px(depth, hfov_deg=self._hfov) >= spec.FACE_DETECTION_MIN_PX
+
     def _body_angles(self, slot, height_m: float, cam_pos: np.ndarray, cam_mat: np.ndarray) -> Angles | None:
         """The body as a person detector reports it: the torso's centre; when the top or bottom edge
         of the image cuts the middle of the torso (``spec.BODY_DETECTION_BAND``), the box of the part
@@ -314,7 +353,8 @@ class PepperSim:
         m, d = self.model, self.data
         centre = d.site_xpos[slot.body_site]
         angles = camera_angles(centre, cam_pos, cam_mat)
-        if angles is None:
+        if angles is None or (self.config.camera_range
+                              and np.linalg.norm(centre - cam_pos) > spec.PEOPLE_PERCEPTION_MAX_RANGE_M):
             return None
         if in_frustum(angles, self._hfov, self._vfov):
             return angles if line_of_sight(m, d, cam_pos, centre, slot.body, RAY_GROUPS) else None

@@ -31,6 +31,7 @@ from pepper_mj.naoqi.percepts import (
 )
 from pepper_mj.naoqi.virtual.staging import Stager, VirtualConfig
 from pepper_mj.scenes.cases import Case, paper_cases
+from pepper_mj.sensors import Capture
 from pepper_mj.task import Outcome, Percept
 from pepper_mj.worlds.pepper_sim import CONTROL_TICK_S, JOINTS, WAVE, WAVE_S, Sensed
 
@@ -182,7 +183,7 @@ class VirtualPepper:
             if self.subscribers["ALSpeechRecognition"]:  # its voice activity, as the reading is heard
                 self._write(keys.SPEECH_DETECTED, speech_detected_value(sim.scene.sound_is_voice))
             if self.subscribers["ALSoundLocalization"] and sim.sound_capture is not None:
-                self._write(keys.SOUND_LOCATED, self._sound_located(*sim.sound_capture))
+                self._write(keys.SOUND_LOCATED, self._sound_located(sim.sound_capture))
         if self._clock + 1e-9 < self._next_percept:
             return
         self._next_percept = self._clock + PERCEPTION_PERIOD_S
@@ -195,11 +196,12 @@ class VirtualPepper:
             self._write(keys.PEOPLE_DETECTED, people_detected_value(stamp, sensed.body, camera))
         self._write(keys.SONAR_FRONT, sonar_value(sensed.sonar_m))
 
-    def _sound_located(self, capture_s: float, azimuth_deg: float, head_world_yaw_deg: float) -> list:
+    def _sound_located(self, capture: Capture) -> list:
         base, _, pitch = (spec.deg(float(q)) for q in self.sim.joint_angles())
-        head_yaw = spec.rad(head_world_yaw_deg - base)
+        head_yaw = spec.rad(capture.head_world_yaw_deg - base)
         head = [0.0, 0.0, spec.HEAD_YAW_AXIS_HEIGHT_M, 0.0, spec.rad(pitch), head_yaw]
-        return sound_located_value(self._timestamp(self.stager.scene_start + capture_s), azimuth_deg, head)
+        return sound_located_value(self._timestamp(self.stager.scene_start + capture.time_s), capture.azimuth_deg, head,
+                                   capture.elevation_deg, capture.confidence, capture.energy)
 
     def _camera_pose(self) -> Pose6D:
         _, yaw, pitch = self.sim.joint_angles()
