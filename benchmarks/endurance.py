@@ -11,7 +11,7 @@ the reconnects against the restarts, and whether the summary is complete.
 
     .venv/bin/python benchmarks/endurance.py [--sim-hours 2] [--time-factor 10] [--restart-sim-min 20] [--smoke]
 
-``--smoke`` runs 9 s of wall time with two restarts (the tests run it); its figures mean nothing.
+``--smoke`` runs 18 s of wall time with two restarts (the tests run it); its figures mean nothing.
 """
 
 from __future__ import annotations
@@ -62,10 +62,10 @@ def main() -> None:
     parser.add_argument("--sim-hours", type=float, default=2.0)
     parser.add_argument("--time-factor", type=float, default=10.0)
     parser.add_argument("--restart-sim-min", type=float, default=20.0)
-    parser.add_argument("--smoke", action="store_true", help="9 s, two restarts: to check the script runs")
+    parser.add_argument("--smoke", action="store_true", help="18 s, two restarts: to check the script runs")
     args = parser.parse_args()
     if args.smoke:
-        args.sim_hours, args.restart_sim_min = 0.025, 0.5
+        args.sim_hours, args.restart_sim_min = 0.05, 1.0
     wall_s = args.sim_hours * 3600 / args.time_factor
     restart_s = args.restart_sim_min * 60 / args.time_factor
     window_s = 600 / args.time_factor  # ten simulated minutes

@@ -170,3 +170,30 @@ def test_an_unknown_hearing_or_acoustic_hearing_in_the_panorama_is_refused_befor
     done = subprocess.run([*PEPPER_MJ, "evaluate", "--policy", "builtin:scripted", "--hearing", "acoustic"],
                           capture_output=True, text=True, timeout=60)
     assert done.returncode == 2 and done.stderr.count("\n") == 1 and "only the MuJoCo world" in done.stderr
+
+
+def test_the_panorama_draws_held_errors_from_the_acoustic_calibration_table() -> None:
+    """Each bin's draws reproduce the table's quantiles (the table is what the 3-D world's microphones
+    gave, scripts/calibrate_hearing.py); an unknown room or a mix with the Gaussian error is refused."""
+    from pepper_mj.hearing.calibration import azimuth_bin, draw_error_deg, table
+    from pepper_mj.worlds.panorama import PanoramaConfig
+
+    rng = np.random.default_rng(3)
+    for azimuth in (-165.0, -45.0, 15.0, 135.0):
+        quantiles = table()["rooms"]["rt60-0.6"]["quantiles_deg"][azimuth_bin(azimuth)]
+        draws = [draw_error_deg("rt60-0.6", azimuth, rng) for _ in range(4000)]
+        assert np.quantile(draws, [0.25, 0.5, 0.75]) == pytest.approx([quantiles[5], quantiles[10], quantiles[15]],
+                                                                      abs=0.3)
+    assert "provenance" in table() and table()["provenance"]["command"].startswith("python scripts/calibrate_hearing")
+    from pepper_mj.worlds.panorama import PanoramaEnv
+
+    env = PanoramaEnv(PanoramaConfig(sound_error_table="rt60-0.6"))
+    errors = []
+    for seed in range(200):
+        env.reset(seed=seed, options={"scenario": 1})
+        errors.append((env._sound_azimuth - env.scene.sound_azimuth_deg + 180.0) % 360.0 - 180.0)
+    assert 0.0 < np.std(errors) < 5.0  # errs as the room does: neither exact nor the model's 10 deg
+    with pytest.raises(ValueError, match="unknown sound error table 'loud'"):
+        PanoramaConfig(sound_error_table="loud")
+    with pytest.raises(ValueError, match="leave sound_noise_deg"):
+        PanoramaConfig(sound_error_table="rt60-0.6", sound_noise_deg=10.0)

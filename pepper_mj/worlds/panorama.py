@@ -34,6 +34,7 @@ from pepper_mj.actions import (
     pose_delta,
     to_action,
 )
+from pepper_mj.hearing.calibration import check_room, draw_error_deg
 from pepper_mj.observation import (
     NO_SOUND,
     NOT_SEEN,
@@ -95,6 +96,10 @@ class PanoramaConfig:
     (uniformly) instead of ``sound_noise_deg``: a reading mirrored front to back, or a few noisy
     ones, leave the MuJoCo localiser's and a real Pepper's held bearing 20-50 deg off the caller."""
     sound_outlier_deg: float = knob(50.0, low=0.0, high=180.0)
+    sound_error_table: str = ""
+    """Beyond the paper: draw each episode's held-bearing error from this room of the acoustic
+    hearing's calibration (``pepper_mj.hearing.calibration``: ``rt60-0.6`` ...) instead of
+    ``sound_noise_deg`` and the outliers."""
     detection_jitter: float = knob(0.0, low=0.0)
     """Beyond the paper: Gaussian noise (normalised image units) on every seen face and body offset."""
     start_pitch_steps: int = knob(0, low=0, high=100)
@@ -109,6 +114,11 @@ class PanoramaConfig:
 
     def __post_init__(self) -> None:
         settings.check(self)
+        if self.sound_error_table:
+            check_room(self.sound_error_table)
+            if self.sound_noise_deg or self.sound_outlier_probability:
+                raise ValueError("PanoramaConfig.sound_error_table draws the held error from acoustic hearing's "
+                                 "calibration: leave sound_noise_deg and sound_outlier_probability at 0")
 
 
 @dataclass(frozen=True, slots=True)
@@ -254,9 +264,12 @@ class PanoramaEnv(gym.Env):
             "head_limit": self.config.task.head_yaw_limit_deg,
         }
 
-    def _sound_error_deg(self) -> float:
-        """The held bearing's error for one episode (no draw where the config has none)."""
+    def _sound_error_deg(self, azimuth_deg: float) -> float:
+        """The held bearing's error for one episode of a source at ``azimuth_deg`` (no draw where the
+        config has none)."""
         cfg = self.config
+        if cfg.sound_error_table:
+            return draw_error_deg(cfg.sound_error_table, azimuth_deg, self.np_random)
         if cfg.sound_outlier_probability > 0 and self.np_random.random() < cfg.sound_outlier_probability:
             return float(self.np_random.uniform(-cfg.sound_outlier_deg, cfg.sound_outlier_deg))
         return float(self.np_random.normal(0.0, cfg.sound_noise_deg)) if cfg.sound_noise_deg > 0 else 0.0
@@ -274,7 +287,7 @@ class PanoramaEnv(gym.Env):
         self._voice_faced = False
         self._sound_azimuth = scene.sound_azimuth_deg
         if self._sound_azimuth is not None:
-            self._sound_azimuth += self._sound_error_deg()
+            self._sound_azimuth += self._sound_error_deg(self._sound_azimuth)
         self._pose = Pose()
         k = self.config.start_pitch_steps
         if k and self.np_random.random() < 0.5:
