@@ -13,7 +13,7 @@ from pathlib import Path
 from pepper_mj.engines import ENGINES, Engine, make_engine
 from pepper_mj.hearing import HEARINGS, Room
 from pepper_mj.scenes.cases import Case, family_cases
-from pepper_mj.scenes.scene_files import load_scene_file
+from pepper_mj.scenes.scene_files import check_world_room, load_scene_file
 from pepper_mj.settings import from_table
 from pepper_mj.worlds import WorldSpec, world_classes
 from pepper_mj.worlds.options import SAMPLERS, WorldOptions
@@ -100,12 +100,16 @@ def scene_arguments(parser: argparse.ArgumentParser) -> None:
 
 def cases(args: argparse.Namespace) -> list[Case] | None:
     """The rows ``--scenes`` and ``--family`` ask for (None: the paper's scenarios); the file is
-    read once, and refused as a whole if anything in it is wrong."""
+    read once, and refused as a whole if anything in it is wrong (a ``--room`` that does not hold
+    its people too)."""
     if args.scenes is None:
         if args.family:
             raise ValueError("--family picks families of a scene file: give --scenes too")
         return None
-    return family_cases(load_scene_file(args.scenes, args.family))
+    families = load_scene_file(args.scenes, args.family)
+    if getattr(args, "room", None) is not None:
+        check_world_room(families, args.room)
+    return family_cases(families)
 
 
 def world_arguments(parser: argparse.ArgumentParser) -> None:

@@ -197,3 +197,14 @@ def test_the_panorama_draws_held_errors_from_the_acoustic_calibration_table() ->
         PanoramaConfig(sound_error_table="loud")
     with pytest.raises(ValueError, match="leave sound_noise_deg"):
         PanoramaConfig(sound_error_table="rt60-0.6", sound_noise_deg=10.0)
+
+
+def test_a_world_room_that_does_not_hold_a_scene_files_people_is_refused_before_any_work() -> None:
+    done = subprocess.run([*PEPPER_MJ, "evaluate", "--policy", "builtin:scripted", "--world", "mujoco", "--hearing",
+                           "acoustic", "--room", "size_m = [8, 6, 3], rt60_s = 0.5", "--scenes", "lobby"],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+    assert "the 8 x 6 x 3 m room does not hold" in done.stderr and "door-bangs" in done.stderr
+    done = subprocess.run([*PEPPER_MJ, "evaluate", "--policy", "builtin:scripted", "--room", "noise_db = 50"],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2 and "give --hearing acoustic too" in done.stderr

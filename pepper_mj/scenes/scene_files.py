@@ -125,6 +125,21 @@ def _check_room(table: Any, spec: dict[str, Any], where: str) -> dict[str, Any]:
     return dict(table)
 
 
+def check_world_room(families: list[SceneFamily], room: Room) -> None:
+    """Refuse, before any work, a world room (``--room``) that does not hold the people, sounds and
+    waypoints of a family that names no room of its own."""
+    for family in families:
+        if family.room_table or family.scenario is not None:
+            continue
+        for name, azimuths, distance in _places(family.spec):
+            for azimuth in azimuths:
+                angle = math.radians(azimuth)
+                if not room.contains(np.array([distance * math.cos(angle), distance * math.sin(angle), 0.0])):
+                    size = " x ".join(f"{v:g}" for v in room.size_m or ())
+                    raise ValueError(f"--room: the {size} m room does not hold {name} of family {family.name!r} "
+                                     f"({distance:g} m at {azimuth:g} deg from the robot)")
+
+
 def _places(spec: dict[str, Any]) -> list[tuple[str, list[float], float]]:
     """Where the people, sounds and waypoints of a scene table may stand: (name, azimuths along the
     azimuth range, the farthest distance)."""
