@@ -133,10 +133,11 @@ def sonar_state(range_m: float | None) -> float:
     return min(max(range_m / spec.SONAR_NORMALISER_M, 0.0), 1.0)
 
 
-OWN_BODY_ELEVATION_DEG = -45.0
+OWN_BODY_ELEVATION_DEG = -70.0
 """Sound from further below the head than this comes from the robot itself: its neck and wheel motors
-sit under its microphones, while a person's mouth, even a child's at half a metre, is less than 30 deg
-below them."""
+sit 75-90 deg below its microphones, while a person's mouth, or a sound even on the floor half a metre
+away, is less than 67 deg below them (and a small array's elevation errs by up to 20 deg in a
+corridor's reflections, docs/hearing.md)."""
 
 
 def from_own_body(elevation_deg: float) -> bool:

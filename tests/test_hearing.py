@@ -15,7 +15,7 @@ import pytest
 from pepper_mj.hearing import AcousticLocalizer, AcousticModel, Room
 from pepper_mj.hearing.room import SPEED_OF_SOUND_M_S
 from pepper_mj.hearing.srp import SrpPhat
-from pepper_mj.naoqi.percepts import sound_bearing_deg, sound_located_value
+from pepper_mj.naoqi.percepts import malformed_keys, own_body_sound, sound_bearing_deg, sound_located_value
 from pepper_mj.observation import from_own_body
 from pepper_mj.sensors import Ears, SoundModel, camera_angles, face_width_px
 from pepper_mj.worlds.pepper_sim import MICROPHONES, PepperSim
@@ -128,7 +128,10 @@ def test_the_robots_own_motors_make_readings_from_below_its_head_which_the_state
     assert from_own_body(reading.elevation_deg), reading
     assert localizer.hold.world_bearing_deg() is None  # discarded by the loop, as on the robot
     served = sound_located_value([0, 0], reading.azimuth_deg, [0.0] * 6, reading.elevation_deg)
-    assert sound_bearing_deg(served) is None  # and the robot bridge discards what a Pepper would serve
+    assert own_body_sound(served)  # and the robot bridge discards what a Pepper would serve,
+    assert sound_bearing_deg(served) is not None and not malformed_keys({"ALSoundLocalization/SoundLocated": served})
+    level = sound_located_value([0, 0], 30.0, [0.0] * 6, -20.0)  # a valid reading, not a fault
+    assert not own_body_sound(level)
     quiet = _localizer(sim, Room((12.0, 10.0, 3.0), rt60_s=0.6, noise_db=45.0))
     for k in range(6):
         quiet.update(k * quiet.sound.period_s, _ears(sim, None, head_moving=False))

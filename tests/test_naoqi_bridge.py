@@ -35,11 +35,16 @@ from qi_peers import (  # noqa: E402
 )
 
 from pepper_mj import spec  # noqa: E402
+from pepper_mj.hearing import Room  # noqa: E402
 from pepper_mj.naoqi import keys  # noqa: E402
 from pepper_mj.naoqi.qi_robot import QiRobot, QiRobotConfig  # noqa: E402
 from pepper_mj.naoqi.qi_session import close_session  # noqa: E402
 from pepper_mj.naoqi.robot import Disconnected, MujocoRobot, RobotError  # noqa: E402
 from pepper_mj.naoqi.virtual import VirtualPepper  # noqa: E402
+from pepper_mj.worlds import WorldSpec  # noqa: E402
+from pepper_mj.worlds.mujoco import MujocoConfig  # noqa: E402
+from pepper_mj.worlds.options import WorldOptions  # noqa: E402
+from pepper_mj.worlds.pepper_sim import SimConfig  # noqa: E402
 
 
 # -- a client written from NAOqi's documentation alone --------------------------------------------
@@ -106,9 +111,15 @@ def test_loop_on_the_in_process_mujoco_backend_completes_scenes():
     assert summary["interactions"] == summary["actions"]["INTERACT"]
 
 
-def test_one_run_through_the_five_scenarios_over_qi():
-    """The fast end-to-end check: QiRobot + loop + builtin:default against the virtual Pepper."""
-    with virtual_pepper(time_factor=5.0, episodes=5, seed=6) as (robot, url):  # 3 of 5 call for a greeting
+ACOUSTIC_WORLD = WorldSpec("mujoco", MujocoConfig(sim=SimConfig(room=Room((12.0, 10.0, 3.0), 0.6, 45.0))),
+                           WorldOptions(hearing="acoustic"))
+
+
+@pytest.mark.parametrize("world", [WorldSpec("mujoco"), ACOUSTIC_WORLD], ids=["model-hearing", "acoustic-hearing"])
+def test_one_run_through_the_five_scenarios_over_qi(world):
+    """The fast end-to-end check: QiRobot + loop + builtin:default against the virtual Pepper; with
+    acoustic hearing its readings (the robot's own motors among them) reach the bridge over qi."""
+    with virtual_pepper(time_factor=5.0, episodes=5, seed=6, world=world) as (robot, url):  # 3 of 5 call
         with loop_in_thread(QiRobot(url), rate_hz=25.0) as (summary, stop, _):
             assert wait_for(lambda: robot.finished, 120.0), robot.memory[keys.EPISODES]
             stop.set()
@@ -118,6 +129,7 @@ def test_one_run_through_the_five_scenarios_over_qi():
         assert set(summary) >= {"steps", "interactions", "actions", "latency_ms", "faults"}
         assert summary["interactions"] >= 1 and len(robot.memory[keys.SAID]) == summary["interactions"]
         assert summary["latency_ms"]["p50"] <= summary["latency_ms"]["p99"]
+        assert not [f for f in summary["faults"] if "malformed" in f["fault"]], summary["faults"]
         # on exit the robot got its Autonomous Life and BasicAwareness back
         assert robot.life_state == "solitary" and robot.awareness
 

@@ -85,8 +85,7 @@ def body_angles(people_detected: Any) -> tuple[float, float] | None:
 
 
 def sound_bearing_deg(sound_located: Any) -> float | None:
-    """Bearing of the located sound from the body (degrees, left +), or None; None too for a reading
-    from below the head, which is the robot's own motors (``observation.from_own_body``)."""
+    """Bearing of the located sound from the body (degrees, left +), or None."""
     try:
         azimuth = _number(sound_located[1][0])
         head_yaw = _number(sound_located[3][5])
@@ -94,13 +93,18 @@ def sound_bearing_deg(sound_located: Any) -> float | None:
         return None
     if azimuth is None or head_yaw is None:
         return None
+    return spec.wrap_deg(spec.deg(azimuth + head_yaw))
+
+
+def own_body_sound(sound_located: Any) -> bool:
+    """Whether a reading comes from below the head, where the robot's own motors are
+    (``observation.from_own_body``): a valid reading the state does not hold. No elevation (or
+    one that is no number) counts as level."""
     try:
         elevation = _number(sound_located[1][1])
     except (TypeError, IndexError, KeyError):
-        elevation = None
-    if elevation is not None and from_own_body(spec.deg(elevation)):
-        return None
-    return spec.wrap_deg(spec.deg(azimuth + head_yaw))
+        return False
+    return elevation is not None and from_own_body(spec.deg(elevation))
 
 
 def sonar_m(value: Any) -> float | None:
@@ -156,9 +160,9 @@ def state_from_memory(sound_located: Any, face_detected: Any, people_detected: A
                       speech: Any = None) -> Observation:
     """The state from the memory values (each may be missing or malformed): a located sound heard
     while SpeechDetected is 1 is a voice."""
+    sound = None if own_body_sound(sound_located) else sound_bearing_deg(sound_located)
     return sensed_state(
-        face_angles(face_detected), body_angles(people_detected), sound_bearing_deg(sound_located), sonar_m(sonar),
-        bool(speech_detected(speech)),
+        face_angles(face_detected), body_angles(people_detected), sound, sonar_m(sonar), bool(speech_detected(speech)),
     )
 
 

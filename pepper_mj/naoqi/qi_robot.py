@@ -41,6 +41,7 @@ from pepper_mj.naoqi.percepts import (
     body_angles,
     face_angles,
     malformed_keys,
+    own_body_sound,
     sonar_m,
     sound_bearing_deg,
     speech_detected,
@@ -340,7 +341,7 @@ class QiRobot(Robot):
         if stamp is not None and stamp != self._last_sound_stamp and stamp > self._sound_floor:
             self._last_sound_stamp = stamp
             relative = sound_bearing_deg(value)
-            if relative is not None:
+            if relative is not None and not own_body_sound(value):  # the robot's own motors: not held
                 self._sound.add(stamp, relative + self._heading, voice)
         last = self._sound.last_s
         if last is not None and self._newest_stamp is not None and self._newest_stamp - last > self.config.sound_hold_s:
