@@ -10,14 +10,23 @@ import threading
 import time
 from contextlib import contextmanager
 
+from pepper_mj.hearing import Room
 from pepper_mj.naoqi.loop import LoopConfig, run_loop
 from pepper_mj.naoqi.qi_robot import QiRobot
 from pepper_mj.naoqi.qi_session import close_session, quiet_qi_logs
 from pepper_mj.naoqi.virtual import VirtualConfig, VirtualPepper, serve
 from pepper_mj.policy import load
+from pepper_mj.worlds import WorldSpec
+from pepper_mj.worlds.mujoco import MujocoConfig
+from pepper_mj.worlds.options import WorldOptions
+from pepper_mj.worlds.pepper_sim import SimConfig
 
 quiet_qi_logs()
 PEPPER_MJ = [sys.executable, "-m", "pepper_mj"]
+ACOUSTIC_ARGS = ["--hearing", "acoustic", "--room", "size_m = [12, 10, 3], rt60_s = 0.6, noise_db = 45"]
+ACOUSTIC_WORLD = WorldSpec("mujoco", MujocoConfig(sim=SimConfig(room=Room((12.0, 10.0, 3.0), 0.6, 45.0))),
+                           WorldOptions(hearing="acoustic"))
+"""The virtual Pepper hearing through its microphones in a reverberant room, as flags and as a world."""
 
 
 @contextmanager

@@ -24,6 +24,8 @@ import pytest
 qi = pytest.importorskip("qi")
 
 from qi_peers import (  # noqa: E402
+    ACOUSTIC_ARGS,
+    ACOUSTIC_WORLD,
     PEPPER_MJ,
     CountingQiRobot,
     commands_between,
@@ -35,16 +37,12 @@ from qi_peers import (  # noqa: E402
 )
 
 from pepper_mj import spec  # noqa: E402
-from pepper_mj.hearing import Room  # noqa: E402
 from pepper_mj.naoqi import keys  # noqa: E402
 from pepper_mj.naoqi.qi_robot import QiRobot, QiRobotConfig  # noqa: E402
 from pepper_mj.naoqi.qi_session import close_session  # noqa: E402
 from pepper_mj.naoqi.robot import Disconnected, MujocoRobot, RobotError  # noqa: E402
 from pepper_mj.naoqi.virtual import VirtualPepper  # noqa: E402
 from pepper_mj.worlds import WorldSpec  # noqa: E402
-from pepper_mj.worlds.mujoco import MujocoConfig  # noqa: E402
-from pepper_mj.worlds.options import WorldOptions  # noqa: E402
-from pepper_mj.worlds.pepper_sim import SimConfig  # noqa: E402
 
 
 # -- a client written from NAOqi's documentation alone --------------------------------------------
@@ -111,14 +109,9 @@ def test_loop_on_the_in_process_mujoco_backend_completes_scenes():
     assert summary["interactions"] == summary["actions"]["INTERACT"]
 
 
-ACOUSTIC_WORLD = WorldSpec("mujoco", MujocoConfig(sim=SimConfig(room=Room((12.0, 10.0, 3.0), 0.6, 45.0))),
-                           WorldOptions(hearing="acoustic"))
-
-
 @pytest.mark.parametrize("world", [WorldSpec("mujoco"), ACOUSTIC_WORLD], ids=["model-hearing", "acoustic-hearing"])
 def test_one_run_through_the_five_scenarios_over_qi(world):
-    """The fast end-to-end check: QiRobot + loop + builtin:default against the virtual Pepper; with
-    acoustic hearing its readings (the robot's own motors among them) reach the bridge over qi."""
+    """The fast end-to-end check: QiRobot + loop + builtin:default against the virtual Pepper (either hearing)."""
     with virtual_pepper(time_factor=5.0, episodes=5, seed=6, world=world) as (robot, url):  # 3 of 5 call
         with loop_in_thread(QiRobot(url), rate_hz=25.0) as (summary, stop, _):
             assert wait_for(lambda: robot.finished, 120.0), robot.memory[keys.EPISODES]
@@ -336,11 +329,8 @@ def test_robot_run_with_a_bad_policy_is_one_line_and_touches_nothing():
         assert robot.motion_log == [] and robot.life_state == "solitary"
 
 
-ACOUSTIC_ROOM = ["--hearing", "acoustic", "--room", "size_m = [12, 10, 3], rt60_s = 0.6, noise_db = 45"]
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize("hearing", [[], ACOUSTIC_ROOM], ids=["model-hearing", "acoustic-hearing"])
+@pytest.mark.parametrize("hearing", [[], ACOUSTIC_ARGS], ids=["model-hearing", "acoustic-hearing"])
 def test_robot_serve_and_run_complete_every_paper_scenario(tmp_path, hearing):
     """The acceptance run: >= 20 runs of each staged paper scenario, >= 95 % success each, all over qi;
     with acoustic hearing, the virtual Pepper serves what its simulated microphones locate."""
