@@ -24,24 +24,24 @@ SCENES_HELP = ("a scene file (docs/scene-files.md) or the name of a bundled one:
                "sensor-sweeps, close-range, paper")
 
 
-def positive_int(text: str) -> int:
+def _number(text: str, kind: type, within, unparsed: str, outside: str):
+    """``text`` as a ``kind`` for which ``within(value)`` holds, or an argparse error (nan is outside
+    every range)."""
     try:
-        value = int(text)
+        value = kind(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected {unparsed}, got {text!r}") from None
+    if not within(value):
+        raise argparse.ArgumentTypeError(f"expected {outside}, got {text!r}")
     return value
+
+
+def positive_int(text: str) -> int:
+    return _number(text, int, lambda v: v >= 1, "a positive integer", "a positive integer")
 
 
 def seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a non-negative integer seed, got {text!r}") from None
-    if not 0 <= value <= MAX_SEED:
-        raise argparse.ArgumentTypeError(f"expected a seed in 0..2**63-1, got {text!r}")
-    return value
+    return _number(text, int, lambda v: 0 <= v <= MAX_SEED, "a non-negative integer seed", "a seed in 0..2**63-1")
 
 
 MAX_SECONDS = 1e8  # three years: any longer run is a typing mistake (and past what a timer can hold)
@@ -49,24 +49,13 @@ MAX_SECONDS = 1e8  # three years: any longer run is a typing mistake (and past w
 
 def seconds(text: str) -> float:
     """A duration in seconds: finite, not negative, at most ``MAX_SECONDS`` (0 is "never")."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
-    if not 0.0 <= value <= MAX_SECONDS:  # nan fails both comparisons
-        raise argparse.ArgumentTypeError(f"expected seconds in 0..{MAX_SECONDS:g}, got {text!r}")
-    return value
+    return _number(text, float, lambda v: 0.0 <= v <= MAX_SECONDS, "a number of seconds",
+                   f"seconds in 0..{MAX_SECONDS:g}")
 
 
 def rate(text: str) -> float:
     """A positive, finite rate (per second)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not 0.0 < value <= 1000.0:
-        raise argparse.ArgumentTypeError(f"expected a rate above 0 and at most 1000, got {text!r}")
-    return value
+    return _number(text, float, lambda v: 0.0 < v <= 1000.0, "a positive number", "a rate above 0 and at most 1000")
 
 
 def episodes(text: str) -> int:

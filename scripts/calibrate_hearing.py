@@ -28,10 +28,10 @@ from tqdm import tqdm
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
 from common import machine  # noqa: E402
 
-from pepper_mj.hearing import AcousticLocalizer, AcousticModel, Room  # noqa: E402
+from pepper_mj import spec  # noqa: E402
+from pepper_mj.hearing import Room  # noqa: E402
 from pepper_mj.hearing.calibration import BIN_DEG, TABLE  # noqa: E402
-from pepper_mj.sensors import Ears, SoundModel  # noqa: E402
-from pepper_mj.worlds.pepper_sim import MICROPHONES, PepperSim  # noqa: E402
+from pepper_mj.worlds.pepper_sim import PepperSim, SimConfig  # noqa: E402
 
 ROOMS = {
     "free-field": Room(noise_db=35.0),
@@ -42,14 +42,9 @@ ROOMS = {
 
 
 def held_errors(room: Room, scenes: int, seed: int) -> list[list[float]]:
-    sim = PepperSim()
+    sim = PepperSim(SimConfig(hearing="acoustic"))
     mujoco.mj_forward(sim.model, sim.data)
-    site = lambda name: sim.data.site_xpos[sim.model.site(name).id].copy()  # noqa: E731
-    mics = np.array([site(n) for n in MICROPHONES])
-    head = sim.data.xpos[sim.model.body("Head").id].copy()
-    localizer = AcousticLocalizer(AcousticModel(), SoundModel(), room,
-                                  sim.model.site_pos[[sim.model.site(n).id for n in MICROPHONES]].copy(),
-                                  np.random.default_rng(seed))
+    localizer, head = sim.localizer, sim.ears(None).head
     rng = np.random.default_rng(seed)
     bins = []
     for k in range(int(360 / BIN_DEG)):
@@ -59,15 +54,15 @@ def held_errors(room: Room, scenes: int, seed: int) -> list[list[float]]:
             distance, height = rng.uniform(1.0, 4.0), rng.uniform(1.0, 1.7)
             source = np.array([distance * math.cos(math.radians(azimuth)), distance * math.sin(math.radians(azimuth)),
                                height])
-            localizer.reset(np.random.default_rng(rng.integers(2**63)))
-            ears = Ears(source, True, head, mics, 0.0, site("HeadFan"), site("NeckMotors"), site("WheelMotors"))
+            localizer.reset(np.random.default_rng(rng.integers(2**63)), room=room)
+            ears = sim.ears(source)
             t = 0.0
             while t <= localizer.sound.speech_s + localizer.sound.period_s:
                 localizer.update(t, ears)
                 t += localizer.sound.period_s
             held = localizer.hold.world_bearing_deg()
             truth = math.degrees(math.atan2(source[1] - head[1], source[0] - head[0]))
-            errors.append(180.0 if held is None else (held - truth + 180.0) % 360.0 - 180.0)
+            errors.append(180.0 if held is None else spec.wrap_deg(held - truth))
         bins.append([float(q) for q in np.quantile(errors, np.linspace(0.0, 1.0, 21))])
     return bins
 

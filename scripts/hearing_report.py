@@ -28,10 +28,10 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from tqdm import tqdm
 
-from pepper_mj.hearing import AcousticLocalizer, AcousticModel, Room
+from pepper_mj import spec
+from pepper_mj.hearing import Room
 from pepper_mj.observation import from_own_body
-from pepper_mj.sensors import Ears, SoundModel
-from pepper_mj.worlds.pepper_sim import MICROPHONES, PepperSim
+from pepper_mj.worlds.pepper_sim import PepperSim, SimConfig
 
 NAO_AVERAGE_ERROR_DEG = 20.0
 NAO_THEORETICAL_ERROR_DEG = 10.0
@@ -46,48 +46,33 @@ def room(rt60: float | None, noise_db: float) -> Room:
     return Room(noise_db=noise_db) if rt60 is None else Room((12.0, 10.0, 3.0), rt60_s=rt60, noise_db=noise_db)
 
 
-class Head:
-    """Pepper at its home pose: where its microphones and noise makers are."""
-
-    def __init__(self) -> None:
-        sim = PepperSim()
-        mujoco.mj_forward(sim.model, sim.data)
-        site = lambda name: sim.data.site_xpos[sim.model.site(name).id].copy()  # noqa: E731
-        self.mics = np.array([site(n) for n in MICROPHONES])
-        self.head_mics = sim.model.site_pos[[sim.model.site(n).id for n in MICROPHONES]].copy()
-        self.fan, self.neck, self.wheels = site("HeadFan"), site("NeckMotors"), site("WheelMotors")
-
-    def ears(self, source: np.ndarray | None, moving: bool) -> Ears:
-        return Ears(source, True, self.mics.mean(axis=0), self.mics, 0.0, self.fan, self.neck, self.wheels, moving)
-
-
-def measure(head: Head, rt60: float | None, noise_db: float, seeds: int) -> dict:
-    localizer = AcousticLocalizer(AcousticModel(), SoundModel(), room(rt60, noise_db), head.head_mics,
-                                  np.random.default_rng(0))
-    centre = head.mics.mean(axis=0)
+def measure(sim: PepperSim, rt60: float | None, noise_db: float, seeds: int) -> dict:
+    """The figures of one room: ``sim`` (acoustic hearing, at its home pose) hears each place."""
+    localizer = sim.localizer
+    centre = sim.ears(None).mics.mean(axis=0)
     errors = {(a, d): [] for a in AZIMUTHS for d in DISTANCES_M}
     confusions = dropouts = buffers = 0
     for seed in range(seeds):
         for k, (azimuth, distance) in enumerate(errors):
-            localizer.reset(np.random.default_rng(1000 * seed + k))
+            localizer.reset(np.random.default_rng(1000 * seed + k), room=room(rt60, noise_db))
             source = np.array([distance * math.cos(math.radians(azimuth)), distance * math.sin(math.radians(azimuth)),
                                1.6])
             truth = math.degrees(math.atan2(source[1] - centre[1], source[0] - centre[0]))
             for b in range(BUFFERS):
                 buffers += 1
-                reading = localizer.listen(b * localizer.sound.period_s, head.ears(source, False))
+                reading = localizer.listen(b * localizer.sound.period_s, sim.ears(source))
                 if reading is None:
                     dropouts += 1
                     continue
-                error = (reading.azimuth_deg - truth + 180.0) % 360.0 - 180.0
-                mirror = (reading.azimuth_deg - (180.0 - truth) + 180.0) % 360.0 - 180.0
+                error = spec.wrap_deg(reading.azimuth_deg - truth)
+                mirror = spec.wrap_deg(reading.azimuth_deg - (180.0 - truth))
                 confusions += abs(error) > 30.0 and abs(mirror) < abs(error)
                 errors[(azimuth, distance)].append(abs(error))
     false_readings = kept = motion_buffers = 0
     for seed in range(seeds * 20):
         localizer.reset(np.random.default_rng(seed))
         motion_buffers += 1
-        reading = localizer.listen(0.0, head.ears(None, True), head_moved=True)
+        reading = localizer.listen(0.0, sim.ears(None), head_moved=True)
         if reading is not None:
             false_readings += 1
             kept += not from_own_body(reading.elevation_deg)
@@ -153,11 +138,12 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=2, help="scenes per place (default 2)")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
-    head = Head()
+    sim = PepperSim(SimConfig(hearing="acoustic"))
+    mujoco.mj_forward(sim.model, sim.data)
     results = []
     for label, rt60 in tqdm(ROOMS.items(), desc="rooms"):
         for noise in NOISES_DB:
-            results.append({"label": label, **measure(head, rt60, noise, args.seeds)})
+            results.append({"label": label, **measure(sim, rt60, noise, args.seeds)})
     plots(results, args.out)
     command = f"python scripts/hearing_report.py --out {args.out} --seeds {args.seeds}"
     (args.out / "hearing.json").write_text(json.dumps({"command": command, "rooms": results}, indent=2) + "\n")

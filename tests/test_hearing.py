@@ -12,48 +12,39 @@ import numpy as np
 import pyroomacoustics as pra
 import pytest
 
-from pepper_mj.hearing import AcousticLocalizer, AcousticModel, Room
+from pepper_mj.hearing import AcousticLocalizer, Room
 from pepper_mj.hearing.room import SPEED_OF_SOUND_M_S
 from pepper_mj.hearing.srp import SrpPhat
 from pepper_mj.naoqi.percepts import malformed_keys, own_body_sound, sound_bearing_deg, sound_located_value
 from pepper_mj.observation import from_own_body
-from pepper_mj.sensors import Ears, SoundModel, camera_angles, face_width_px
-from pepper_mj.worlds.pepper_sim import MICROPHONES, PepperSim
+from pepper_mj.sensors import camera_angles, face_width_px
+from pepper_mj.worlds.pepper_sim import PepperSim, SimConfig
 
 PEPPER_MJ = [sys.executable, "-m", "pepper_mj"]
 
 
 @pytest.fixture(scope="module")
 def sim() -> PepperSim:
-    sim = PepperSim()
+    """Pepper at its home pose, hearing through its microphones."""
+    sim = PepperSim(SimConfig(hearing="acoustic"))
     mujoco.mj_forward(sim.model, sim.data)
     return sim
 
 
-def _sites(sim: PepperSim, *names: str) -> np.ndarray:
-    return np.array([sim.data.site_xpos[sim.model.site(n).id] for n in names])
-
-
 def _localizer(sim: PepperSim, room: Room, seed: int = 0) -> AcousticLocalizer:
-    head_mics = sim.model.site_pos[[sim.model.site(n).id for n in MICROPHONES]]
-    return AcousticLocalizer(AcousticModel(), SoundModel(), room, head_mics, np.random.default_rng(seed))
-
-
-def _ears(sim: PepperSim, source: np.ndarray | None, head_moving: bool = False) -> Ears:
-    fan, neck, wheels = _sites(sim, "HeadFan", "NeckMotors", "WheelMotors")
-    mics = _sites(sim, *MICROPHONES)
-    return Ears(source, True, mics.mean(axis=0), mics, 0.0, fan, neck, wheels, head_moving, False)
+    sim.localizer.reset(np.random.default_rng(seed), room=room)
+    return sim.localizer
 
 
 def _bearing_error_deg(sim: PepperSim, localizer: AcousticLocalizer, azimuth: float, distance: float,
                        seed: int) -> float:
     """The error of the first reading of a caller (a scene of its own, drawn with ``seed``)."""
-    mics = _sites(sim, *MICROPHONES)
     source = np.array([distance * math.cos(math.radians(azimuth)), distance * math.sin(math.radians(azimuth)), 1.6])
     localizer.reset(np.random.default_rng(seed))
-    reading = localizer.listen(0.0, _ears(sim, source))
+    ears = sim.ears(source)
+    reading = localizer.listen(0.0, ears)
     assert reading is not None, (azimuth, distance)
-    centre = mics.mean(axis=0)
+    centre = ears.mics.mean(axis=0)
     truth = math.degrees(math.atan2(source[1] - centre[1], source[0] - centre[0]))
     return abs((reading.azimuth_deg - truth + 180.0) % 360.0 - 180.0)
 
@@ -122,7 +113,7 @@ def test_the_bearing_error_grows_with_the_reverberation_time(sim: PepperSim) -> 
 def test_the_robots_own_motors_make_readings_from_below_its_head_which_the_state_never_holds(sim: PepperSim) -> None:
     localizer = _localizer(sim, Room((12.0, 10.0, 3.0), rt60_s=0.6, noise_db=45.0))
     for k in range(6):  # no source at all: the neck motors run
-        localizer.update(k * localizer.sound.period_s, _ears(sim, None, head_moving=True))
+        localizer.update(k * localizer.sound.period_s, sim.ears(None, head_moving=True))
     assert localizer.readings == 6
     reading = localizer.capture
     assert from_own_body(reading.elevation_deg), reading
@@ -134,7 +125,7 @@ def test_the_robots_own_motors_make_readings_from_below_its_head_which_the_state
     assert not own_body_sound(level)
     quiet = _localizer(sim, Room((12.0, 10.0, 3.0), rt60_s=0.6, noise_db=45.0))
     for k in range(6):
-        quiet.update(k * quiet.sound.period_s, _ears(sim, None, head_moving=False))
+        quiet.update(k * quiet.sound.period_s, sim.ears(None))
     assert quiet.readings == 0  # fans and the room's noise alone never rise above their own floor
 
 
@@ -207,7 +198,7 @@ def test_a_world_room_that_does_not_hold_a_scene_files_people_is_refused_before_
                            "acoustic", "--room", "size_m = [8, 6, 3], rt60_s = 0.5", "--scenes", "lobby"],
                           capture_output=True, text=True, timeout=60)
     assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
-    assert "the 8 x 6 x 3 m room does not hold" in done.stderr and "door-bangs" in done.stderr
+    assert "the 8 x 6 x 3 m room does not hold family 'door-bangs'" in done.stderr
     done = subprocess.run([*PEPPER_MJ, "evaluate", "--policy", "builtin:scripted", "--room", "noise_db = 50"],
                           capture_output=True, text=True, timeout=60)
     assert done.returncode == 2 and "give --hearing acoustic too" in done.stderr

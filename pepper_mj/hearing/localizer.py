@@ -36,9 +36,9 @@ knob = settings.knob
 SAMPLE_RATE_HZ = 16000.0
 TAPS = 32  # windowed-sinc fractional delay
 BUFFER_SAMPLES = 2744
+"""One 170 ms buffer at 16 kHz, rounded to a size the FFT is quick at (2^3 7^3)."""
 BANK = 64
 """Realisations of each stationary noise drawn from, at random, buffer by buffer."""
-"""One 170 ms buffer at 16 kHz, rounded to a size the FFT is quick at (2^3 7^3)."""
 
 
 @dataclass(frozen=True)
@@ -226,11 +226,10 @@ class AcousticLocalizer:
 def _responses(delays: np.ndarray, gains: np.ndarray, size: int) -> np.ndarray:
     """Impulse responses (one per microphone, folded onto ``size`` samples) summing, per path, a
     windowed-sinc impulse of ``gains`` at fractional ``delays`` (samples; arrays of paths x microphones)."""
-    paths, mics = delays.shape
+    mics = delays.shape[1]
     base = np.floor(delays).astype(int) - TAPS // 2 + 1
     taps = base[..., None] + np.arange(TAPS)
     offsets = taps - delays[..., None]
     kernel = np.sinc(offsets) * (0.5 + 0.5 * np.cos(np.pi * offsets / (TAPS / 2)))
-    out = np.zeros(mics * size)
     flat = (np.arange(mics)[None, :, None] * size + taps % size).ravel()
-    return (out + np.bincount(flat, (gains[..., None] * kernel).ravel(), mics * size)).reshape(mics, size)
+    return np.bincount(flat, (gains[..., None] * kernel).ravel(), mics * size).reshape(mics, size)

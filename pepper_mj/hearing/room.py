@@ -74,14 +74,15 @@ class Room:
             return np.array([self.size_m[0] / 2, self.size_m[1] / 2, 0.0])
         return np.array([self.robot_m[0], self.robot_m[1], 0.0])
 
-    def contains(self, point: np.ndarray) -> bool:
-        """Whether a point of the robot's start frame lies inside the room, clear of its walls."""
+    def holds(self, azimuth_deg: float, distance_m: float) -> bool:
+        """Whether the room holds, clear of its walls, what stands ``distance_m`` away at ``azimuth_deg``
+        from the robot's start heading (left +)."""
         if self.size_m is None:
             return True
-        p = np.asarray(point, dtype=float) + self.origin
-        size = np.asarray(self.size_m)
-        return bool(np.all(p >= [WALL_CLEARANCE_M, WALL_CLEARANCE_M, 0.0])
-                    and np.all(p <= size - [WALL_CLEARANCE_M, WALL_CLEARANCE_M, 0.0]))
+        angle = math.radians(azimuth_deg)
+        x, y = self.origin[:2] + distance_m * np.array([math.cos(angle), math.sin(angle)])
+        return (WALL_CLEARANCE_M <= x <= self.size_m[0] - WALL_CLEARANCE_M
+                and WALL_CLEARANCE_M <= y <= self.size_m[1] - WALL_CLEARANCE_M)
 
     # -- statistical acoustics ------------------------------------------------------------
     @cached_property

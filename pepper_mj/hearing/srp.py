@@ -23,6 +23,7 @@ import math
 
 import numpy as np
 
+from pepper_mj import spec
 from pepper_mj.hearing.signals import BAND_HZ
 
 SMOOTHING_BINS = 8
@@ -59,7 +60,7 @@ class SrpPhat:
                                                             np.arange(-COARSE[1], COARSE[1] + 0.1, FINE[1]),
                                                             indexing="ij")], 1)
         fine = self._coarse[:, None, :] + offsets[None, :, :]
-        fine[..., 0] = (fine[..., 0] + 180.0) % 360.0 - 180.0
+        fine[..., 0] = spec.wrap_deg(fine[..., 0])
         fine[..., 1] = np.clip(fine[..., 1], -ELEVATION_LIMIT_DEG, ELEVATION_LIMIT_DEG)
         self._fine = fine  # coarse direction x its neighbourhood x (azimuth, elevation)
         self._coarse_taps = self._taps(self._coarse)
@@ -101,8 +102,3 @@ class SrpPhat:
     def locate(self, signals: np.ndarray) -> tuple[float, float, float]:
         """The same from time signals (``size`` samples per microphone)."""
         return self.locate_spectra(np.fft.rfft(signals, self.size, axis=1))
-
-
-def time_difference_s(mic_i: np.ndarray, mic_j: np.ndarray, source: np.ndarray, speed_m_s: float) -> float:
-    """How much later a sound from ``source`` reaches ``mic_i`` than ``mic_j`` (exact, near field)."""
-    return (math.dist(mic_i, source) - math.dist(mic_j, source)) / speed_m_s

@@ -74,8 +74,7 @@ class Scene:
         places = [(f"person {i}", p.azimuth_deg, p.distance_m) for i, p in enumerate(self.people)]
         places += [(f"sound {i}", s.azimuth_deg, s.distance_m) for i, s in enumerate(self.sounds)]
         for name, azimuth, distance in places:
-            at = np.array([distance * np.cos(np.radians(azimuth)), distance * np.sin(np.radians(azimuth)), 0.0])
-            if not room.contains(at):
+            if not room.holds(azimuth, distance):
                 size = " x ".join(f"{v:g}" for v in room.size_m or ())
                 return f"{name} ({distance:g} m at {azimuth:g} deg) stands outside the {size} m room"
         return None

@@ -114,14 +114,9 @@ def _check_room(table: Any, spec: dict[str, Any], where: str) -> dict[str, Any]:
             named = re.search(r"Room\.(\w+)", str(exc))
             key = f".{named.group(1)}" if named else ""
             raise ValueError(f"{where}.room{key}: {exc}") from None
-        for name, azimuths, distance in _places(spec):
-            for azimuth in azimuths:
-                angle = math.radians(azimuth)
-                point = np.array([distance * math.cos(angle), distance * math.sin(angle), 0.0])
-                if not room.contains(point):
-                    size = " x ".join(f"{v:g}" for v in room.size_m or ())
-                    raise ValueError(f"{where}.room.size_m: the {size} m room does not hold {name} "
-                                     f"({distance:g} m at {azimuth:g} deg from the robot)")
+        stray = _stray(spec, room)
+        if stray:
+            raise ValueError(f"{where}.room.size_m: the {_size(room)} m room does not hold {stray}")
     return dict(table)
 
 
@@ -129,15 +124,23 @@ def check_world_room(families: list[SceneFamily], room: Room) -> None:
     """Refuse, before any work, a world room (``--room``) that does not hold the people, sounds and
     waypoints of a family that names no room of its own."""
     for family in families:
-        if family.room_table or family.scenario is not None:
-            continue
-        for name, azimuths, distance in _places(family.spec):
-            for azimuth in azimuths:
-                angle = math.radians(azimuth)
-                if not room.contains(np.array([distance * math.cos(angle), distance * math.sin(angle), 0.0])):
-                    size = " x ".join(f"{v:g}" for v in room.size_m or ())
-                    raise ValueError(f"--room: the {size} m room does not hold {name} of family {family.name!r} "
-                                     f"({distance:g} m at {azimuth:g} deg from the robot)")
+        stray = None if family.room_table or family.scenario is not None else _stray(family.spec, room)
+        if stray:
+            raise ValueError(f"--room: the {_size(room)} m room does not hold family {family.name!r}'s {stray}")
+
+
+def _size(room: Room) -> str:
+    return " x ".join(f"{v:g}" for v in room.size_m or ())
+
+
+def _stray(spec: dict[str, Any], room: Room) -> str | None:
+    """The first person, sound or waypoint of a scene table that ``room`` may not hold, however its
+    ranges are drawn (None: it holds them all)."""
+    for name, azimuths, distance in _places(spec):
+        for azimuth in azimuths:
+            if not room.holds(azimuth, distance):
+                return f"{name} ({distance:g} m at {azimuth:g} deg from the robot)"
+    return None
 
 
 def _places(spec: dict[str, Any]) -> list[tuple[str, list[float], float]]:

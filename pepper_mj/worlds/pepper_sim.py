@@ -50,11 +50,8 @@ centre first: where a person detector finds the body."""
 JOINTS = ("BaseYaw", "HeadYaw", "HeadPitch")
 """The joints the task moves, in NAOqi's names and signs (positive pitch looks down)."""
 ARM_JOINTS = ("RShoulderPitch", "RShoulderRoll", "RElbowRoll")
-MAX_SPEED_RAD_S = {
-    "BaseYaw": spec.BASE_ANGULAR_SPEED_MAX_RAD_S,
-    "HeadYaw": spec.HEAD_YAW_MAX_SPEED_RAD_S,
-    "HeadPitch": spec.HEAD_PITCH_MAX_SPEED_RAD_S,
-}
+MAX_SPEED_RAD_S = {"BaseYaw": spec.BASE_ANGULAR_SPEED_MAX_RAD_S, "HeadYaw": spec.HEAD_YAW_MAX_SPEED_RAD_S,
+                   "HeadPitch": spec.HEAD_PITCH_MAX_SPEED_RAD_S}
 CONTROL_TICK_S = 0.02
 # INTERACT's wave: (right-arm targets ShoulderPitch, ShoulderRoll, ElbowRoll in rad, seconds)
 WAVE = ((-0.9, -0.6, 0.4, 0.5), (-0.9, -0.6, 1.3, 0.35), (-0.9, -0.6, 0.4, 0.35), (-0.9, -0.6, 1.3, 0.35),
@@ -134,13 +131,9 @@ class PepperSim:
         self._arm_ctrl = np.array([m.actuator(n).id for n in ARM_JOINTS])
         self._low = m.actuator_ctrlrange[self._ctrl, 0].copy()
         self._high = m.actuator_ctrlrange[self._ctrl, 1].copy()
-        self._speed = np.array(
-            [
-                self.config.base_speed_rad_s,
-                self.config.head_speed_fraction * spec.HEAD_YAW_MAX_SPEED_RAD_S,
-                self.config.head_speed_fraction * spec.HEAD_PITCH_MAX_SPEED_RAD_S,
-            ]
-        )
+        self._speed = np.array([self.config.base_speed_rad_s,
+                                self.config.head_speed_fraction * spec.HEAD_YAW_MAX_SPEED_RAD_S,
+                                self.config.head_speed_fraction * spec.HEAD_PITCH_MAX_SPEED_RAD_S])
         self._camera = m.camera("CameraTop").id
         self._vfov = float(m.cam_fovy[self._camera])
         width, height = m.cam_resolution[self._camera]
@@ -288,11 +281,17 @@ class PepperSim:
         head_moving = abs(qvel[yaw]) > MOVING_RAD_S or abs(qvel[pitch]) > MOVING_RAD_S
         base_moving = abs(qvel[base]) > MOVING_RAD_S
         if self.localizer.due(d.time, head_moving, base_moving):
-            site = d.site_xpos
-            self.localizer.update(d.time, Ears(
-                self._sound_source_position(), self.scene.sound_is_voice, d.xpos[self._head_body], site[self._mics],
-                math.degrees(d.qpos[self._qpos[0]] + d.qpos[self._qpos[1]]), site[self._fan], site[self._neck],
-                site[self._wheels], head_moving, base_moving))
+            ears = self.ears(self._sound_source_position(), self.scene.sound_is_voice, head_moving, base_moving)
+            self.localizer.update(d.time, ears)
+
+    def ears(self, source: np.ndarray | None, voice: bool = True, head_moving: bool = False,
+             base_moving: bool = False) -> Ears:
+        """What the localiser hears from now: the microphones and noise makers where they are, with
+        ``source`` (world frame; None: silence) sounding."""
+        d, site = self.data, self.data.site_xpos
+        return Ears(source, voice, d.xpos[self._head_body], site[self._mics],
+                    math.degrees(d.qpos[self._qpos[0]] + d.qpos[self._qpos[1]]), site[self._fan], site[self._neck],
+                    site[self._wheels], head_moving, base_moving)
 
     def _sound_source_position(self) -> np.ndarray | None:
         for i, person in enumerate(self.scene.people):
