@@ -25,7 +25,7 @@ def _python_files() -> list[Path]:
 def test_the_import_layers_hold() -> None:
     """``lint-imports`` with the contracts of pyproject.toml: nothing imports upward, no cycles."""
     lint = Path(sys.executable).with_name("lint-imports")
-    done = subprocess.run([str(lint)], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    done = subprocess.run([str(lint), "--no-cache"], capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-2000:]
     assert "0 broken" in done.stdout
 
@@ -54,5 +54,6 @@ def test_imports_inside_functions_are_only_for_heavy_or_optional_dependencies() 
 
 def test_ruff_finds_nothing() -> None:
     ruff = Path(sys.executable).with_name("ruff")
-    done = subprocess.run([str(ruff), "check", *SOURCES], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    done = subprocess.run([str(ruff), "check", "--no-cache", *SOURCES], capture_output=True, text=True, cwd=ROOT,
+                          timeout=300)
     assert done.returncode == 0, done.stdout[-3000:]
