@@ -286,8 +286,8 @@ def test_server_killed_mid_run_stops_commands_and_the_loop_reconnects(tmp_path):
     try:
         with loop_log() as logged, loop_in_thread(client, backoff_s=(0.1, 0.5)) as (summary, stop, started):
             assert client.wait_reads(5)
+            killed = time.monotonic()  # before the kill: a loaded machine may notice it before kill() returns
             kill(server)
-            killed = time.monotonic()
             lost = logged("disconnected", killed)
             logged("reconnect failed", killed)  # it tried while nobody was there
             restarted = time.monotonic()
