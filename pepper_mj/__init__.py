@@ -1,8 +1,9 @@
 """pepper_mj: a Pepper robot that looks for people who want to interact and greets them.
 
 Importing the package registers the Gymnasium environments:
-``pepper_mj/Panorama-v0`` (the paper's 2-D world) and ``pepper_mj/Mujoco-v0``
-(the 3-D MuJoCo scene). Each world ends its own episodes at its config's
+``pepper_mj/Panorama-v0`` (the paper's 2-D world) and ``pepper_mj/Mujoco-v1``
+(the 3-D MuJoCo scene, whose camera resolves faces only so far; ``Mujoco-v0`` sees
+them at any distance). Each world ends its own episodes at its config's
 ``max_episode_steps`` (300, the paper's limit), so no ``TimeLimit`` is registered.
 """
 
@@ -33,4 +34,6 @@ _default_offscreen_gl()
 __version__ = "0.1.0"
 
 gym.register(id="pepper_mj/Panorama-v0", entry_point="pepper_mj.worlds.panorama:PanoramaEnv")
-gym.register(id="pepper_mj/Mujoco-v0", entry_point="pepper_mj.worlds.mujoco:MujocoEnv")
+gym.register(id="pepper_mj/Mujoco-v1", entry_point="pepper_mj.worlds.mujoco:MujocoEnv")
+# v0: the camera sees faces and bodies at any distance, as the paper's panorama does
+gym.register(id="pepper_mj/Mujoco-v0", entry_point="pepper_mj.worlds.mujoco:MujocoEnv", kwargs={"ideal_camera": True})

@@ -91,6 +91,11 @@ class OwnPose:
         return self.pitch_down_deg - HEAD_PITCH_STEP_DEG >= spec.deg(spec.HEAD_PITCH_MIN_RAD)
 
 
+FAR_BODY_LOW_Y = 0.45
+"""The oracle raises the view over a far body until the body is this low in it (B_y, down +): the
+face, up to 40 deg above the body, is then in view if the camera can resolve it."""
+HEAD_FOLLOW_DEG = 60.0
+"""How far from the body's front the oracle turns its head after a far body (Eq. 3 ends at 90)."""
 SEARCH_DEG = 30.0
 """How far either side of a voice the oracle looks for a caller it cannot see."""
 
@@ -106,12 +111,16 @@ class ScriptedPolicy(Policy):
     while the horizontal error exceeds half a body step (so the face ends up in
     front of the body, where the sonar looks) and the head for the rest; once
     centred, interact if the sonar says close, else keep watching.
-    Body only: look up for the face, as far as the head goes. Sound only: turn the body to face it; if
+    Body only: beyond the interaction range, centre the body across the view, raise the view over
+    it and watch (a face that does not come into view then is too small to find); within it, look
+    up for the face, as far as the head goes.
+    Sound only: turn the body to face it; if
     nobody is there, return (a noisy bearing can be 15 deg off, so it turns
     all the way rather than stopping at Eq. 4's 15 deg).
     Nothing seen or heard but something within interaction range on the sonar
     (beyond the paper: a child at the tablet is below the view): look down, as
-    far as the head goes, then wait. Nothing at all: wait.
+    far as the head goes, then wait. Nothing at all: look level and ahead again (someone looked at
+    may have walked on), then wait.
     The head's yaw and pitch come from its own commands (:class:`OwnPose`).
     In the paper's 6-D state there is no voice cue, and the oracle is the
     paper's.
@@ -162,6 +171,15 @@ class ScriptedPolicy(Policy):
             if abs(fx) >= abs(fy):
                 return self._turn_towards(offset_angles(fx, fy)[0])
             return Action.LOOK_UP if fy < 0 else Action.LOOK_DOWN
+        if state.body_seen and d > self.task.interaction_distance:
+            # far: centre the body across the view (with the head: people stop in front of the body,
+            # walkers pass) and raise the view over it for the face; a face that does not come into
+            # view then is too small for the camera to resolve (docs/camera.md) or turned away: watch
+            if abs(state.bx) >= self.task.centred_threshold / 2:
+                return self._head_towards(offset_angles(state.bx, state.by)[0])
+            if state.by < FAR_BODY_LOW_Y and self.pose.can_look_up():
+                return Action.LOOK_UP
+            return Action.WAIT
         if state.body_seen and self.pose.can_look_up():  # (a back shows no face, however high it looks)
             return Action.LOOK_UP
         if state.sound_heard:
@@ -171,7 +189,19 @@ class ScriptedPolicy(Policy):
             return Action.RESET
         if d <= self.task.interaction_distance and self.pose.pitch_down_deg >= 0 and self.pose.can_look_down():
             return Action.LOOK_DOWN  # from level or below: someone small may be under the view
+        if self.pose.pitch_down_deg < 0:  # someone looked up at and gone: look level again
+            return Action.LOOK_DOWN
+        if abs(self.pose.head_yaw_deg) >= HEAD_YAW_STEP_DEG:  # a walker followed out of view: look ahead again
+            return self._head_towards(-self.pose.head_yaw_deg)
         return Action.WAIT
+
+    def _head_towards(self, bearing_deg: float) -> Action:
+        """A head step towards ``bearing_deg``, or the body's beyond ``HEAD_FOLLOW_DEG`` of the front."""
+        left = bearing_deg > 0
+        head = self.pose.head_yaw_deg + (HEAD_YAW_STEP_DEG if left else -HEAD_YAW_STEP_DEG)
+        if abs(head) <= HEAD_FOLLOW_DEG:
+            return Action.HEAD_LEFT if left else Action.HEAD_RIGHT
+        return Action.BODY_LEFT if left else Action.BODY_RIGHT
 
     @staticmethod
     def _turn_towards(bearing_deg: float) -> Action:

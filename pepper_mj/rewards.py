@@ -25,6 +25,7 @@ from pepper_mj.task import (
     Percept,
     StepResult,
     TaskConfig,
+    body_watched,
     face_centred,
     face_distance,
     out_of_bounds,
@@ -88,7 +89,7 @@ def who_to_greet(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig, a
             return _wrong_terminal(action, "face", cfg) or StepResult(cfg.step_penalty, False, Outcome.NONE, "face")
         return _face_search(prev, action, cur, cfg)
     if obs.body_seen:
-        return _body_search(prev, action, cur, cfg)
+        return _body_search(prev, action, cur, cfg, at_target)
     if obs.sound_heard:
         return _sound_search(prev, action, cur, cfg, someone_unseen=not at_target)
     return _idle(action, cfg, someone_unseen=not at_target)
@@ -122,8 +123,14 @@ def _face_search(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig) -
     return StepResult(cfg.step_penalty, False, Outcome.NONE, "face")
 
 
-def _body_search(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig) -> StepResult:
-    """Eq. 5: only the body is seen, so raise the view to find the face."""
+def _body_search(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig, at_target: bool = True
+                 ) -> StepResult:
+    """Eq. 5: only the body is seen, so raise the view to find the face; where the camera resolves
+    faces only so far (``cfg.body_watching``), a WAIT with a body centred beyond the interaction range
+    watches that person (at the scene's target: watching anyone else completes nothing)."""
+    if (action is Action.WAIT and cfg.body_watching and at_target and body_watched(prev, cfg)
+            and prev.obs.d > cfg.interaction_distance):
+        return StepResult(_wait_reward(cfg), cfg.wait_ends_episode, Outcome.WATCHING, "body")
     wrong = _wrong_terminal(action, "body", cfg)
     if wrong is not None:
         return wrong

@@ -60,6 +60,17 @@ def face_width_px(depth_m: float, face_width_m: float = spec.FACE_WIDTH_M,
     return focal_px * face_width_m / depth_m if depth_m > 0 else math.inf
 
 
+def face_resolved(depth_m: float, hfov_deg: float = spec.CAMERA_HFOV_DEG,
+                  min_px: float = spec.FACE_DETECTION_MIN_PX) -> bool:
+    """A face ``depth_m`` in front of the camera is at least ``min_px`` wide in ALFaceDetection's image."""
+    return face_width_px(depth_m, hfov_deg=hfov_deg) >= min_px
+
+
+def body_in_range(distance_m: float) -> bool:
+    """A body ``distance_m`` from the camera is within ALPeoplePerception's detection range."""
+    return distance_m <= spec.PEOPLE_PERCEPTION_MAX_RANGE_M
+
+
 def in_frustum(angles: tuple[float, float] | None, hfov_deg: float, vfov_deg: float) -> bool:
     return angles is not None and abs(angles[0]) <= hfov_deg / 2 and abs(angles[1]) <= vfov_deg / 2
 

@@ -173,15 +173,15 @@ def to_table(instance: Any) -> dict[str, Any]:
     return {f.name: _plain(getattr(instance, f.name)) for f in dataclasses.fields(instance) if f.init}
 
 
-def changed(instance: Any) -> dict[str, Any]:
+def changed(instance: Any, defaults: Any = None) -> dict[str, Any]:
     """The settings of ``instance`` that differ from its class's defaults, nested owners as tables
-    of their own changes (empty ones left out)."""
-    defaults = type(instance)()
+    of their own changes against the owner's defaults (empty ones left out)."""
+    defaults = type(instance)() if defaults is None else defaults
     out: dict[str, Any] = {}
     for f in dataclasses.fields(instance):
         value, default = getattr(instance, f.name), getattr(defaults, f.name)
         if dataclasses.is_dataclass(value) and type(value) is type(default):
-            inner = changed(value)
+            inner = changed(value, default)
             if inner:
                 out[f.name] = inner
         elif value != default:

@@ -29,7 +29,7 @@ CAMERA_VFOV_DEG = 43.7
 
 FACE_DETECTION_MAX_TURN_DEG = 70.0  # a face turned further from the camera is not detected (frontal detector)
 FACE_DETECTION_IMAGE_WIDTH_PX = 320  # ALFaceDetection works on the top camera's QVGA image
-FACE_DETECTION_MIN_PX = 20.0  # assumed: the smallest face width the detector finds (assets/pepper_mjcf/README.md)
+FACE_DETECTION_MIN_PX = 20.0  # assumed: the smallest face width the detector finds (docs/camera.md)
 FACE_WIDTH_M = 0.15  # a face's width (about the bizygomatic breadth of an adult)
 PEOPLE_PERCEPTION_MAX_RANGE_M = 3.5  # ALPeoplePerception's default maximum detection range
 

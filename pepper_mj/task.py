@@ -11,7 +11,7 @@ listed in ``docs/paper-interpretation.md``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import StrEnum
 from typing import Any, NamedTuple
 
@@ -122,6 +122,11 @@ class TaskConfig:
     as in the paper's static scenes; where something may still come (people walking in, sounds
     that drop out; or judging waiting as on the robot, where watching is WAIT after WAIT) the robot
     keeps waiting until time runs out."""
+    body_watching: bool = False
+    """Beyond the paper, set by a world whose camera resolves faces only so far (``camera_range``):
+    WAIT with no face in view and a body centred in front (:func:`body_watched`), out of
+    interaction range, is watching too (Eq. 7's watching of a person too far for the face
+    detector; docs/camera.md)."""
     waiting_reward: float = 5.0
     """Beyond the paper: where waiting does not end the episode, each rightful WAIT pays this
     instead of the completion reward. A completion paid every step would be worth 1 / (1 - gamma)
@@ -137,6 +142,13 @@ class TaskConfig:
 
 
 DEFAULT_TASK = TaskConfig()
+
+
+def follow_camera(world_config: Any, camera_range: bool) -> None:
+    """Make a (frozen) world config's task judge watching as its camera allows: by the body too
+    where faces are resolved only so far (``TaskConfig.body_watching``)."""
+    if world_config.task.body_watching != camera_range:
+        object.__setattr__(world_config, "task", replace(world_config.task, body_watching=camera_range))
 
 
 class StepResult(NamedTuple):
@@ -165,6 +177,16 @@ def face_centred(percept: Percept, cfg: TaskConfig = DEFAULT_TASK) -> bool:
     if not obs.face_seen or face_distance(obs) >= cfg.centred_threshold:
         return False
     bearing = percept.pose.head_yaw + offset_angles(obs.fx, obs.fy)[0]
+    return abs(bearing) <= cfg.facing_limit_deg
+
+
+def body_watched(percept: Percept, cfg: TaskConfig = DEFAULT_TASK) -> bool:
+    """No face in view and the body centred across it (|bx| below Eq. 7's threshold) in front of the
+    body, where the sonar looks: a person watched whose face is too small to be found."""
+    obs = percept.obs
+    if obs.face_seen or not obs.body_seen or abs(obs.bx) >= cfg.centred_threshold:
+        return False
+    bearing = percept.pose.head_yaw + offset_angles(obs.bx, obs.by)[0]
     return abs(bearing) <= cfg.facing_limit_deg
 
 
@@ -231,9 +253,9 @@ ATTENDING = frozenset({Outcome.INTERACTED, Outcome.WATCHING})
 
 
 def greeted(deciding: Percept, seen: int | None) -> int | None:
-    """Whom the robot faced when it decided: the person whose face the deciding state held
-    (``seen``, the world's index of the person in that state), None if it held no face."""
-    return seen if deciding.obs.face_seen else None
+    """Whom the robot faced when it decided: the person whose face or body the deciding state held
+    (``seen``, the world's index of the person in that state), None if it held neither."""
+    return seen if deciding.obs.face_seen or deciding.obs.body_seen else None
 
 
 def wrong_person(info: dict[str, Any]) -> bool:

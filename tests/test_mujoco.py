@@ -82,8 +82,8 @@ def test_gymnasium_and_sb3_env_checkers_pass() -> None:
     from gymnasium.utils.env_checker import check_env
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-    env = gym.make("pepper_mj/Mujoco-v0")
-    assert env.spec is not None and env.spec.id == "pepper_mj/Mujoco-v0"
+    env = gym.make("pepper_mj/Mujoco-v1")
+    assert env.spec is not None and env.spec.id == "pepper_mj/Mujoco-v1"
     check_env(env.unwrapped)
     sb3_check_env(MujocoEnv(), warn=True)
 

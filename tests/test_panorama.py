@@ -43,12 +43,12 @@ def _steps_until_truncated(env: gym.Env) -> int:
     raise AssertionError("never truncated")
 
 
-@pytest.mark.parametrize("world, config", [("Panorama", PanoramaConfig), ("Mujoco", MujocoConfig)])
+@pytest.mark.parametrize("world, config", [("Panorama-v0", PanoramaConfig), ("Mujoco-v1", MujocoConfig)])
 def test_the_worlds_config_owns_the_step_limit_through_gym_make(world: str, config: type) -> None:
-    default = gym.make(f"pepper_mj/{world}-v0")
-    assert isinstance(default.unwrapped, PanoramaEnv if world == "Panorama" else MujocoEnv)
+    default = gym.make(f"pepper_mj/{world}")
+    assert isinstance(default.unwrapped, PanoramaEnv if world.startswith("Panorama") else MujocoEnv)
     assert _steps_until_truncated(default) == spec.MAX_EPISODE_STEPS == 300, "the paper's limit by default"
-    longer = gym.make(f"pepper_mj/{world}-v0", config=config(max_episode_steps=500))
+    longer = gym.make(f"pepper_mj/{world}", config=config(max_episode_steps=500))
     assert _steps_until_truncated(longer) == 500
 
 

@@ -21,3 +21,9 @@ def panorama_face(person: Person) -> tuple[float, float]:
 def panorama_body(person: Person) -> tuple[float, float]:
     """(B_x, B_y): the body centre on the panorama."""
     return person.azimuth_deg, spec.VIEW_REFERENCE_Y_DEG + elevation_deg(person.body_height_m, person.distance_m)
+
+
+def camera_distance_m(point_height_m: float, distance_m: float) -> float:
+    """How far a point of a person (at ``point_height_m``, ``distance_m`` from the robot's axis) is
+    from the head camera looking at them, which sits ``spec.CAMERA_OFFSET_IN_HEAD_M`` forward."""
+    return math.hypot(distance_m - spec.CAMERA_OFFSET_IN_HEAD_M[0], point_height_m - spec.CAMERA_HEIGHT_M)

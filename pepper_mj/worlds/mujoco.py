@@ -37,6 +37,7 @@ from pepper_mj.task import (
     TaskConfig,
     end_step,
     faced_the_voice,
+    follow_camera,
     greeted,
 )
 from pepper_mj.worlds.mujoco_scene import mujoco
@@ -71,6 +72,7 @@ class MujocoConfig:
 
     def __post_init__(self) -> None:
         settings.check(self)
+        follow_camera(self, self.sim.camera_range)
         if self.render_camera not in RENDER_CAMERAS:
             raise ValueError(f"MujocoConfig.render_camera must be one of {RENDER_CAMERAS}, got {self.render_camera!r}")
         if self.sampler.literal_probability:

@@ -1,6 +1,6 @@
 """A world's options: the few switches that change what its episodes are, each onto one config field.
 
-Every world takes them as keyword arguments (``gym.make("pepper_mj/Mujoco-v0",
+Every world takes them as keyword arguments (``gym.make("pepper_mj/Mujoco-v1",
 voice_cue=True)``), a :class:`~pepper_mj.worlds.WorldSpec` carries them, and
 the evaluation JSON records them. The config owns each knob; an option is how
 a user (or a policy, through ``policy.world_options``) asks for it by name.
@@ -25,12 +25,14 @@ class WorldOptions:
     people are drawn by the paper's rules taken literally (``SamplerConfig.literal_probability``
     1, d within the config's ``SamplerConfig.literal_d``; the panorama's only). ``hearing =
     "acoustic"``: sound located from simulated microphones in a room (``SimConfig.hearing``; the
-    MuJoCo world's only)."""
+    MuJoCo world's only). ``ideal_camera``: faces and bodies seen at any distance, as in the
+    paper (``camera_range`` off: the MuJoCo world's v0)."""
 
     voice_cue: bool = False
     keep_waiting: bool = False
     sampler: str = "project"
     hearing: str = "model"
+    ideal_camera: bool = False
 
     def __post_init__(self) -> None:
         settings.check(self)
@@ -55,6 +57,11 @@ class WorldOptions:
                 raise ValueError(f"{self.hearing} hearing simulates Pepper's microphones, which only the MuJoCo world "
                                  "has: the panorama hears the paper's exact bearings")
             changed["sim"] = replace(config.sim, hearing=self.hearing)
+        if self.ideal_camera:
+            if hasattr(config, "sim"):
+                changed["sim"] = replace(changed.get("sim", config.sim), camera_range=False)
+            else:
+                changed["camera_range"] = False
         if task is not config.task:
             changed["task"] = task
         if sampler is not config.sampler:

@@ -48,11 +48,11 @@ from pepper_mj.observation import (
 from pepper_mj.rewards import judge
 from pepper_mj.scenes.paper import DEFAULT_SAMPLER, SamplerConfig
 from pepper_mj.scenes.people import Person
-from pepper_mj.scenes.projection import elevation_deg, panorama_body, panorama_face
+from pepper_mj.scenes.projection import camera_distance_m, elevation_deg, panorama_body, panorama_face
 from pepper_mj.scenes.scene import SCENARIO_NAMES, PanoramaPoints, Scene
 from pepper_mj.scenes.source import episode_scene
 from pepper_mj.scenes.walking import bearing_point, standing_at, walk
-from pepper_mj.sensors import sonar_reading_m
+from pepper_mj.sensors import body_in_range, face_resolved, sonar_reading_m
 from pepper_mj.task import (
     DEFAULT_TASK,
     Percept,
@@ -60,6 +60,7 @@ from pepper_mj.task import (
     TaskConfig,
     end_step,
     faced_the_voice,
+    follow_camera,
     greeted,
 )
 from pepper_mj.worlds.options import WorldOptions
@@ -109,11 +110,17 @@ class PanoramaConfig:
     """Beyond the paper: as in the MuJoCo world, a body whose centre has left the view is still
     reported, at the view's edge, while the middle of the torso (``spec.BODY_DETECTION_BAND`` of
     stature either side of the centre) is in view; the paper's body is a point."""
+    camera_range: bool = False
+    """Beyond the paper, as in the MuJoCo world: faces only as far as the camera resolves them and
+    bodies within ALPeoplePerception's range (:func:`pepper_mj.sensors.face_resolved`,
+    :func:`pepper_mj.sensors.body_in_range`), and watching judged by the body beyond
+    (``TaskConfig.body_watching``, which follows this)."""
     task: TaskConfig = DEFAULT_TASK
     sampler: SamplerConfig = DEFAULT_SAMPLER
 
     def __post_init__(self) -> None:
         settings.check(self)
+        follow_camera(self, self.camera_range)
         if self.sound_error_table:
             check_room(self.sound_error_table)
             if self.sound_noise_deg or self.sound_outlier_probability:
@@ -136,18 +143,28 @@ class Target:
     """F_x - B_x (the project's figures stand upright: 0; the paper-literal sampler draws +-2 deg)."""
     torso_y: tuple[float, float] | None = None
     """Panorama y of the bottom and top of the torso's middle band (None: the body is a point)."""
+    body_in_range: bool = True
+    """Within the person detector's range (always, but for a camera with ``camera_range``)."""
 
     @classmethod
-    def of(cls, person: Person, points: PanoramaPoints | None = None) -> Target:
+    def of(cls, person: Person, points: PanoramaPoints | None = None, face_min_px: float | None = None) -> Target:
         """Where a person of the scene stands on the panorama: by their figure, or at the points the
-        paper-literal sampler drew for them."""
+        paper-literal sampler drew for them; with ``face_min_px`` (the detector's smallest face), what
+        a camera with a range resolves of them."""
+        resolved = in_range = True
+        if face_min_px is not None:
+            face_m = camera_distance_m(person.face_height_m, person.distance_m)
+            resolved = face_resolved(face_m, min_px=face_min_px)
+            in_range = body_in_range(camera_distance_m(person.body_height_m, person.distance_m))
         if points is not None:
-            return cls(person.azimuth_deg, points.face_y, points.body_y, person.sonar_range_m, True, points.face_dx)
+            return cls(person.azimuth_deg, points.face_y, points.body_y, person.sonar_range_m, resolved,
+                       points.face_dx, body_in_range=in_range)
         band = spec.BODY_DETECTION_BAND * person.height_m
         torso_y = tuple(spec.VIEW_REFERENCE_Y_DEG + elevation_deg(person.body_height_m + dz, person.distance_m)
                         for dz in (-band, band))
+        facing = abs(spec.wrap_deg(person.facing_deg)) <= spec.FACE_DETECTION_MAX_TURN_DEG
         return cls(person.azimuth_deg, panorama_face(person)[1], panorama_body(person)[1], person.sonar_range_m,
-                   abs(spec.wrap_deg(person.facing_deg)) <= spec.FACE_DETECTION_MAX_TURN_DEG, torso_y=torso_y)
+                   facing and resolved, torso_y=torso_y, body_in_range=in_range)
 
 
 class PanoramaEnv(gym.Env):
@@ -177,6 +194,8 @@ class PanoramaEnv(gym.Env):
         self._walkers: dict[int, tuple[np.ndarray, int]] = {}
         """Person index -> (floor position, next waypoint) of everyone walking."""
         self._sound_azimuth: float | None = None
+        self._face_min_px: float | None = None
+        """The detector's smallest face this episode (None: the paper's camera, which sees every face)."""
         self._pose = Pose()
         self._percept = Percept(Observation(), self._pose)
         self._seen: int | None = None
@@ -280,7 +299,8 @@ class PanoramaEnv(gym.Env):
         self.scene = scene
         self._task = scene.task(self.config.task)
         points = scene.points or (None,) * len(scene.people)
-        self._targets = tuple(Target.of(p, q) for p, q in zip(scene.people, points, strict=True))
+        self._face_min_px = spec.FACE_DETECTION_MIN_PX if self.config.camera_range else None
+        self._targets = tuple(Target.of(p, q, self._face_min_px) for p, q in zip(scene.people, points, strict=True))
         self._walkers = {} if scene.points is not None else {
             i: (bearing_point(p.azimuth_deg, p.distance_m), 0) for i, p in enumerate(scene.people) if p.waypoints
         }
@@ -308,7 +328,7 @@ class PanoramaEnv(gym.Env):
             person = self.scene.people[i]
             position, progress, heading = walk(person, position, progress, seconds)
             self._walkers[i] = (position, progress)
-            targets[i] = Target.of(standing_at(person, position, heading))
+            targets[i] = Target.of(standing_at(person, position, heading), face_min_px=self._face_min_px)
         self._targets = tuple(targets)
 
     def _offsets(self, alpha: float, beta: float) -> tuple[float, float]:
@@ -342,8 +362,8 @@ class PanoramaEnv(gym.Env):
             face_beta = pose.view_y - t.face_y
             body_beta = pose.view_y - t.body_y
             face_seen = t.shows_face and abs(face_beta) <= half_h and abs(face_alpha) <= half_w
-            body_seen = abs(body_beta) <= half_h and abs(alpha) <= half_w
-            if not body_seen and cfg.body_band and t.torso_y is not None and abs(alpha) <= half_w:
+            body_seen = t.body_in_range and abs(body_beta) <= half_h and abs(alpha) <= half_w
+            if not body_seen and cfg.body_band and t.torso_y is not None and t.body_in_range and abs(alpha) <= half_w:
                 low, high = t.torso_y  # the torso's middle in view: the body is reported at the view's edge
                 if high >= pose.view_y - half_h and low <= pose.view_y + half_h:
                     body_seen, body_beta = True, min(max(body_beta, -half_h), half_h)

@@ -32,9 +32,10 @@ from pepper_mj.sensors import (
     Ears,
     SoundLocalizer,
     SoundModel,
+    body_in_range,
     camera_angles,
     cone_directions,
-    face_width_px,
+    face_resolved,
     horizontal_fov_deg,
     in_frustum,
     line_of_sight,
@@ -78,9 +79,10 @@ class SimConfig:
     """A motion ends when every servo is this close to its target and nearly still."""
     face_max_turn_deg: float = settings.knob(spec.FACE_DETECTION_MAX_TURN_DEG, above=0.0, high=180.0)
     """A face turned further than this from the camera is not detected (frontal face detector)."""
-    camera_range: bool = False
-    """Faces only when ``spec.FACE_DETECTION_MIN_PX`` wide in ALFaceDetection's image, bodies within
-    ALPeoplePerception's 3.5 m; off in this version (docs/hearing.md)."""
+    camera_range: bool = True
+    """Faces only when ``face_min_px`` wide in ALFaceDetection's image, bodies within ALPeoplePerception's
+    3.5 m (off: the paper's camera, which sees both at any distance)."""
+    face_min_px: float = settings.knob(spec.FACE_DETECTION_MIN_PX, above=0.0)
 
     def __post_init__(self) -> None:
         settings.check(self)
@@ -342,7 +344,7 @@ class PepperSim:
     def _large_enough(self, face_point: np.ndarray, cam_pos: np.ndarray, cam_mat: np.ndarray) -> bool:
         """The face is at least the detector's minimum width in its image (with ``camera_range``)."""
         depth = float(-(cam_mat.reshape(3, 3).T @ (face_point - cam_pos))[2])
-        return not self.config.camera_range or face_width_px(depth, hfov_deg=self._hfov) >= spec.FACE_DETECTION_MIN_PX
+        return not self.config.camera_range or face_resolved(depth, self._hfov, self.config.face_min_px)
 
     def _body_angles(self, slot, height_m: float, cam_pos: np.ndarray, cam_mat: np.ndarray) -> Angles | None:
         """The body as a person detector reports it: the torso's centre; when the top or bottom edge
@@ -352,8 +354,7 @@ class PepperSim:
         m, d = self.model, self.data
         centre = d.site_xpos[slot.body_site]
         angles = camera_angles(centre, cam_pos, cam_mat)
-        if angles is None or (self.config.camera_range
-                              and np.linalg.norm(centre - cam_pos) > spec.PEOPLE_PERCEPTION_MAX_RANGE_M):
+        if angles is None or (self.config.camera_range and not body_in_range(float(np.linalg.norm(centre - cam_pos)))):
             return None
         if in_frustum(angles, self._hfov, self._vfov):
             return angles if line_of_sight(m, d, cam_pos, centre, slot.body, RAY_GROUPS) else None
