@@ -309,7 +309,8 @@ def test_scene_specs_are_validated_naming_the_key(env: MujocoEnv) -> None:
             env.reset(seed=0, options={"scene": scene})
 
 
-def test_divergence_ends_the_episode_as_a_fault_with_a_log_line(caplog) -> None:
+def test_divergence_ends_the_episode_as_a_fault_with_a_log_line(caplog, tmp_path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes MUJOCO_LOG.TXT where it runs: not into the checkout
     env = MujocoEnv()
     env.reset(seed=0, options={"scenario": 3})
     env.model.actuator_gainprm[env.sim.actuator("BaseYaw"), 0] = 1e12  # an absurd base servo gain
