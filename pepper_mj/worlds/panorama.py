@@ -147,14 +147,12 @@ class Target:
     """Within the person detector's range (always, but for a camera with ``camera_range``)."""
 
     @classmethod
-    def of(cls, person: Person, points: PanoramaPoints | None = None, face_min_px: float | None = None) -> Target:
+    def of(cls, person: Person, points: PanoramaPoints | None = None, camera_range: bool = False) -> Target:
         """Where a person of the scene stands on the panorama: by their figure, or at the points the
-        paper-literal sampler drew for them; with ``face_min_px`` (the detector's smallest face), what
-        a camera with a range resolves of them."""
+        paper-literal sampler drew for them; with ``camera_range``, what Pepper's camera resolves of them."""
         resolved = in_range = True
-        if face_min_px is not None:
-            face_m = camera_distance_m(person.face_height_m, person.distance_m)
-            resolved = face_resolved(face_m, min_px=face_min_px)
+        if camera_range:
+            resolved = face_resolved(camera_distance_m(person.face_height_m, person.distance_m))
             in_range = body_in_range(camera_distance_m(person.body_height_m, person.distance_m))
         if points is not None:
             return cls(person.azimuth_deg, points.face_y, points.body_y, person.sonar_range_m, resolved,
@@ -194,8 +192,6 @@ class PanoramaEnv(gym.Env):
         self._walkers: dict[int, tuple[np.ndarray, int]] = {}
         """Person index -> (floor position, next waypoint) of everyone walking."""
         self._sound_azimuth: float | None = None
-        self._face_min_px: float | None = None
-        """The detector's smallest face this episode (None: the paper's camera, which sees every face)."""
         self._pose = Pose()
         self._percept = Percept(Observation(), self._pose)
         self._seen: int | None = None
@@ -299,8 +295,8 @@ class PanoramaEnv(gym.Env):
         self.scene = scene
         self._task = scene.task(self.config.task)
         points = scene.points or (None,) * len(scene.people)
-        self._face_min_px = spec.FACE_DETECTION_MIN_PX if self.config.camera_range else None
-        self._targets = tuple(Target.of(p, q, self._face_min_px) for p, q in zip(scene.people, points, strict=True))
+        camera = self.config.camera_range
+        self._targets = tuple(Target.of(p, q, camera) for p, q in zip(scene.people, points, strict=True))
         self._walkers = {} if scene.points is not None else {
             i: (bearing_point(p.azimuth_deg, p.distance_m), 0) for i, p in enumerate(scene.people) if p.waypoints
         }
@@ -328,7 +324,7 @@ class PanoramaEnv(gym.Env):
             person = self.scene.people[i]
             position, progress, heading = walk(person, position, progress, seconds)
             self._walkers[i] = (position, progress)
-            targets[i] = Target.of(standing_at(person, position, heading), face_min_px=self._face_min_px)
+            targets[i] = Target.of(standing_at(person, position, heading), camera_range=self.config.camera_range)
         self._targets = tuple(targets)
 
     def _offsets(self, alpha: float, beta: float) -> tuple[float, float]:
