@@ -118,22 +118,39 @@ def _on_a_terminal(args: list[str], env: dict) -> tuple[subprocess.Popen, int]:
 
 
 def _read_until(master: int, text: bytes, timeout: float = 60.0) -> bytes:
+    """What the terminal showed until ``text``, the timeout, or the process closing it (EIO)."""
     seen, deadline = b"", time.monotonic() + timeout
     while text not in seen and time.monotonic() < deadline:
         if select.select([master], [], [], 0.1)[0]:
-            seen += os.read(master, 1024)
+            try:
+                seen += os.read(master, 1024)
+            except OSError:  # the other side is closed: the process has ended
+                break
     return seen
+
+
+def _hang_up(proc: subprocess.Popen, master: int) -> None:
+    """Close the terminal; a process a failed check left running is killed, not leaked to the next test."""
+    os.close(master)
+    if proc.poll() is None:
+        proc.kill()
+    proc.communicate(timeout=30)
+
+
+MAX_SECONDS_AT_PROMPT = 8.0
+"""Long enough for the prompt to come up on a loaded machine (the bound covers the whole start)."""
 
 
 @pytest.mark.parametrize("ending", ["SIGINT", "SIGTERM", "max_seconds"])
 def test_the_password_prompt_gives_way_to_ctrl_c_a_signal_or_max_seconds(ending: str, tmp_path: Path) -> None:
     out = tmp_path / "run.json"
     env = {k: v for k, v in os.environ.items() if k != "PEPPER_PASSWORD"}
-    extra = ["--max-seconds", "3"] if ending == "max_seconds" else ["--max-seconds", "60"]
+    limit = MAX_SECONDS_AT_PROMPT if ending == "max_seconds" else 60.0
     proc, master = _on_a_terminal([*PEPPER_MJ, "robot", "run", "--url", "tcps://127.0.0.1:9503", "--json", str(out),
-                                   *extra], env)
+                                   "--policy", "builtin:scripted", "--max-seconds", f"{limit:g}"], env)
     try:
-        assert b"password for nao on the robot:" in _read_until(master, b"password for"), "the prompt is up"
+        shown = _read_until(master, b"password for")
+        assert b"password for nao on the robot:" in shown, f"the prompt is up: {shown!r}"
         echo_off = not termios.tcgetattr(master)[3] & termios.ECHO
         sent = time.monotonic()
         if ending == "SIGINT":
@@ -144,10 +161,10 @@ def test_the_password_prompt_gives_way_to_ctrl_c_a_signal_or_max_seconds(ending:
         took = time.monotonic() - sent
         echo_back = bool(termios.tcgetattr(master)[3] & termios.ECHO)
     finally:
-        os.close(master)
+        _hang_up(proc, master)
     assert echo_off and echo_back, "no echo while asking; the terminal as it was after"
     if ending == "max_seconds":
-        assert took <= 3 + SIGNAL_S and proc.returncode == 1, (took, stderr)
+        assert took <= limit + SIGNAL_S and proc.returncode == 1, (took, stderr)
         assert "not started within --max-seconds" in stderr
     else:
         assert took <= SIGNAL_S and proc.returncode == 128 + signal.Signals[ending], (took, stderr)
@@ -169,7 +186,7 @@ def test_an_empty_password_is_refused_from_the_environment_and_the_prompt_alike(
             _, stderr = proc.communicate(timeout=30)
             returncode = proc.returncode
         finally:
-            os.close(master)
+            _hang_up(proc, master)
     assert returncode == 1 and "the password is empty" in stderr and stderr.count("\n") == 1, stderr
 
 
