@@ -252,7 +252,12 @@ class DQNPolicy(Policy):
         self.memory = self.nets[0].last_action
         """The policy reads its own last action, so it is asked one state at a time."""
         self._inputs = self.nets[0].inputs
-        self._members = [(numpy_params(n), n.activation, n.dueling, n.network_input) for n in self.nets]
+        # members that read the state alike share one input per call (an ensemble's usually do)
+        self._inputs_of = {}
+        for net in self.nets:
+            self._inputs_of.setdefault((net.range_input, net.centred_input), net.network_input)
+        self._members = [(numpy_params(n), n.activation, n.dueling, (n.range_input, n.centred_input))
+                         for n in self.nets]
         self._last = NO_ACTION
 
     def reset(self, seed: int | None = None) -> None:
@@ -262,12 +267,11 @@ class DQNPolicy(Policy):
         """Q(s, .) for a (N, 6) batch, (N, 7) with the voice cue (averaged over an ensemble's members);
         a policy with memory also takes each row's previous action (-1: none yet)."""
         x = np.asarray(obs, dtype=np.float32).reshape(-1, self._inputs)
+        inputs = {key: network_input(x, last_actions) for key, network_input in self._inputs_of.items()}
         if len(self._members) == 1:
-            params, activation, dueling, network_input = self._members[0]
-            return self._forward(params, activation, dueling, network_input(x, last_actions))
-        total = sum(
-            self._forward(params, act, duel, features(x, last_actions)) for params, act, duel, features in self._members
-        )
+            params, activation, dueling, key = self._members[0]
+            return self._forward(params, activation, dueling, inputs[key])
+        total = sum(self._forward(params, act, duel, inputs[key]) for params, act, duel, key in self._members)
         return total / len(self._members)
 
     def act(self, obs: np.ndarray) -> int:

@@ -86,6 +86,7 @@ class AcousticLocalizer:
                                   for _ in range(BANK)])
         self._noise = np.array([signals.band_noise(bank_rng, self.size, self.fs) for _ in range(BANK)])
         self._paths: dict[tuple, np.ndarray] = {}
+        self._tail_mixing: dict[int, np.ndarray] = {}  # per tail length: rooms differ only in it
         self.hold = SoundHold()
         self.reset(rng)
 
@@ -167,16 +168,18 @@ class AcousticLocalizer:
     def _near(self, position: np.ndarray, mics: np.ndarray, level_db: float) -> np.ndarray:
         """Band noise from a point of the robot itself, by the direct path, at ``level_db`` at the
         microphones (their mean square)."""
-        distances = np.linalg.norm(mics - position, axis=1)
-        key = tuple(np.round(distances * 2000.0).astype(int))
+        offsets = mics - position
+        distances = np.sqrt((offsets * offsets).sum(axis=1))  # np.linalg.norm's arithmetic, quicker
+        key = (level_db, *np.round(distances * 2000.0).astype(int).tolist())
         path = self._paths.get(key)
         if path is None:
             gains = (1.0 / distances) / np.sqrt(np.mean(1.0 / distances**2))
             path = gains[:, None] * np.exp(-self._omega[None, :] * (distances / SPEED_OF_SOUND_M_S)[:, None])
+            path = signals.pressure_pa(level_db) * path
             if len(self._paths) > 512:
                 self._paths.clear()
             self._paths[key] = path
-        return signals.pressure_pa(level_db) * path * self._noise[self.rng.integers(BANK)][None, :]
+        return path * self._noise[self.rng.integers(BANK)]
 
     def _source(self, ears: Ears, start_s: float) -> np.ndarray:
         """The active source heard through the room: the direct sound and first reflections to each
@@ -211,15 +214,17 @@ class AcousticLocalizer:
         room = self.room
         if self._tail is None:
             length = int(min(self.model.tail_s, room.rt60_s) * self.fs)
-            mixing = signals.diffuse_mixing(self.srp.mics, length, self.fs, SPEED_OF_SOUND_M_S)
+            mixing = self._tail_mixing.get(length)
+            if mixing is None:
+                mixing = signals.diffuse_mixing(self.srp.mics, length, self.fs, SPEED_OF_SOUND_M_S)
+                self._tail_mixing[length] = mixing
             noise = np.fft.irfft(signals.diffuse_noise(self.rng, mixing, length, self.fs), length, axis=1)
             decay = 13.8155 / room.rt60_s
             t = np.arange(length) / self.fs
             tail = noise * np.sqrt(room.tail_energy * decay / self.fs * np.exp(-decay * t))
             start = int(direct + room.mean_free_path_s * self.fs)
-            folded = np.zeros((tail.shape[0], self.size))
-            np.add.at(folded, (slice(None), (start + np.arange(length)) % self.size), tail)
-            self._tail = folded
+            at = (np.arange(tail.shape[0])[:, None] * self.size + (start + np.arange(length)) % self.size).ravel()
+            self._tail = np.bincount(at, tail.ravel(), tail.shape[0] * self.size).reshape(tail.shape[0], self.size)
         return self._tail
 
 

@@ -49,7 +49,7 @@ class SrpPhat:
         self._baselines = self.mics[self.pairs[:, 0]] - self.mics[self.pairs[:, 1]]
         f = np.fft.rfftfreq(size, 1.0 / fs)
         band = np.flatnonzero((f >= BAND_HZ[0]) & (f <= BAND_HZ[1]))
-        self._band = band[: len(band) // SMOOTHING_BINS * SMOOTHING_BINS]
+        self._band = slice(band[0], band[0] + len(band) // SMOOTHING_BINS * SMOOTHING_BINS)  # bins in a row
         centres = f[self._band].reshape(-1, SMOOTHING_BINS).mean(axis=1)
         reach = np.linalg.norm(self._baselines, axis=1).max() / speed_m_s
         self._lags = np.arange(-math.ceil(reach / LAG_STEP_S) - 2, math.ceil(reach / LAG_STEP_S) + 3) * LAG_STEP_S
@@ -66,27 +66,30 @@ class SrpPhat:
         self._coarse_taps = self._taps(self._coarse)
         self._fine_taps = self._taps(fine.reshape(-1, 2))
 
-    def _taps(self, angles_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _taps(self, angles_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Where each direction's time differences fall in the pairs' correlations, flattened (pair x
-        lag), as the lower neighbour and the weight of the upper one. Arrival at mic m from direction u
+        lag), as the lower and upper neighbours and the weight of the upper one. Arrival at mic m from direction u
         leads by m.u / c, so pair (i, j) correlates at t_i - t_j = -(m_i - m_j).u / c."""
         lags_s = -(_unit(angles_deg[:, 0], angles_deg[:, 1]) @ self._baselines.T) / self.speed
         index = (lags_s - self._lags[0]) / LAG_STEP_S
         low = np.clip(np.floor(index).astype(int), 0, len(self._lags) - 2)
-        return low + np.arange(len(self.pairs))[None, :] * len(self._lags), index - low
+        flat = low + np.arange(len(self.pairs))[None, :] * len(self._lags)
+        return flat, flat + 1, index - low
 
     def correlations(self, spectra: np.ndarray) -> np.ndarray:
         """Each pair's GCC-PHAT on the lag grid (pairs x lags), about 1 at the lag of one clean source."""
         band = spectra[:, self._band]
         cross = band[self.pairs[:, 0]] * np.conj(band[self.pairs[:, 1]])
-        cross /= np.maximum(np.abs(cross), 1e-30)
-        smoothed = cross.reshape(len(self.pairs), -1, SMOOTHING_BINS).mean(axis=2)
+        cross *= 1.0 / np.maximum(np.abs(cross), 1e-30)  # the phase transform
+        smoothed = cross.reshape(len(self.pairs), -1, SMOOTHING_BINS).sum(axis=2)
+        smoothed.view(float)[...] /= SMOOTHING_BINS  # the bands' means
         return (smoothed @ self._steer).real / smoothed.shape[1]
 
     @staticmethod
-    def _power(gcc: np.ndarray, taps: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
-        low, frac = taps
-        return (gcc[low] + frac * (gcc[low + 1] - gcc[low])).sum(axis=-1)
+    def _power(gcc: np.ndarray, taps: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+        low, high, frac = taps
+        below = gcc.take(low)
+        return (below + frac * (gcc.take(high) - below)).sum(axis=-1)
 
     def locate_spectra(self, spectra: np.ndarray) -> tuple[float, float, float]:
         """(azimuth deg, elevation deg, confidence 0..1) from the microphones' spectra (one rfft of
@@ -94,7 +97,7 @@ class SrpPhat:
         gcc = self.correlations(spectra).ravel()
         best = int(np.argmax(self._power(gcc, self._coarse_taps)))
         rows = slice(best * self._fine.shape[1], (best + 1) * self._fine.shape[1])
-        power = self._power(gcc, (self._fine_taps[0][rows], self._fine_taps[1][rows]))
+        power = self._power(gcc, tuple(taps[rows] for taps in self._fine_taps))
         k = int(np.argmax(power))
         azimuth, elevation = self._fine[best, k]
         return float(azimuth), float(elevation), float(min(max(power[k] / len(self.pairs), 0.0), 1.0))

@@ -129,6 +129,7 @@ class PepperSim:
         joints = [m.joint(n) for n in JOINTS]
         self._qpos = np.array([j.qposadr[0] for j in joints])
         self._qvel = np.array([j.dofadr[0] for j in joints])
+        self._dofs = list(zip(self._qpos.tolist(), self._qvel.tolist()))
         self._ctrl = np.array([m.actuator(n).id for n in JOINTS])
         self._arm_ctrl = np.array([m.actuator(n).id for n in ARM_JOINTS])
         self._low = m.actuator_ctrlrange[self._ctrl, 0].copy()
@@ -220,9 +221,10 @@ class PepperSim:
 
     def settled(self) -> bool:
         """Every servo is at its target and nearly still (the end of a motion)."""
-        error = np.abs(self.data.qpos[self._qpos] - self._target).max()
-        speed = np.abs(self.data.qvel[self._qvel]).max()
-        return bool(error < spec.rad(self.config.settle_tolerance_deg) and speed < 0.05)
+        qpos, qvel, target = self.data.qpos, self.data.qvel, self._target
+        tolerance = spec.rad(self.config.settle_tolerance_deg)
+        return all(abs(qpos[i] - target[k]) < tolerance and abs(qvel[j]) < 0.05  # three joints: no numpy
+                   for k, (i, j) in enumerate(self._dofs))
 
     def pose(self) -> Pose:
         """The measured pose (joint angles), in the panorama's terms."""
@@ -242,12 +244,12 @@ class PepperSim:
             return False
         ctrl = self.data.ctrl[self._ctrl]
         limit = self._speed * CONTROL_TICK_S
-        self.data.ctrl[self._ctrl] = ctrl + np.clip(self._target - ctrl, -limit, limit)
+        self.data.ctrl[self._ctrl] = ctrl + np.minimum(np.maximum(self._target - ctrl, -limit), limit)
         time = self.data.time
         walk_people(self.scene, self.slots, self.data, self._waypoint_progress, CONTROL_TICK_S)
         mujoco.mj_step(self.model, self.data, nstep=self._substeps)
         counts = self.data.warning.number
-        if counts.any() or not np.isfinite(self.data.qpos).all():
+        if np.count_nonzero(counts) or not np.isfinite(self.data.qpos).all():
             # MuJoCo resets the state after a bad acceleration: the scene cannot go on
             names = [mujoco.mjtWarning(i).name for i in np.flatnonzero(counts)] or ["non-finite state"]
             self._fault = f"physics diverged near t={time:.3f}s ({', '.join(names)})"
