@@ -31,7 +31,8 @@ from common import machine  # noqa: E402
 from pepper_mj import spec  # noqa: E402
 from pepper_mj.hearing import Room  # noqa: E402
 from pepper_mj.hearing.calibration import BIN_DEG, TABLE  # noqa: E402
-from pepper_mj.worlds.pepper_sim import PepperSim, SimConfig  # noqa: E402
+from pepper_mj.worlds.pepper_sim import PepperSim
+from pepper_mj.worlds.sim_config import SimConfig  # noqa: E402
 
 ROOMS = {
     "free-field": Room(noise_db=35.0),

@@ -31,7 +31,8 @@ from tqdm import tqdm
 from pepper_mj import spec
 from pepper_mj.hearing import Room
 from pepper_mj.observation import from_own_body
-from pepper_mj.worlds.pepper_sim import PepperSim, SimConfig
+from pepper_mj.worlds.pepper_sim import PepperSim
+from pepper_mj.worlds.sim_config import SimConfig
 
 NAO_AVERAGE_ERROR_DEG = 20.0
 NAO_THEORETICAL_ERROR_DEG = 10.0

@@ -19,7 +19,7 @@ from pepper_mj.policy import load
 from pepper_mj.worlds import WorldSpec
 from pepper_mj.worlds.mujoco import MujocoConfig
 from pepper_mj.worlds.options import WorldOptions
-from pepper_mj.worlds.pepper_sim import SimConfig
+from pepper_mj.worlds.sim_config import SimConfig
 
 quiet_qi_logs()
 PEPPER_MJ = [sys.executable, "-m", "pepper_mj"]

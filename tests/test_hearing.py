@@ -18,7 +18,8 @@ from pepper_mj.hearing.srp import SrpPhat
 from pepper_mj.naoqi.percepts import malformed_keys, own_body_sound, sound_bearing_deg, sound_located_value
 from pepper_mj.observation import from_own_body
 from pepper_mj.sensors import camera_angles, face_width_px
-from pepper_mj.worlds.pepper_sim import PepperSim, SimConfig
+from pepper_mj.worlds.pepper_sim import PepperSim
+from pepper_mj.worlds.sim_config import SimConfig
 
 PEPPER_MJ = [sys.executable, "-m", "pepper_mj"]
 

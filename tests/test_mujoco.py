@@ -23,7 +23,7 @@ from pepper_mj.worlds import WorldSpec
 from pepper_mj.worlds.mujoco import MujocoConfig, MujocoEnv
 from pepper_mj.worlds.mujoco_scene import asset_dir
 from pepper_mj.worlds.options import WorldOptions
-from pepper_mj.worlds.pepper_sim import SimConfig
+from pepper_mj.worlds.sim_config import SimConfig
 
 FOLDER = asset_dir()
 

@@ -42,7 +42,8 @@ from pepper_mj.task import (
 )
 from pepper_mj.worlds.mujoco_scene import mujoco
 from pepper_mj.worlds.options import WorldOptions
-from pepper_mj.worlds.pepper_sim import JOINTS, PepperSim, SimConfig
+from pepper_mj.worlds.pepper_sim import JOINTS, PepperSim
+from pepper_mj.worlds.sim_config import SimConfig
 
 log = logging.getLogger("pepper_mj")
 

@@ -18,20 +18,18 @@ drivers hold one:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
 
-from pepper_mj import settings, spec
-from pepper_mj.hearing import HEARINGS, AcousticLocalizer, AcousticModel, Room
+from pepper_mj import spec
+from pepper_mj.hearing import AcousticLocalizer
 from pepper_mj.observation import Angles, sensed_state
 from pepper_mj.scenes.scene import Scene
 from pepper_mj.sensors import (
     Capture,
     Ears,
     SoundLocalizer,
-    SoundModel,
     body_in_range,
     camera_angles,
     cone_directions,
@@ -44,6 +42,7 @@ from pepper_mj.sensors import (
 )
 from pepper_mj.task import Percept, Pose
 from pepper_mj.worlds.mujoco_scene import RAY_GROUPS, SceneSlots, build_model, mujoco, walk_people
+from pepper_mj.worlds.sim_config import SimConfig
 
 TORSO_OFFSETS = tuple(sorted(np.linspace(-spec.BODY_DETECTION_BAND, spec.BODY_DETECTION_BAND, 9).tolist(), key=abs))
 """Points up and down the middle of the torso (fractions of stature from the body centre), nearest the
@@ -58,36 +57,6 @@ CONTROL_TICK_S = 0.02
 WAVE = ((-0.9, -0.6, 0.4, 0.5), (-0.9, -0.6, 1.3, 0.35), (-0.9, -0.6, 0.4, 0.35), (-0.9, -0.6, 1.3, 0.35),
         (-0.9, -0.6, 0.4, 0.35), (1.55, -0.12, 0.15, 0.6))
 WAVE_S = sum(step[-1] for step in WAVE)
-
-
-@dataclass(frozen=True)
-class SimConfig:
-    """The simulated robot's physical parameters."""
-
-    sound: SoundModel = field(default_factory=SoundModel)
-    hearing: str = "model"
-    """``model``: each reading's error drawn from ``sound``; ``acoustic``: the microphones in ``room``."""
-    acoustic: AcousticModel = field(default_factory=AcousticModel)
-    room: Room = field(default_factory=Room)
-    """The room a scene without its own stands in (acoustic hearing; default the free field)."""
-    base_speed_rad_s: float = settings.knob(spec.BASE_ANGULAR_SPEED_DEFAULT_RAD_S, above=0.0,
-                                            high=spec.BASE_ANGULAR_SPEED_MAX_RAD_S)
-    """Base rotation speed (ALMotion's default 1 rad/s)."""
-    head_speed_fraction: float = settings.knob(spec.HEAD_SPEED_FRACTION, above=0.0, high=1.0)
-    """Head speed as a fraction of the joints' maximum (as ALMotion.setAngles' fractionMaxSpeed)."""
-    settle_tolerance_deg: float = settings.knob(0.3, above=0.0)
-    """A motion ends when every servo is this close to its target and nearly still."""
-    face_max_turn_deg: float = settings.knob(spec.FACE_DETECTION_MAX_TURN_DEG, above=0.0, high=180.0)
-    """A face turned further than this from the camera is not detected (frontal face detector)."""
-    camera_range: bool = True
-    """Faces only when ``face_min_px`` wide in ALFaceDetection's image, bodies within ALPeoplePerception's
-    3.5 m (off: the paper's camera, which sees both at any distance)."""
-    face_min_px: float = settings.knob(spec.FACE_DETECTION_MIN_PX, above=0.0)
-
-    def __post_init__(self) -> None:
-        settings.check(self)
-        if self.hearing not in HEARINGS:
-            raise ValueError(f"unknown hearing {self.hearing!r}: use one of {', '.join(HEARINGS)}")
 
 
 MICROPHONES = ("MicroFront", "MicroRear", "MicroLeft", "MicroRight")
@@ -129,7 +98,7 @@ class PepperSim:
         joints = [m.joint(n) for n in JOINTS]
         self._qpos = np.array([j.qposadr[0] for j in joints])
         self._qvel = np.array([j.dofadr[0] for j in joints])
-        self._dofs = list(zip(self._qpos.tolist(), self._qvel.tolist()))
+        self._dofs = list(zip(self._qpos.tolist(), self._qvel.tolist(), strict=True))
         self._ctrl = np.array([m.actuator(n).id for n in JOINTS])
         self._arm_ctrl = np.array([m.actuator(n).id for n in ARM_JOINTS])
         self._low = m.actuator_ctrlrange[self._ctrl, 0].copy()
