@@ -27,6 +27,7 @@ from pepper_mj.arguments import (
 from pepper_mj.demo import run_demo
 from pepper_mj.evaluation import evaluate
 from pepper_mj.files import atomic_write_text, check_output, check_unlocked
+from pepper_mj.hall.commands import add_hall_command
 from pepper_mj.interrupts import Interrupts
 from pepper_mj.naoqi.commands import ROBOT_COMMANDS, add_robot_commands
 from pepper_mj.policy import load
@@ -137,6 +138,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="final evaluation episodes per scenario (default 200)")
     sw.set_defaults(func=_sweep)
 
+    add_hall_command(sub)
     add_robot_commands(sub)
     return parser
 

@@ -81,6 +81,24 @@ class MujocoConfig:
                              "place as bodies: use it in the panorama")
 
 
+def perform(sim: PepperSim, action: Action, config: MujocoConfig) -> None:
+    """Carry out one of the nine actions on the simulated robot: a joint step (the table in
+    :func:`pepper_mj.actions.joint_step`) run until the servos settle, the home pose for RESET,
+    the wave for INTERACT, ``config.wait_s`` of the world for WAIT."""
+    if action is Action.RESET:
+        for joint in JOINTS:
+            sim.set_joint_target(joint, 0.0)
+        sim.move(config.max_motion_s)
+    elif action is Action.INTERACT:
+        sim.wave()
+    elif action is Action.WAIT:
+        sim.run(config.wait_s)
+    else:
+        joint, delta = joint_step(action)
+        sim.set_joint_target(joint, sim.joint_targets()[JOINTS.index(joint)] + delta)
+        sim.move(config.max_motion_s)
+
+
 class MujocoEnv(gym.Env):
     """Pepper's active-perception task in MuJoCo; the same spaces, actions and task as the panorama.
 
@@ -148,18 +166,7 @@ class MujocoEnv(gym.Env):
         self._last_action = action
         sim = self.sim
         start_time = sim.time
-        if action is Action.RESET:
-            for joint in JOINTS:
-                sim.set_joint_target(joint, 0.0)
-            sim.move(self.config.max_motion_s)
-        elif action is Action.INTERACT:
-            sim.wave()
-        elif action is Action.WAIT:
-            sim.run(self.config.wait_s)
-        else:
-            joint, delta = joint_step(action)
-            sim.set_joint_target(joint, sim.joint_targets()[JOINTS.index(joint)] + delta)
-            sim.move(self.config.max_motion_s)
+        perform(sim, action, self.config)
         prev, prev_seen = self._percept, self._seen
         self._steps += 1
         scene = sim.scene

@@ -18,6 +18,7 @@ from __future__ import annotations
 import copy
 import functools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -158,6 +159,17 @@ class SceneSlots:
                 data.mocap_pos[mocap] = scene.obstacles[i].center
             else:
                 data.mocap_pos[mocap] = PARKED
+
+    def show(self, people: tuple[Person, ...], data: mujoco.MjData, reshaped: Sequence[bool]) -> None:
+        """Place ``people`` in the first slots as they stand now, park the rest: a crowd moved tick by
+        tick (``reshaped[i]``: slot i holds someone new, whose figure it takes)."""
+        for i, slot in enumerate(self.people):
+            if i < len(people):
+                if reshaped[i]:
+                    self._shape_person(slot, people[i])
+                place_person(data, slot, people[i].azimuth_deg, people[i].distance_m, people[i].facing_deg)
+            else:
+                data.mocap_pos[slot.mocap] = PARKED
 
     def _shape_person(self, slot: PersonSlot, person: Person) -> None:
         m, height, build = self.model, person.height_m, person.build

@@ -18,6 +18,8 @@ drivers hold one:
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
+from dataclasses import replace
 from typing import NamedTuple
 
 import numpy as np
@@ -25,6 +27,7 @@ import numpy as np
 from pepper_mj import spec
 from pepper_mj.hearing import AcousticLocalizer
 from pepper_mj.observation import Angles, sensed_state
+from pepper_mj.scenes.people import Person
 from pepper_mj.scenes.scene import Scene
 from pepper_mj.sensors import (
     Capture,
@@ -127,6 +130,8 @@ class PepperSim:
         self._target = np.zeros(3)
         self._waypoint_progress: list[int] = []
         self._fault: str | None = None
+        self.on_tick: Callable[[float], None] | None = None
+        """Called at every control tick with its length, before the physics (a hall's crowd moves)."""
 
     # -- staging --------------------------------------------------------------------------
     def stage(self, scene: Scene, rng: np.random.Generator) -> None:
@@ -147,6 +152,13 @@ class PepperSim:
         self._fault = None
         self.localizer.reset(rng, scene.sound or self.config.sound, room)
         self._listen()
+
+    def show(self, people: tuple[Person, ...], reshaped: Sequence[bool]) -> None:
+        """The scene's people as they stand now (a crowd's, moved by someone else), the robot and its
+        hearing going on as they are; ``reshaped`` as :meth:`SceneSlots.show` takes it."""
+        self.scene = replace(self.scene, people=people)
+        self.slots.show(people, self.data, reshaped)
+        self._waypoint_progress = [0] * len(people)
 
     @property
     def time(self) -> float:
@@ -215,6 +227,8 @@ class PepperSim:
         limit = self._speed * CONTROL_TICK_S
         self.data.ctrl[self._ctrl] = ctrl + np.minimum(np.maximum(self._target - ctrl, -limit), limit)
         time = self.data.time
+        if self.on_tick is not None:
+            self.on_tick(CONTROL_TICK_S)
         walk_people(self.scene, self.slots, self.data, self._waypoint_progress, CONTROL_TICK_S)
         mujoco.mj_step(self.model, self.data, nstep=self._substeps)
         counts = self.data.warning.number

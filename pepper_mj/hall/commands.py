@@ -1,0 +1,76 @@
+"""``pepper-mj hall``: a hall served for hours by a policy, measured as its owner would."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from pepper_mj.arguments import engine, engine_arguments, seed
+from pepper_mj.files import FolderLock, atomic_write_text, check_output, check_unlocked, staged_folder
+from pepper_mj.hall.hall_files import bundled_halls, load_hall
+from pepper_mj.hall.report import report_md, timeline_png
+from pepper_mj.hearing import HEARINGS
+from pepper_mj.policy import load
+
+MAX_HOURS = 1000.0
+
+
+def hours(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of hours, got {text!r}") from None
+    if not 0.0 < value <= MAX_HOURS:
+        raise argparse.ArgumentTypeError(f"expected hours above 0 and at most {MAX_HOURS:g}, got {text!r}")
+    return value
+
+
+def add_hall_command(sub) -> None:
+    names = ", ".join(bundled_halls()) or "shop, corridor, museum"
+    hall = sub.add_parser(
+        "hall",
+        help="continuous service: a hall's passers-by, visitors and callers for hours, the owner's figures",
+        description="Run SPEC in a hall (a hall file, docs/hall-files.md, or a bundled one: "
+        f"{names}) for H simulated hours of JuPedSim pedestrians in the MuJoCo world, each hour an independent "
+        "seeded shard, and write DIR/hall.json (the summary, each hour's, every visitor's record and every "
+        "greeting), DIR/report.md and DIR/timeline.png. --compare runs other policies on the same arrivals "
+        "into the same report.",
+    )
+    hall.add_argument("--hall", required=True, metavar="FILE", help=f"a hall file or one of {names}")
+    hall.add_argument("--policy", required=True, metavar="SPEC", help="checkpoint path or builtin:NAME")
+    hall.add_argument("--compare", nargs="+", default=[], metavar="SPEC",
+                      help="policies to run on the same arrivals, side by side (e.g. builtin:basic-awareness)")
+    hall.add_argument("--hours", type=hours, default=1.0, metavar="H", help="simulated hours (default 1)")
+    hall.add_argument("--seed", type=seed, default=0, help="default 0")
+    hall.add_argument("--hearing", choices=HEARINGS, default="model",
+                      help="the sound localiser: the model or the microphones in the hall's room (default model)")
+    hall.add_argument("--out", type=Path, default=Path("out/hall"), help="report folder (default out/hall)")
+    engine_arguments(hall, "serial")
+    hall.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    hall.set_defaults(func=hall_command)
+
+
+def hall_command(args: argparse.Namespace) -> int:
+    from pepper_mj.hall.run import run_hall  # JuPedSim: the hall extra
+
+    check_output(args.out, "--out", folder=True)
+    check_unlocked(args.out)
+    load_hall(args.hall)  # a bad hall file fails here, in one line, before any work
+    policies = [args.policy, *args.compare]
+    for spec in policies:
+        load(spec)
+    with engine(args) as pool:
+        result = run_hall(args.hall, policies, args.hours, args.seed, pool, args.hearing, not args.no_progress)
+    shards = [t for t in result.pop("_timeline") if t]
+    timeline = {"samples": [s for t in shards for s in t["samples"]],
+                "actions": [a for t in shards for a in t["actions"]]}
+    with FolderLock(args.out), staged_folder(args.out, last=["report.md"]) as folder:
+        atomic_write_text(folder / "hall.json", json.dumps(result, indent=1) + "\n")
+        timeline_png(timeline, folder / "timeline.png")
+        atomic_write_text(folder / "report.md", report_md(result, "timeline.png"))
+    s = result["summary"]
+    greeted = "-" if s["greeted_wanted"] is None else f"{100 * s['greeted_wanted']:.1f} %"
+    print(f"{result['hall']}, {s['hours']:g} h: {s['wanted']} wanted the robot, {greeted} greeted; "
+          f"wrote {args.out / 'report.md'}")
+    return 0

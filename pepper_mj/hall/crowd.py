@@ -1,0 +1,312 @@
+"""The people of a hall, moved by JuPedSim: who arrives, where they go, how long they wait.
+
+JuPedSim's collision-free speed model (Tordeux et al. 2016) walks everyone
+through the hall's floor (furniture and Pepper's base cut out): routing,
+avoidance and bunching at the robot are its. This module decides where each
+person wants to go and when, by kind (docs/hall-files.md):
+
+* a passer-by crosses from their entrance to an exit;
+* a visitor (a child too, shorter) walks up to 0.6-1.2 m in front of Pepper,
+  stops facing it, waits up to their patience, and leaves if not greeted;
+* a caller stops 2-4 m away (anywhere, behind the robot too), speaks towards
+  it in bursts, walks up once the robot's gaze is on them, and leaves when
+  their patience ends;
+* a seated visitor sits at a bench for a while, facing where they like.
+
+A greeted visitor or caller talks until the conversation ends, then leaves.
+Positions are kept on the hall's floor; :meth:`Crowd.people` gives them in the
+robot's start frame, as the MuJoCo scene places people.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import jupedsim as jps
+import numpy as np
+import shapely
+import shapely.ops
+
+from pepper_mj import spec
+from pepper_mj.hall.hall_files import KINDS, PEPPER_CLEARANCE_M, Door, Hall, Point
+from pepper_mj.scenes.people import Person
+
+DT_S = 0.01
+"""JuPedSim's step (its default); the robot's 20 ms tick is two of them."""
+RADIUS_M = 0.2
+ARRIVED_M = 0.3
+"""A person this close to where they were going has arrived there."""
+FACED_DEG = 15.0
+"""A caller walks up once the robot's gaze is this close to them."""
+BURST_S = (1.2, (2.0, 4.0))
+"""A caller's bursts: 1.2 s of speech, then a silence drawn in 2-4 s."""
+GIVE_UP_WALKING_S = 90.0
+"""Someone who could not reach their place in this long goes away (a blocked approach)."""
+STANDING = ("waiting", "calling", "talking", "seated")
+
+
+@dataclass
+class Visitor:
+    """One person's stay in the hall, as the owner's figures need it (times in robot seconds)."""
+
+    id: int
+    kind: str
+    entered_s: float
+    height_m: float
+    build: float
+    patience_s: float
+    exit: int
+    state: str = "walking"
+    """walking (to their place), waiting, calling, approaching, talking, seated, leaving, gone."""
+    wanted_s: float | None = None
+    """When they started wanting the robot: stopped in front of it, or first called."""
+    greeted_s: list[float] = field(default_factory=list)
+    left_s: float | None = None
+    spot: Point | None = None
+    until_s: float = math.inf
+    speaking: bool = False
+    next_burst_s: float = 0.0
+    agent: int = -1
+    heading: float = 0.0
+    stay_s: float = 0.0
+    """How long a seated visitor sits, and which way they face."""
+    seat_heading: float = 0.0
+
+    def record(self) -> dict[str, Any]:
+        return {"id": self.id, "kind": self.kind, "entered_s": round(self.entered_s, 2),
+                "wanted_s": None if self.wanted_s is None else round(self.wanted_s, 2),
+                "greeted_s": [round(t, 2) for t in self.greeted_s],
+                "left_s": None if self.left_s is None else round(self.left_s, 2)}
+
+
+class Crowd:
+    """A hall's people over time, arriving by the hall's traffic from ``rng``."""
+
+    def __init__(self, hall: Hall, arrivals: np.random.Generator, rng: np.random.Generator) -> None:
+        self.hall, self.rng = hall, rng
+        self.arrivals = arrivals
+        """Who arrives when, who they are and where they go: its own stream, so that every policy in a
+        hall meets the same people (``rng`` draws what depends on the robot: bursts, walking up)."""
+        floor = shapely.Polygon(hall.floor)
+        blocked = [shapely.box(*f.low, *f.high) for f in hall.furniture]
+        blocked.append(shapely.Point(hall.pepper).buffer(PEPPER_CLEARANCE_M))
+        self.walkable = floor.difference(shapely.union_all(blocked))
+        self._clear = self.walkable.buffer(-RADIUS_M - 0.05)
+        self.sim = jps.Simulation(model=jps.CollisionFreeSpeedModel(), geometry=self.walkable, dt=DT_S)
+        self._exit_journeys = []
+        for door in hall.exits:
+            area = shapely.LineString([door.start, door.end]).buffer(0.4).intersection(self.walkable)
+            stage = self.sim.add_exit_stage(area)
+            self._exit_journeys.append((self.sim.add_journey(jps.JourneyDescription([stage])), stage))
+        self.visitors: dict[int, Visitor] = {}
+        self.gone: list[Visitor] = []
+        self.time_s = 0.0
+        self._next_arrival = [self._gap(door) for door in hall.entrances]
+        self._ids = 0
+
+    # -- time --------------------------------------------------------------------------------
+    def tick(self, dt: float, gaze_deg: float) -> None:
+        """``dt`` seconds of the hall, the robot looking along ``gaze_deg`` (its start frame)."""
+        self.time_s += dt
+        now = self.time_s
+        for i, door in enumerate(self.hall.entrances):
+            while self._next_arrival[i] <= now:
+                self._arrive(door, now)
+                self._next_arrival[i] += self._gap(door)
+        self.sim.iterate(max(1, round(dt / DT_S)))
+        present = {agent.id: agent for agent in self.sim.agents()}
+        for visitor in list(self.visitors.values()):
+            agent = present.get(visitor.agent)
+            if agent is None:  # through an exit
+                self._leave_hall(visitor, now)
+                continue
+            if visitor.state in ("walking", "approaching", "leaving"):
+                ox, oy = agent.orientation
+                if ox or oy:
+                    visitor.heading = math.atan2(oy, ox)
+            self._behave(visitor, agent.position, now, gaze_deg)
+
+    def _behave(self, visitor: Visitor, position: Point, now: float, gaze_deg: float) -> None:
+        state = visitor.state
+        if state in ("walking", "approaching") and visitor.spot is not None:
+            if math.dist(position, visitor.spot) < ARRIVED_M:
+                self._arrived(visitor, now)
+            elif now - visitor.until_s > GIVE_UP_WALKING_S:
+                self._go(visitor)
+        elif state == "waiting" and now - (visitor.wanted_s or now) > visitor.patience_s:
+            self._go(visitor)
+        elif state == "calling":
+            if now - (visitor.wanted_s or now) > visitor.patience_s:
+                visitor.speaking = False
+                self._go(visitor)
+                return
+            if now >= visitor.next_burst_s:
+                visitor.speaking = not visitor.speaking
+                visitor.next_burst_s = now + (BURST_S[0] if visitor.speaking else self.rng.uniform(*BURST_S[1]))
+            bearing = self.bearing_deg(position)
+            if abs(spec.wrap_deg(bearing - gaze_deg)) < FACED_DEG:
+                visitor.speaking = False
+                self._walk_to(visitor, self._front_spot(0.7, 1.0, bearing, self.rng), "approaching", now)
+        elif state == "seated" and now >= visitor.until_s:
+            self._go(visitor)
+
+    def _arrived(self, visitor: Visitor, now: float) -> None:
+        if visitor.kind == "caller" and visitor.state == "walking":
+            visitor.state, visitor.wanted_s, visitor.next_burst_s = "calling", now, now
+        elif visitor.kind == "seated":
+            visitor.state, visitor.until_s, visitor.heading = "seated", now + visitor.stay_s, visitor.seat_heading
+        else:  # a visitor, a child, or a caller who walked up
+            visitor.state = "waiting"
+            if visitor.wanted_s is None:
+                visitor.wanted_s = now
+
+    # -- who arrives ---------------------------------------------------------------------------
+    def _gap(self, door: Door) -> float:
+        return math.inf if door.rate_per_hour <= 0 else self.arrivals.exponential(3600.0 / door.rate_per_hour)
+
+    def _arrive(self, door: Door, now: float) -> None:
+        start = self._inside_door(door)
+        if list(self.sim.agents_in_range(start, 2 * RADIUS_M + 0.1)):
+            return  # the doorway is full: this arrival does not come in
+        traffic, rng = self.hall.traffic, self.arrivals
+        kind = str(rng.choice(KINDS, p=[traffic.shares[k] for k in KINDS]))
+        child = kind == "child"
+        away = [i for i, e in enumerate(self.hall.exits) if math.dist(e.middle, door.middle) > 1.5]
+        exits = away or list(range(len(self.hall.exits)))  # a passer-by goes on, not back out
+        visitor = Visitor(
+            id=self._ids, kind=kind, entered_s=now,
+            height_m=rng.uniform(1.0, 1.35) if child else rng.uniform(1.55, 1.90),
+            build=rng.uniform(0.85, 1.15), patience_s=rng.uniform(*traffic.patience_s),
+            exit=exits[int(rng.integers(len(exits)))])
+        if kind == "seated":
+            visitor.stay_s, visitor.seat_heading = rng.uniform(*traffic.seated_s), rng.uniform(-math.pi, math.pi)
+        place = {"visitor": self._standing_spot, "child": self._standing_spot, "caller": self._calling_spot,
+                 "seated": self._seat}.get(kind, lambda: None)()
+        if place is None:  # a passer-by, or nowhere to stand: on to the exit
+            journey, stage = self._exit_journeys[visitor.exit]
+            visitor.state = "leaving"
+        else:
+            journey, stage = self._journey_to(place)
+            visitor.spot, visitor.until_s = place, now
+        # added on its own journey at once: a doorway is an exit too, and an agent added on an exit's
+        # journey there is gone before it could be sent elsewhere
+        visitor.agent = self.sim.add_agent(jps.CollisionFreeSpeedModelAgentParameters(
+            position=start, journey_id=journey, stage_id=stage, desired_speed=rng.uniform(0.9, 1.4),
+            radius=RADIUS_M))
+        self._ids += 1
+        self.visitors[visitor.id] = visitor
+
+    def _inside_door(self, door: Door) -> Point:
+        """A place just inside the doorway, where a person clears the walls."""
+        t = self.arrivals.uniform(0.2, 0.8)
+        point = shapely.Point(door.start[0] + t * (door.end[0] - door.start[0]),
+                              door.start[1] + t * (door.end[1] - door.start[1]))
+        inner = shapely.ops.nearest_points(self._clear, point)[0]
+        return (float(inner.x), float(inner.y))
+
+    # -- places ---------------------------------------------------------------------------------
+    def bearing_deg(self, floor_point: Point) -> float:
+        """The bearing of a floor point from Pepper's station, in the robot's start frame."""
+        x, y = self.hall.to_robot(floor_point)
+        return math.degrees(math.atan2(y, x))
+
+    def _standing_spot(self) -> Point | None:
+        return self._front_spot(0.6, 1.2, self.arrivals.uniform(-25.0, 25.0), self.arrivals)
+
+    def _front_spot(self, near: float, far: float, bearing_deg: float, rng: np.random.Generator) -> Point | None:
+        return self._somewhere(lambda: (rng.uniform(near, far), bearing_deg + rng.uniform(-5.0, 5.0)))
+
+    def _calling_spot(self) -> Point | None:
+        return self._somewhere(lambda: (self.arrivals.uniform(2.0, 4.0), self.arrivals.uniform(-180.0, 180.0)))
+
+    def _seat(self) -> Point | None:
+        benches = [f for f in self.hall.furniture if f.seats]
+        if not benches:
+            return None
+        bench = benches[int(self.arrivals.integers(len(benches)))]
+        ring = shapely.box(*bench.low, *bench.high).buffer(0.45).exterior
+        for _ in range(20):
+            point = ring.interpolate(self.arrivals.uniform(0.0, ring.length))
+            if self._clear.contains(point):
+                return (float(point.x), float(point.y))
+        return None
+
+    def _somewhere(self, draw) -> Point | None:
+        """A floor point drawn as (distance, bearing) from Pepper, where a person fits."""
+        for _ in range(30):
+            distance, bearing = draw()
+            a = math.radians(bearing)
+            point = self.hall.to_floor((distance * math.cos(a), distance * math.sin(a)))
+            if self._clear.contains(shapely.Point(point)):
+                return point
+        return None
+
+    def _journey_to(self, spot: Point) -> tuple[int, int]:
+        stage = self.sim.add_waypoint_stage(spot, 0.1)
+        return self.sim.add_journey(jps.JourneyDescription([stage])), stage
+
+    def _walk_to(self, visitor: Visitor, spot: Point | None, state: str, now: float) -> None:
+        if spot is None:
+            self._go(visitor)
+            return
+        self.sim.switch_agent_journey(visitor.agent, *self._journey_to(spot))
+        visitor.spot, visitor.state, visitor.until_s = spot, state, now
+
+    def _go(self, visitor: Visitor) -> None:
+        """Off to their exit."""
+        journey, stage = self._exit_journeys[visitor.exit]
+        self.sim.switch_agent_journey(visitor.agent, journey, stage)
+        visitor.state, visitor.spot, visitor.speaking = "leaving", None, False
+
+    def _leave_hall(self, visitor: Visitor, now: float) -> None:
+        visitor.state, visitor.left_s = "gone", now
+        self.gone.append(self.visitors.pop(visitor.id))
+
+    # -- the robot's side -------------------------------------------------------------------------
+    def greet(self, visitor_id: int, now: float) -> bool:
+        """The robot greeted this person; True when they answer (a visitor or caller, who then talk)."""
+        visitor = self.visitors.get(visitor_id)
+        if visitor is None:
+            return False
+        visitor.greeted_s.append(now)
+        if visitor.kind in ("visitor", "child", "caller") and visitor.state != "leaving":
+            visitor.state, visitor.speaking = "talking", False
+            self._hold(visitor)
+            return True
+        return False
+
+    def _hold(self, visitor: Visitor) -> None:
+        """Stand where they are (a waypoint at their feet)."""
+        agent = self.sim.agent(visitor.agent)
+        here = (float(agent.position[0]), float(agent.position[1]))
+        self.sim.switch_agent_journey(visitor.agent, *self._journey_to(here))
+        visitor.spot = here
+
+    def release(self, visitor_id: int) -> None:
+        """The conversation is over: they leave."""
+        if visitor_id in self.visitors:
+            self._go(self.visitors[visitor_id])
+
+    def wanting(self) -> list[Visitor]:
+        """Those who want the robot now and have not been greeted: waiting in front of it or calling."""
+        return [v for v in self.visitors.values()
+                if v.wanted_s is not None and not v.greeted_s and v.state in ("waiting", "calling", "approaching")]
+
+    def people(self) -> list[tuple[Visitor, Person]]:
+        """Everyone in the hall as the MuJoCo scene places them (robot start frame), nearest first."""
+        shown = []
+        for visitor in self.visitors.values():
+            agent = self.sim.agent(visitor.agent)
+            x, y = self.hall.to_robot((float(agent.position[0]), float(agent.position[1])))
+            azimuth = math.degrees(math.atan2(y, x))
+            if visitor.state in ("waiting", "calling", "talking"):
+                facing = 0.0  # turned to the robot
+            else:
+                heading = math.degrees(visitor.heading) - self.hall.facing_deg
+                facing = spec.wrap_deg(heading - azimuth - 180.0)
+            seated = visitor.state == "seated"
+            shown.append((visitor, Person(azimuth, math.hypot(x, y), 0.72 * visitor.height_m if seated
+                                          else visitor.height_m, visitor.speaking, visitor.build, facing)))
+        return sorted(shown, key=lambda pair: pair[1].distance_m)

@@ -1,0 +1,68 @@
+"""The owner's figures of a day in the hall, from every visitor's record and every greeting.
+
+Who wanted the robot is the hall's ground truth (docs/hall-files.md): a person
+who stopped facing it within the interaction range, or who called it (their
+``wanted_s``), and a visitor the robot greeted as they walked up to stop in
+front of it. A greeting is wrong when someone else (or nobody) was greeted
+while a visitor or caller was waiting.
+"""
+
+from __future__ import annotations
+
+from itertools import pairwise
+from typing import Any
+
+import numpy as np
+
+COMING = ("visitor", "child", "caller")
+"""The kinds that come for the robot."""
+
+
+def wanted(visitor: dict[str, Any]) -> bool:
+    return visitor["wanted_s"] is not None or (visitor["kind"] in COMING and bool(visitor["greeted_s"]))
+
+
+def wait_s(visitor: dict[str, Any]) -> float:
+    """From stopping or the first call to the first greeting (0 for one greeted while walking up)."""
+    start = visitor["wanted_s"] if visitor["wanted_s"] is not None else visitor["greeted_s"][0]
+    return max(visitor["greeted_s"][0] - start, 0.0)
+
+
+def summary(visitors: list[dict[str, Any]], greetings: list[dict[str, Any]], hours: float) -> dict[str, Any]:
+    """The figures of one run (or one hour of it)."""
+    want = [v for v in visitors if wanted(v)]
+    greeted = [v for v in want if v["greeted_s"]]
+    waits = np.array([wait_s(v) for v in greeted])
+    passers = [v for v in visitors if v["kind"] == "passer_by"]
+    in_a_row = sum(a["visitor"] is not None and a["visitor"] == b["visitor"] for a, b in pairwise(greetings))
+    return {
+        "hours": hours,
+        "visitors": len(visitors),
+        "wanted": len(want),
+        "greeted_wanted": len(greeted) / len(want) if want else None,
+        "wait_p50_s": float(np.percentile(waits, 50)) if waits.size else None,
+        "wait_p90_s": float(np.percentile(waits, 90)) if waits.size else None,
+        "left_ungreeted": len(want) - len(greeted),
+        "passers_by": len(passers),
+        "passers_by_greeted": sum(bool(v["greeted_s"]) for v in passers) / len(passers) if passers else None,
+        "greetings": len(greetings),
+        "greetings_of_nobody": sum(g["visitor"] is None for g in greetings),
+        "wrong_person": sum(g["wrong"] for g in greetings) / len(greetings) if greetings else 0.0,
+        "greeted_twice": sum(len(v["greeted_s"]) > 1 for v in visitors),
+        "greeted_twice_in_a_row": in_a_row,
+    }
+
+
+def per_hour(shards: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    return [{"hour": s["hour"], **summary(s["visitors"], s["greetings"], round(s["seconds"] / 3600.0, 4))}
+            for s in shards]
+
+
+def combined(shards: list[dict[str, Any]]) -> dict[str, Any]:
+    """The figures of every shard together, summed in hour order."""
+    shards = sorted(shards, key=lambda s: s["hour"])
+    visitors = [v for s in shards for v in s["visitors"]]
+    greetings = [g for s in shards for g in s["greetings"]]
+    hours = round(sum(s["seconds"] for s in shards) / 3600.0, 4)
+    return {**summary(visitors, greetings, hours),
+            "pool_overflow": float(np.mean([s["pool_overflow"] for s in shards])) if shards else 0.0}

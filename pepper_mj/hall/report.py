@@ -1,0 +1,103 @@
+"""The hall's report: the owner's figures per run and per hour, the policies side by side, and a
+timeline of the busiest ten minutes (who was how far from Pepper, what the robot did)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+WINDOW_S = 600.0
+KIND_COLOURS = {"passer_by": "0.6", "visitor": "tab:blue", "child": "tab:cyan", "caller": "tab:red",
+                "seated": "tab:green"}
+ROWS = (("wanted", "wanted the robot", "{:d}"), ("greeted_wanted", "of them greeted", "{:.1%}"),
+        ("wait_p50_s", "wait to greeting, median (s)", "{:.1f}"), ("wait_p90_s", "wait to greeting, p90 (s)", "{:.1f}"),
+        ("left_ungreeted", "left ungreeted", "{:d}"), ("passers_by", "passers-by", "{:d}"),
+        ("passers_by_greeted", "passers-by greeted", "{:.1%}"), ("wrong_person", "wrong-person greetings", "{:.1%}"),
+        ("greetings_of_nobody", "greetings of nobody", "{:d}"), ("greeted_twice", "greeted twice", "{:d}"),
+        ("greeted_twice_in_a_row", "greeted twice in a row", "{:d}"), ("pool_overflow",
+                                                                        "ticks with > 4 people in camera range",
+                                                                        "{:.2%}"))
+
+
+def _cell(value: Any, form: str) -> str:
+    return "-" if value is None else form.format(value)
+
+
+def busiest_window(samples: list, window_s: float = WINDOW_S) -> tuple[float, float]:
+    """The ten minutes with the most people-seconds within 4 m of Pepper."""
+    if not samples:
+        return 0.0, window_s
+    times = [t for t, _, _ in samples]
+    crowd = [sum(d < 4.0 for *_, d in people) for _, _, people in samples]
+    best, best_start, j, total = -1, times[0], 0, 0
+    for i, t in enumerate(times):
+        total += crowd[i]
+        while times[j] < t - window_s:
+            total -= crowd[j]
+            j += 1
+        if total > best:
+            best, best_start = total, max(t - window_s, times[0])
+    return best_start, best_start + window_s
+
+
+def timeline_png(timeline: dict[str, Any], out: Path) -> tuple[float, float]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    samples, actions = timeline["samples"], timeline["actions"]
+    start, end = busiest_window(samples)
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(11, 6), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+    tracks: dict[int, list] = {}
+    for t, _, people in samples:
+        if start <= t <= end:
+            for vid, kind, _state, _, distance in people:
+                tracks.setdefault(vid, [kind, [], []])
+                tracks[vid][1].append((t - start) / 60.0)
+                tracks[vid][2].append(distance)
+    for kind, xs, ys in tracks.values():
+        top.plot(xs, ys, color=KIND_COLOURS.get(kind, "k"), lw=1.2)
+    for kind, colour in KIND_COLOURS.items():
+        top.plot([], [], color=colour, label=kind.replace("_", "-"))
+    top.axhline(1.5, color="k", ls=":", lw=0.8)
+    top.set_ylim(0, 8)
+    top.set_ylabel("distance from Pepper (m)")
+    top.legend(loc="upper right", ncol=5, fontsize=8)
+    names = ["WAIT", "BODY_LEFT", "BODY_RIGHT", "HEAD_LEFT", "HEAD_RIGHT", "LOOK_UP", "LOOK_DOWN", "RESET", "INTERACT"]
+    for t, name in actions:
+        if start <= t <= end and name != "WAIT":
+            bottom.plot((t - start) / 60.0, names.index(name) if name in names else 0, "|",
+                        color="tab:red" if name == "INTERACT" else "k", ms=8)
+    bottom.set_yticks(range(len(names)), names, fontsize=7)
+    bottom.set_xlabel(f"minutes from {start / 60.0:.0f} min into the run")
+    fig.suptitle("the busiest ten minutes: people around Pepper (dotted: the interaction range) and its actions")
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return start, end
+
+
+def report_md(result: dict[str, Any], picture: str | None) -> str:
+    policies = [result["policy"], *result["compared"]]
+    figures = [result["summary"], *result["compared"].values()]
+    lines = [f"# {result['hall']}: {result['summary']['hours']:g} simulated hours",
+             "",
+             f"Hall file `{result['hall_file']}`, seed {result['seed']}, {result['hearing']} hearing; every policy "
+             "meets the same arrivals. Who wanted the robot: who stopped facing it in its interaction range, "
+             "or called it (docs/hall-files.md).",
+             "",
+             "| | " + " | ".join(f"`{p}`" for p in policies) + " |",
+             "|---|" + "---|" * len(policies)]
+    for key, label, form in ROWS:
+        lines.append(f"| {label} | " + " | ".join(_cell(f.get(key), form) for f in figures) + " |")
+    lines += ["", f"## `{result['policy']}` hour by hour", "",
+              "| hour | wanted | greeted | wait p90 (s) | passers-by greeted | wrong person | twice in a row |",
+              "|---|---|---|---|---|---|---|"]
+    for h in result["per_hour"]:
+        lines.append(f"| {h['hour']} | {h['wanted']} | {_cell(h['greeted_wanted'], '{:.1%}')} | "
+                     f"{_cell(h['wait_p90_s'], '{:.1f}')} | {_cell(h['passers_by_greeted'], '{:.1%}')} | "
+                     f"{h['wrong_person']:.1%} | {h['greeted_twice_in_a_row']} |")
+    if picture:
+        lines += ["", f"![the busiest ten minutes]({picture})"]
+    return "\n".join(lines) + "\n"
