@@ -51,7 +51,7 @@ def test_the_wheel_installed_in_a_fresh_venv_loads_the_scene_and_runs_the_readme
     for name in ("pepper_mj/assets/pepper_mjcf/scene.xml", "pepper_mj/assets/pepper_mjcf/pepper.xml",
                  "pepper_mj/assets/pepper_mjcf/README.md", "pepper_mj/assets/pepper_mjcf/LICENSE",
                  "pepper_mj/policies/default.pt", "pepper_mj_training/configs/paper_best.toml",
-                 "pepper_mj/scenes/bundled/lobby.toml"):
+                 "pepper_mj/scenes/bundled/lobby.toml", "pepper_mj/hall/bundled/shop.toml"):
         assert name in names, name
     top_level = {name.split("/")[0] for name in names if not name.split("/")[0].endswith((".dist-info", ".data"))}
     assert top_level == {"pepper_mj", "pepper_mj_training"}, top_level
@@ -70,15 +70,16 @@ def test_the_wheel_installed_in_a_fresh_venv_loads_the_scene_and_runs_the_readme
         "import pepper_mj, importlib.util as u\n"
         "from pepper_mj.worlds.mujoco_scene import asset_dir, build_model\n"
         "from pepper_mj.scenes.scene_files import scene_file_path\n"
+        "from pepper_mj.hall.hall_files import hall_path\n"
         "assert build_model().nbody > 10\n"
-        "print(pepper_mj.__file__, asset_dir(), scene_file_path('lobby'), u.find_spec('training'),\n"
+        "print(pepper_mj.__file__, asset_dir(), scene_file_path('lobby'), hall_path('shop'), u.find_spec('training'),\n"
         "      u.find_spec('pepper_mj_training').origin)\n"
     )
     done = subprocess.run([python, "-c", check], capture_output=True, text=True, cwd=tmp_path, timeout=300,
                           env={"PATH": "/usr/bin:/bin", "MUJOCO_GL": "egl"})
     assert done.returncode == 0, done.stderr
-    package, folder, lobby, training, trainer = done.stdout.split()
-    assert all(path.startswith(site) for path in (package, folder, lobby, trainer)), done.stdout
+    package, folder, lobby, shop, training, trainer = done.stdout.split()
+    assert all(path.startswith(site) for path in (package, folder, lobby, shop, trainer)), done.stdout
     assert training == "None", "no top-level 'training' module is installed"
     example = re.search(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S).group(1)
     (tmp_path / "example.py").write_text(example)

@@ -1,0 +1,161 @@
+"""A day in the hall: hall files and their one-line errors, JuPedSim's people doing what their kind
+does, the owner's figures against hand-counted records, and the robot serving a hall in MuJoCo."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("jupedsim")
+
+from pepper_mj.hall.crowd import Crowd  # noqa: E402
+from pepper_mj.hall.figures import summary  # noqa: E402
+from pepper_mj.hall.hall_files import HallFileError, bundled_halls, load_hall  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+GOOD = (ROOT / "halls" / "shop.toml").read_text()
+
+
+def _hall(tmp_path: Path, text: str, name: str = "hall.toml") -> Path:
+    file = tmp_path / name
+    file.write_text(text)
+    return file
+
+
+def test_the_bundled_halls_load_and_the_format_page_shows_a_valid_one(tmp_path: Path) -> None:
+    assert set(bundled_halls()) == {"shop", "corridor", "museum"}
+    for name in bundled_halls():
+        hall = load_hall(name)
+        assert hall.arrivals_per_hour > 0 and hall.entrances and hall.exits
+    page = (ROOT / "docs" / "hall-files.md").read_text()
+    block = re.search(r"```toml\n(.*?)```", page, re.S).group(1)
+    assert load_hall(_hall(tmp_path, block)).name == "shop entrance"
+
+
+@pytest.mark.parametrize("change, line, message", [
+    (("[10, 8], [0, 8], [0, 0]]", "[10, 8], [0, 8]]"), 4, "floor: the polygon is not closed"),
+    (("from = [0, 2]\nto = [0, 4]\nrate", "from = [-1, 2]\nto = [0, 4]\nrate"), 15,
+     "entrance.from: the entrance 'street door' at [-1.0, 2.0] is not on the floor's edge (1.00 m away)"),
+    (("at = [4.0, 5.5]", "at = [0.1, 5.5]"), 10, "pepper.at: Pepper at [0.1, 5.5] stands in or outside a wall"),
+    (("at = [4.0, 5.5]", "at = [8.0, 6.5]"), 10, "pepper.at: Pepper at [8.0, 6.5] stands in the counter"),
+    (("rate_per_hour = 90", "rate_per_hour = -5"), 17, "entrance.rate_per_hour: the rate is negative (-5)"),
+    (("passer_by = 0.70", "passer_by = 0.60"), 35, "traffic: the shares of"),
+])
+def test_a_bad_hall_file_is_one_line_naming_the_file_line_and_key(tmp_path, change, line, message) -> None:
+    old, new = change
+    assert old in GOOD
+    file = _hall(tmp_path, GOOD.replace(old, new, 1))
+    with pytest.raises(HallFileError) as err:
+        load_hall(file)
+    text = str(err.value)
+    assert text.startswith(f"{file}:{line}: {message}"), text
+    assert "\n" not in text
+
+
+def test_the_cli_refuses_a_bad_hall_in_one_line_before_any_work(tmp_path: Path) -> None:
+    file = _hall(tmp_path, GOOD.replace("rate_per_hour = 90", "rate_per_hour = -5"))
+    done = subprocess.run([sys.executable, "-m", "pepper_mj", "hall", "--hall", str(file), "--policy",
+                           "builtin:scripted", "--out", str(tmp_path / "out")], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1 and "rate is negative" in done.stderr
+    assert not (tmp_path / "out" / "hall.json").exists()
+
+
+def _only(kind: str, tmp_path: Path, rate: int = 240) -> Path:
+    shares = "\n".join(f"{k} = {1.0 if k == kind else 0.0}" for k in
+                       ("passer_by", "visitor", "caller", "child", "seated"))
+    text = re.sub(r"\[traffic\].*", f"[traffic]\n{shares}\npatience_s = [30, 30]\n", GOOD, flags=re.S)
+    return _hall(tmp_path, text.replace("rate_per_hour = 90", f"rate_per_hour = {rate}"), f"{kind}.toml")
+
+
+def _run(crowd: Crowd, seconds: float, gaze_deg: float = 0.0) -> None:
+    for _ in range(int(seconds / 0.02)):
+        crowd.tick(0.02, gaze_deg)
+
+
+def test_passers_by_cross_to_the_other_door_and_never_stop(tmp_path: Path) -> None:
+    hall = load_hall(_only("passer_by", tmp_path))
+    crowd = Crowd(hall, np.random.default_rng(1), np.random.default_rng(2))
+    _run(crowd, 120.0)
+    assert len(crowd.gone) >= 3
+    for visitor in crowd.gone:
+        assert visitor.wanted_s is None and hall.exits[visitor.exit].name == "to the shelves"
+        # across the 10 m floor from 0.25 m inside the door to the exit's 0.4 m area, at 1.4 m/s at most
+        assert visitor.left_s - visitor.entered_s > (10.0 - 0.25 - 0.4) / 1.4
+
+
+def test_a_visitor_stops_in_front_of_pepper_facing_it_then_leaves_when_patience_ends(tmp_path: Path) -> None:
+    hall = load_hall(_only("visitor", tmp_path, rate=30))
+    crowd = Crowd(hall, np.random.default_rng(3), np.random.default_rng(4))
+    while not any(v.state == "waiting" for v in crowd.visitors.values()):
+        _run(crowd, 1.0)
+        assert crowd.time_s < 600
+    visitor, person = next((v, p) for v, p in crowd.people() if v.state == "waiting")
+    assert 0.6 - 0.3 <= person.distance_m <= 1.2 + 0.3 and abs(person.azimuth_deg) <= 30.0
+    assert person.facing_deg == 0.0 and not person.speaking
+    assert crowd.wanting() and crowd.wanting()[0].id == visitor.id
+    _run(crowd, 40.0)  # patience 30 s
+    assert visitor.state in ("leaving", "gone") and not visitor.greeted_s
+
+
+def test_a_caller_calls_in_bursts_and_walks_up_once_the_robot_looks_at_them(tmp_path: Path) -> None:
+    hall = load_hall(_only("caller", tmp_path, rate=30))
+    crowd = Crowd(hall, np.random.default_rng(5), np.random.default_rng(6))
+    while not any(v.state == "calling" for v in crowd.visitors.values()):
+        _run(crowd, 0.5, gaze_deg=179.0)
+        assert crowd.time_s < 600
+    caller = next(v for v in crowd.visitors.values() if v.state == "calling")
+    speaking = []
+    for _ in range(300):  # 6 s looking elsewhere: bursts of speech with silences between
+        crowd.tick(0.02, gaze_deg=_away(crowd, caller))
+        speaking.append(caller.speaking)
+    assert any(speaking) and not all(speaking)
+    bearing = crowd.bearing_deg(tuple(crowd.sim.agent(caller.agent).position))
+    _run(crowd, 10.0, gaze_deg=bearing)
+    person = next(p for v, p in crowd.people() if v.id == caller.id)
+    assert caller.state == "waiting" and person.distance_m < 1.5 and not caller.speaking
+
+
+def _away(crowd: Crowd, visitor) -> float:
+    return crowd.bearing_deg(tuple(crowd.sim.agent(visitor.agent).position)) + 90.0
+
+
+def test_the_owners_figures_match_a_hand_count() -> None:
+    v = lambda i, kind, wanted, greeted: {"id": i, "kind": kind, "entered_s": 0.0, "wanted_s": wanted,  # noqa: E731
+                                          "greeted_s": greeted, "left_s": 100.0}
+    visitors = [v(0, "visitor", 10.0, [12.0]), v(1, "visitor", 20.0, []), v(2, "caller", 30.0, [40.0, 90.0]),
+                v(3, "passer_by", None, [50.0]), v(4, "passer_by", None, []), v(5, "child", None, [60.0])]
+    greetings = [{"visitor": 0, "wrong": False}, {"visitor": 2, "wrong": False}, {"visitor": 3, "wrong": True},
+                 {"visitor": 5, "wrong": False}, {"visitor": 2, "wrong": False}, {"visitor": 2, "wrong": False}]
+    s = summary(visitors, greetings, 1.0)
+    # wanted: 0, 1, 2 (stopped or called) and 5 (greeted walking up); greeted 0, 2, 5; waits 2, 10, 0
+    assert (s["wanted"], s["left_ungreeted"]) == (4, 1) and s["greeted_wanted"] == 0.75
+    assert s["wait_p50_s"] == 2.0 and math.isclose(s["wait_p90_s"], 2.0 + 0.8 * 8.0)
+    assert (s["passers_by"], s["passers_by_greeted"]) == (2, 0.5)
+    assert math.isclose(s["wrong_person"], 1 / 6) and s["greeted_twice"] == 1 and s["greeted_twice_in_a_row"] == 1
+
+
+def test_the_robot_serves_a_hall_in_mujoco_and_greets_the_visitor(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, "-m", "pepper_mj", "hall", "--hall", str(_only("visitor", tmp_path, 60)),
+                           "--policy", "builtin:scripted", "--hours", "0.03", "--seed", "3", "--out", str(out),
+                           "--no-progress"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    result = json.loads((out / "hall.json").read_text())
+    s = result["summary"]
+    assert s["wanted"] >= 1 and s["greeted_wanted"] > 0 and s["wrong_person"] == 0.0
+    assert result["greetings"] and all(g["answered"] and g["kind"] == "visitor" for g in result["greetings"])
+    # whoever was not greeted came while the robot talked to someone else (a conversation holds it)
+    talks = [(g["time_s"], next(v["left_s"] for v in result["visitors"] if v["id"] == g["visitor"]))
+             for g in result["greetings"]]
+    for visitor in result["visitors"]:
+        if not visitor["greeted_s"]:
+            assert any(start <= visitor["wanted_s"] <= end for start, end in talks), visitor
+    assert (out / "timeline.png").stat().st_size > 10_000 and "timeline.png" in (out / "report.md").read_text()
