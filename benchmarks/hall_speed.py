@@ -45,7 +45,7 @@ def main() -> None:
         crowd.tick(0.02, 0.0)
     alone = time.perf_counter() - start
     people = len(service.crowd.gone) + len(service.crowd.visitors)
-    print(f"{hall.name}: {seconds / 60:g} simulated minutes, {people} people, {len(service.greetings)} greetings")
+    print(f"{hall.name}: {seconds / 60:g} simulated minutes, {people} people, {len(service.scene.greetings)} greetings")
     print(f"served by builtin:default: {served:7.1f} s wall ({served * 3600 / seconds:6.1f} s per simulated hour; "
           "target <= 120)")
     print(f"pedestrians alone:         {alone:7.1f} s wall ({alone * 3600 / seconds:6.1f} s per simulated hour)")

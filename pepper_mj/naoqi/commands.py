@@ -14,6 +14,8 @@ from typing import Any
 
 from pepper_mj.arguments import cases, hearing_arguments, hearing_world, rate, scene_arguments, seconds, seed
 from pepper_mj.files import atomic_write_text, check_output
+from pepper_mj.hall import figures
+from pepper_mj.hall.hall_files import load_hall
 from pepper_mj.interrupts import Interrupts
 from pepper_mj.naoqi.loop import LoopConfig, run_loop
 from pepper_mj.naoqi.qi_robot import QiRobot, QiRobotConfig
@@ -47,6 +49,9 @@ def add_robot_commands(sub: Any) -> None:
     )
     rs.add_argument("--listen", default="tcp://127.0.0.1:9559", metavar="URL", help="default tcp://127.0.0.1:9559")
     scene_arguments(rs)
+    rs.add_argument("--hall", metavar="FILE", help="stand in a hall (a hall file or shop, corridor, museum) for the "
+                    "whole run, people coming and going, instead of staging scenes (docs/hall-files.md); --json "
+                    "then writes every visitor's record, every greeting and the owner's figures")
     hearing_arguments(rs)
     rs.add_argument("--time-factor", type=rate, default=1.0, metavar="X", help="robot seconds per second (default 1)")
     rs.add_argument("--seed", type=seed, default=0, help="scene seed (default 0)")
@@ -88,8 +93,13 @@ def serve_command(args: argparse.Namespace) -> int:
 
     if args.episodes < 0:
         raise ValueError(f"--episodes must not be negative, got {args.episodes}")
+    hall = None
+    if args.hall is not None:
+        if args.scenes is not None or args.episodes:
+            raise ValueError("--hall stands the robot in a hall for the whole run: it takes no --scenes or --episodes")
+        hall = load_hall(args.hall)
     config = VirtualConfig(seed=args.seed, time_factor=args.time_factor, episodes=args.episodes,
-                           world=hearing_world(args))
+                           world=hearing_world(args), hall=hall)
     staged = cases(args) or paper_cases()
     quiet_qi_logs()
     robot = VirtualPepper(staged, config)
@@ -124,9 +134,16 @@ def serve_command(args: argparse.Namespace) -> int:
         close_session(session)
     records = list(robot.memory["PepperMJ/Episodes"])
     summary = {"episodes": records, "scenes": episode_summary(records), "said": list(robot.memory["PepperMJ/Said"])}
+    if hall is not None:
+        days = robot.stager.hall_records()
+        summary = {"hall": hall.name, "seed": args.seed,
+                   "summary": {**figures.summary(days["visitors"], days["greetings"], round(days["seconds"] / 3600, 4)),
+                               "pool_overflow": days["pool_overflow"]}, **days}
+        print(f"hall {hall.name}: {summary['summary']['wanted']} wanted the robot, "
+              f"{summary['summary']['greetings']} greetings", flush=True)
     if args.json is not None:
         atomic_write_text(args.json, json.dumps(summary, indent=2))
-    for scene, row in summary["scenes"].items():
+    for scene, row in summary.get("scenes", {}).items():
         print(f"scene {scene}: {row['successes']}/{row['episodes']} successful")
     _exit_now(0)
 

@@ -160,6 +160,17 @@ class PepperSim:
         self.slots.show(people, self.data, reshaped)
         self._waypoint_progress = [0] * len(people)
 
+    def wrap_base(self) -> None:
+        """Take whole turns out of BaseYaw (the same heading), so that a robot turning for hours stays
+        within the hinge's range."""
+        turns = round(float(self.data.qpos[self._qpos[0]]) / (2 * math.pi))
+        if turns:
+            shift = 2 * math.pi * turns
+            self.data.qpos[self._qpos[0]] -= shift
+            self.data.ctrl[self._ctrl[0]] -= shift
+            self._target[0] -= shift
+            mujoco.mj_forward(self.model, self.data)
+
     @property
     def time(self) -> float:
         """Simulated robot seconds since the scene was staged."""

@@ -29,6 +29,7 @@ from pepper_mj.naoqi.percepts import (
     speech_detected_value,
     stamp_value,
 )
+from pepper_mj.naoqi.virtual.hall_stage import HallStager
 from pepper_mj.naoqi.virtual.staging import Stager, VirtualConfig
 from pepper_mj.scenes.cases import Case, paper_cases
 from pepper_mj.sensors import Capture
@@ -82,7 +83,13 @@ class VirtualPepper:
         self._running = False
         self._thread: threading.Thread | None = None
         self.calls_waiting = 0
-        self.stager = Stager(paper_cases() if cases is None else cases, self.config, self._on_stage, self._on_record)
+        self.stager: Stager | HallStager
+        if self.config.hall is not None:
+            self.stager = HallStager(self.config.hall, self.config.seed, self.config.world, self._on_stage,
+                                     self._on_record)
+        else:
+            self.stager = Stager(paper_cases() if cases is None else cases, self.config, self._on_stage,
+                                 self._on_record)
         self.stager.stage_next(self._clock)
 
     @property
@@ -297,10 +304,11 @@ class VirtualPepper:
         self.sim.set_arm_targets(tuple(WAVE[-1][:3]))
         self._wave_start = None
 
-    def judge_terminal(self, action: Action, takes_s: float) -> None:
-        """INTERACT or RESET, judged on what the robot senses now, effective ``takes_s`` later."""
+    def judge_terminal(self, action: Action, takes_s: float) -> float:
+        """INTERACT or RESET, judged on what the robot senses now, effective ``takes_s`` later; returns
+        how much longer the call lasts (a hall's conversation after a greeting)."""
         self._sense()
-        self.stager.judge_terminal(action, self._percept, self._seen, self._clock + takes_s)
+        return self.stager.judge_terminal(action, self._percept, self._seen, self._clock + takes_s) or 0.0
 
     def say(self, text: str, animated: bool) -> float:
         """ALTextToSpeech/ALAnimatedSpeech.say: record the text (animated speech also waves), judge
@@ -311,8 +319,7 @@ class VirtualPepper:
             seconds = max(seconds, self.start_wave())
         else:
             self.touch()
-        self.judge_terminal(Action.INTERACT, takes_s=seconds)
-        return seconds
+        return seconds + self.judge_terminal(Action.INTERACT, takes_s=seconds)
 
     def stand_up(self) -> None:
         """goToPosture("StandInit"): the head to neutral; the first one after wakeUp starts judging."""

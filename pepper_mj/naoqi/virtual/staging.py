@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from pepper_mj.actions import Action
+from pepper_mj.hall.hall_files import Hall
 from pepper_mj.rewards import judge
 from pepper_mj.scenes.cases import Case, episode_seed
 from pepper_mj.scenes.scene import Scene
@@ -51,6 +52,8 @@ class VirtualConfig:
     """Stop staging after this many judged scenes (0 = forever)."""
     world: WorldSpec = field(default_factory=lambda: WorldSpec("mujoco"))
     """The MuJoCo world whose simulated robot, task and scene sampler the scenes are staged with."""
+    hall: Hall | None = None
+    """A hall to stand in for the whole run instead of scenes (``robot serve --hall``)."""
 
     def __post_init__(self) -> None:
         for name in ("time_factor", "wait_judge_s", "scene_timeout_s"):
@@ -200,12 +203,14 @@ class Stager:
             done = waiting is not None and waiting.outcome in COMPLETIONS
             self.end(waiting.outcome if done else Outcome.TIMEOUT, clock, faced)
 
-    def judge_terminal(self, action: Action, percept: Percept, seen: int | None, effective_at: float) -> None:
-        """INTERACT or RESET: judged on the percept at the moment of the call, effective after it."""
+    def judge_terminal(self, action: Action, percept: Percept, seen: int | None, effective_at: float) -> float:
+        """INTERACT or RESET: judged on the percept at the moment of the call, effective after it (the
+        call lasts no longer than its own motion here: 0 more seconds)."""
         if not self.judging or self._pending is not None or self.staged_case() is None:
-            return
+            return 0.0
         result = judge(percept, action, percept, self.task)
         self._pending = (result.outcome, greeted(percept, seen), effective_at)
+        return 0.0
 
 
 def episode_summary(records: Sequence[dict[str, Any]]) -> dict[str, dict[str, float]]:
