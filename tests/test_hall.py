@@ -159,3 +159,6 @@ def test_the_robot_serves_a_hall_in_mujoco_and_greets_the_visitor(tmp_path: Path
         if not visitor["greeted_s"]:
             assert any(start <= visitor["wanted_s"] <= end for start, end in talks), visitor
     assert (out / "timeline.png").stat().st_size > 10_000 and "timeline.png" in (out / "report.md").read_text()
+    imageio = pytest.importorskip("imageio.v2")
+    frames = list(imageio.get_reader(out / "busiest.mp4"))
+    assert len(frames) >= 200 and frames[0].shape[0] % 16 == 0  # two minutes sampled every 0.5 s

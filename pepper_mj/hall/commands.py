@@ -9,7 +9,7 @@ from pathlib import Path
 from pepper_mj.arguments import engine, engine_arguments, seed
 from pepper_mj.files import FolderLock, atomic_write_text, check_output, check_unlocked, staged_folder
 from pepper_mj.hall.hall_files import bundled_halls, load_hall
-from pepper_mj.hall.report import report_md, timeline_png
+from pepper_mj.hall.report import report_md, timeline_png, video
 from pepper_mj.hearing import HEARINGS
 from pepper_mj.policy import load
 
@@ -34,7 +34,8 @@ def add_hall_command(sub) -> None:
         description="Run SPEC in a hall (a hall file, docs/hall-files.md, or a bundled one: "
         f"{names}) for H simulated hours of JuPedSim pedestrians in the MuJoCo world, each hour an independent "
         "seeded shard, and write DIR/hall.json (the summary, each hour's, every visitor's record and every "
-        "greeting), DIR/report.md and DIR/timeline.png. --compare runs other policies on the same arrivals "
+        "greeting), DIR/report.md, DIR/timeline.png and DIR/busiest.mp4 (a top-down video of the busiest two "
+        "minutes). --compare runs other policies on the same arrivals "
         "into the same report.",
     )
     hall.add_argument("--hall", required=True, metavar="FILE", help=f"a hall file or one of {names}")
@@ -56,7 +57,7 @@ def hall_command(args: argparse.Namespace) -> int:
 
     check_output(args.out, "--out", folder=True)
     check_unlocked(args.out)
-    load_hall(args.hall)  # a bad hall file fails here, in one line, before any work
+    hall = load_hall(args.hall)  # a bad hall file fails here, in one line, before any work
     policies = [args.policy, *args.compare]
     for spec in policies:
         load(spec)
@@ -68,7 +69,8 @@ def hall_command(args: argparse.Namespace) -> int:
     with FolderLock(args.out), staged_folder(args.out, last=["report.md"]) as folder:
         atomic_write_text(folder / "hall.json", json.dumps(result, indent=1) + "\n")
         timeline_png(timeline, folder / "timeline.png")
-        atomic_write_text(folder / "report.md", report_md(result, "timeline.png"))
+        video(timeline, hall, folder / "busiest.mp4")
+        atomic_write_text(folder / "report.md", report_md(result, "timeline.png", "busiest.mp4"))
     s = result["summary"]
     greeted = "-" if s["greeted_wanted"] is None else f"{100 * s['greeted_wanted']:.1f} %"
     print(f"{result['hall']}, {s['hours']:g} h: {s['wanted']} wanted the robot, {greeted} greeted; "

@@ -3,10 +3,18 @@ timeline of the busiest ten minutes (who was how far from Pepper, what the robot
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from pepper_mj.hall.hall_files import Hall
+
 WINDOW_S = 600.0
+VIDEO_S = 120.0
+"""The video shows the busiest two minutes, four times faster than they were."""
+VIDEO_SPEEDUP = 4.0
 KIND_COLOURS = {"passer_by": "0.6", "visitor": "tab:blue", "child": "tab:cyan", "caller": "tab:red",
                 "seated": "tab:green"}
 ROWS = (("wanted", "wanted the robot", "{:d}"), ("greeted_wanted", "of them greeted", "{:.1%}"),
@@ -78,7 +86,7 @@ def timeline_png(timeline: dict[str, Any], out: Path) -> tuple[float, float]:
     return start, end
 
 
-def report_md(result: dict[str, Any], picture: str | None) -> str:
+def report_md(result: dict[str, Any], picture: str | None, film: str | None = None) -> str:
     policies = [result["policy"], *result["compared"]]
     figures = [result["summary"], *result["compared"].values()]
     lines = [f"# {result['hall']}: {result['summary']['hours']:g} simulated hours",
@@ -100,4 +108,54 @@ def report_md(result: dict[str, Any], picture: str | None) -> str:
                      f"{h['wrong_person']:.1%} | {h['greeted_twice_in_a_row']} |")
     if picture:
         lines += ["", f"![the busiest ten minutes]({picture})"]
+    if film:
+        lines += ["", f"[The busiest two minutes, from above, four times faster]({film}): rings wait or call for "
+                  "the robot, filled dots walk, sit or talk; the arrow is Pepper's gaze."]
     return "\n".join(lines) + "\n"
+
+
+def video(timeline: dict[str, Any], hall: Hall, out: Path) -> tuple[float, float]:
+    """A top-down video of the busiest two minutes: the floor, the furniture, Pepper and its gaze,
+    everyone coloured by kind (a ring: waiting or calling for the robot; filled: talking to it)."""
+    import imageio.v2 as imageio
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    samples = timeline["samples"]
+    start, end = busiest_window(samples, VIDEO_S)
+    frames = [s for s in samples if start <= s[0] <= end]
+    xs, ys = [p[0] for p in hall.floor], [p[1] for p in hall.floor]
+    height_px = 16 * max(15, round(512 * (max(ys) - min(ys) + 1) / (max(xs) - min(xs) + 1) / 16))
+    fig, ax = plt.subplots(figsize=(6.4, height_px / 80), dpi=80)  # frames in whole 16-px blocks, as H.264 wants
+    fps = max(1, round(VIDEO_SPEEDUP / (frames[1][0] - frames[0][0]))) if len(frames) > 1 else 1
+    with imageio.get_writer(out, fps=fps, codec="libx264", macro_block_size=16) as writer:
+        for t, gaze, people in frames:
+            ax.clear()
+            ax.fill(xs, ys, color="0.95", ec="k")
+            for item in hall.furniture:
+                ax.add_patch(plt.Rectangle(item.low, item.high[0] - item.low[0], item.high[1] - item.low[1],
+                                           color="tab:brown", alpha=0.5))
+            for doors, colour in ((hall.entrances, "tab:green"), (hall.exits, "tab:red")):
+                for door in doors:
+                    ax.plot([door.start[0], door.end[0]], [door.start[1], door.end[1]], color=colour, lw=4, alpha=0.6)
+            heading = math.radians(hall.facing_deg + gaze)
+            px, py = hall.pepper
+            ax.plot(px, py, "ks", ms=9)
+            ax.arrow(px, py, 0.8 * math.cos(heading), 0.8 * math.sin(heading), width=0.04, color="k")
+            for _, kind, state, azimuth, distance in people:
+                a = math.radians(azimuth)
+                fx, fy = hall.to_floor((distance * math.cos(a), distance * math.sin(a)))
+                colour = KIND_COLOURS.get(kind, "k")
+                wanting = state in ("waiting", "calling", "approaching")
+                ax.plot(fx, fy, "o", ms=9, mfc="none" if wanting else colour, mec=colour, mew=2)
+            ax.set_aspect("equal")
+            ax.set_xlim(min(xs) - 0.5, max(xs) + 0.5)
+            ax.set_ylim(min(ys) - 0.5, max(ys) + 0.5)
+            ax.set_title(f"{hall.name}, {t / 60:.1f} min", fontsize=9)
+            fig.tight_layout()
+            fig.canvas.draw()
+            writer.append_data(np.asarray(fig.canvas.buffer_rgba())[..., :3])
+    plt.close(fig)
+    return start, end

@@ -28,8 +28,8 @@ from pepper_mj.worlds.mujoco import MujocoConfig
 from pepper_mj.worlds.pepper_sim import PepperSim
 
 SLOTS = 4
-SAMPLE_S = 1.0
-"""How often the timeline is sampled."""
+SAMPLE_S = 0.5
+"""How often the timeline is sampled (the report's plot and its top-down video)."""
 
 
 @dataclass
