@@ -160,5 +160,7 @@ def test_the_robot_serves_a_hall_in_mujoco_and_greets_the_visitor(tmp_path: Path
             assert any(start <= visitor["wanted_s"] <= end for start, end in talks), visitor
     assert (out / "timeline.png").stat().st_size > 10_000 and "timeline.png" in (out / "report.md").read_text()
     imageio = pytest.importorskip("imageio.v2")
-    frames = list(imageio.get_reader(out / "busiest.mp4"))
-    assert len(frames) >= 200 and frames[0].shape[0] % 16 == 0  # two minutes sampled every 0.5 s
+    with imageio.get_reader(out / "busiest.mp4") as film:
+        meta, first = film.get_meta_data(), film.get_data(0)
+    # the run's 108 s sampled every 0.5 s, at four times speed: 216 frames at 8 per second
+    assert meta["fps"] == 8.0 and meta["duration"] * meta["fps"] >= 200 and first.shape[0] % 16 == 0

@@ -7,7 +7,9 @@ person wants to go and when, by kind (docs/hall-files.md):
 
 * a passer-by crosses from their entrance to an exit;
 * a visitor (a child too, shorter) walks up to 0.6-1.2 m in front of Pepper,
-  stops facing it, waits up to their patience, and leaves if not greeted;
+  stops facing it, waits up to their patience, and leaves if not greeted
+  (the time the robot spends talking to someone else does not count: people
+  queue for a robot that is busy);
 * a caller stops 2-4 m away (anywhere, behind the robot too), speaks towards
   it in bursts, walks up once the robot's gaze is on them, and leaves when
   their patience ends;
@@ -70,6 +72,8 @@ class Visitor:
     next_burst_s: float = 0.0
     agent: int = -1
     heading: float = 0.0
+    waited_s: float = 0.0
+    """How long they have waited for the robot while it was free."""
     stay_s: float = 0.0
     """How long a seated visitor sits, and which way they face."""
     seat_heading: float = 0.0
@@ -107,8 +111,9 @@ class Crowd:
         self._ids = 0
 
     # -- time --------------------------------------------------------------------------------
-    def tick(self, dt: float, gaze_deg: float) -> None:
-        """``dt`` seconds of the hall, the robot looking along ``gaze_deg`` (its start frame)."""
+    def tick(self, dt: float, gaze_deg: float, busy: bool = False) -> None:
+        """``dt`` seconds of the hall, the robot looking along ``gaze_deg`` (its start frame); ``busy``:
+        it is talking to someone."""
         self.time_s += dt
         now = self.time_s
         for i, door in enumerate(self.hall.entrances):
@@ -126,6 +131,8 @@ class Crowd:
                 ox, oy = agent.orientation
                 if ox or oy:
                     visitor.heading = math.atan2(oy, ox)
+            if visitor.state in ("waiting", "calling") and not busy:
+                visitor.waited_s += dt
             self._behave(visitor, agent.position, now, gaze_deg)
 
     def _behave(self, visitor: Visitor, position: Point, now: float, gaze_deg: float) -> None:
@@ -135,10 +142,10 @@ class Crowd:
                 self._arrived(visitor, now)
             elif now - visitor.until_s > GIVE_UP_WALKING_S:
                 self._go(visitor)
-        elif state == "waiting" and now - (visitor.wanted_s or now) > visitor.patience_s:
+        elif state == "waiting" and visitor.waited_s > visitor.patience_s:
             self._go(visitor)
         elif state == "calling":
-            if now - (visitor.wanted_s or now) > visitor.patience_s:
+            if visitor.waited_s > visitor.patience_s:
                 visitor.speaking = False
                 self._go(visitor)
                 return

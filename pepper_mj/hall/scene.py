@@ -28,6 +28,8 @@ from pepper_mj.worlds.mujoco import MujocoConfig
 from pepper_mj.worlds.pepper_sim import PepperSim
 
 SLOTS = 4
+FAREWELL_S = 3.0
+"""A conversation ends with the person walking off while the robot says goodbye."""
 SAMPLE_S = 0.5
 """How often the timeline is sampled (the report's plot and its top-down video)."""
 
@@ -70,6 +72,8 @@ class HallScene:
         self.timeline: list[tuple[float, float, list[tuple[int, str, str, float, float]]]] = []
         self.shown: list[int] = []
         """Whose figures the person slots hold, slot by slot (visitor ids)."""
+        self.talking_with: int | None = None
+        """Whom the robot is talking to (a conversation, its goodbye included)."""
         self._ticks = self._crowded = 0
         self._next_sample = 0.0
         self.sim.on_tick = self._tick
@@ -83,7 +87,7 @@ class HallScene:
         return math.degrees(base + yaw)
 
     def _tick(self, dt: float) -> None:
-        self.crowd.tick(dt, self.gaze_deg())
+        self.crowd.tick(dt, self.gaze_deg(), busy=self.talking_with is not None)
         people = self.crowd.people()
         self._ticks += 1
         self._crowded += sum(body_in_range(p.distance_m) for _, p in people) > SLOTS
@@ -111,13 +115,25 @@ class HallScene:
 
     def greet(self, visitor_id: int | None, began_s: float) -> float:
         """The robot greeted ``visitor_id`` (None: nobody in view) in a greeting that began at ``began_s``;
-        returns how long the conversation that follows holds the robot (0: nobody answered)."""
+        returns how long the conversation that follows holds the robot before its goodbye (0: nobody
+        answered)."""
         waiting = [v.id for v in self.crowd.wanting()]
         visitor = None if visitor_id is None else self.crowd.visitors.get(visitor_id)
         answered = visitor is not None and self.crowd.greet(visitor.id, began_s)
         self.greetings.append(Greeting(began_s, visitor_id, None if visitor is None else visitor.kind, answered,
                                        bool(waiting) and visitor_id not in waiting, waiting))
-        return float(self.rng.uniform(*self.hall.traffic.conversation_s)) if answered else 0.0
+        if not answered:
+            return 0.0
+        self.talking_with = visitor_id
+        return float(self.rng.uniform(*self.hall.traffic.conversation_s))
+
+    def say_goodbye(self) -> None:
+        """The conversation is over: the person walks off (for ``FAREWELL_S``, the goodbye)."""
+        if self.talking_with is not None:
+            self.crowd.release(self.talking_with)
+
+    def conversation_over(self) -> None:
+        self.talking_with = None
 
     def records(self, offset_s: float = 0.0) -> dict[str, Any]:
         """Everyone who came, every greeting, on a clock starting at ``offset_s``."""

@@ -4,12 +4,12 @@ The policy acts as the deployment loop drives it, one state at a time, and the
 robot does what the robot bridge (:class:`~pepper_mj.naoqi.qi_robot.QiRobot`)
 makes a Pepper do. After INTERACT the greeted person (the one whose face or
 body the deciding state held) answers if they came for the robot: a
-conversation holds the robot for a drawn time, then they leave. After INTERACT
-and RESET the policy's memory is reset, the held sound dropped and the heading
-the robot then has becomes the one RESET returns to; RESET puts the head to
-neutral and turns the base back to that heading. A held sound expires 15 s
-after its last reading. So the same hall run here and behind the virtual
-Pepper over qi (``robot serve --hall``) is the same service.
+conversation holds the robot for a drawn time, then they walk off while it
+says goodbye. After INTERACT and RESET the robot looks ahead from its post
+again (head neutral, base at the station's heading), its policy's memory is
+reset and the held sound dropped; a held sound expires 15 s after its last
+reading. So the same hall run here and behind the virtual Pepper over qi
+(``robot serve --hall``) is the same service.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from typing import Any
 
 from pepper_mj.actions import Action
 from pepper_mj.hall.hall_files import Hall
-from pepper_mj.hall.scene import HallScene, hall_config
+from pepper_mj.hall.scene import FAREWELL_S, HallScene, hall_config
 from pepper_mj.observation import VOICE_FIELDS
 from pepper_mj.policy import Policy
 from pepper_mj.task import greeted
@@ -38,7 +38,6 @@ class HallService:
         self.sim, self.crowd = self.scene.sim, self.scene.crowd
         self.voice = policy.state == VOICE_FIELDS
         self.actions: list[tuple[float, str]] = []
-        self._start_base = 0.0  # radians: the heading RESET returns to
 
     def run(self, seconds: float) -> None:
         """Serve for ``seconds`` of robot time."""
@@ -60,19 +59,16 @@ class HallService:
                 talk = scene.greet(who, began)
                 if talk:
                     sim.run(talk)
-                    self.crowd.release(who)
-            elif action is Action.RESET:
-                for joint, target in zip(("BaseYaw", "HeadYaw", "HeadPitch"), (self._start_base, 0.0, 0.0),
-                                         strict=True):
-                    sim.set_joint_target(joint, target)
-                sim.move(self.config.max_motion_s)
+                    scene.say_goodbye()
+                    sim.run(FAREWELL_S)
+                    scene.conversation_over()
             else:
                 perform(sim, action, self.config)
             if action in (Action.INTERACT, Action.RESET):
+                sim.wrap_base()  # the post is a heading, not a count of turns
+                perform(sim, Action.RESET, self.config)
                 policy.reset()
                 sim.localizer.hold.clear()
-                sim.wrap_base()
-                self._start_base = float(sim.joint_angles()[0])
         if sim.fault is not None:
             raise RuntimeError(f"the hall's physics failed: {sim.fault}")
 

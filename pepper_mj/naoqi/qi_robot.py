@@ -13,8 +13,10 @@ consumed) and ``sound_hold_s`` of robot time after its last reading.
 Commands: head steps through ``setAngles`` at ``head_speed_fraction``,
 clamped to the joint ranges, then a short wait until the head is there; base steps
 through ``moveTo(0, 0, theta)``;
-RESET is ``goToPosture("StandInit")`` and a turn back to the heading the
-episode started at; INTERACT is ``ALAnimatedSpeech.say`` with a wave.
+RESET is ``goToPosture("StandInit")`` and a turn back to the robot's post (the
+heading the run started with); INTERACT is ``ALAnimatedSpeech.say`` with a
+wave, then the head ahead again and the same turn back to the post, so each
+next stimulus is met from the post, as each episode starts at home.
 
 Every call has a deadline (``call_timeout_s``, ``motion_timeout_s`` for the
 blocking motions and speech) and is cut short when the run ends (the
@@ -371,13 +373,15 @@ class QiRobot(Robot):
             return self._motion("ALMotion", "moveTo", 0.0, 0.0, step_of[1])
         if action is Action.RESET:
             sent = self._motion("ALRobotPosture", "goToPosture", "StandInit", 0.5)
-            back = spec.rad(spec.wrap_deg(self._start_heading - self._odometry()))
-            if abs(back) > 1e-3:
-                self._motion("ALMotion", "moveTo", 0.0, 0.0, back)
-        else:  # INTERACT
+        else:  # INTERACT, then the head looks ahead again, as at the start of a run
             sent = self._motion("ALAnimatedSpeech", "say", self.config.greeting)
+            fraction = min(max(self.config.head_speed_fraction, 0.01), 1.0)
+            self._call("ALMotion", "setAngles", list(keys.HEAD_JOINTS), [0.0, 0.0], fraction)
+        # either way the base turns back to its post, the heading the run started with
+        back = spec.rad(spec.wrap_deg(self._start_heading - self._odometry()))
+        if abs(back) > 1e-3:
+            self._motion("ALMotion", "moveTo", 0.0, 0.0, back)
         self._forget_sound()
-        self._start_heading = self._odometry()
         # the posture and the speech animation moved the head: steps go on from where it is now
         commanded = self._call("ALMotion", "getAngles", list(keys.HEAD_JOINTS), False)
         self._head = dict(zip(keys.HEAD_JOINTS, (float(a) for a in commanded), strict=True))

@@ -5,8 +5,8 @@ the robot stands in a :class:`~pepper_mj.hall.scene.HallScene` from the moment
 the server starts: JuPedSim's people move at every physics tick, whatever the
 client does. ALAnimatedSpeech.say (the bridge's INTERACT) greets the person
 whose face or body the robot senses then; if they came for the robot, the
-conversation that follows is part of the speech, so the call returns when it
-ends and the person then leaves (serve with ``--time-factor`` so that the
+conversation that follows, and its goodbye while the person walks off, are
+part of the speech, so the call returns when they end (serve with ``--time-factor`` so that the
 longest conversation stays within the bridge's 10 s deadline for a speech:
 5 or more for the bundled halls). Nothing is judged episode by episode; the
 owner's figures come from the hall's records (``robot serve --hall ... --json``).
@@ -20,7 +20,7 @@ from typing import Any
 
 from pepper_mj.actions import Action
 from pepper_mj.hall.hall_files import Hall
-from pepper_mj.hall.scene import HallScene, hall_config
+from pepper_mj.hall.scene import FAREWELL_S, HallScene, hall_config
 from pepper_mj.task import Outcome, Percept, greeted
 from pepper_mj.worlds import WorldSpec
 
@@ -45,7 +45,7 @@ class HallStager:
         self.judging = False
         self.serial = 0
         self._on_stage = on_stage
-        self._talking: tuple[float, int] | None = None  # when the conversation ends, with whom
+        self._talking: tuple[float, float | None] | None = None  # when the conversation ends; its goodbye
 
     def stage_next(self, clock: float) -> None:
         self.serial += 1
@@ -62,9 +62,14 @@ class HallStager:
             log.error("the hall's physics failed: %s", note)
 
     def judge_time(self, clock: float, idle_s: float, percept: Percept, seen: int | None) -> None:
-        if self._talking is not None and clock >= self._talking[0]:
-            self.scene.crowd.release(self._talking[1])
-            self._talking = None
+        if self._talking is not None:
+            ends, goodbye = self._talking
+            if goodbye is not None and clock >= goodbye:
+                self.scene.say_goodbye()
+                self._talking = (ends, None)
+            elif clock >= ends:
+                self.scene.conversation_over()
+                self._talking = None
         if self.sim.settled():  # a whole turn taken out between motions, never during one
             self.sim.wrap_base()
 
@@ -74,9 +79,10 @@ class HallStager:
             return 0.0
         who = self.scene.visitor_in_slot(greeted(percept, seen))
         talk = self.scene.greet(who, self.scene.time_s)
-        if talk and who is not None:
-            self._talking = (effective_at + talk, who)  # the words, then the conversation
-        return talk
+        if not talk:
+            return 0.0
+        self._talking = (effective_at + talk + FAREWELL_S, effective_at + talk)  # the words, the talk, goodbye
+        return talk + FAREWELL_S
 
     def hall_records(self) -> dict[str, Any]:
         return self.scene.records()
