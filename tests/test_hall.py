@@ -128,9 +128,10 @@ def _away(crowd: Crowd, visitor) -> float:
 
 
 def test_the_owners_figures_match_a_hand_count() -> None:
-    v = lambda i, kind, wanted, greeted: {"id": i, "kind": kind, "entered_s": 0.0, "wanted_s": wanted,  # noqa: E731
-                                          "greeted_s": greeted, "left_s": 100.0}
-    visitors = [v(0, "visitor", 10.0, [12.0]), v(1, "visitor", 20.0, []), v(2, "caller", 30.0, [40.0, 90.0]),
+    v = lambda i, kind, wanted, greeted, free=0.0: {"id": i, "kind": kind, "entered_s": 0.0,  # noqa: E731
+                                                    "wanted_s": wanted, "greeted_s": greeted, "left_s": 100.0,
+                                                    "response_s": free}
+    visitors = [v(0, "visitor", 10.0, [12.0], 2.0), v(1, "visitor", 20.0, []), v(2, "caller", 30.0, [40.0, 90.0], 4.0),
                 v(3, "passer_by", None, [50.0]), v(4, "passer_by", None, []), v(5, "child", None, [60.0])]
     greetings = [{"visitor": 0, "wrong": False}, {"visitor": 2, "wrong": False}, {"visitor": 3, "wrong": True},
                  {"visitor": 5, "wrong": False}, {"visitor": 2, "wrong": False}, {"visitor": 2, "wrong": False}]
@@ -138,6 +139,8 @@ def test_the_owners_figures_match_a_hand_count() -> None:
     # wanted: 0, 1, 2 (stopped or called) and 5 (greeted walking up); greeted 0, 2, 5; waits 2, 10, 0
     assert (s["wanted"], s["left_ungreeted"]) == (4, 1) and s["greeted_wanted"] == 0.75
     assert s["wait_p50_s"] == 2.0 and math.isclose(s["wait_p90_s"], 2.0 + 0.8 * 8.0)
+    # the caller waited 10 s, 6 of them while the robot talked to someone else: responses 2, 4, 0
+    assert s["response_p50_s"] == 2.0 and math.isclose(s["response_p90_s"], 2.0 + 0.8 * 2.0)
     assert (s["passers_by"], s["passers_by_greeted"]) == (2, 0.5)
     assert math.isclose(s["wrong_person"], 1 / 6) and s["greeted_twice"] == 1 and s["greeted_twice_in_a_row"] == 1
 

@@ -73,7 +73,10 @@ class Visitor:
     agent: int = -1
     heading: float = 0.0
     waited_s: float = 0.0
-    """How long they have waited for the robot while it was free."""
+    """How long they have waited for the robot while it was free (what their patience counts)."""
+    response_s: float = 0.0
+    """How long the robot, free, took to greet them: their waiting, calling and walking up while it
+    talked to nobody else."""
     stay_s: float = 0.0
     """How long a seated visitor sits, and which way they face."""
     seat_heading: float = 0.0
@@ -82,6 +85,7 @@ class Visitor:
         return {"id": self.id, "kind": self.kind, "entered_s": round(self.entered_s, 2),
                 "wanted_s": None if self.wanted_s is None else round(self.wanted_s, 2),
                 "greeted_s": [round(t, 2) for t in self.greeted_s],
+                "response_s": round(self.response_s, 2),
                 "left_s": None if self.left_s is None else round(self.left_s, 2)}
 
 
@@ -108,6 +112,8 @@ class Crowd:
         self.gone: list[Visitor] = []
         self.time_s = 0.0
         self._next_arrival = [self._gap(door) for door in hall.entrances]
+        self.closed = False
+        """No one comes in any more (the end of a shard, while those inside are served)."""
         self._ids = 0
 
     # -- time --------------------------------------------------------------------------------
@@ -117,7 +123,7 @@ class Crowd:
         self.time_s += dt
         now = self.time_s
         for i, door in enumerate(self.hall.entrances):
-            while self._next_arrival[i] <= now:
+            while self._next_arrival[i] <= now and not self.closed:
                 self._arrive(door, now)
                 self._next_arrival[i] += self._gap(door)
         self.sim.iterate(max(1, round(dt / DT_S)))
@@ -131,8 +137,9 @@ class Crowd:
                 ox, oy = agent.orientation
                 if ox or oy:
                     visitor.heading = math.atan2(oy, ox)
-            if visitor.state in ("waiting", "calling") and not busy:
-                visitor.waited_s += dt
+            if visitor.state in ("waiting", "calling", "approaching") and not busy:
+                visitor.response_s += dt
+                visitor.waited_s += dt * (visitor.state != "approaching")
             self._behave(visitor, agent.position, now, gaze_deg)
 
     def _behave(self, visitor: Visitor, position: Point, now: float, gaze_deg: float) -> None:

@@ -4,7 +4,9 @@ Who wanted the robot is the hall's ground truth (docs/hall-files.md): a person
 who stopped facing it within the interaction range, or who called it (their
 ``wanted_s``), and a visitor the robot greeted as they walked up to stop in
 front of it. A greeting is wrong when someone else (or nobody) was greeted
-while a visitor or caller was waiting.
+while a visitor or caller was waiting. The wait is the owner's (it includes
+queueing while the robot talks to someone else); the response is the robot's
+own part of it, the time it was free.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ def summary(visitors: list[dict[str, Any]], greetings: list[dict[str, Any]], hou
     want = [v for v in visitors if wanted(v)]
     greeted = [v for v in want if v["greeted_s"]]
     waits = np.array([wait_s(v) for v in greeted])
+    responses = np.array([v["response_s"] for v in greeted])
     passers = [v for v in visitors if v["kind"] == "passer_by"]
     in_a_row = sum(a["visitor"] is not None and a["visitor"] == b["visitor"] for a, b in pairwise(greetings))
     return {
@@ -42,6 +45,8 @@ def summary(visitors: list[dict[str, Any]], greetings: list[dict[str, Any]], hou
         "greeted_wanted": len(greeted) / len(want) if want else None,
         "wait_p50_s": float(np.percentile(waits, 50)) if waits.size else None,
         "wait_p90_s": float(np.percentile(waits, 90)) if waits.size else None,
+        "response_p50_s": float(np.percentile(responses, 50)) if responses.size else None,
+        "response_p90_s": float(np.percentile(responses, 90)) if responses.size else None,
         "left_ungreeted": len(want) - len(greeted),
         "passers_by": len(passers),
         "passers_by_greeted": sum(bool(v["greeted_s"]) for v in passers) / len(passers) if passers else None,

@@ -19,6 +19,8 @@ KIND_COLOURS = {"passer_by": "0.6", "visitor": "tab:blue", "child": "tab:cyan", 
                 "seated": "tab:green"}
 ROWS = (("wanted", "wanted the robot", "{:d}"), ("greeted_wanted", "of them greeted", "{:.1%}"),
         ("wait_p50_s", "wait to greeting, median (s)", "{:.1f}"), ("wait_p90_s", "wait to greeting, p90 (s)", "{:.1f}"),
+        ("response_p50_s", "of it the robot free, median (s)", "{:.1f}"),
+        ("response_p90_s", "of it the robot free, p90 (s)", "{:.1f}"),
         ("left_ungreeted", "left ungreeted", "{:d}"), ("passers_by", "passers-by", "{:d}"),
         ("passers_by_greeted", "passers-by greeted", "{:.1%}"), ("wrong_person", "wrong-person greetings", "{:.1%}"),
         ("greetings_of_nobody", "greetings of nobody", "{:d}"), ("greeted_twice", "greeted twice", "{:d}"),
@@ -100,11 +102,13 @@ def report_md(result: dict[str, Any], picture: str | None, film: str | None = No
     for key, label, form in ROWS:
         lines.append(f"| {label} | " + " | ".join(_cell(f.get(key), form) for f in figures) + " |")
     lines += ["", f"## `{result['policy']}` hour by hour", "",
-              "| hour | wanted | greeted | wait p90 (s) | passers-by greeted | wrong person | twice in a row |",
-              "|---|---|---|---|---|---|---|"]
+              "| hour | wanted | greeted | wait p90 (s) | robot free p90 (s) | passers-by greeted | wrong person "
+              "| twice in a row |",
+              "|---|---|---|---|---|---|---|---|"]
     for h in result["per_hour"]:
         lines.append(f"| {h['hour']} | {h['wanted']} | {_cell(h['greeted_wanted'], '{:.1%}')} | "
-                     f"{_cell(h['wait_p90_s'], '{:.1f}')} | {_cell(h['passers_by_greeted'], '{:.1%}')} | "
+                     f"{_cell(h['wait_p90_s'], '{:.1f}')} | {_cell(h['response_p90_s'], '{:.1f}')} | "
+                     f"{_cell(h['passers_by_greeted'], '{:.1%}')} | "
                      f"{h['wrong_person']:.1%} | {h['greeted_twice_in_a_row']} |")
     if picture:
         lines += ["", f"![the busiest ten minutes]({picture})"]

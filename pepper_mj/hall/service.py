@@ -24,6 +24,8 @@ from pepper_mj.policy import Policy
 from pepper_mj.task import greeted
 from pepper_mj.worlds.mujoco import perform
 
+DRAIN_S = 300.0
+"""After a shard's time, how long at most those still waiting are served, nobody else coming in."""
 SOUND_HOLD_S = 15.0
 """A held sound expires this long after its last reading (the robot bridge's ``sound_hold_s``)."""
 
@@ -39,12 +41,14 @@ class HallService:
         self.voice = policy.state == VOICE_FIELDS
         self.actions: list[tuple[float, str]] = []
 
-    def run(self, seconds: float) -> None:
-        """Serve for ``seconds`` of robot time."""
+    def run(self, seconds: float, drain_s: float = DRAIN_S) -> None:
+        """Serve for ``seconds`` of robot time, then, the doors closed, until nobody who came in that
+        time waits for the robot any more (at most ``drain_s``), so that every arrival is served or gives up."""
         sim, policy, scene = self.sim, self.policy, self.scene
         policy.reset()
         end = sim.time + seconds
-        while sim.time < end and sim.fault is None:
+        while sim.fault is None and (sim.time < end or (sim.time < end + drain_s and self._waited_for())):
+            self.crowd.closed = sim.time >= end
             hold = sim.localizer.hold
             if hold.last_s is not None and sim.time - hold.last_s > SOUND_HOLD_S:
                 hold.clear()
@@ -73,13 +77,17 @@ class HallService:
             raise RuntimeError(f"the hall's physics failed: {sim.fault}")
 
 
+    def _waited_for(self) -> bool:
+        return bool(self.crowd.wanting()) or self.scene.talking_with is not None
+
+
 def serve_hour(hall: Hall, policy: Policy, seed: int, hour: int, seconds: float = 3600.0,
                hearing: str = "model", timeline: bool = False) -> dict[str, Any]:
     """One hour of service (an independent shard, from an empty hall), its clock from ``hour`` * 1 h;
     with ``timeline``, the samples of who was where and what the robot did, for the report."""
     service = HallService(hall, policy, (seed, hour), hearing)
     service.run(seconds)
-    result = {"hour": hour, **service.scene.records(hour * 3600.0)}
+    result = {"hour": hour, **service.scene.records(hour * 3600.0), "seconds": seconds}
     if timeline:
         offset = hour * 3600.0
         result["timeline"] = {"samples": [(t + offset, gaze, people) for t, gaze, people in service.scene.timeline],
