@@ -285,6 +285,7 @@ class Crowd:
         if visitor is None:
             return False
         visitor.greeted_s.append(now)
+        visitor.response_s = max(visitor.response_s - (self.time_s - now), 0.0)  # not the greeting's own time
         if visitor.kind in ("visitor", "child", "caller") and visitor.state != "leaving":
             visitor.state, visitor.speaking = "talking", False
             self._hold(visitor)

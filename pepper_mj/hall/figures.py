@@ -35,7 +35,7 @@ def summary(visitors: list[dict[str, Any]], greetings: list[dict[str, Any]], hou
     want = [v for v in visitors if wanted(v)]
     greeted = [v for v in want if v["greeted_s"]]
     waits = np.array([wait_s(v) for v in greeted])
-    responses = np.array([v["response_s"] for v in greeted])
+    responses = np.array([min(v["response_s"], wait_s(v)) for v in greeted])
     passers = [v for v in visitors if v["kind"] == "passer_by"]
     in_a_row = sum(a["visitor"] is not None and a["visitor"] == b["visitor"] for a, b in pairwise(greetings))
     return {
