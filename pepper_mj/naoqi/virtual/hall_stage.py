@@ -35,13 +35,10 @@ class HallStager:
     scene_start = 0.0
     """The hall is staged once, at robot time 0."""
 
-    def __init__(self, hall: Hall, seed: int, world: WorldSpec, on_stage: Callable[[], None],
-                 on_record: Callable[[list[dict[str, Any]]], None]) -> None:
+    def __init__(self, hall: Hall, seed: int, world: WorldSpec, on_stage: Callable[[], None]) -> None:
         config = world.world_config()
         self.scene = HallScene(hall, (seed, 0), hall_config(hall, config.sim.hearing, config))
         self.sim = self.scene.sim
-        self.task = config.task
-        self.records: list[dict[str, Any]] = []
         self.judging = False
         self.serial = 0
         self._on_stage = on_stage
@@ -50,9 +47,6 @@ class HallStager:
     def stage_next(self, clock: float) -> None:
         self.serial += 1
         self._on_stage()
-
-    def staged_case(self) -> None:
-        return None
 
     def start_judging(self, clock: float) -> None:
         self.judging = True

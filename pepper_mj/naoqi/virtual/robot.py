@@ -85,8 +85,7 @@ class VirtualPepper:
         self.calls_waiting = 0
         self.stager: Stager | HallStager
         if self.config.hall is not None:
-            self.stager = HallStager(self.config.hall, self.config.seed, self.config.world, self._on_stage,
-                                     self._on_record)
+            self.stager = HallStager(self.config.hall, self.config.seed, self.config.world, self._on_stage)
         else:
             self.stager = Stager(paper_cases() if cases is None else cases, self.config, self._on_stage,
                                  self._on_record)
