@@ -13,10 +13,9 @@ consumed) and ``sound_hold_s`` of robot time after its last reading.
 Commands: head steps through ``setAngles`` at ``head_speed_fraction``,
 clamped to the joint ranges, then a short wait until the head is there; base steps
 through ``moveTo(0, 0, theta)``;
-RESET is ``goToPosture("StandInit")`` and a turn back to the robot's post (the
-heading the run started with); INTERACT is ``ALAnimatedSpeech.say`` with a
-wave, then the head ahead again and the same turn back to the post, so each
-next stimulus is met from the post, as each episode starts at home.
+RESET is ``goToPosture("StandInit")`` and a turn back to the post (the run's
+start heading); INTERACT is ``ALAnimatedSpeech.say`` with a wave, then the head
+ahead and the same turn: each episode starts at home, each stimulus here too.
 
 Every call has a deadline (``call_timeout_s``, ``motion_timeout_s`` for the
 blocking motions and speech) and is cut short when the run ends (the
