@@ -260,3 +260,26 @@ def _check_name_lengths(target: Path, flag: str) -> None:
         if len(part.encode()) > longest:
             raise ValueError(f"{flag} {target}: the name {part[:20]}... is {len(part.encode())} bytes, longer than "
                              f"this file system takes ({longest})")
+
+
+def bundled_files(*folders: Path) -> dict[str, Path]:
+    """The TOML files of the first of ``folders`` that holds any, by name: a wheel's copy inside the
+    package first, then a checkout's folder (the bundled scene files, the bundled halls)."""
+    for folder in folders:
+        files = sorted(folder.glob("*.toml"))
+        if files:
+            return {f.stem: f for f in files}
+    return {}
+
+
+def named_file(value: str | os.PathLike[str], bundled: dict[str, Path], error: type[ValueError], kind: str) -> Path:
+    """``value`` as an existing file, or the name of a bundled one; otherwise ``error`` in one line
+    (``kind``: what the file is, as the message says it)."""
+    file = Path(value)
+    if file.is_file():
+        return file
+    if file.suffix == "" and len(file.parts) == 1:
+        if file.name in bundled:
+            return bundled[file.name]
+        raise error(f"unknown {kind} {str(value)!r}: give a path or one of {', '.join(bundled)}")
+    raise error(f"{file}: no such {kind}")

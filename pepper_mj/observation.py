@@ -146,6 +146,10 @@ def from_own_body(elevation_deg: float) -> bool:
     return elevation_deg < OWN_BODY_ELEVATION_DEG
 
 
+SOUND_HOLD_S = 15.0
+"""How long a held sound lasts after its last reading (the robot bridge's and a hall's)."""
+
+
 class SoundHold:
     """The sound bearing the state holds: the readings of one sound, fused, until a new sound comes.
 
@@ -181,6 +185,12 @@ class SoundHold:
     @property
     def last_s(self) -> float | None:
         return self._last_s
+
+    def expire(self, now_s: float, after_s: float = SOUND_HOLD_S) -> None:
+        """Drop the held sound once ``after_s`` have passed since its last reading (a call long over
+        is no reason to turn)."""
+        if self._last_s is not None and now_s - self._last_s > after_s:
+            self.clear()
 
     def world_bearing_deg(self) -> float | None:
         if self._last_s is None or not np.any(self._sum):

@@ -70,10 +70,10 @@ def test_the_wheel_installed_in_a_fresh_venv_loads_the_scene_and_runs_the_readme
         "import pepper_mj, importlib.util as u\n"
         "from pepper_mj.worlds.mujoco_scene import asset_dir, build_model\n"
         "from pepper_mj.scenes.scene_files import scene_file_path\n"
-        "from pepper_mj.hall.hall_files import hall_path\n"
+        "from pepper_mj.hall.hall_files import bundled_halls\n"
         "assert build_model().nbody > 10\n"
-        "print(pepper_mj.__file__, asset_dir(), scene_file_path('lobby'), hall_path('shop'), u.find_spec('training'),\n"
-        "      u.find_spec('pepper_mj_training').origin)\n"
+        "print(pepper_mj.__file__, asset_dir(), scene_file_path('lobby'), bundled_halls()['shop'],\n"
+        "      u.find_spec('training'), u.find_spec('pepper_mj_training').origin)\n"
     )
     done = subprocess.run([python, "-c", check], capture_output=True, text=True, cwd=tmp_path, timeout=300,
                           env={"PATH": "/usr/bin:/bin", "MUJOCO_GL": "egl"})

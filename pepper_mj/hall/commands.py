@@ -62,10 +62,8 @@ def hall_command(args: argparse.Namespace) -> int:
     for spec in policies:
         load(spec)
     with engine(args) as pool:
-        result = run_hall(args.hall, policies, args.hours, args.seed, pool, args.hearing, not args.no_progress)
-    shards = [t for t in result.pop("_timeline") if t]
-    timeline = {"samples": [s for t in shards for s in t["samples"]],
-                "actions": [a for t in shards for a in t["actions"]]}
+        result, timeline = run_hall(args.hall, policies, args.hours, args.seed, pool, args.hearing,
+                                    not args.no_progress)
     with FolderLock(args.out), staged_folder(args.out, last=["report.md"]) as folder:
         atomic_write_text(folder / "hall.json", json.dumps(result, indent=1) + "\n")
         timeline_png(timeline, folder / "timeline.png")

@@ -67,7 +67,12 @@ class Visitor:
     greeted_s: list[float] = field(default_factory=list)
     left_s: float | None = None
     spot: Point | None = None
+    set_off_s: float = 0.0
+    """When they set off for their place (someone who cannot reach it gives up)."""
     until_s: float = math.inf
+    """When a seated visitor gets up."""
+    position: Point = (0.0, 0.0)
+    """Where they stand on the floor, as of the last tick."""
     speaking: bool = False
     next_burst_s: float = 0.0
     agent: int = -1
@@ -133,6 +138,7 @@ class Crowd:
             if agent is None:  # through an exit
                 self._leave_hall(visitor, now)
                 continue
+            visitor.position = (float(agent.position[0]), float(agent.position[1]))
             if visitor.state in ("walking", "approaching", "leaving"):
                 ox, oy = agent.orientation
                 if ox or oy:
@@ -140,14 +146,14 @@ class Crowd:
             if visitor.state in ("waiting", "calling", "approaching") and not busy:
                 visitor.response_s += dt
                 visitor.waited_s += dt * (visitor.state != "approaching")
-            self._behave(visitor, agent.position, now, gaze_deg)
+            self._behave(visitor, now, gaze_deg)
 
-    def _behave(self, visitor: Visitor, position: Point, now: float, gaze_deg: float) -> None:
-        state = visitor.state
+    def _behave(self, visitor: Visitor, now: float, gaze_deg: float) -> None:
+        state, position = visitor.state, visitor.position
         if state in ("walking", "approaching") and visitor.spot is not None:
             if math.dist(position, visitor.spot) < ARRIVED_M:
                 self._arrived(visitor, now)
-            elif now - visitor.until_s > GIVE_UP_WALKING_S:
+            elif now - visitor.set_off_s > GIVE_UP_WALKING_S:
                 self._go(visitor)
         elif state == "waiting" and visitor.waited_s > visitor.patience_s:
             self._go(visitor)
@@ -203,7 +209,7 @@ class Crowd:
             visitor.state = "leaving"
         else:
             journey, stage = self._journey_to(place)
-            visitor.spot, visitor.until_s = place, now
+            visitor.spot, visitor.set_off_s = place, now
         # added on its own journey at once: a doorway is an exit too, and an agent added on an exit's
         # journey there is gone before it could be sent elsewhere
         visitor.agent = self.sim.add_agent(jps.CollisionFreeSpeedModelAgentParameters(
@@ -266,7 +272,7 @@ class Crowd:
             self._go(visitor)
             return
         self.sim.switch_agent_journey(visitor.agent, *self._journey_to(spot))
-        visitor.spot, visitor.state, visitor.until_s = spot, state, now
+        visitor.spot, visitor.state, visitor.set_off_s = spot, state, now
 
     def _go(self, visitor: Visitor) -> None:
         """Off to their exit."""
@@ -294,10 +300,8 @@ class Crowd:
 
     def _hold(self, visitor: Visitor) -> None:
         """Stand where they are (a waypoint at their feet)."""
-        agent = self.sim.agent(visitor.agent)
-        here = (float(agent.position[0]), float(agent.position[1]))
-        self.sim.switch_agent_journey(visitor.agent, *self._journey_to(here))
-        visitor.spot = here
+        self.sim.switch_agent_journey(visitor.agent, *self._journey_to(visitor.position))
+        visitor.spot = visitor.position
 
     def release(self, visitor_id: int) -> None:
         """The conversation is over: they leave."""
@@ -313,8 +317,7 @@ class Crowd:
         """Everyone in the hall as the MuJoCo scene places them (robot start frame), nearest first."""
         shown = []
         for visitor in self.visitors.values():
-            agent = self.sim.agent(visitor.agent)
-            x, y = self.hall.to_robot((float(agent.position[0]), float(agent.position[1])))
+            x, y = self.hall.to_robot(visitor.position)
             azimuth = math.degrees(math.atan2(y, x))
             if visitor.state in ("waiting", "calling", "talking"):
                 facing = 0.0  # turned to the robot

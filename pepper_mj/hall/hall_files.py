@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from pepper_mj.files import bundled_files, named_file
 from pepper_mj.hearing.room import Room
 from pepper_mj.settings import read_toml
 
@@ -152,28 +153,12 @@ def bundled_halls() -> dict[str, Path]:
     """The hall files that come with pepper_mj, by name (``halls/*.toml`` of a checkout, or their
     copy inside an installed wheel)."""
     here = Path(__file__).resolve().parent
-    for folder in (here / "bundled", here.parent.parent / "halls"):
-        files = sorted(folder.glob("*.toml"))
-        if files:
-            return {f.stem: f for f in files}
-    return {}
-
-
-def hall_path(value: str | Path) -> Path:
-    file = Path(value)
-    if file.is_file():
-        return file
-    bundled = bundled_halls()
-    if file.suffix == "" and len(file.parts) == 1:
-        if file.name in bundled:
-            return bundled[file.name]
-        raise HallFileError(f"unknown hall {str(value)!r}: give a path or one of {', '.join(bundled)}")
-    raise HallFileError(f"{file}: no such hall file")
+    return bundled_files(here / "bundled", here.parent.parent / "halls")
 
 
 def load_hall(value: str | Path) -> Hall:
     """The hall a file (or a bundled name: shop, corridor, museum) describes, checked as a whole."""
-    file = hall_path(value)
+    file = named_file(value, bundled_halls(), HallFileError, "hall file")
     text, data = read_toml(file, HallFileError)
     reader = _Reader(file, text)
     return reader.hall(data)

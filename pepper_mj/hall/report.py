@@ -17,16 +17,22 @@ VIDEO_S = 120.0
 VIDEO_SPEEDUP = 4.0
 KIND_COLOURS = {"passer_by": "0.6", "visitor": "tab:blue", "child": "tab:cyan", "caller": "tab:red",
                 "seated": "tab:green"}
-ROWS = (("wanted", "wanted the robot", "{:d}"), ("greeted_wanted", "of them greeted", "{:.1%}"),
-        ("wait_p50_s", "wait to greeting, median (s)", "{:.1f}"), ("wait_p90_s", "wait to greeting, p90 (s)", "{:.1f}"),
-        ("response_p50_s", "of it the robot free, median (s)", "{:.1f}"),
-        ("response_p90_s", "of it the robot free, p90 (s)", "{:.1f}"),
-        ("left_ungreeted", "left ungreeted", "{:d}"), ("passers_by", "passers-by", "{:d}"),
-        ("passers_by_greeted", "passers-by greeted", "{:.1%}"), ("wrong_person", "wrong-person greetings", "{:.1%}"),
-        ("greetings_of_nobody", "greetings of nobody", "{:d}"), ("greeted_twice", "greeted twice", "{:d}"),
-        ("greeted_twice_in_a_row", "greeted twice in a row", "{:d}"), ("pool_overflow",
-                                                                        "ticks with > 4 people in camera range",
-                                                                        "{:.2%}"))
+ROWS = (
+    ("wanted", "wanted the robot", "{:d}"),
+    ("greeted_wanted", "of them greeted", "{:.1%}"),
+    ("wait_p50_s", "wait to greeting, median (s)", "{:.1f}"),
+    ("wait_p90_s", "wait to greeting, p90 (s)", "{:.1f}"),
+    ("response_p50_s", "of it the robot free, median (s)", "{:.1f}"),
+    ("response_p90_s", "of it the robot free, p90 (s)", "{:.1f}"),
+    ("left_ungreeted", "left ungreeted", "{:d}"),
+    ("passers_by", "passers-by", "{:d}"),
+    ("passers_by_greeted", "passers-by greeted", "{:.1%}"),
+    ("wrong_person", "wrong-person greetings", "{:.1%}"),
+    ("greetings_of_nobody", "greetings of nobody", "{:d}"),
+    ("greeted_twice", "greeted twice", "{:d}"),
+    ("greeted_twice_in_a_row", "greeted twice in a row", "{:d}"),
+    ("pool_overflow", "ticks with > 4 people in camera range", "{:.2%}"),
+)
 
 
 def _cell(value: Any, form: str) -> str:

@@ -44,8 +44,9 @@ def serve_shard(shard: Shard) -> dict[str, Any]:
 
 
 def run_hall(hall: str, policies: list[str], hours: float, seed: int, engine: Engine, hearing: str = "model",
-             progress: bool = True) -> dict[str, Any]:
-    """The hall's figures for each policy (the first is the one the JSON's ``summary`` is of)."""
+             progress: bool = True) -> tuple[dict[str, Any], dict[str, list]]:
+    """The hall's figures for each policy (the first is the one the JSON's ``summary`` is of), and the
+    first policy's timeline (who was where, what the robot did) for the report's pictures."""
     whole, rest = int(hours), hours - int(hours)
     lengths = [3600.0] * whole + ([rest * 3600.0] if rest > 1e-9 else [])
     shards = [Shard(hall, spec, seed, hour, seconds, hearing, i == 0)
@@ -59,6 +60,8 @@ def run_hall(hall: str, policies: list[str], hours: float, seed: int, engine: En
                  for spec in policies}
     main = by_policy[policies[0]]
     hall_data = load_hall(hall)
+    timeline = {"samples": [x for shard in main for x in shard["timeline"]["samples"]],
+                "actions": [x for shard in main for x in shard["timeline"]["actions"]]}
     return {
         "hall": hall_data.name,
         "hall_file": hall,
@@ -70,5 +73,4 @@ def run_hall(hall: str, policies: list[str], hours: float, seed: int, engine: En
         "compared": {spec: combined(by_policy[spec]) for spec in policies[1:]},
         "visitors": [v for shard in main for v in shard["visitors"]],
         "greetings": [g for shard in main for g in shard["greetings"]],
-        "_timeline": [s.get("timeline") for s in main],
-    }
+    }, timeline

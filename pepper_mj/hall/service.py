@@ -26,8 +26,6 @@ from pepper_mj.worlds.mujoco import perform
 
 DRAIN_S = 300.0
 """After a shard's time, how long at most those still waiting are served, nobody else coming in."""
-SOUND_HOLD_S = 15.0
-"""A held sound expires this long after its last reading (the robot bridge's ``sound_hold_s``)."""
 
 
 class HallService:
@@ -49,9 +47,7 @@ class HallService:
         end = sim.time + seconds
         while sim.fault is None and (sim.time < end or (sim.time < end + drain_s and self._waited_for())):
             self.crowd.closed = sim.time >= end
-            hold = sim.localizer.hold
-            if hold.last_s is not None and sim.time - hold.last_s > SOUND_HOLD_S:
-                hold.clear()
+            sim.localizer.hold.expire(sim.time)
             sensed = sim.sense()
             percept, shown = sensed.percept(), list(scene.shown)
             action = Action(int(policy.act(percept.obs.to_array(self.voice))))

@@ -51,7 +51,7 @@ from pepper_mj.naoqi.percepts import (
 from pepper_mj.naoqi.qi_session import close_session, error_reason, new_session
 from pepper_mj.naoqi.reach import POLL_S, PORT_HINT, check_peer, check_url, credentials
 from pepper_mj.naoqi.robot import Disconnected, Interrupted, Reading, Robot, RobotError, Stalled
-from pepper_mj.observation import SoundHold, sensed_state
+from pepper_mj.observation import SOUND_HOLD_S, SoundHold, sensed_state
 
 log = logging.getLogger("pepper_mj.robot")
 CLIENT_NAME = "pepper_mj"
@@ -73,7 +73,7 @@ class QiRobotConfig:
         "^start(animations/Stand/Gestures/Hey_1) Hello! Nice to meet you. ^wait(animations/Stand/Gestures/Hey_1)"
     )
     """What INTERACT says, with ALAnimatedSpeech's animation tags."""
-    sound_hold_s: float = 15.0
+    sound_hold_s: float = SOUND_HOLD_S
     """A held sound reading expires after this long (robot clock)."""
     head_settle_timeout_s: float = 0.3
     """Longest wait for the head to reach a step's target (1 deg at 0.15 of its speed takes ~20 ms)."""
@@ -344,9 +344,8 @@ class QiRobot(Robot):
             relative = sound_bearing_deg(value)
             if relative is not None and not own_body_sound(value):  # the robot's own motors: not held
                 self._sound.add(stamp, relative + self._heading, voice)
-        last = self._sound.last_s
-        if last is not None and self._newest_stamp is not None and self._newest_stamp - last > self.config.sound_hold_s:
-            self._sound.clear()
+        if self._newest_stamp is not None:
+            self._sound.expire(self._newest_stamp, self.config.sound_hold_s)
 
     def _forget_sound(self) -> None:
         self._sound.clear()

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from pepper_mj.files import bundled_files, named_file
 from pepper_mj.hearing.room import Room
 from pepper_mj.scenes.dicts import scene_from_dict
 from pepper_mj.scenes.paper import DEFAULT_SAMPLER, sample_scene
@@ -228,24 +229,12 @@ def bundled_scene_files() -> dict[str, Path]:
     """The scene files that come with pepper_mj, by name: the copy inside an installed wheel
     (``pepper_mj/scenes/bundled``), or ``scenarios/*.toml`` of a checkout."""
     here = Path(__file__).resolve().parent
-    for folder in (here / "bundled", here.parent.parent / "scenarios"):
-        files = sorted(folder.glob("*.toml"))
-        if files:
-            return {f.stem: f for f in files}
-    return {}
+    return bundled_files(here / "bundled", here.parent.parent / "scenarios")
 
 
 def scene_file_path(value: str | Path) -> Path:
     """A scene file's path: an existing file, or the name of a bundled one (``lobby``, ``harder``)."""
-    file = Path(value)
-    if file.is_file():
-        return file
-    bundled = bundled_scene_files()
-    if file.suffix == "" and len(file.parts) == 1:
-        if file.name in bundled:
-            return bundled[file.name]
-        raise SceneFileError(f"unknown scene file {str(value)!r}: give a path or one of {', '.join(bundled)}")
-    raise SceneFileError(f"{file}: no such scene file")
+    return named_file(value, bundled_scene_files(), SceneFileError, "scene file")
 
 
 def load_scene_file(path: str | Path, only: list[str] | None = None) -> list[SceneFamily]:
