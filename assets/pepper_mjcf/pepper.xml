@@ -126,6 +126,12 @@
     </body>
   </worldbody>
 
+  <contact>
+    <!-- the torso's collision capsule reaches above the neck: without this the head would stop at
+         28 deg down instead of HeadPitch's documented 36.5 deg (the joint's range is the real limit) -->
+    <exclude body1="torso" body2="HeadPitchLink"/>
+  </contact>
+
   <actuator>
     <position name="BaseYaw" class="pepper" joint="BaseYaw" kp="3000" inheritrange="1"/>
     <position name="HeadYaw" class="head" joint="HeadYaw" inheritrange="1"/>
