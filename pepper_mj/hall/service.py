@@ -8,8 +8,10 @@ conversation holds the robot for a drawn time, then they walk off while it
 says goodbye. After INTERACT and RESET the robot looks ahead from its post
 again (head neutral, base at the station's heading), its policy's memory is
 reset and the held sound dropped; a held sound expires 15 s after its last
-reading. So the same hall run here and behind the virtual Pepper over qi
-(``robot serve --hall``) is the same service.
+reading; a robot away from its post with nothing in its state for a while goes
+back to it (:mod:`pepper_mj.post`, recorded as RETURN). So the same hall run
+here and behind the virtual Pepper over qi (``robot serve --hall``) is the
+same service.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from pepper_mj.hall.hall_files import Hall
 from pepper_mj.hall.scene import FAREWELL_S, HallScene, hall_config
 from pepper_mj.observation import VOICE_FIELDS
 from pepper_mj.policy import Policy
+from pepper_mj.post import IdleWatch
 from pepper_mj.task import greeted
 from pepper_mj.worlds.mujoco import perform
 
@@ -44,6 +47,7 @@ class HallService:
         time waits for the robot any more (at most ``drain_s``), so that every arrival is served or gives up."""
         sim, policy, scene = self.sim, self.policy, self.scene
         policy.reset()
+        idle = IdleWatch()
         end = sim.time + seconds
         while sim.fault is None and (sim.time < end or (sim.time < end + drain_s and self._waited_for())):
             self.crowd.closed = sim.time >= end
@@ -51,7 +55,10 @@ class HallService:
             sensed = sim.sense()
             percept, shown = sensed.percept(), list(scene.shown)
             action = Action(int(policy.act(percept.obs.to_array(self.voice))))
-            self.actions.append((round(scene.time_s, 2), action.name))
+            back = idle.step(sim.time, percept.obs, action)
+            self.actions.append((round(scene.time_s, 2), "RETURN" if back else action.name))
+            if back:
+                action = Action.RESET  # the return is a RESET's motion
             if action is Action.INTERACT:
                 who = scene.visitor_in_slot(greeted(percept, sensed.person), shown)
                 began = scene.time_s
@@ -69,6 +76,7 @@ class HallService:
                 perform(sim, Action.RESET, self.config)
                 policy.reset()
                 sim.localizer.hold.clear()
+                idle.at_post()
         if sim.fault is not None:
             raise RuntimeError(f"the hall's physics failed: {sim.fault}")
 

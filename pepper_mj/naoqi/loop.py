@@ -3,14 +3,16 @@
 Each period: read the robot (the 6-D state built by the functions every
 world uses), and unless the watchdog objects, ask the policy and send its
 action. After INTERACT or RESET the policy is reset and the loop goes on with
-the next stimulus. The watchdog holds the robot (``stop`` once, then WAIT)
-while the newest percept timestamp has not advanced for ``stale_after_s``,
-while a read takes longer than ``max_read_s`` (its percept is too old to act
-on), and for a step in which a memory value is malformed. A lost connection
-or a call past its deadline (a stalled link) stops commands at once, with a
-best-effort ``stop``; the loop reconnects with back-off (the robot re-checks
-its safety state before moving again) and gives up after ``give_up_s``. A fall
-or a failed move halts the loop.
+the next stimulus; a robot away from its post with nothing in its state for a
+while goes back to it (:mod:`pepper_mj.post`: a RESET, counted as a return).
+The watchdog holds the robot (``stop`` once, then WAIT) while the newest
+percept timestamp has not advanced for ``stale_after_s``, while a read takes
+longer than ``max_read_s`` (its percept is too old to act on), and for a step
+in which a memory value is malformed. A lost connection or a call past its
+deadline (a stalled link) stops commands at once, with a best-effort
+``stop``; the loop reconnects with back-off (the robot re-checks its safety
+state before moving again) and gives up after ``give_up_s``. A fall or a
+failed move halts the loop.
 
 The summary's ``ended`` says why the loop ended: ``"signal"`` (``stop`` was
 set: Ctrl-C, SIGTERM), ``"max_seconds"``, ``"fall"`` (a fall or a failed
@@ -33,6 +35,7 @@ from pepper_mj.actions import Action
 from pepper_mj.naoqi.robot import Disconnected, Interrupted, Robot, RobotError
 from pepper_mj.observation import VOICE_FIELDS
 from pepper_mj.policy import Policy
+from pepper_mj.post import IdleWatch
 
 log = logging.getLogger("pepper_mj.robot")
 
@@ -94,6 +97,7 @@ def run_loop(
     period = 1.0 / cfg.rate_hz
     next_tick = time.perf_counter()
     policy.reset()
+    idle = IdleWatch()
     halted = None
     ended = None
 
@@ -105,6 +109,7 @@ def run_loop(
 
     while not stop.is_set() and not (cfg.max_seconds and time.monotonic() - start >= cfg.max_seconds):
         t0 = time.perf_counter()
+        name = None  # what the summary counts the step as, when not its action
         try:
             reading = robot.read()
             read_s = time.perf_counter() - t0
@@ -130,13 +135,18 @@ def run_loop(
             else:
                 holding = False
                 action = Action(int(policy.act(reading.obs.to_array(policy.state == VOICE_FIELDS))))
+                # on the robot's clock (its percepts' stamps), which a virtual Pepper may run faster
+                now = reading.stamp if reading.stamp is not None else time.monotonic()
+                if idle.step(now, reading.obs, action):
+                    action, name = Action.RESET, "RETURN"
                 sent = robot.execute(action) or time.perf_counter()
                 if action in (Action.INTERACT, Action.RESET):
                     interactions += action is Action.INTERACT
                     policy.reset()
+                    idle.at_post()
             latencies[0].append(t0 - start_perf)
             latencies[1].append(sent - t0)
-            actions[action.name] += 1
+            actions[name or action.name] += 1
             steps += 1
         except Interrupted as err:
             faults.add(f"the run ended {err}")  # what the robot was doing: the while condition says why
@@ -211,6 +221,7 @@ def _summary(steps, interactions, actions, latencies, faults, reconnects, halted
         "steps": steps,
         "interactions": interactions,
         "actions": {a.name: actions.get(a.name, 0) for a in Action},
+        "returns": actions.get("RETURN", 0),
         "latency_ms": _percentiles(ms),
         "latency_ms_by_minute": by_minute,
         "faults": faults,
