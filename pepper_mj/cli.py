@@ -110,9 +110,13 @@ def build_parser() -> argparse.ArgumentParser:
         description="Train a Double DQN (the paper's Algorithm 1) from an experiment TOML (training/configs, "
         "docs/training.md). The run folder gets checkpoint.pt (resumable), policy.pt (for --policy), "
         "metrics.csv, curves.png and TensorBoard logs (tensorboard --logdir DIR). --convert FILE prints an "
-        "experiment file of the old flat form in tables.",
+        "experiment file of the old flat form in tables. --init SPEC --hall FILE fine-tunes a trained policy "
+        "to one hall (the recipe training/configs/site.toml unless --config says otherwise).",
     )
     tr.add_argument("--config", type=Path, metavar="FILE", help="experiment TOML (one run)")
+    tr.add_argument("--init", metavar="SPEC", help="start from this policy's weights (override [algorithm] init)")
+    tr.add_argument("--hall", metavar="FILE", help="fine-tune to this hall (override [site] hall; a hall file or "
+                    "one of corridor, museum, shop)")
     tr.add_argument("--out", type=Path, metavar="DIR", help="run folder (default runs/NAME-seedN)")
     tr.add_argument("--seed", type=seed, help="override [algorithm] seed")
     tr.add_argument("--episodes", type=positive_int, metavar="N", help="override [algorithm] episodes")

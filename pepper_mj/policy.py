@@ -363,13 +363,19 @@ def builtin_names() -> list[str]:
 
 def load(policy_spec: str) -> Policy:
     """Resolve ``builtin:NAME`` (hand-written or shipped) or a checkpoint path to a policy."""
+    name = policy_spec.removeprefix("builtin:")
+    if policy_spec.startswith("builtin:") and name in BUILTINS:
+        return BUILTINS[name]()
+    return load_checkpoint_policy(checkpoint_file(policy_spec), policy_spec)
+
+
+def checkpoint_file(policy_spec: str) -> Path:
+    """The checkpoint a trained policy's spec names: a shipped ``builtin:NAME`` or a path."""
     if policy_spec.startswith("builtin:"):
         name = policy_spec.removeprefix("builtin:")
-        if name in BUILTINS:
-            return BUILTINS[name]()
         shipped = SHIPPED / f"{name}.pt"
         if name and "/" not in name and shipped.is_file():
-            return load_checkpoint_policy(shipped, policy_spec)
+            return shipped
         known = ", ".join(builtin_names())
         raise ValueError(f"unknown policy {policy_spec!r}: use a checkpoint path or one of {known}")
     path = Path(policy_spec)
@@ -377,7 +383,7 @@ def load(policy_spec: str) -> Policy:
         raise ValueError(
             f"unknown policy {policy_spec!r}: no such checkpoint file; built-ins are {', '.join(builtin_names())}"
         )
-    return load_checkpoint_policy(path, policy_spec)
+    return path
 
 
 def load_checkpoint_policy(path: Path, name: str) -> DQNPolicy:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 from pathlib import Path
 
 from pepper_mj_training.config import convert_file, load_experiment
@@ -11,6 +12,11 @@ from pepper_mj_training.trainer import Trainer
 
 from pepper_mj.engines import Engine
 from pepper_mj.files import check_output, check_unlocked
+from pepper_mj.hall.hall_files import load_hall
+from pepper_mj.policy import checkpoint_file
+
+SITE_RECIPE = Path(__file__).resolve().parent / "configs" / "site.toml"
+"""The fine-tuning recipe ``--init``/``--hall`` train with unless ``--config`` names another."""
 
 
 def train_command(args: argparse.Namespace) -> int:
@@ -26,16 +32,24 @@ def train_command(args: argparse.Namespace) -> int:
         check_unlocked(args.resume)
         trainer = Trainer.resume(args.resume, episodes=args.episodes)
     else:
-        if args.config is None:
-            raise ValueError("give --config FILE (or --resume DIR)")
-        runs = load_experiment(args.config)
+        site = args.init is not None or args.hall is not None
+        config = args.config or (SITE_RECIPE if site else None)
+        if config is None:
+            raise ValueError("give --config FILE (or --resume DIR, or --init SPEC --hall FILE)")
+        runs = load_experiment(config)
         if len(runs) != 1:
-            raise ValueError(f"{args.config} describes {len(runs)} runs ([grid]); use pepper-mj sweep")
+            raise ValueError(f"{config} describes {len(runs)} runs ([grid]); use pepper-mj sweep")
         experiment = runs[0]
-        overrides = {f"algorithm.{key}": value for key, value in (("seed", args.seed), ("episodes", args.episodes))
-                     if value is not None}
+        if args.hall is not None:
+            load_hall(args.hall)  # a bad hall file is one line, before anything runs
+            experiment = replace(experiment, name=f"{experiment.name}-{Path(args.hall).stem}")
+        given = {"algorithm.seed": args.seed, "algorithm.episodes": args.episodes, "algorithm.init": args.init,
+                 "site.hall": args.hall}
+        overrides = {path: value for path, value in given.items() if value is not None}
         if overrides:
             experiment = experiment.with_settings(**overrides)
+        if experiment.algorithm.init:
+            checkpoint_file(experiment.algorithm.init)  # an unknown policy is one line too
         out = args.out or Path("runs") / f"{experiment.name}-seed{experiment.algorithm.seed}"
         check_unlocked(out)
         if (out / "checkpoint.pt").exists():

@@ -8,6 +8,7 @@
     [world]            pepper_mj.worlds.panorama.PanoramaConfig: the panorama trained in
     [world.task]       pepper_mj.task.TaskConfig: the reward set, thresholds, the voice cue
     [world.sampler]    pepper_mj.scenes.paper.SamplerConfig: the scenes training draws
+    [site]             SiteConfig: a hall whose moments a share of the episodes are (fine-tuning)
     [grid]             "table.key" = [values, ...]: one run per combination (a sweep; Table VI)
 
 stable-baselines3's split (algorithm arguments, ``policy_kwargs``, env
@@ -80,6 +81,11 @@ class TrainConfig:
     """Full checkpoint every this many episodes (and at the end)."""
     seed: int = knob(0, low=0, high=2**63 - 1)
     """Seeds the network, the exploration and the training scenes."""
+    init: str = ""
+    """Beyond the paper: the policy whose Q-network the run starts from (a checkpoint or
+    ``builtin:NAME``, of this experiment's ``[network]``; empty: random weights, the paper)."""
+    init_member: int = knob(1, low=1, high=64)
+    """Which of ``init``'s networks, when it is an ensemble (1 = the first)."""
 
     def __post_init__(self) -> None:
         settings.check(self)
@@ -91,7 +97,20 @@ class TrainConfig:
             raise ValueError("TrainConfig needs learning_starts and buffer_size of at least batch_size")
 
 
-TABLES = {"algorithm": TrainConfig, "network": NetworkConfig, "world": PanoramaConfig}
+@dataclass(frozen=True)
+class SiteConfig:
+    """Fine-tuning to one site: an experiment's ``[site]``."""
+
+    hall: str = ""
+    """A hall file or a bundled hall's name (docs/hall-files.md); empty: no site."""
+    share: float = knob(0.5, low=0.0, high=1.0)
+    """The share of training episodes that are the hall's moments (:mod:`pepper_mj.hall.moments`);
+    the others are drawn as ``[world.sampler]`` says, so the rest is not forgotten."""
+    seconds: float = knob(3600.0, above=0.0, high=86_400.0)
+    """How much of the hall's traffic is run (the robot idle at its post) to draw the moments from."""
+
+
+TABLES = {"algorithm": TrainConfig, "network": NetworkConfig, "world": PanoramaConfig, "site": SiteConfig}
 
 
 @dataclass(frozen=True)
@@ -102,6 +121,7 @@ class Experiment:
     algorithm: TrainConfig = field(default_factory=TrainConfig)
     network: NetworkConfig = field(default_factory=NetworkConfig)
     world: PanoramaConfig = field(default_factory=PanoramaConfig)
+    site: SiteConfig = field(default_factory=SiteConfig)
 
     def with_settings(self, **values: Any) -> Experiment:
         """This experiment with settings changed by path: ``with_settings(**{"algorithm.seed": 3})``."""

@@ -12,6 +12,10 @@ A run folder holds ``checkpoint.pt`` (everything needed to resume
 bit-identically: networks, optimizer, replay, RNG states, counters),
 ``policy.pt`` (the greedy policy alone), ``metrics.csv``, ``curves.png``,
 ``config.toml`` and TensorBoard event files.
+
+Beyond the paper, a run may start from a trained policy's weights (``[algorithm] init``) and draw
+a share of its episodes from a hall's moments (``[site]``, :mod:`pepper_mj.hall.moments`): the
+shipped default fine-tuned to one site.
 """
 
 from __future__ import annotations
@@ -34,15 +38,17 @@ from tqdm.auto import tqdm
 from pepper_mj.actions import N_ACTIONS, NO_ACTION
 from pepper_mj.evaluation import evaluate
 from pepper_mj.files import FolderLock, atomic_write_text
+from pepper_mj.hall.hall_files import load_hall
 from pepper_mj.observation import state_size
-from pepper_mj.policy import DQNPolicy
-from pepper_mj.qnetwork import all_finite, load_checkpoint, save_checkpoint
-from pepper_mj.scenes.cases import crowd_case, paper_cases
+from pepper_mj.policy import DQNPolicy, checkpoint_file
+from pepper_mj.qnetwork import all_finite, load_checkpoint, networks_from_checkpoint, save_checkpoint
+from pepper_mj.scenes.cases import Case, crowd_case, paper_cases
 from pepper_mj.threads import single_thread
 from pepper_mj.worlds import WorldSpec
 
 CSV_COLUMNS = ("episode", "global_step", "scenario", "return", "steps", "success", "outcome", "epsilon", "loss")
 EVAL_SEED_OFFSET = 1_000_003  # periodic evaluations use scenes the training stream never draws
+SITE_CASE_SEED = 950  # the site's row of the periodic evaluation, seeded apart from the others
 
 
 class TrainingDiverged(ValueError):
@@ -67,6 +73,9 @@ class Trainer:
         task = experiment.world.task
         inputs = state_size(task.voice_cue)
         self.q, self.target = experiment.network.build(inputs, task), experiment.network.build(inputs, task)
+        if cfg.init:
+            self.q.load_state_dict(_initial_weights(cfg.init, cfg.init_member, self.q.architecture()))
+            self.target.load_state_dict(self.q.state_dict())
         self.replay = ReplayBuffer(cfg.buffer_size, self.q.features)  # holds what the network reads
         # the memo of target values pays when fewer slots exist than rows are sampled between syncs
         memo = self.replay.next_obs if cfg.buffer_size < cfg.batch_size * cfg.target_update else None
@@ -77,6 +86,11 @@ class Trainer:
         self.env = self.world.make()
         self.env.reset(seed=cfg.seed)  # seeds the scene stream; every episode below resets unseeded
         self.policy = DQNPolicy(self.q, spec=f"{experiment.name} (training)")
+        self.site_rng = np.random.default_rng([cfg.seed, 1])
+        site = experiment.site
+        self.moments = _hall_moments(site.hall, cfg.seed, site.seconds)
+        self._eval_moments = _hall_moments(site.hall, EVAL_SEED_OFFSET + cfg.seed, site.seconds)
+        """The periodic evaluation's moments: another stretch of the hall's traffic."""
         self.episode = 0
         self.global_step = 0
         self.learner_steps = 0
@@ -111,7 +125,7 @@ class Trainer:
                     self.learner.learning_rate = cfg.learning_rate + progress_fraction * (
                         cfg.final_learning_rate - cfg.learning_rate
                     )
-                obs, info = self.env.reset()
+                obs, info = self.env.reset(options=self._site_scene())
                 last = NO_ACTION
                 obs = self.q.network_input(obs, [last])[0]
                 scenario = info["scenario"]
@@ -187,6 +201,12 @@ class Trainer:
             self.learner.sync_target()
         return loss
 
+    def _site_scene(self) -> dict[str, Any] | None:
+        """A hall's moment in ``[site] share`` of the episodes (None: the world draws as configured)."""
+        if self.moments is None or not self.site_rng.random() < self.experiment.site.share:
+            return None
+        return {"scene": self.moments.sample(self.site_rng)}
+
     # -- evaluation and files ------------------------------------------------------------
     def _periodic_eval(self, board: Any) -> None:
         result = evaluate(
@@ -211,11 +231,13 @@ class Trainer:
                     board.add_scalar(f"eval/{key}", value, self.global_step)
 
     def _scene_rows(self) -> list:
-        """The periodic evaluation's rows beyond the paper's scenarios: the random scenes trained on."""
+        """The periodic evaluation's rows beyond the paper's scenarios: the random scenes trained on, and
+        the site's moments."""
         sampler = self.experiment.world.sampler
         shares = {"crowd": sampler.crowd_probability, "walker": sampler.walker_probability,
                   "close": sampler.close_probability}
-        return [crowd_case(sampler, kind) for kind, share in shares.items() if share]
+        rows = [crowd_case(sampler, kind) for kind, share in shares.items() if share]
+        return rows + ([Case("site", SITE_CASE_SEED, self._eval_moments)] if self._eval_moments else [])
 
     def _open_csv(self):
         path = self.out / "metrics.csv"
@@ -269,6 +291,7 @@ class Trainer:
             "replay_size": self.replay.size,
             "rng": self.rng.bit_generator.state,
             "env_rng": self.env.np_random.bit_generator.state,
+            "site_rng": self.site_rng.bit_generator.state,
             "evaluations": self.evaluations,
             "best_score": self.best_score,
         }
@@ -294,11 +317,34 @@ class Trainer:
         torch.set_rng_state(tensors["torch_rng"])
         self.rng.bit_generator.state = meta["rng"]
         self.env.np_random.bit_generator.state = meta["env_rng"]
+        if "site_rng" in meta:
+            self.site_rng.bit_generator.state = meta["site_rng"]
         self.episode, self.global_step = meta["episode"], meta["global_step"]
         self.learner_steps = meta["learner_steps"]
         self.evaluations = list(meta["evaluations"])
         self.best_score = meta.get("best_score")
         return self
+
+
+def _initial_weights(spec: str, member: int, architecture: dict[str, Any]) -> dict[str, torch.Tensor]:
+    """The weights of network ``member`` of policy ``spec``, which must be of ``architecture``."""
+    nets, _ = networks_from_checkpoint(checkpoint_file(spec))
+    if member > len(nets):
+        raise ValueError(f"[algorithm] init {spec!r} holds {len(nets)} network(s); init_member {member} is not one")
+    net = nets[member - 1]
+    if net.architecture() != architecture:
+        raise ValueError(f"[algorithm] init {spec!r} is a network {net.architecture()}, not this experiment's "
+                         f"[network] {architecture}")
+    return net.state_dict()
+
+
+def _hall_moments(hall: str, seed: int, seconds: float):
+    """The site's moments (None without a site); the hall extra (JuPedSim) runs them."""
+    if not hall:
+        return None
+    from pepper_mj.hall.moments import HallMoments
+
+    return HallMoments(load_hall(hall), seed, seconds)
 
 
 def _tensorboard(out: Path):

@@ -1,0 +1,142 @@
+"""A hall's moments as episode scenes: what a policy fine-tuned to a site trains on.
+
+The hall's crowd (:mod:`pepper_mj.hall.crowd`, JuPedSim) runs for a while with
+the robot idle at its post. A moment is then the people within reach of the
+robot, as a :class:`~pepper_mj.scenes.scene.Scene` in its start frame: who
+stands (waiting, calling, seated) stands where they are, who walks walks their
+next seconds as JuPedSim moved them (a waypoint a second, at their mean
+speed). The target is whom the hall's rule says wants the robot
+(docs/hall-files.md): a caller first, else the nearest waiting in front of it,
+else the nearest who comes to stand there within the episode. With nobody
+wanting it (passers-by, seated people) the robot must wait: greeting a
+passer-by is a wrong greeting, as in the hall.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from pepper_mj import spec
+from pepper_mj.hall.crowd import Crowd
+from pepper_mj.hall.hall_files import Hall
+from pepper_mj.scenes.people import Person
+from pepper_mj.scenes.scene import Scene, expected_outcome
+from pepper_mj.task import Outcome
+
+HORIZON_S = 20.0
+"""How far ahead a moment's walkers are followed: a training episode (100 actions of 0.2 s)."""
+REACH_M = 4.0
+"""Who comes this close within the horizon is in the moment (the camera sees bodies to 3.5 m)."""
+FRAME_S = 0.5
+"""How often the crowd's run is recorded."""
+TICK_S = 0.1
+WAYPOINT_EVERY = 2
+"""A walker's waypoint every this many frames (a second)."""
+BEYOND_M = 6.0
+"""Someone who leaves the hall within the horizon walks on this far (out of every sensor's reach)."""
+STANDING = ("waiting", "calling", "seated", "talking")
+WANTED_SHARE = 0.5
+"""The share of moments drawn with someone who wants the robot."""
+
+
+@dataclass(frozen=True)
+class Sighting:
+    """One person at one recorded moment, in the robot's start frame."""
+
+    person: Person
+    kind: str
+    state: str
+
+
+class HallMoments:
+    """``seconds`` of ``hall``'s traffic with the robot idle at its post (seeded by ``seed``), to draw
+    moments from."""
+
+    def __init__(self, hall: Hall, seed: int, seconds: float = 3600.0) -> None:
+        arrivals, behaviour = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
+        crowd = Crowd(hall, arrivals, behaviour)
+        self.frames: list[dict[int, Sighting]] = []
+        for _ in range(int(seconds / FRAME_S)):
+            for _ in range(round(FRAME_S / TICK_S)):
+                crowd.tick(TICK_S, 0.0)
+            self.frames.append({v.id: Sighting(p, v.kind, v.state) for v, p in crowd.people()})
+        self.starts: dict[bool, list[int]] = {True: [], False: []}
+        """The moments someone there then comes within reach, by whether one of them wants the robot."""
+        horizon = round(HORIZON_S / FRAME_S)
+        for i in range(len(self.frames) - horizon):
+            near = self._near(i)
+            if near:
+                self.starts[_wanted(self.frames[i:i + horizon], near)[0] is not None].append(i)
+        if not (self.starts[True] or self.starts[False]):
+            raise ValueError(f"nobody came within {REACH_M:g} m of the robot in {seconds:g} s of {hall.name}: "
+                             "give it more time or more traffic")
+
+    def _near(self, start: int) -> list[int]:
+        """Who is in the hall at frame ``start`` and comes within reach in the horizon, nearest first."""
+        frames = self.frames[start:start + round(HORIZON_S / FRAME_S)]
+        closest = {vid: min(f[vid].person.distance_m for f in frames if vid in f) for vid in frames[0]}
+        return sorted((vid for vid, d in closest.items() if d <= REACH_M), key=closest.__getitem__)
+
+    def sample(self, rng: np.random.Generator) -> Scene:
+        """A moment: half of them with someone who wants the robot (a hall has far more of the others),
+        where the hall has both."""
+        wanted = bool(rng.random() < WANTED_SHARE)
+        starts = self.starts[wanted] or self.starts[not wanted]
+        return self.scene_at(starts[int(rng.integers(len(starts)))])
+
+    def scene_at(self, start: int) -> Scene:
+        """The moment of frame ``start``."""
+        frames = self.frames[start:start + round(HORIZON_S / FRAME_S)]
+        near = self._near(start)
+        target_id, outcome = _wanted(frames, near)
+        chosen = near[: spec.MAX_PEOPLE]
+        if target_id is not None and target_id not in chosen:
+            chosen = [*chosen[: spec.MAX_PEOPLE - 1], target_id]
+        people = tuple(_as_walked([f[vid] for f in frames if vid in f], len(frames)) for vid in chosen)
+        target = None if target_id is None else chosen.index(target_id)
+        walking = target is not None and bool(people[target].waypoints)
+        return Scene(people=people, expected=outcome, target=target, keep_waiting=target is None or walking)
+
+
+def _wanted(frames: list[dict[int, Sighting]], near: list[int]) -> tuple[int | None, Outcome]:
+    """The hall's rule at the moment's start: a caller, else the nearest waiting, else the nearest who
+    arrives to wait within the horizon (``near`` is nearest first)."""
+    now = frames[0]
+    for state in ("calling", "waiting"):
+        for vid in near:
+            if now[vid].state == state:
+                return vid, expected_outcome(now[vid].person)
+    for vid in near:
+        if now[vid].state in ("walking", "approaching") and now[vid].kind in ("visitor", "child", "caller"):
+            arrived = [f[vid] for f in frames if vid in f and f[vid].state == "waiting"]
+            if arrived:
+                return vid, expected_outcome(arrived[0].person)
+    return None, Outcome.IDLE
+
+
+def _as_walked(track: list[Sighting], horizon: int) -> Person:
+    """A person as they stand at the moment's start, walking where they went next."""
+    first = track[0]
+    if first.state in STANDING:  # they stay for the robot (or their seat) while the episode lasts
+        return replace(first.person, speaking=first.state == "calling")
+    points = [_point(s.person) for s in track[WAYPOINT_EVERY::WAYPOINT_EVERY]] + [_point(track[-1].person)]
+    path = [p for p, q in zip(points, [_point(first.person), *points[:-1]], strict=True) if math.dist(p, q) > 0.05]
+    if not path:
+        return replace(first.person, speaking=False)
+    moving = sum(s.state not in STANDING for s in track) * FRAME_S
+    length = sum(math.dist(p, q) for p, q in zip(path, [_point(first.person), *path[:-1]], strict=True))
+    speed = min(max(length / max(moving, FRAME_S), 0.3), 1.6)
+    if len(track) < horizon:  # through an exit: on out of reach
+        (x0, y0), (x1, y1) = ([_point(first.person), *path])[-2:]
+        heading = math.atan2(y1 - y0, x1 - x0)
+        path.append((x1 + BEYOND_M * math.cos(heading), y1 + BEYOND_M * math.sin(heading)))
+    waypoints = tuple((math.degrees(math.atan2(y, x)), math.hypot(x, y)) for x, y in path)
+    return replace(first.person, speaking=False, facing_deg=0.0, waypoints=waypoints, speed_mps=speed)
+
+
+def _point(person: Person) -> tuple[float, float]:
+    a = math.radians(person.azimuth_deg)
+    return (person.distance_m * math.cos(a), person.distance_m * math.sin(a))
