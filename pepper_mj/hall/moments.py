@@ -1,15 +1,19 @@
 """A hall's moments as episode scenes: what a policy fine-tuned to a site trains on.
 
-The hall's crowd (:mod:`pepper_mj.hall.crowd`, JuPedSim) runs for a while with
-the robot idle at its post. A moment is then the people within reach of the
-robot, as a :class:`~pepper_mj.scenes.scene.Scene` in its start frame: who
+The hall's crowd (:mod:`pepper_mj.hall.crowd`, JuPedSim) runs for a while
+beside a stand-in for the robot at its post, which serves whoever wants it in
+turn (after a few seconds, for one of the hall's conversations), so that
+people also walk off after a conversation, as in service. A moment, at an
+instant when the stand-in talks to nobody, is then the people within reach of
+the robot, as a :class:`~pepper_mj.scenes.scene.Scene` in its start frame: who
 stands (waiting, calling, seated) stands where they are, who walks walks their
 next seconds as JuPedSim moved them (a waypoint a second, at their mean
 speed). The target is whom the hall's rule says wants the robot
 (docs/hall-files.md): a caller first, else the nearest waiting in front of it,
 else the nearest who comes to stand there within the episode. With nobody
-wanting it (passers-by, seated people) the robot must wait: greeting a
-passer-by is a wrong greeting, as in the hall.
+wanting it (passers-by, seated people, someone walking off after their
+conversation) the robot must wait: greeting them is a wrong greeting, as in
+the hall.
 """
 
 from __future__ import annotations
@@ -38,6 +42,8 @@ WAYPOINT_EVERY = 2
 BEYOND_M = 6.0
 """Someone who leaves the hall within the horizon walks on this far (out of every sensor's reach)."""
 STANDING = ("waiting", "calling", "seated", "talking")
+RESPONSE_S = (1.0, 6.0)
+"""How long the stand-in takes to greet whoever wants it (the default's robot-free wait in a hall)."""
 WANTED_SHARE = 0.5
 """The share of moments drawn with someone who wants the robot."""
 
@@ -52,22 +58,36 @@ class Sighting:
 
 
 class HallMoments:
-    """``seconds`` of ``hall``'s traffic with the robot idle at its post (seeded by ``seed``), to draw
-    moments from."""
+    """``seconds`` of ``hall``'s traffic beside the robot's stand-in at its post (seeded by ``seed``),
+    to draw moments from."""
 
     def __init__(self, hall: Hall, seed: int, seconds: float = 3600.0) -> None:
-        arrivals, behaviour = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
+        arrivals, behaviour, service = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3))
         crowd = Crowd(hall, arrivals, behaviour)
         self.frames: list[dict[int, Sighting]] = []
+        busy: list[bool] = []
+        talking, greet_at, free_at = None, None, 0.0
         for _ in range(int(seconds / FRAME_S)):
             for _ in range(round(FRAME_S / TICK_S)):
-                crowd.tick(TICK_S, 0.0)
+                crowd.tick(TICK_S, 0.0, busy=talking is not None)
+            now = crowd.time_s
+            if talking is not None and now >= free_at:  # the conversation is over: they walk off
+                crowd.release(talking)
+                talking = None
+            wanting = crowd.wanting()
+            if talking is None and wanting:
+                greet_at = greet_at if greet_at is not None else now + service.uniform(*RESPONSE_S)
+                if now >= greet_at and crowd.greet(wanting[0].id, now):
+                    talking, greet_at = wanting[0].id, None
+                    free_at = now + service.uniform(*hall.traffic.conversation_s)
             self.frames.append({v.id: Sighting(p, v.kind, v.state) for v, p in crowd.people()})
+            busy.append(talking is not None)
         self.starts: dict[bool, list[int]] = {True: [], False: []}
-        """The moments someone there then comes within reach, by whether one of them wants the robot."""
+        """The moments the stand-in is free and someone there comes within reach, by whether one of them
+        wants the robot."""
         horizon = round(HORIZON_S / FRAME_S)
         for i in range(len(self.frames) - horizon):
-            near = self._near(i)
+            near = [] if busy[i] else self._near(i)
             if near:
                 self.starts[_wanted(self.frames[i:i + horizon], near)[0] is not None].append(i)
         if not (self.starts[True] or self.starts[False]):
