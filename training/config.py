@@ -107,7 +107,8 @@ class SiteConfig:
     """The share of training episodes that are the hall's moments (:mod:`pepper_mj.hall.moments`);
     the others are drawn as ``[world.sampler]`` says, so the rest is not forgotten."""
     seconds: float = knob(3600.0, above=0.0, high=86_400.0)
-    """How much of the hall's traffic is run (the robot idle at its post) to draw the moments from."""
+    """How much of the hall's traffic is run (beside a stand-in for the robot at its post) to draw the
+    moments from."""
 
 
 TABLES = {"algorithm": TrainConfig, "network": NetworkConfig, "world": PanoramaConfig, "site": SiteConfig}

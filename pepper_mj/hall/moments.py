@@ -36,6 +36,7 @@ REACH_M = 4.0
 """Who comes this close within the horizon is in the moment (the camera sees bodies to 3.5 m)."""
 FRAME_S = 0.5
 """How often the crowd's run is recorded."""
+HORIZON_FRAMES = round(HORIZON_S / FRAME_S)
 TICK_S = 0.1
 WAYPOINT_EVERY = 2
 """A walker's waypoint every this many frames (a second)."""
@@ -85,18 +86,17 @@ class HallMoments:
         self.starts: dict[bool, list[int]] = {True: [], False: []}
         """The moments the stand-in is free and someone there comes within reach, by whether one of them
         wants the robot."""
-        horizon = round(HORIZON_S / FRAME_S)
-        for i in range(len(self.frames) - horizon):
+        for i in range(len(self.frames) - HORIZON_FRAMES):
             near = [] if busy[i] else self._near(i)
             if near:
-                self.starts[_wanted(self.frames[i:i + horizon], near)[0] is not None].append(i)
+                self.starts[_wanted(self.frames[i:i + HORIZON_FRAMES], near)[0] is not None].append(i)
         if not (self.starts[True] or self.starts[False]):
             raise ValueError(f"nobody came within {REACH_M:g} m of the robot in {seconds:g} s of {hall.name}: "
                              "give it more time or more traffic")
 
     def _near(self, start: int) -> list[int]:
         """Who is in the hall at frame ``start`` and comes within reach in the horizon, nearest first."""
-        frames = self.frames[start:start + round(HORIZON_S / FRAME_S)]
+        frames = self.frames[start:start + HORIZON_FRAMES]
         closest = {vid: min(f[vid].person.distance_m for f in frames if vid in f) for vid in frames[0]}
         return sorted((vid for vid, d in closest.items() if d <= REACH_M), key=closest.__getitem__)
 
@@ -109,7 +109,7 @@ class HallMoments:
 
     def scene_at(self, start: int) -> Scene:
         """The moment of frame ``start``."""
-        frames = self.frames[start:start + round(HORIZON_S / FRAME_S)]
+        frames = self.frames[start:start + HORIZON_FRAMES]
         near = self._near(start)
         target_id, outcome = _wanted(frames, near)
         chosen = near[: spec.MAX_PEOPLE]
