@@ -28,6 +28,7 @@ from pepper_mj.hall.crowd import Crowd
 from pepper_mj.hall.hall_files import Hall
 from pepper_mj.scenes.people import Person
 from pepper_mj.scenes.scene import Scene, expected_outcome
+from pepper_mj.scenes.walking import bearing_point
 from pepper_mj.task import Outcome
 
 HORIZON_S = 20.0
@@ -142,21 +143,22 @@ def _as_walked(track: list[Sighting], horizon: int) -> Person:
     first = track[0]
     if first.state in STANDING:  # they stay for the robot (or their seat) while the episode lasts
         return replace(first.person, speaking=first.state == "calling")
+    start = _point(first.person)
     points = [_point(s.person) for s in track[WAYPOINT_EVERY::WAYPOINT_EVERY]] + [_point(track[-1].person)]
-    path = [p for p, q in zip(points, [_point(first.person), *points[:-1]], strict=True) if math.dist(p, q) > 0.05]
+    path = [p for p, q in zip(points, [start, *points[:-1]], strict=True) if math.dist(p, q) > 0.05]
     if not path:
         return replace(first.person, speaking=False)
     moving = sum(s.state not in STANDING for s in track) * FRAME_S
-    length = sum(math.dist(p, q) for p, q in zip(path, [_point(first.person), *path[:-1]], strict=True))
+    length = sum(math.dist(p, q) for p, q in zip(path, [start, *path[:-1]], strict=True))
     speed = min(max(length / max(moving, FRAME_S), 0.3), 1.6)
     if len(track) < horizon:  # through an exit: on out of reach
-        (x0, y0), (x1, y1) = ([_point(first.person), *path])[-2:]
+        (x0, y0), (x1, y1) = ([start, *path])[-2:]
         heading = math.atan2(y1 - y0, x1 - x0)
         path.append((x1 + BEYOND_M * math.cos(heading), y1 + BEYOND_M * math.sin(heading)))
-    waypoints = tuple((math.degrees(math.atan2(y, x)), math.hypot(x, y)) for x, y in path)
+    waypoints = tuple((spec.deg(math.atan2(y, x)), math.hypot(x, y)) for x, y in path)
     return replace(first.person, speaking=False, facing_deg=0.0, waypoints=waypoints, speed_mps=speed)
 
 
 def _point(person: Person) -> tuple[float, float]:
-    a = math.radians(person.azimuth_deg)
-    return (person.distance_m * math.cos(a), person.distance_m * math.sin(a))
+    x, y = bearing_point(person.azimuth_deg, person.distance_m)
+    return (float(x), float(y))
