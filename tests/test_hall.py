@@ -123,16 +123,42 @@ def test_a_caller_calls_in_bursts_and_walks_up_once_the_robot_looks_at_them(tmp_
     assert caller.state == "waiting" and person.distance_m < 1.5 and not caller.speaking
 
 
+@pytest.mark.parametrize("kind", ["visitor", "caller"])
+def test_who_comes_while_the_robot_talks_waits_in_line_then_steps_up_first_come_first(tmp_path, kind) -> None:
+    hall = load_hall(_only(kind, tmp_path, rate=240))
+    crowd = Crowd(hall, np.random.default_rng(7), np.random.default_rng(8))
+    for _ in range(int(90.0 / 0.02)):  # the robot talks to someone for 90 s
+        crowd.tick(0.02, 0.0, busy=True)
+    queued = [(v, p) for v, p in crowd.people() if v.state == "queued"]
+    assert len(queued) >= 3 and not crowd.wanting()
+    for visitor, person in queued:  # outside the conversation's space, facing the robot, silent
+        assert 1.8 - 0.3 <= person.distance_m <= 4.0 + 0.3 and person.facing_deg == 0.0 and not person.speaking
+        assert visitor.wanted_s is None
+    line = crowd.in_line()
+    assert [v.queued_s for v in line] == sorted(v.queued_s for v in line)
+    first = line[0]
+    for _ in range(int(15.0 / 0.02)):  # free, and looking elsewhere: the first steps up, the others wait
+        crowd.tick(0.02, 179.0)
+    assert [v.id for v in crowd.wanting()] == [first.id] and first.wanted_s is not None
+    shifted = first.record(3600.0)  # an hour's shard: every clock time on the run's clock
+    assert all(shifted[k] == round(getattr(first, k) + 3600.0, 2) for k in ("entered_s", "queued_s", "wanted_s"))
+    assert all(v.state == "queued" and v.wanted_s is None for v in line[1:] if v.id in crowd.visitors)
+    if kind == "visitor":
+        person = next(p for v, p in crowd.people() if v.id == first.id)
+        assert first.state == "waiting" and person.distance_m <= 1.2 + 0.3
+
+
 def _away(crowd: Crowd, visitor) -> float:
     return crowd.bearing_deg(tuple(crowd.sim.agent(visitor.agent).position)) + 90.0
 
 
 def test_the_owners_figures_match_a_hand_count() -> None:
-    v = lambda i, kind, wanted, greeted, free=0.0: {"id": i, "kind": kind, "entered_s": 0.0,  # noqa: E731
-                                                    "wanted_s": wanted, "greeted_s": greeted, "left_s": 100.0,
-                                                    "response_s": free}
-    visitors = [v(0, "visitor", 10.0, [12.0], 2.0), v(1, "visitor", 20.0, []), v(2, "caller", 30.0, [40.0, 90.0], 4.0),
-                v(3, "passer_by", None, [50.0]), v(4, "passer_by", None, []), v(5, "child", None, [60.0])]
+    v = lambda i, kind, wanted, greeted, free=0.0, line=None: {  # noqa: E731
+        "id": i, "kind": kind, "entered_s": 0.0, "queued_s": line, "wanted_s": wanted, "greeted_s": greeted,
+        "left_s": 100.0, "response_s": free}
+    visitors = [v(0, "visitor", 10.0, [12.0], 2.0, line=4.0), v(1, "visitor", 20.0, []),
+                v(2, "caller", 30.0, [40.0, 90.0], 4.0), v(3, "passer_by", None, [50.0]), v(4, "passer_by", None, []),
+                v(5, "child", None, [60.0]), v(6, "visitor", None, [], line=70.0)]
     greetings = [{"visitor": 0, "wrong": False}, {"visitor": 2, "wrong": False}, {"visitor": 3, "wrong": True},
                  {"visitor": 5, "wrong": False}, {"visitor": 2, "wrong": False}, {"visitor": 2, "wrong": False}]
     s = summary(visitors, greetings, 1.0)
@@ -141,6 +167,9 @@ def test_the_owners_figures_match_a_hand_count() -> None:
     assert s["wait_p50_s"] == 2.0 and math.isclose(s["wait_p90_s"], 2.0 + 0.8 * 8.0)
     # the caller waited 10 s, 6 of them while the robot talked to someone else: responses 2, 4, 0
     assert s["response_p50_s"] == 2.0 and math.isclose(s["response_p90_s"], 2.0 + 0.8 * 2.0)
+    # visitor 0 joined the line 6 s before stopping in front; visitor 6 left the line: waits with it 8, 10, 0
+    assert (s["stood_in_line"], s["left_the_line"]) == (2, 1)
+    assert s["wait_with_line_p50_s"] == 8.0 and math.isclose(s["wait_with_line_p90_s"], 8.0 + 0.8 * 2.0)
     assert (s["passers_by"], s["passers_by_greeted"]) == (2, 0.5)
     assert math.isclose(s["wrong_person"], 1 / 6) and s["greeted_twice"] == 1 and s["greeted_twice_in_a_row"] == 1
 

@@ -13,6 +13,11 @@ person wants to go and when, by kind (docs/hall-files.md):
 * a caller stops 2-4 m away (anywhere, behind the robot too), speaks towards
   it in bursts, walks up once the robot's gaze is on them, and leaves when
   their patience ends;
+* while the robot talks to someone, or others already wait their turn, a
+  visitor or caller who comes for it joins the line instead: they stand
+  1.8-2.8 m from it, outside the conversation's space, facing it, silent; when
+  the robot is free and nobody else wants it, the first in line steps up (a
+  visitor walks to the front, a caller starts calling), one at a time;
 * a seated visitor sits at a bench for a while, facing where they like.
 
 A greeted visitor or caller talks until the conversation ends, then leaves.
@@ -46,7 +51,12 @@ BURST_S = (1.2, (2.0, 4.0))
 """A caller's bursts: 1.2 s of speech, then a silence drawn in 2-4 s."""
 GIVE_UP_WALKING_S = 90.0
 """Someone who could not reach their place in this long goes away (a blocked approach)."""
-STANDING = ("waiting", "calling", "talking", "seated")
+LINE_M = (1.8, 2.8)
+"""Where people wait their turn: beyond the 1.2 m of the conversation they would interrupt, within the
+social distance at which people stand near a group they mean to join (Hall 1966: 1.2-3.6 m)."""
+LINE_DEG = 40.0
+"""How far to either side of Pepper's front the line spreads."""
+STANDING = ("waiting", "calling", "talking", "seated", "queued")
 
 
 @dataclass
@@ -61,7 +71,10 @@ class Visitor:
     patience_s: float
     exit: int
     state: str = "walking"
-    """walking (to their place), waiting, calling, approaching, talking, seated, leaving, gone."""
+    """walking (to their place), queueing (to the line), queued, waiting, calling, approaching, talking,
+    seated, leaving, gone."""
+    queued_s: float | None = None
+    """When they joined the line (None: they never waited their turn)."""
     wanted_s: float | None = None
     """When they started wanting the robot: stopped in front of it, or first called."""
     greeted_s: list[float] = field(default_factory=list)
@@ -86,12 +99,14 @@ class Visitor:
     """How long a seated visitor sits, and which way they face."""
     seat_heading: float = 0.0
 
-    def record(self) -> dict[str, Any]:
-        return {"id": self.id, "kind": self.kind, "entered_s": round(self.entered_s, 2),
-                "wanted_s": None if self.wanted_s is None else round(self.wanted_s, 2),
-                "greeted_s": [round(t, 2) for t in self.greeted_s],
-                "response_s": round(self.response_s, 2),
-                "left_s": None if self.left_s is None else round(self.left_s, 2)}
+    def record(self, offset_s: float = 0.0) -> dict[str, Any]:
+        """Their stay, on a clock starting at ``offset_s``."""
+        def at(t: float | None) -> float | None:
+            return None if t is None else round(t + offset_s, 2)
+
+        return {"id": self.id, "kind": self.kind, "entered_s": at(self.entered_s), "queued_s": at(self.queued_s),
+                "wanted_s": at(self.wanted_s), "greeted_s": [at(t) for t in self.greeted_s],
+                "response_s": round(self.response_s, 2), "left_s": at(self.left_s)}
 
 
 class Crowd:
@@ -133,26 +148,32 @@ class Crowd:
                 self._next_arrival[i] += self._gap(door)
         self.sim.iterate(max(1, round(dt / DT_S)))
         present = {agent.id: agent for agent in self.sim.agents()}
+        line = busy or bool(self.in_line())
         for visitor in list(self.visitors.values()):
             agent = present.get(visitor.agent)
             if agent is None:  # through an exit
                 self._leave_hall(visitor, now)
                 continue
             visitor.position = (float(agent.position[0]), float(agent.position[1]))
-            if visitor.state in ("walking", "approaching", "leaving"):
+            if visitor.state in ("walking", "queueing", "approaching", "leaving"):
                 ox, oy = agent.orientation
                 if ox or oy:
                     visitor.heading = math.atan2(oy, ox)
             if visitor.state in ("waiting", "calling", "approaching") and not busy:
                 visitor.response_s += dt
                 visitor.waited_s += dt * (visitor.state != "approaching")
-            self._behave(visitor, now, gaze_deg)
+            self._behave(visitor, now, gaze_deg, line)
+        if not busy:
+            self._next_in_line(now)
 
-    def _behave(self, visitor: Visitor, now: float, gaze_deg: float) -> None:
+    def _behave(self, visitor: Visitor, now: float, gaze_deg: float, line: bool) -> None:
         state, position = visitor.state, visitor.position
-        if state in ("walking", "approaching") and visitor.spot is not None:
+        if line and state == "walking" and visitor.kind in ("visitor", "child") and visitor.queued_s is None:
+            self._walk_to(visitor, self._line_spot(), "queueing", now)
+            visitor.queued_s = now
+        elif state in ("walking", "queueing", "approaching") and visitor.spot is not None:
             if math.dist(position, visitor.spot) < ARRIVED_M:
-                self._arrived(visitor, now)
+                self._arrived(visitor, now, line)
             elif now - visitor.set_off_s > GIVE_UP_WALKING_S:
                 self._go(visitor)
         elif state == "waiting" and visitor.waited_s > visitor.patience_s:
@@ -172,8 +193,12 @@ class Crowd:
         elif state == "seated" and now >= visitor.until_s:
             self._go(visitor)
 
-    def _arrived(self, visitor: Visitor, now: float) -> None:
-        if visitor.kind == "caller" and visitor.state == "walking":
+    def _arrived(self, visitor: Visitor, now: float, line: bool) -> None:
+        if visitor.state == "queueing":
+            visitor.state = "queued"
+        elif visitor.kind == "caller" and visitor.state == "walking" and line and visitor.queued_s is None:
+            visitor.state, visitor.queued_s = "queued", now  # waits silently where they meant to call from
+        elif visitor.kind == "caller" and visitor.state == "walking":
             visitor.state, visitor.wanted_s, visitor.next_burst_s = "calling", now, now
         elif visitor.kind == "seated":
             visitor.state, visitor.until_s, visitor.heading = "seated", now + visitor.stay_s, visitor.seat_heading
@@ -181,6 +206,22 @@ class Crowd:
             visitor.state = "waiting"
             if visitor.wanted_s is None:
                 visitor.wanted_s = now
+
+    def in_line(self) -> list[Visitor]:
+        """Those waiting their turn, first first: in the line, on their way to it, or stepping up from it."""
+        return sorted((v for v in self.visitors.values() if v.queued_s is not None and v.wanted_s is None
+                       and v.state in ("queueing", "queued", "walking")), key=lambda v: v.queued_s)
+
+    def _next_in_line(self, now: float) -> None:
+        """The robot is free: with nobody else wanting it or stepping up, the first in line steps up."""
+        line = self.in_line()
+        if not line or line[0].state != "queued" or self.wanting():
+            return
+        first = line[0]
+        if first.kind == "caller":
+            first.state, first.wanted_s, first.next_burst_s = "calling", now, now
+        else:
+            self._walk_to(first, self._standing_spot(self.rng), "walking", now)
 
     # -- who arrives ---------------------------------------------------------------------------
     def _gap(self, door: Door) -> float:
@@ -232,8 +273,12 @@ class Crowd:
         x, y = self.hall.to_robot(floor_point)
         return math.degrees(math.atan2(y, x))
 
-    def _standing_spot(self) -> Point | None:
-        return self._front_spot(0.6, 1.2, self.arrivals.uniform(-25.0, 25.0), self.arrivals)
+    def _standing_spot(self, rng: np.random.Generator | None = None) -> Point | None:
+        rng = rng or self.arrivals
+        return self._front_spot(0.6, 1.2, rng.uniform(-25.0, 25.0), rng)
+
+    def _line_spot(self) -> Point | None:
+        return self._somewhere(lambda: (self.rng.uniform(*LINE_M), self.rng.uniform(-LINE_DEG, LINE_DEG)))
 
     def _front_spot(self, near: float, far: float, bearing_deg: float, rng: np.random.Generator) -> Point | None:
         return self._somewhere(lambda: (rng.uniform(near, far), bearing_deg + rng.uniform(-5.0, 5.0)))
@@ -319,7 +364,7 @@ class Crowd:
         for visitor in self.visitors.values():
             x, y = self.hall.to_robot(visitor.position)
             azimuth = math.degrees(math.atan2(y, x))
-            if visitor.state in ("waiting", "calling", "talking"):
+            if visitor.state in ("waiting", "calling", "talking", "queued"):
                 facing = 0.0  # turned to the robot
             else:
                 heading = math.degrees(visitor.heading) - self.hall.facing_deg

@@ -4,9 +4,12 @@ Who wanted the robot is the hall's ground truth (docs/hall-files.md): a person
 who stopped facing it within the interaction range, or who called it (their
 ``wanted_s``), and a visitor the robot greeted as they walked up to stop in
 front of it. A greeting is wrong when someone else (or nobody) was greeted
-while a visitor or caller was waiting. The wait is the owner's (it includes
-queueing while the robot talks to someone else); the response is the robot's
-own part of it, the time it was free.
+while a visitor or caller was waiting. The wait runs from then to the first
+greeting; it includes the time the robot talked to someone else while they
+stood in front of it or called. Who came while the robot was talking, or while
+others waited their turn, stood in line first (:mod:`pepper_mj.hall.crowd`);
+the wait with the line runs from joining it, the owner's whole wait. The
+response is the robot's own part of the wait, the time it was free.
 """
 
 from __future__ import annotations
@@ -30,12 +33,21 @@ def wait_s(visitor: dict[str, Any]) -> float:
     return max(visitor["greeted_s"][0] - start, 0.0)
 
 
+def wait_with_line_s(visitor: dict[str, Any]) -> float:
+    """From joining the line (or, for one who never stood in it, as :func:`wait_s`) to the first greeting."""
+    if visitor["queued_s"] is None:
+        return wait_s(visitor)
+    return max(visitor["greeted_s"][0] - visitor["queued_s"], 0.0)
+
+
 def summary(visitors: list[dict[str, Any]], greetings: list[dict[str, Any]], hours: float) -> dict[str, Any]:
     """The figures of one run (or one hour of it)."""
     want = [v for v in visitors if wanted(v)]
     greeted = [v for v in want if v["greeted_s"]]
     waits = np.array([wait_s(v) for v in greeted])
     responses = np.array([min(v["response_s"], wait_s(v)) for v in greeted])
+    with_line = np.array([wait_with_line_s(v) for v in greeted])
+    lined = [v for v in visitors if v["queued_s"] is not None]
     passers = [v for v in visitors if v["kind"] == "passer_by"]
     in_a_row = sum(a["visitor"] is not None and a["visitor"] == b["visitor"] for a, b in pairwise(greetings))
     return {
@@ -47,6 +59,10 @@ def summary(visitors: list[dict[str, Any]], greetings: list[dict[str, Any]], hou
         "wait_p90_s": float(np.percentile(waits, 90)) if waits.size else None,
         "response_p50_s": float(np.percentile(responses, 50)) if responses.size else None,
         "response_p90_s": float(np.percentile(responses, 90)) if responses.size else None,
+        "stood_in_line": len(lined),
+        "left_the_line": sum(v["wanted_s"] is None and not v["greeted_s"] for v in lined),
+        "wait_with_line_p50_s": float(np.percentile(with_line, 50)) if with_line.size else None,
+        "wait_with_line_p90_s": float(np.percentile(with_line, 90)) if with_line.size else None,
         "left_ungreeted": len(want) - len(greeted),
         "passers_by": len(passers),
         "passers_by_greeted": sum(bool(v["greeted_s"]) for v in passers) / len(passers) if passers else None,

@@ -6,7 +6,7 @@ turn (after a few seconds, for one of the hall's conversations), so that
 people also walk off after a conversation, as in service. A moment, at an
 instant when the stand-in talks to nobody, is then the people within reach of
 the robot, as a :class:`~pepper_mj.scenes.scene.Scene` in its start frame: who
-stands (waiting, calling, seated) stands where they are, who walks walks their
+stands (waiting, calling, in line, seated) stands where they are, who walks walks their
 next seconds as JuPedSim moved them (a waypoint a second, at their mean
 speed). The target is whom the hall's rule says wants the robot
 (docs/hall-files.md): a caller first, else the nearest waiting in front of it,
@@ -24,7 +24,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from pepper_mj import spec
-from pepper_mj.hall.crowd import Crowd
+from pepper_mj.hall.crowd import STANDING, Crowd
 from pepper_mj.hall.hall_files import Hall
 from pepper_mj.scenes.people import Person
 from pepper_mj.scenes.scene import Scene, expected_outcome
@@ -43,7 +43,6 @@ WAYPOINT_EVERY = 2
 """A walker's waypoint every this many frames (a second)."""
 BEYOND_M = 6.0
 """Someone who leaves the hall within the horizon walks on this far (out of every sensor's reach)."""
-STANDING = ("waiting", "calling", "seated", "talking")
 RESPONSE_S = (1.0, 6.0)
 """How long the stand-in takes to greet whoever wants it (the default's robot-free wait in a hall)."""
 WANTED_SHARE = 0.5

@@ -24,6 +24,10 @@ ROWS = (
     ("wait_p90_s", "wait to greeting, p90 (s)", "{:.1f}"),
     ("response_p50_s", "of it the robot free, median (s)", "{:.1f}"),
     ("response_p90_s", "of it the robot free, p90 (s)", "{:.1f}"),
+    ("stood_in_line", "stood in line first", "{:d}"),
+    ("wait_with_line_p50_s", "wait from joining the line, median (s)", "{:.1f}"),
+    ("wait_with_line_p90_s", "wait from joining the line, p90 (s)", "{:.1f}"),
+    ("left_the_line", "left the line", "{:d}"),
     ("left_ungreeted", "left ungreeted", "{:d}"),
     ("passers_by", "passers-by", "{:d}"),
     ("passers_by_greeted", "passers-by greeted", "{:.1%}"),
@@ -102,7 +106,8 @@ def report_md(result: dict[str, Any], picture: str | None, film: str | None = No
              "",
              f"Hall file `{result['hall_file']}`, seed {result['seed']}, {result['hearing']} hearing; every policy "
              "meets the same arrivals. Who wanted the robot: who stopped facing it in its interaction range, "
-             "or called it (docs/hall-files.md).",
+             "or called it; who came while it talked stood in line first, outside its interaction range "
+             "(docs/hall-files.md).",
              "",
              "| | " + " | ".join(f"`{p}`" for p in policies) + " |",
              "|---|" + "---|" * len(policies)]

@@ -138,14 +138,8 @@ class HallScene:
     def records(self, offset_s: float = 0.0) -> dict[str, Any]:
         """Everyone who came, every greeting, on a clock starting at ``offset_s``."""
         visitors = [*self.crowd.gone, *self.crowd.visitors.values()]
-
-        def shift(r: dict[str, Any]) -> dict[str, Any]:
-            moved = {k: None if r[k] is None else round(r[k] + offset_s, 2)
-                     for k in ("entered_s", "wanted_s", "left_s")}
-            return {**r, **moved, "greeted_s": [round(t + offset_s, 2) for t in r["greeted_s"]]}
-
         return {
-            "visitors": [shift(v.record()) for v in sorted(visitors, key=lambda v: v.id)],
+            "visitors": [v.record(offset_s) for v in sorted(visitors, key=lambda v: v.id)],
             "greetings": [g.record(offset_s) for g in self.greetings],
             "seconds": round(self.time_s, 2),
             "pool_overflow": self._crowded / max(self._ticks, 1),

@@ -44,7 +44,8 @@ class HallService:
 
     def run(self, seconds: float, drain_s: float = DRAIN_S) -> None:
         """Serve for ``seconds`` of robot time, then, the doors closed, until nobody who came in that
-        time waits for the robot any more (at most ``drain_s``), so that every arrival is served or gives up."""
+        time waits for the robot (or their turn) any more (at most ``drain_s``), so that every arrival
+        is served or gives up."""
         sim, policy, scene = self.sim, self.policy, self.scene
         policy.reset()
         idle = IdleWatch()
@@ -82,7 +83,7 @@ class HallService:
 
 
     def _waited_for(self) -> bool:
-        return bool(self.crowd.wanting()) or self.scene.talking_with is not None
+        return bool(self.crowd.wanting() or self.crowd.in_line()) or self.scene.talking_with is not None
 
 
 def serve_hour(hall: Hall, policy: Policy, seed: int, hour: int, seconds: float = 3600.0,
