@@ -16,7 +16,7 @@ import pytest
 pytest.importorskip("jupedsim")
 
 from pepper_mj.hall.crowd import Crowd  # noqa: E402
-from pepper_mj.hall.figures import summary  # noqa: E402
+from pepper_mj.hall.figures import combined, summary  # noqa: E402
 from pepper_mj.hall.hall_files import HallFileError, bundled_halls, load_hall  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -172,6 +172,15 @@ def test_the_owners_figures_match_a_hand_count() -> None:
     assert s["wait_with_line_p50_s"] == 8.0 and math.isclose(s["wait_with_line_p90_s"], 8.0 + 0.8 * 2.0)
     assert (s["passers_by"], s["passers_by_greeted"]) == (2, 0.5)
     assert math.isclose(s["wrong_person"], 1 / 6) and s["greeted_twice"] == 1 and s["greeted_twice_in_a_row"] == 1
+
+
+def test_an_hours_visitors_are_its_own_so_greetings_in_a_row_do_not_span_two_hours() -> None:
+    record = {"id": 0, "kind": "visitor", "entered_s": 0.0, "queued_s": None, "wanted_s": 1.0, "greeted_s": [2.0],
+              "left_s": 30.0, "response_s": 1.0}
+    hour = {"visitors": [record], "greetings": [{"visitor": 0, "wrong": False}], "seconds": 3600.0,
+            "pool_overflow": 0.0}
+    both = combined([{**hour, "hour": 0}, {**hour, "hour": 1}])  # visitor 0 of each hour: two people
+    assert both["greetings"] == 2 and both["greeted_twice_in_a_row"] == 0 and both["greeted_twice"] == 0
 
 
 def test_the_robot_serves_a_hall_in_mujoco_and_greets_the_visitor(tmp_path: Path) -> None:

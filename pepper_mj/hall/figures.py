@@ -49,7 +49,6 @@ def summary(visitors: list[dict[str, Any]], greetings: list[dict[str, Any]], hou
     with_line = np.array([wait_with_line_s(v) for v in greeted])
     lined = [v for v in visitors if v["queued_s"] is not None]
     passers = [v for v in visitors if v["kind"] == "passer_by"]
-    in_a_row = sum(a["visitor"] is not None and a["visitor"] == b["visitor"] for a, b in pairwise(greetings))
     return {
         "hours": hours,
         "visitors": len(visitors),
@@ -70,8 +69,13 @@ def summary(visitors: list[dict[str, Any]], greetings: list[dict[str, Any]], hou
         "greetings_of_nobody": sum(g["visitor"] is None for g in greetings),
         "wrong_person": sum(g["wrong"] for g in greetings) / len(greetings) if greetings else 0.0,
         "greeted_twice": sum(len(v["greeted_s"]) > 1 for v in visitors),
-        "greeted_twice_in_a_row": in_a_row,
+        "greeted_twice_in_a_row": _in_a_row(greetings),
     }
+
+
+def _in_a_row(greetings: list[dict[str, Any]]) -> int:
+    """Consecutive greetings of one person (within one hour's greetings)."""
+    return sum(a["visitor"] is not None and a["visitor"] == b["visitor"] for a, b in pairwise(greetings))
 
 
 def per_hour(shards: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -80,10 +84,12 @@ def per_hour(shards: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def combined(shards: list[dict[str, Any]]) -> dict[str, Any]:
-    """The figures of every shard together, summed in hour order."""
+    """The figures of every shard together, summed in hour order (an hour's visitors are numbered from
+    0, so greetings in a row are counted hour by hour)."""
     shards = sorted(shards, key=lambda s: s["hour"])
     visitors = [v for s in shards for v in s["visitors"]]
     greetings = [g for s in shards for g in s["greetings"]]
     hours = round(sum(s["seconds"] for s in shards) / 3600.0, 4)
     return {**summary(visitors, greetings, hours),
+            "greeted_twice_in_a_row": sum(_in_a_row(s["greetings"]) for s in shards),
             "pool_overflow": float(np.mean([s["pool_overflow"] for s in shards])) if shards else 0.0}

@@ -25,8 +25,8 @@ ROWS = (
     ("response_p50_s", "of it the robot free, median (s)", "{:.1f}"),
     ("response_p90_s", "of it the robot free, p90 (s)", "{:.1f}"),
     ("stood_in_line", "stood in line first", "{:d}"),
-    ("wait_with_line_p50_s", "wait from joining the line, median (s)", "{:.1f}"),
-    ("wait_with_line_p90_s", "wait from joining the line, p90 (s)", "{:.1f}"),
+    ("wait_with_line_p50_s", "wait with the line, median (s)", "{:.1f}"),
+    ("wait_with_line_p90_s", "wait with the line, p90 (s)", "{:.1f}"),
     ("left_the_line", "left the line", "{:d}"),
     ("left_ungreeted", "left ungreeted", "{:d}"),
     ("passers_by", "passers-by", "{:d}"),
@@ -126,13 +126,13 @@ def report_md(result: dict[str, Any], picture: str | None, film: str | None = No
         lines += ["", f"![the busiest ten minutes]({picture})"]
     if film:
         lines += ["", f"[The busiest two minutes, from above, four times faster]({film}): rings wait or call for "
-                  "the robot, filled dots walk, sit or talk; the arrow is Pepper's gaze."]
+                  "the robot, filled dots walk, stand in line, sit or talk; the arrow is Pepper's gaze."]
     return "\n".join(lines) + "\n"
 
 
 def video(timeline: dict[str, Any], hall: Hall, out: Path) -> tuple[float, float]:
     """A top-down video of the busiest two minutes: the floor, the furniture, Pepper and its gaze,
-    everyone coloured by kind (a ring: waiting or calling for the robot; filled: talking to it)."""
+    everyone coloured by kind (a ring: waiting or calling for the robot; filled: anything else)."""
     import imageio.v2 as imageio
     import matplotlib
 
