@@ -18,6 +18,7 @@ pytest.importorskip("jupedsim")
 from pepper_mj.hall.crowd import Crowd  # noqa: E402
 from pepper_mj.hall.figures import combined, summary  # noqa: E402
 from pepper_mj.hall.hall_files import HallFileError, bundled_halls, load_hall  # noqa: E402
+from pepper_mj.hall.scene import HallScene, hall_config  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 GOOD = (ROOT / "halls" / "shop.toml").read_text()
@@ -181,6 +182,19 @@ def test_an_hours_visitors_are_its_own_so_greetings_in_a_row_do_not_span_two_hou
             "pool_overflow": 0.0}
     both = combined([{**hour, "hour": 0}, {**hour, "hour": 1}])  # visitor 0 of each hour: two people
     assert both["greetings"] == 2 and both["greeted_twice_in_a_row"] == 0 and both["greeted_twice"] == 0
+
+
+def test_a_greeting_is_wrong_for_whoever_waited_when_it_began_not_for_who_came_meanwhile(tmp_path: Path) -> None:
+    hall = load_hall(_only("visitor", tmp_path, rate=30))
+    scene = HallScene(hall, 3, hall_config(hall))
+    while not scene.crowd.wanting():
+        scene.crowd.tick(0.02, 0.0)
+        assert scene.crowd.time_s < 600
+    stopped = scene.crowd.wanting()[0]
+    scene.greet(None, stopped.wanted_s - 0.5)  # begun before they stopped in front
+    scene.greet(None, stopped.wanted_s)
+    early, late = scene.greetings
+    assert (early.wrong, early.waiting) == (False, []) and (late.wrong, late.waiting) == (True, [stopped.id])
 
 
 def test_the_robot_serves_a_hall_in_mujoco_and_greets_the_visitor(tmp_path: Path) -> None:

@@ -116,8 +116,9 @@ class HallScene:
     def greet(self, visitor_id: int | None, began_s: float) -> float:
         """The robot greeted ``visitor_id`` (None: nobody in view) in a greeting that began at ``began_s``;
         returns how long the conversation that follows holds the robot before its goodbye (0: nobody
-        answered)."""
-        waiting = [v.id for v in self.crowd.wanting()]
+        answered). Who was waiting is judged at ``began_s``: someone who came to stand in front while the
+        robot's greeting was under way did not wait for it."""
+        waiting = [v.id for v in self.crowd.wanting() if v.wanted_s <= began_s]
         visitor = None if visitor_id is None else self.crowd.visitors.get(visitor_id)
         answered = visitor is not None and self.crowd.greet(visitor.id, began_s)
         self.greetings.append(Greeting(began_s, visitor_id, None if visitor is None else visitor.kind, answered,
