@@ -4,12 +4,13 @@ Who wanted the robot is the hall's ground truth (docs/hall-files.md): a person
 who stopped facing it within the interaction range, or who called it (their
 ``wanted_s``), and a visitor the robot greeted as they walked up to stop in
 front of it. A greeting is wrong when someone else (or nobody) was greeted
-while a visitor or caller was waiting. The wait runs from then to the first
-greeting; it includes the time the robot talked to someone else while they
-stood in front of it or called. Who came while the robot was talking, or while
-others waited their turn, stood in line first (:mod:`pepper_mj.hall.crowd`);
-the wait with the line runs from joining it, the owner's whole wait. The
-response is the robot's own part of the wait, the time it was free.
+while a visitor or caller was waiting as it began. A person's wait runs from
+their ``wanted_s`` to their first greeting; it includes the time the robot
+talked to someone else while they stood in front of it or called. Who came
+while the robot was talking, or while others waited their turn, stood in line
+first (:mod:`pepper_mj.hall.crowd`); the wait with the line runs from joining
+it, the owner's whole wait. The response is the robot's own part of the wait,
+the time it was free.
 """
 
 from __future__ import annotations
