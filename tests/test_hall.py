@@ -16,7 +16,7 @@ import pytest
 pytest.importorskip("jupedsim")
 
 from pepper_mj.hall.crowd import Crowd  # noqa: E402
-from pepper_mj.hall.figures import combined, summary  # noqa: E402
+from pepper_mj.hall.figures import combined, summary, wait_s  # noqa: E402
 from pepper_mj.hall.hall_files import HallFileError, bundled_halls, load_hall  # noqa: E402
 from pepper_mj.hall.scene import HallScene, hall_config  # noqa: E402
 
@@ -173,6 +173,13 @@ def test_the_owners_figures_match_a_hand_count() -> None:
     assert s["wait_with_line_p50_s"] == 8.0 and math.isclose(s["wait_with_line_p90_s"], 8.0 + 0.8 * 2.0)
     assert (s["passers_by"], s["passers_by_greeted"]) == (2, 0.5)
     assert math.isclose(s["wrong_person"], 1 / 6) and s["greeted_twice"] == 1 and s["greeted_twice_in_a_row"] == 1
+
+
+def test_one_greeted_from_the_line_waited_from_joining_it_not_zero() -> None:
+    record = {"id": 0, "kind": "visitor", "entered_s": 0.0, "queued_s": 75.0, "wanted_s": None,
+              "greeted_s": [80.0], "left_s": 100.0, "response_s": 0.0}
+    assert wait_s(record) == 5.0
+    assert wait_s({**record, "queued_s": None}) == 0.0  # greeted as they walked up
 
 
 def test_an_hours_visitors_are_its_own_so_greetings_in_a_row_do_not_span_two_hours() -> None:

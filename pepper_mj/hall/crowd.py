@@ -196,7 +196,7 @@ class Crowd:
     def _arrived(self, visitor: Visitor, now: float, line: bool) -> None:
         if visitor.state == "queueing":
             visitor.state = "queued"
-        elif visitor.kind == "caller" and visitor.state == "walking" and line and visitor.queued_s is None:
+        elif visitor.kind == "caller" and visitor.state == "walking" and line:
             visitor.state, visitor.queued_s = "queued", now  # waits silently where they meant to call from
         elif visitor.kind == "caller" and visitor.state == "walking":
             visitor.state, visitor.wanted_s, visitor.next_burst_s = "calling", now, now

@@ -29,8 +29,9 @@ def wanted(visitor: dict[str, Any]) -> bool:
 
 
 def wait_s(visitor: dict[str, Any]) -> float:
-    """From stopping or the first call to the first greeting (0 for one greeted while walking up)."""
-    start = visitor["wanted_s"] if visitor["wanted_s"] is not None else visitor["greeted_s"][0]
+    """From stopping or the first call to the first greeting; for one greeted from the line before they
+    stepped up, from joining it (they stood there waiting); 0 for one greeted while walking up."""
+    start = next((visitor[k] for k in ("wanted_s", "queued_s") if visitor[k] is not None), visitor["greeted_s"][0])
     return max(visitor["greeted_s"][0] - start, 0.0)
 
 
