@@ -22,7 +22,8 @@ single_thread()
 
 from pepper_mj.hall.crowd import Crowd  # noqa: E402
 from pepper_mj.hall.hall_files import load_hall  # noqa: E402
-from pepper_mj.hall.service import HallService  # noqa: E402
+from pepper_mj.hall.run import serve_hour  # noqa: E402
+from pepper_mj.hall.world import hall_world  # noqa: E402
 from pepper_mj.policy import load  # noqa: E402
 
 
@@ -35,17 +36,16 @@ def main() -> None:
     seconds = 60.0 if args.smoke else 60.0 * args.minutes
     hall = load_hall(args.hall)
     print(f"machine: {machine()}")
-    service = HallService(hall, load("builtin:default"), (0, 0))
     start = time.perf_counter()
-    service.run(seconds)
+    hour = serve_hour(hall, hall_world(hall), load("builtin:default"), 0, 0, seconds)
     served = time.perf_counter() - start
     crowd = Crowd(hall, np.random.default_rng(0), np.random.default_rng(1))
     start = time.perf_counter()
     for _ in range(int(seconds / 0.02)):
         crowd.tick(0.02, 0.0)
     alone = time.perf_counter() - start
-    people = len(service.crowd.gone) + len(service.crowd.visitors)
-    print(f"{hall.name}: {seconds / 60:g} simulated minutes, {people} people, {len(service.scene.greetings)} greetings")
+    print(f"{hall.name}: {seconds / 60:g} simulated minutes, {len(hour['visitors'])} people, "
+          f"{len(hour['greetings'])} greetings")
     print(f"served by builtin:default: {served:7.1f} s wall ({served * 3600 / seconds:6.1f} s per simulated hour; "
           "target <= 120)")
     print(f"pedestrians alone:         {alone:7.1f} s wall ({alone * 3600 / seconds:6.1f} s per simulated hour)")

@@ -30,10 +30,10 @@ single_thread()
 
 import qi  # noqa: E402
 
-from pepper_mj.naoqi.loop import LoopConfig, run_loop  # noqa: E402
 from pepper_mj.naoqi.qi_robot import READ_KEYS, QiRobot  # noqa: E402
 from pepper_mj.naoqi.qi_session import close_session, quiet_qi_logs  # noqa: E402
 from pepper_mj.policy import load  # noqa: E402
+from pepper_mj.service.loop import LoopConfig, run_loop  # noqa: E402
 
 
 def free_port() -> int:

@@ -9,6 +9,7 @@ import os
 import tomllib
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 from pepper_mj.engines import ENGINES, Engine, make_engine
 from pepper_mj.hearing import HEARINGS, Room
@@ -117,7 +118,7 @@ def world_arguments(parser: argparse.ArgumentParser) -> None:
     hearing_arguments(parser)
 
 
-def hearing_arguments(parser: argparse.ArgumentParser) -> None:
+def hearing_arguments(parser: argparse.ArgumentParser, room_default: str = "the free field") -> None:
     """``--hearing`` and ``--room``: how the MuJoCo world (and the virtual Pepper) localises sound."""
     parser.add_argument("--hearing", choices=HEARINGS, default="model",
                         help="how the MuJoCo world localises sound: each reading's error drawn from a model (default), "
@@ -125,8 +126,8 @@ def hearing_arguments(parser: argparse.ArgumentParser) -> None:
                         "(docs/hearing.md)")
     parser.add_argument("--room", type=room, metavar="KEYS",
                         help="with --hearing acoustic: the room of scenes that name none, as a scene file's "
-                        "[scene.room] keys, e.g. 'size_m = [10, 8, 3], rt60_s = 0.6, noise_db = 45' (default: the "
-                        "free field)")
+                        "[scene.room] keys, e.g. 'size_m = [10, 8, 3], rt60_s = 0.6, noise_db = 45' (default: "
+                        f"{room_default})")
 
 
 def room(text: str) -> Room:
@@ -145,11 +146,12 @@ def room(text: str) -> Room:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
-def world(args: argparse.Namespace, name: str) -> WorldSpec:
+def world(args: argparse.Namespace, name: str, base: Any = None) -> WorldSpec:
     """The world called ``name`` as the flags ask for it: their options, ``--literal-d`` in its
-    sampler's config and ``--room`` in its robot's."""
+    sampler's config and ``--room`` in its robot's, on ``base`` (a config of that world; None: the
+    defaults)."""
     options = WorldOptions(keep_waiting=args.keep_waiting, sampler=args.sampler, hearing=args.hearing)
-    config = world_classes(name)[1]()
+    config = base if base is not None else world_classes(name)[1]()
     if args.literal_d is not None:
         low, high = args.literal_d
         if args.sampler != "paper-literal":
@@ -164,7 +166,8 @@ def world(args: argparse.Namespace, name: str) -> WorldSpec:
     return WorldSpec(name, config, options)
 
 
-def hearing_world(args: argparse.Namespace) -> WorldSpec:
-    """The MuJoCo world as ``--hearing`` and ``--room`` ask for it (``robot serve``)."""
+def hearing_world(args: argparse.Namespace, base: Any = None) -> WorldSpec:
+    """The MuJoCo world as ``--hearing`` and ``--room`` ask for it (``robot serve``, ``hall``), on
+    ``base`` (a MuJoCo config: a hall's world)."""
     args.keep_waiting, args.sampler, args.literal_d = False, "project", None
-    return world(args, "mujoco")
+    return world(args, "mujoco", base)

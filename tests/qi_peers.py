@@ -11,11 +11,11 @@ import time
 from contextlib import contextmanager
 
 from pepper_mj.hearing import Room
-from pepper_mj.naoqi.loop import LoopConfig, run_loop
 from pepper_mj.naoqi.qi_robot import QiRobot
 from pepper_mj.naoqi.qi_session import close_session, quiet_qi_logs
 from pepper_mj.naoqi.virtual import VirtualConfig, VirtualPepper, serve
 from pepper_mj.policy import load
+from pepper_mj.service.loop import LoopConfig, run_loop
 from pepper_mj.worlds import WorldSpec
 from pepper_mj.worlds.mujoco import MujocoConfig
 from pepper_mj.worlds.options import WorldOptions

@@ -18,7 +18,7 @@ pytest.importorskip("jupedsim")
 from pepper_mj.hall.crowd import Crowd  # noqa: E402
 from pepper_mj.hall.figures import combined, summary, wait_s  # noqa: E402
 from pepper_mj.hall.hall_files import HallFileError, bundled_halls, load_hall  # noqa: E402
-from pepper_mj.hall.scene import HallScene, hall_config  # noqa: E402
+from pepper_mj.hall.world import HallWorld, hall_world  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 GOOD = (ROOT / "halls" / "shop.toml").read_text()
@@ -193,7 +193,7 @@ def test_an_hours_visitors_are_its_own_so_greetings_in_a_row_do_not_span_two_hou
 
 def test_a_greeting_is_wrong_for_whoever_waited_when_it_began_not_for_who_came_meanwhile(tmp_path: Path) -> None:
     hall = load_hall(_only("visitor", tmp_path, rate=30))
-    scene = HallScene(hall, 3, hall_config(hall))
+    scene = HallWorld(hall, 3, hall_world(hall).world_config())
     while not scene.crowd.wanting():
         scene.crowd.tick(0.02, 0.0)
         assert scene.crowd.time_s < 600

@@ -26,7 +26,7 @@ def test_the_loop_over_qi_greets_the_visitor_who_came_and_lets_them_talk(tmp_pat
     file.write_text(text.replace("rate_per_hour = 90", "rate_per_hour = 120"))
     with virtual_pepper(hall=load_hall(file), time_factor=10.0, seed=3) as (robot, url):
         with loop_in_thread(QiRobot(url), "builtin:scripted", rate_hz=50.0):
-            assert wait_for(lambda: robot.stager.scene.greetings, 90.0), "a visitor was greeted"
+            assert wait_for(lambda: robot.stager.world.greetings, 90.0), "a visitor was greeted"
             began = robot.now()
             assert wait_for(lambda: robot.now() - began > 25.0, 30.0)
         records = robot.stager.hall_records()

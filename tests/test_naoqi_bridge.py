@@ -40,8 +40,8 @@ from pepper_mj import spec  # noqa: E402
 from pepper_mj.naoqi import keys  # noqa: E402
 from pepper_mj.naoqi.qi_robot import QiRobot, QiRobotConfig  # noqa: E402
 from pepper_mj.naoqi.qi_session import close_session  # noqa: E402
-from pepper_mj.naoqi.robot import Disconnected, MujocoRobot, RobotError  # noqa: E402
 from pepper_mj.naoqi.virtual import VirtualPepper  # noqa: E402
+from pepper_mj.service.robot import Disconnected, RobotError  # noqa: E402
 from pepper_mj.worlds import WorldSpec  # noqa: E402
 
 
@@ -98,17 +98,7 @@ def test_memory_subscribers_get_events_as_on_naoqi_29():
         close_session(session)
 
 
-# -- the control loop --------------------------------------------------------------------------------
-def test_loop_on_the_in_process_mujoco_backend_completes_scenes():
-    robot = MujocoRobot(seed=3)
-    with loop_in_thread(robot, "builtin:scripted", rate_hz=200.0) as (summary, stop, _):
-        assert wait_for(lambda: len(robot.records) >= 5, 120.0)
-    assert len(robot.records) >= 5
-    assert sum(r["success"] for r in robot.records) >= len(robot.records) - 1
-    assert summary["steps"] == sum(summary["actions"].values()) > 0
-    assert summary["interactions"] == summary["actions"]["INTERACT"]
-
-
+# -- the control loop over qi -------------------------------------------------------------------
 @pytest.mark.parametrize("world", [WorldSpec("mujoco"), ACOUSTIC_WORLD], ids=["model-hearing", "acoustic-hearing"])
 def test_one_run_through_the_five_scenarios_over_qi(world):
     """The fast end-to-end check: QiRobot + loop + builtin:default against the virtual Pepper (either hearing)."""

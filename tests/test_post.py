@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 
 from pepper_mj.actions import Action
-from pepper_mj.naoqi.loop import LoopConfig, run_loop
-from pepper_mj.naoqi.robot import Reading
 from pepper_mj.observation import Observation
 from pepper_mj.policy import Policy
 from pepper_mj.post import IDLE_RETURN_S, IdleWatch
+from pepper_mj.service.loop import LoopConfig, run_loop
+from pepper_mj.service.robot import Reading
 
 NOTHING = Observation()
 FACE = Observation(fx=0.1, fy=0.0, bx=0.1, by=0.2, d=0.4)

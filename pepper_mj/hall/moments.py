@@ -3,7 +3,9 @@
 The hall's crowd (:mod:`pepper_mj.hall.crowd`, JuPedSim) runs for a while
 beside a stand-in for the robot at its post, which serves whoever wants it in
 turn (after a few seconds, for one of the hall's conversations), so that
-people also walk off after a conversation, as in service. A moment, at an
+people also walk off after a conversation, as in service: the stand-in is a
+robot without physics (:class:`StandIn`) run by the service loop with a
+scripted policy (:class:`StandInPolicy`), as any robot in service is. A moment, at an
 instant when the stand-in talks to nobody, is then the people within reach of
 the robot, as a :class:`~pepper_mj.scenes.scene.Scene` in its start frame: who
 stands (waiting, calling, in line, seated) stands where they are, who walks walks their
@@ -24,11 +26,17 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from pepper_mj import spec
+from pepper_mj.actions import Action
 from pepper_mj.hall.crowd import STANDING, Crowd
 from pepper_mj.hall.hall_files import Hall
+from pepper_mj.observation import Observation
+from pepper_mj.policy import Policy
 from pepper_mj.scenes.people import Person
 from pepper_mj.scenes.scene import Scene, expected_outcome
 from pepper_mj.scenes.walking import bearing_point
+from pepper_mj.service.clock import SimClock
+from pepper_mj.service.loop import SIMULATED, run_loop
+from pepper_mj.service.robot import Reading, Robot
 from pepper_mj.task import Outcome
 
 HORIZON_S = 20.0
@@ -58,31 +66,95 @@ class Sighting:
     state: str
 
 
+WANTED = Observation(fx=0.0, fy=0.0, bx=0.0, by=0.0, d=0.2)
+"""What the stand-in senses while someone wants it: a face centred in front."""
+
+
+class StandIn(Robot):
+    """The robot's stand-in at its post, without physics: it senses whoever wants it (and nobody else) as
+    a face centred in front, its INTERACT greets the first of them and talks for one of the hall's
+    conversations, and each action lasts one recorded frame of the crowd (``frames`` in all)."""
+
+    def __init__(self, hall: Hall, seed: int, frames: int) -> None:
+        arrivals, behaviour, self.rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3))
+        self.crowd = Crowd(hall, arrivals, behaviour)
+        self.conversation_s = hall.traffic.conversation_s
+        self.clock = SimClock(lambda: self.crowd.time_s, lambda seconds: None)
+        self.length = frames
+        self.frames: list[dict[int, Sighting]] = []
+        self.busy: list[bool] = []
+        self.talking: int | None = None
+        self._free_at = 0.0
+        self._pass_frame()  # a frame's time passes, then the robot decides, then the frame is recorded
+
+    def done(self) -> bool:
+        return len(self.frames) >= self.length
+
+    def _pass_frame(self) -> None:
+        crowd = self.crowd
+        for _ in range(round(FRAME_S / TICK_S)):
+            crowd.tick(TICK_S, 0.0, busy=self.talking is not None)
+        if self.talking is not None and crowd.time_s >= self._free_at:  # the conversation is over: they walk off
+            crowd.release(self.talking)
+            self.talking = None
+
+    def read(self) -> Reading:
+        wanted = self.talking is None and bool(self.crowd.wanting())
+        return Reading(WANTED if wanted else Observation(), self.crowd.time_s)
+
+    def execute(self, action: Action) -> None:
+        crowd, now = self.crowd, self.crowd.time_s
+        wanting = crowd.wanting()
+        if action is Action.INTERACT and self.talking is None and wanting and crowd.greet(wanting[0].id, now):
+            self.talking = wanting[0].id
+            self._free_at = now + self.rng.uniform(*self.conversation_s)
+        self.frames.append({v.id: Sighting(p, v.kind, v.state) for v, p in crowd.people()})
+        self.busy.append(self.talking is not None)
+        self._pass_frame()
+
+    def connect(self) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+    def reconnect(self) -> None:
+        pass
+
+    def stop(self) -> None:
+        pass
+
+
+class StandInPolicy(Policy):
+    """The stand-in's policy: greet whoever it senses once ``RESPONSE_S`` (drawn from ``rng``, the
+    stand-in's own stream) has passed on ``clock`` since it first sensed someone while free."""
+
+    spec = "the stand-in"
+
+    def __init__(self, rng: np.random.Generator, clock) -> None:
+        self.rng, self.clock = rng, clock
+        self.greet_at: float | None = None
+
+    def reset(self, seed: int | None = None) -> None:
+        self.greet_at = None
+
+    def act(self, obs: np.ndarray) -> int:
+        if not Observation.from_array(obs).face_seen:
+            return int(Action.WAIT)
+        now = self.clock()
+        self.greet_at = self.greet_at if self.greet_at is not None else now + self.rng.uniform(*RESPONSE_S)
+        return int(Action.INTERACT if now >= self.greet_at else Action.WAIT)
+
+
 class HallMoments:
     """``seconds`` of ``hall``'s traffic beside the robot's stand-in at its post (seeded by ``seed``),
     to draw moments from."""
 
     def __init__(self, hall: Hall, seed: int, seconds: float = 3600.0) -> None:
-        arrivals, behaviour, service = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3))
-        crowd = Crowd(hall, arrivals, behaviour)
-        self.frames: list[dict[int, Sighting]] = []
-        busy: list[bool] = []
-        talking, greet_at, free_at = None, None, 0.0
-        for _ in range(int(seconds / FRAME_S)):
-            for _ in range(round(FRAME_S / TICK_S)):
-                crowd.tick(TICK_S, 0.0, busy=talking is not None)
-            now = crowd.time_s
-            if talking is not None and now >= free_at:  # the conversation is over: they walk off
-                crowd.release(talking)
-                talking = None
-            wanting = crowd.wanting()
-            if talking is None and wanting:
-                greet_at = greet_at if greet_at is not None else now + service.uniform(*RESPONSE_S)
-                if now >= greet_at and crowd.greet(wanting[0].id, now):
-                    talking, greet_at = wanting[0].id, None
-                    free_at = now + service.uniform(*hall.traffic.conversation_s)
-            self.frames.append({v.id: Sighting(p, v.kind, v.state) for v, p in crowd.people()})
-            busy.append(talking is not None)
+        stand_in = StandIn(hall, seed, int(seconds / FRAME_S))
+        run_loop(stand_in, StandInPolicy(stand_in.rng, stand_in.clock.now), SIMULATED, clock=stand_in.clock,
+                 until=stand_in.done)
+        self.frames, busy = stand_in.frames, stand_in.busy
         self.starts: dict[bool, list[int]] = {True: [], False: []}
         """The moments the stand-in is free and someone there comes within reach, by whether one of them
         wants the robot."""

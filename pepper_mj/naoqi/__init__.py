@@ -1,1 +1,1 @@
-"""The robot side: the Robot protocol, the qi backend, the control loop, and a virtual Pepper."""
+"""The qi transport: a Pepper over libqi (real or virtual), reaching it, and the virtual Pepper."""

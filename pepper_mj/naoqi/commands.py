@@ -14,16 +14,17 @@ from typing import Any
 
 from pepper_mj.arguments import cases, hearing_arguments, hearing_world, rate, scene_arguments, seconds, seed
 from pepper_mj.files import atomic_write_text, check_output
-from pepper_mj.hall import figures
+from pepper_mj.hall.figures import combined
 from pepper_mj.hall.hall_files import load_hall
+from pepper_mj.hall.world import hall_world
 from pepper_mj.interrupts import Interrupts
-from pepper_mj.naoqi.loop import LoopConfig, run_loop
 from pepper_mj.naoqi.qi_robot import QiRobot, QiRobotConfig
 from pepper_mj.naoqi.qi_session import close_session, quiet_qi_logs
-from pepper_mj.naoqi.robot import Interrupted, RobotError
 from pepper_mj.policy import load
 from pepper_mj.rendering import check_mujoco
 from pepper_mj.scenes.cases import paper_cases
+from pepper_mj.service.loop import LoopConfig, run_loop
+from pepper_mj.service.robot import Interrupted, RobotError
 
 EXIT_CODES = {"max_seconds": 0, "fault": 1, "fall": 3}
 """``robot run``'s exit code by how it ended; after a signal it is 128 + the signal's number, as a shell's."""
@@ -98,8 +99,8 @@ def serve_command(args: argparse.Namespace) -> int:
         if args.scenes is not None or args.episodes:
             raise ValueError("--hall stands the robot in a hall for the whole run: it takes no --scenes or --episodes")
         hall = load_hall(args.hall)
-    config = VirtualConfig(seed=args.seed, time_factor=args.time_factor, episodes=args.episodes,
-                           world=hearing_world(args), hall=hall)
+    world = hearing_world(args, None if hall is None else hall_world(hall).config)
+    config = VirtualConfig(seed=args.seed, time_factor=args.time_factor, episodes=args.episodes, world=world, hall=hall)
     staged = cases(args) or paper_cases()
     quiet_qi_logs()
     robot = VirtualPepper(staged, config)
@@ -135,10 +136,9 @@ def serve_command(args: argparse.Namespace) -> int:
     records = list(robot.memory["PepperMJ/Episodes"])
     summary = {"episodes": records, "scenes": episode_summary(records), "said": list(robot.memory["PepperMJ/Said"])}
     if hall is not None:
-        days = robot.stager.hall_records()
-        summary = {"hall": hall.name, "seed": args.seed,
-                   "summary": {**figures.summary(days["visitors"], days["greetings"], round(days["seconds"] / 3600, 4)),
-                               "pool_overflow": days["pool_overflow"]}, **days}
+        day = robot.stager.hall_records()
+        summary = {"hall": hall.name, "seed": args.seed, "world_spec": world.to_json(),
+                   "summary": combined([{"hour": 0, **day}]), **day}
         print(f"hall {hall.name}: {summary['summary']['wanted']} wanted the robot, "
               f"{summary['summary']['greetings']} greetings", flush=True)
     if args.json is not None:

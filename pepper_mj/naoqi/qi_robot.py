@@ -21,7 +21,7 @@ Every call has a deadline (``call_timeout_s``, ``motion_timeout_s`` for the
 blocking motions and speech) and is cut short when the run ends (the
 ``interrupt`` event: a signal, ``--max-seconds``): calls go out as qi futures
 and are waited on in short slices. A call past its deadline raises
-:class:`~pepper_mj.naoqi.robot.Stalled`. The URL, the credentials of
+:class:`~pepper_mj.service.robot.Stalled`. The URL, the credentials of
 ``tcps://`` and the check of the peer before libqi sees it are
 :mod:`pepper_mj.naoqi.reach`'s.
 """
@@ -50,8 +50,8 @@ from pepper_mj.naoqi.percepts import (
 )
 from pepper_mj.naoqi.qi_session import close_session, error_reason, new_session
 from pepper_mj.naoqi.reach import POLL_S, PORT_HINT, check_peer, check_url, credentials
-from pepper_mj.naoqi.robot import Disconnected, Interrupted, Reading, Robot, RobotError, Stalled
 from pepper_mj.observation import SOUND_HOLD_S, SoundHold, sensed_state
+from pepper_mj.service.robot import Disconnected, Interrupted, Reading, Robot, RobotError, Stalled
 
 log = logging.getLogger("pepper_mj.robot")
 CLIENT_NAME = "pepper_mj"

@@ -20,7 +20,7 @@ import threading
 import time
 from urllib.parse import urlsplit
 
-from pepper_mj.naoqi.robot import Disconnected, Interrupted, RobotError
+from pepper_mj.service.robot import Disconnected, Interrupted, RobotError
 
 POLL_S = 0.02
 """How often a wait on a call looks at its deadline and the interrupt."""

@@ -1,11 +1,12 @@
 """The virtual Pepper in a hall: one scene for the whole run, people coming and going.
 
 In place of the stager of episodes (:mod:`pepper_mj.naoqi.virtual.staging`),
-the robot stands in a :class:`~pepper_mj.hall.scene.HallScene` from the moment
+the robot stands in a :class:`~pepper_mj.hall.world.HallWorld` from the moment
 the server starts: JuPedSim's people move at every physics tick, whatever the
 client does. ALAnimatedSpeech.say (the bridge's INTERACT) greets the person
 whose face or body the robot senses then; if they came for the robot, the
-conversation that follows, and its goodbye while the person walks off, are
+conversation that follows (:meth:`HallWorld.greet`'s phases, played here on
+the physics thread's clock), and its goodbye while the person walks off, are
 part of the speech, so the call returns when they end (serve with ``--time-factor`` so that the
 longest conversation stays within the bridge's 10 s deadline for a speech:
 5 or more for the bundled halls). Nothing is judged episode by episode; the
@@ -20,7 +21,7 @@ from typing import Any
 
 from pepper_mj.actions import Action
 from pepper_mj.hall.hall_files import Hall
-from pepper_mj.hall.scene import FAREWELL_S, HallScene, hall_config
+from pepper_mj.hall.world import HallWorld, Phase
 from pepper_mj.task import Outcome, Percept, greeted
 from pepper_mj.worlds import WorldSpec
 
@@ -36,13 +37,13 @@ class HallStager:
     """The hall is staged once, at robot time 0."""
 
     def __init__(self, hall: Hall, seed: int, world: WorldSpec, on_stage: Callable[[], None]) -> None:
-        config = world.world_config()
-        self.scene = HallScene(hall, (seed, 0), hall_config(hall, config.sim.hearing, config))
-        self.sim = self.scene.sim
+        self.world = HallWorld(hall, (seed, 0), world.world_config())
+        self.sim = self.world.sim
         self.judging = False
         self.serial = 0
         self._on_stage = on_stage
-        self._talking: tuple[float, float | None] | None = None  # when the conversation ends; its goodbye
+        self._phases: list[tuple[float, Phase]] = []
+        """The conversation's phases still to end, each with the robot time it ends at."""
 
     def stage_next(self, clock: float) -> None:
         self.serial += 1
@@ -56,14 +57,9 @@ class HallStager:
             log.error("the hall's physics failed: %s", note)
 
     def judge_time(self, clock: float, idle_s: float, percept: Percept, seen: int | None) -> None:
-        if self._talking is not None:
-            ends, goodbye = self._talking
-            if goodbye is not None and clock >= goodbye:
-                self.scene.say_goodbye()
-                self._talking = (ends, None)
-            elif clock >= ends:
-                self.scene.conversation_over()
-                self._talking = None
+        if self._phases and clock >= self._phases[0][0]:
+            _, (_, then) = self._phases.pop(0)
+            then()
         if self.sim.settled():  # a whole turn taken out between motions, never during one
             self.sim.wrap_base()
 
@@ -71,12 +67,12 @@ class HallStager:
         """INTERACT greets whom the robot senses now; returns how long the conversation holds it."""
         if action is not Action.INTERACT or not self.judging:
             return 0.0
-        who = self.scene.visitor_in_slot(greeted(percept, seen))
-        talk = self.scene.greet(who, self.scene.time_s)
-        if not talk:
-            return 0.0
-        self._talking = (effective_at + talk + FAREWELL_S, effective_at + talk)  # the words, the talk, goodbye
-        return talk + FAREWELL_S
+        who = self.world.visitor_in_slot(greeted(percept, seen))
+        ends = effective_at  # after the words
+        for phase in self.world.greet(who, self.world.time_s):
+            ends += phase[0]
+            self._phases.append((ends, phase))
+        return ends - effective_at
 
     def hall_records(self) -> dict[str, Any]:
-        return self.scene.records()
+        return self.world.records()

@@ -1,11 +1,11 @@
-"""The small Robot protocol the control loop drives, and its in-process MuJoCo backend.
+"""The small Robot protocol the service loop drives, and the errors a robot raises.
 
-A backend reads percepts (already the 6-D state, with the time they were
-sensed), executes one of the nine actions, and stops. The control loop
-(:mod:`pepper_mj.naoqi.loop`) does not know which backend it drives: the qi
-one (:class:`pepper_mj.naoqi.qi_robot.QiRobot`) for a real or virtual
-Pepper, or :class:`MujocoRobot` here, which runs the MuJoCo world in the
-same process and stages its next scene after every INTERACT or RESET.
+A robot reads percepts (already the 6-D state, with the time they were
+sensed), executes one of the nine actions, and stops. The loop
+(:mod:`pepper_mj.service.loop`) does not know which robot it drives: a Pepper
+over qi (:class:`pepper_mj.naoqi.qi_robot.QiRobot`, real or virtual), the
+MuJoCo world's episodes in process (:class:`pepper_mj.service.episodes.EpisodeRobot`),
+or a hall's world (:class:`pepper_mj.hall.robot.HallRobot`).
 """
 
 from __future__ import annotations
@@ -15,8 +15,6 @@ from typing import Protocol
 
 from pepper_mj.actions import Action
 from pepper_mj.observation import Observation
-from pepper_mj.scenes.cases import Case, episode_seed, paper_cases
-from pepper_mj.worlds import WorldSpec
 
 
 class RobotError(RuntimeError):
@@ -82,44 +80,3 @@ class Robot(Protocol):
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-class MujocoRobot(Robot):
-    """The MuJoCo world as a Robot, in process: each action is one world step."""
-
-    def __init__(self, cases: list[Case] | None = None, seed: int = 0, world: WorldSpec | None = None) -> None:
-        self.cases = cases or paper_cases()
-        self.seed = seed
-        self.env = (world or WorldSpec("mujoco")).make()
-        self.records: list[dict] = []
-        self._index = -1
-        self._counts = [0] * len(self.cases)
-
-    def connect(self) -> None:
-        self._next_scene()
-
-    def close(self) -> None:
-        self.env.close()
-
-    def reconnect(self) -> None:
-        pass
-
-    def _next_scene(self) -> None:
-        self._index = (self._index + 1) % len(self.cases)
-        case = self.cases[self._index]
-        seed = episode_seed(self.seed, case.seed_key, self._counts[self._index])
-        self._counts[self._index] += 1
-        self.env.reset(seed=seed, options=case.options(seed))
-
-    def read(self) -> Reading:
-        return Reading(self.env.percept.obs, self.env.sim.time)
-
-    def execute(self, action: Action) -> None:
-        _, _, terminated, truncated, info = self.env.step(int(action))
-        if terminated or truncated:
-            scene = str(self.cases[self._index].key)
-            self.records.append({"scene": scene, "outcome": str(info["outcome"]), "success": info["is_success"]})
-            self._next_scene()
-
-    def stop(self) -> None:
-        pass

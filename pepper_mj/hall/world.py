@@ -1,4 +1,4 @@
-"""A hall as a MuJoCo scene: the crowd shown in the person slots tick by tick, and the greetings.
+"""A hall as a world: the crowd shown in the MuJoCo scene's person slots tick by tick, and the greetings.
 
 The robot is the MuJoCo world's (:class:`~pepper_mj.worlds.pepper_sim.PepperSim`):
 bodies, faces, sonar and sound come from physics as in the episodes. Every
@@ -7,14 +7,17 @@ can be sensed take the scene's four person slots: the nearest four, a speaking
 caller always among them (the camera sees bodies to 3.5 m and the sonar
 reaches 2.5 m, so whoever is left out is out of reach; the share of ticks with
 more than four people within the camera's range is reported as
-``pool_overflow``). Two drivers hold one: the in-process service
-(:mod:`pepper_mj.hall.service`) and the virtual Pepper over qi
-(``robot serve --hall``).
+``pool_overflow``). A greeting that is answered is followed by a conversation
+(:meth:`HallWorld.greet`: the talk, then the goodbye while the person walks
+off), which two drivers play: the hall's robot in process
+(:mod:`pepper_mj.hall.robot`), stepping the simulation through it, and the
+virtual Pepper over qi (``robot serve --hall``), on its physics thread's clock.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -24,6 +27,7 @@ from pepper_mj.hall.crowd import Crowd
 from pepper_mj.hall.hall_files import Hall
 from pepper_mj.scenes.scene import Scene
 from pepper_mj.sensors import body_in_range
+from pepper_mj.worlds import WorldSpec
 from pepper_mj.worlds.mujoco import MujocoConfig
 from pepper_mj.worlds.pepper_sim import PepperSim
 
@@ -49,15 +53,20 @@ class Greeting:
                 "answered": self.answered, "wrong": self.wrong, "waiting": self.waiting}
 
 
-def hall_config(hall: Hall, hearing: str = "model", base: MujocoConfig | None = None) -> MujocoConfig:
+Phase = tuple[float, Callable[[], None]]
+"""A part of a conversation: how long it lasts, and what ends it."""
+
+
+def hall_world(hall: Hall, base: MujocoConfig | None = None) -> WorldSpec:
     """The MuJoCo world of a hall: ``base``'s (the defaults) in the hall's room, callers heard whenever
-    they speak (a scene's sound lasts its first second)."""
+    they speak (a scene's sound lasts its first second). Options (hearing, the voice cue) and a room
+    of the user's go on top of it, as on any world."""
     base = base or MujocoConfig()
-    sim = replace(base.sim, sound=replace(base.sim.sound, speech_s=1e9), hearing=hearing, room=hall.room)
-    return replace(base, sim=sim)
+    sim = replace(base.sim, sound=replace(base.sim.sound, speech_s=1e9), room=hall.room)
+    return WorldSpec("mujoco", replace(base, sim=sim))
 
 
-class HallScene:
+class HallWorld:
     """One hall around one simulated robot, from an empty hall at time 0; ``seed`` seeds the arrivals,
     the crowd's other draws, the robot's sensors and the conversations, apart."""
 
@@ -113,27 +122,29 @@ class HallScene:
         shown = self.shown if shown is None else shown
         return None if slot is None or slot >= len(shown) else shown[slot]
 
-    def greet(self, visitor_id: int | None, began_s: float) -> float:
+    def greet(self, visitor_id: int | None, began_s: float) -> tuple[Phase, ...]:
         """The robot greeted ``visitor_id`` (None: nobody in view) in a greeting that began at ``began_s``;
-        returns how long the conversation that follows holds the robot before its goodbye (0: nobody
-        answered). Who was waiting is judged at ``began_s``: someone who came to stand in front while the
-        robot's greeting was under way did not wait for it."""
+        returns the conversation that follows, phase by phase: the talk, which ends with the person
+        walking off, and the goodbye while they go, which ends with the robot free (none: nobody
+        answered). Who was waiting is judged at ``began_s``: someone who came to stand in front while
+        the robot's greeting was under way did not wait for it."""
         waiting = [v.id for v in self.crowd.wanting() if v.wanted_s <= began_s]
         visitor = None if visitor_id is None else self.crowd.visitors.get(visitor_id)
         answered = visitor is not None and self.crowd.greet(visitor.id, began_s)
         self.greetings.append(Greeting(began_s, visitor_id, None if visitor is None else visitor.kind, answered,
                                        bool(waiting) and visitor_id not in waiting, waiting))
         if not answered:
-            return 0.0
+            return ()
         self.talking_with = visitor_id
-        return float(self.rng.uniform(*self.hall.traffic.conversation_s))
+        talk_s = float(self.rng.uniform(*self.hall.traffic.conversation_s))
+        return ((talk_s, self._say_goodbye), (FAREWELL_S, self._conversation_over))
 
-    def say_goodbye(self) -> None:
-        """The conversation is over: the person walks off (for ``FAREWELL_S``, the goodbye)."""
+    def _say_goodbye(self) -> None:
+        """The talk is over: the person walks off (for ``FAREWELL_S``, the goodbye)."""
         if self.talking_with is not None:
             self.crowd.release(self.talking_with)
 
-    def conversation_over(self) -> None:
+    def _conversation_over(self) -> None:
         self.talking_with = None
 
     def records(self, offset_s: float = 0.0) -> dict[str, Any]:
