@@ -20,10 +20,11 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from pepper_mj.engines import Engine
-from pepper_mj.policy import Policy, load, loadable
+from pepper_mj.policy import Policy, loadable
 from pepper_mj.scenes.cases import Case, episode_seed, paper_cases
 from pepper_mj.scenes.scene import SCENARIOS
 from pepper_mj.task import wrong_person
+from pepper_mj.work import Loaded, run_work
 from pepper_mj.worlds import WorldSpec
 
 Record = tuple[int, int, str, bool, float, bool]  # steps, positive steps, outcome, success, robot seconds,
@@ -158,10 +159,11 @@ def evaluate(
     serves every case.
 
     The episodes are cut into blocks (one lockstep batch of a policy without memory, a share of
-    episodes otherwise). Without an ``engine`` (or with the serial one) the blocks run here; with a
-    local or Ray engine they run in its workers, which build the world from its spec and load the
-    policy by its spec, once per process. Each episode is seeded by its index and the tallies are
-    summed in case and episode order, so every engine gives the same JSON.
+    episodes otherwise). Without an ``engine`` (or with the serial one) the blocks run here, with
+    ``policy`` itself; with a local or Ray engine they run in its workers, which build the world from
+    its spec and load the policy by its spec, once per process (:mod:`pepper_mj.work`). Each episode
+    is seeded by its index and the tallies are summed in case and episode order, so every engine
+    gives the same JSON.
     """
     if episodes_per_scenario < 1:
         raise ValueError(f"episodes per scenario must be at least 1, got {episodes_per_scenario}")
@@ -190,19 +192,14 @@ def evaluate(
     )
     results: dict[tuple[int | str, int], list[Record]] = {}
     try:
-        if not sharded:
-            envs = [world.make() for _ in range(width)]
-            try:
-                for block in blocks:
-                    results[block.key] = block.run(envs, policy)
-                    bar.update(len(results[block.key]))
-            finally:
-                for env in envs:
-                    env.close()
-        else:
-            for key, records in engine.map_unordered(run_block, blocks):
+        here = Loaded(policy)
+        try:
+            done = engine.map_unordered(run_work, blocks) if sharded else (block.run(here) for block in blocks)
+            for key, records in done:
                 results[key] = records
                 bar.update(len(records))
+        finally:
+            here.close()
     finally:
         bar.close()
     stats = {c.key: ScenarioStats() for c in cases}
@@ -215,7 +212,7 @@ def evaluate(
 
 @dataclass(frozen=True)
 class Block:
-    """Episodes ``start``..``stop`` of one case: the unit a worker evaluates."""
+    """Episodes ``start``..``stop`` of one case: a unit of work."""
 
     world: WorldSpec
     policy: str
@@ -229,27 +226,14 @@ class Block:
     def key(self) -> tuple[int | str, int]:
         return self.case.key, self.start
 
-    def run(self, envs: list[gym.Env], policy: Policy) -> list[Record]:
+    def run(self, loaded: Loaded) -> tuple[tuple[int | str, int], list[Record]]:
+        """The block's episodes, with the policy and worlds ``loaded`` keeps: its key and their records."""
+        policy, envs = loaded.policy(self.policy), loaded.envs(self.world, self.width)
         seeds = [episode_seed(self.seed, self.case.seed_key, i) for i in range(self.start, self.stop)]
         options = [self.case.options(s) for s in seeds]
         if not policy.memory:
-            return _run_lockstep(envs[: len(seeds)], policy, seeds, options)
-        return [run_episode(envs[0], policy, s, o) for s, o in zip(seeds, options, strict=True)]
-
-
-_WORKER_CACHE: dict[str, Any] = {}
-
-
-def run_block(block: Block) -> tuple[tuple[int | str, int], list[Record]]:
-    """A worker's side of a sharded evaluation: the block's policy and worlds, built once per process."""
-    if _WORKER_CACHE.get("policy_spec") != block.policy:
-        _WORKER_CACHE.update(policy_spec=block.policy, policy=load(block.policy))
-    world = (block.world, block.width)
-    if _WORKER_CACHE.get("world") != world:
-        for env in _WORKER_CACHE.get("envs", []):
-            env.close()
-        _WORKER_CACHE.update(world=world, envs=[block.world.make() for _ in range(block.width)])
-    return block.key, block.run(_WORKER_CACHE["envs"], _WORKER_CACHE["policy"])
+            return self.key, _run_lockstep(envs[: len(seeds)], policy, seeds, options)
+        return self.key, [run_episode(envs[0], policy, s, o) for s, o in zip(seeds, options, strict=True)]
 
 
 def _record(steps: int, positive: int, info: dict) -> Record:

@@ -19,7 +19,8 @@ from pepper_mj.service.robot import Reading, Robot
 def test_the_loop_completes_the_mujoco_worlds_episodes_one_after_another() -> None:
     robot = EpisodeRobot(seed=3)
     with robot:
-        summary = run_loop(robot, load("builtin:scripted"), LoopConfig(rate_hz=None), until=lambda: len(robot.records) >= 5)
+        summary = run_loop(robot, load("builtin:scripted"), LoopConfig(rate_hz=None),
+                           until=lambda: len(robot.records) >= 5)
     assert summary["ended"] == "until" and [r["scene"] for r in robot.records] == ["1", "2", "3", "4", "5"]
     assert sum(r["success"] for r in robot.records) >= 4
     assert summary["steps"] == sum(summary["actions"].values()) > 0

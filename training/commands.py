@@ -12,7 +12,6 @@ from pepper_mj_training.trainer import Trainer
 
 from pepper_mj.engines import Engine
 from pepper_mj.files import check_output, check_unlocked
-from pepper_mj.hall.hall_files import load_hall
 from pepper_mj.policy import checkpoint_file
 
 SITE_RECIPE = Path(__file__).resolve().parent / "configs" / "site.toml"
@@ -40,8 +39,7 @@ def train_command(args: argparse.Namespace) -> int:
         if len(runs) != 1:
             raise ValueError(f"{config} describes {len(runs)} runs ([grid]); use pepper-mj sweep")
         experiment = runs[0]
-        if args.hall is not None:
-            load_hall(args.hall)  # a bad hall file is one line, before anything runs
+        if args.hall is not None:  # the trainer reads it, before anything runs
             experiment = replace(experiment, name=f"{experiment.name}-{Path(args.hall).stem}")
         given = {"algorithm.seed": args.seed, "algorithm.episodes": args.episodes, "algorithm.init": args.init,
                  "site.hall": args.hall}

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -26,16 +27,27 @@ from tqdm.auto import tqdm
 from pepper_mj.engines import Engine
 from pepper_mj.evaluation import evaluate
 from pepper_mj.files import FolderLock, atomic_write_text
-from pepper_mj.policy import load
+from pepper_mj.work import Loaded, run_work
 from pepper_mj.worlds import WorldSpec
 
 EVAL_SEED_BASE = 10_000
 
 
-def train_and_evaluate(job: tuple[Experiment, Path, int]) -> dict[str, Any]:
-    """Train one run ``(experiment, folder, episodes per scenario)`` and evaluate its final policy;
-    returns the summary row (also written to ``folder/evaluation.json``)."""
-    experiment, out, episodes_per_scenario = job
+@dataclass(frozen=True)
+class TrainingRun:
+    """One run of a sweep, trained into ``out`` and then evaluated: a unit of work."""
+
+    experiment: Experiment
+    out: Path
+    episodes_per_scenario: int
+
+    def run(self, loaded: Loaded) -> dict[str, Any]:
+        return train_and_evaluate(self.experiment, self.out, self.episodes_per_scenario, loaded)
+
+
+def train_and_evaluate(experiment: Experiment, out: Path, episodes_per_scenario: int, loaded: Loaded) -> dict[str, Any]:
+    """Train one run into ``out`` and evaluate its final policy; returns the summary row (also written
+    to ``out/evaluation.json``)."""
     cfg = experiment.algorithm
     started = time.perf_counter()
     resuming = (out / "checkpoint.pt").exists()
@@ -43,7 +55,8 @@ def train_and_evaluate(job: tuple[Experiment, Path, int]) -> dict[str, Any]:
     policy_path = trainer.run(progress=False, tensorboard=False)
     wall = time.perf_counter() - started
     eval_seed = EVAL_SEED_BASE + cfg.seed
-    result = evaluate(load(str(policy_path)), WorldSpec("panorama"), episodes_per_scenario, eval_seed, progress=False)
+    policy = loaded.policy(str(policy_path))
+    result = evaluate(policy, WorldSpec("panorama"), episodes_per_scenario, eval_seed, progress=False)
     row = {
         "name": experiment.name,
         "seed": cfg.seed,
@@ -113,8 +126,8 @@ def _run_sweep(configs: list[Path], seeds: list[int], engine: Engine, out: Path,
     print(f"sweep {names}: {len(jobs)} runs ({len(rows)} already done) on {engine.name} with {engine.workers} "
           f"workers, folder {out}")
     with tqdm(total=len(todo), desc="sweep", unit="run", disable=None) as bar:
-        for row in engine.map_unordered(train_and_evaluate, [(cfg, folder, episodes_per_scenario)
-                                                             for cfg, folder in todo]):
+        for row in engine.map_unordered(run_work, [TrainingRun(cfg, folder, episodes_per_scenario)
+                                                   for cfg, folder in todo]):
             rows.append(row)
             bar.set_postfix(last=f"{row['name']} s{row['seed']}: {row['evaluation']['total']['success_rate']:.3f}")
             bar.update()

@@ -38,7 +38,7 @@ from tqdm.auto import tqdm
 from pepper_mj.actions import N_ACTIONS, NO_ACTION
 from pepper_mj.evaluation import evaluate
 from pepper_mj.files import FolderLock, atomic_write_text
-from pepper_mj.hall.hall_files import load_hall
+from pepper_mj.hall.hall_files import Hall, load_hall
 from pepper_mj.observation import state_size
 from pepper_mj.policy import DQNPolicy, checkpoint_file
 from pepper_mj.qnetwork import all_finite, load_checkpoint, networks_from_checkpoint, save_checkpoint
@@ -88,8 +88,9 @@ class Trainer:
         self.policy = DQNPolicy(self.q, spec=f"{experiment.name} (training)")
         self.site_rng = np.random.default_rng([cfg.seed, 1])
         site = experiment.site
-        self.moments = _hall_moments(site.hall, cfg.seed, site.seconds)
-        self._eval_moments = _hall_moments(site.hall, EVAL_SEED_OFFSET + cfg.seed, site.seconds)
+        hall = load_hall(site.hall) if site.hall else None  # read once: a bad hall file fails here
+        self.moments = _hall_moments(hall, cfg.seed, site.seconds)
+        self._eval_moments = _hall_moments(hall, EVAL_SEED_OFFSET + cfg.seed, site.seconds)
         """The periodic evaluation's moments: another stretch of the hall's traffic."""
         self.episode = 0
         self.global_step = 0
@@ -338,13 +339,13 @@ def _initial_weights(spec: str, member: int, architecture: dict[str, Any]) -> di
     return net.state_dict()
 
 
-def _hall_moments(hall: str, seed: int, seconds: float):
+def _hall_moments(hall: Hall | None, seed: int, seconds: float):
     """The site's moments (None without a site); the hall extra (JuPedSim) runs them."""
-    if not hall:
+    if hall is None:
         return None
     from pepper_mj.hall.moments import HallMoments
 
-    return HallMoments(load_hall(hall), seed, seconds)
+    return HallMoments(hall, seed, seconds)
 
 
 def _tensorboard(out: Path):
