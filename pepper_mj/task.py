@@ -222,33 +222,6 @@ def is_success(outcome: Outcome, expected: Outcome) -> bool:
     return outcome in COMPLETIONS and outcome is expected
 
 
-def end_step(
-    result: StepResult,
-    steps: int,
-    max_steps: int,
-    scenario: int | None,
-    expected: Outcome,
-    greeted: int | None = None,
-    target: int | None = None,
-) -> tuple[bool, dict[str, Any]]:
-    """Truncation and the ``info`` of one judged step, for every world: the one place an episode ends.
-
-    ``info`` carries the reward terms, the scenario, the outcome and the reward mode. At the end of
-    an episode it adds whom the robot faced when it decided (``greeted``: the index of the person
-    whose face the deciding state held, None if no face), whom the scene concerns (``target``) and
-    ``is_success``: the right outcome for the right person. Time running out (``steps`` reaching
-    ``max_steps``) truncates the episode; its outcome is TIMEOUT unless the robot was rightly
-    waiting then (scenes where waiting does not end the episode).
-    """
-    truncated = not result.terminated and steps >= max_steps
-    outcome = Outcome.TIMEOUT if truncated and result.outcome not in WAITING else result.outcome
-    info: dict[str, Any] = result.reward_terms()
-    info.update(scenario=scenario, outcome=outcome, mode=result.mode)  # the outcome compares as its str value
-    if result.terminated or truncated:
-        info.update(greeted=greeted, target=target, is_success=is_success(outcome, expected) and greeted == target)
-    return truncated, info
-
-
 ATTENDING = frozenset({Outcome.INTERACTED, Outcome.WATCHING})
 
 

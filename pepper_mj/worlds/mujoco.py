@@ -23,23 +23,12 @@ import numpy as np
 
 from pepper_mj import settings, spec
 from pepper_mj.actions import N_ACTIONS, Action, joint_step, to_action
+from pepper_mj.episode import Episode
 from pepper_mj.observation import Observation, observation_space
-from pepper_mj.rewards import judge
 from pepper_mj.scenes.paper import DEFAULT_SAMPLER, SamplerConfig
 from pepper_mj.scenes.scene import SCENARIO_NAMES
 from pepper_mj.scenes.source import episode_scene
-from pepper_mj.task import (
-    DEFAULT_TASK,
-    Outcome,
-    Percept,
-    Pose,
-    StepResult,
-    TaskConfig,
-    end_step,
-    faced_the_voice,
-    follow_camera,
-    greeted,
-)
+from pepper_mj.task import DEFAULT_TASK, Percept, Pose, TaskConfig, follow_camera
 from pepper_mj.worlds.mujoco_scene import mujoco
 from pepper_mj.worlds.options import WorldOptions
 from pepper_mj.worlds.pepper_sim import JOINTS, PepperSim
@@ -116,13 +105,12 @@ class MujocoEnv(gym.Env):
         self.observation_space = observation_space(self.config.task.voice_cue)
         self.action_space = gym.spaces.Discrete(N_ACTIONS)
         self.sim = PepperSim(self.config.sim)
-        self._task = self.config.task
-        self._steps = 0
+        self.episode: Episode | None = None
+        """The episode under way (None: reset() first)."""
         self._last_action: Action | None = None
         self._percept = Percept(Observation(), Pose())
         self._seen: int | None = None
         """Index of the person whose face or body the latest state holds."""
-        self._ended = True  # no episode yet: reset() first
         self._renderer: Any = None
 
     @property
@@ -143,11 +131,8 @@ class MujocoEnv(gym.Env):
         super().reset(seed=seed)
         scene = episode_scene(options, self.np_random, self.config.sampler)
         self.sim.stage(scene, self.np_random)
-        self._task = scene.task(self.config.task)
+        self.episode = Episode(scene, self.config.task, self.config.max_episode_steps)
         self._last_action = None
-        self._steps = 0
-        self._ended = False
-        self._voice_faced = False
         self._sense()
         return self._state(), {"scenario": scene.scenario, "expected": scene.expected.value}
 
@@ -160,7 +145,8 @@ class MujocoEnv(gym.Env):
         return self._percept.obs.to_array(self.config.task.voice_cue)
 
     def step(self, action: Any):
-        if self._ended:
+        episode = self.episode
+        if episode is None or episode.ended:
             raise gym.error.ResetNeeded("the episode has ended (or not begun): call reset() before step()")
         action = to_action(action)
         self._last_action = action
@@ -168,20 +154,12 @@ class MujocoEnv(gym.Env):
         start_time = sim.time
         perform(sim, action, self.config)
         prev, prev_seen = self._percept, self._seen
-        self._steps += 1
-        scene = sim.scene
-        faced = greeted(prev, prev_seen)
         if sim.fault is None:
             self._sense()
-            result = judge(prev, action, self._percept, self._task, faced == scene.target, self._voice_faced)
-            self._voice_faced = faced_the_voice(self._voice_faced, prev)
         else:
             log.warning("MuJoCo world fault, episode ended: %s", sim.fault)
-            result = StepResult(0.0, True, Outcome.FAULT, "boundary")
-        truncated, info = end_step(result, self._steps, self.config.max_episode_steps, scene.scenario,
-                                   scene.expected, faced, scene.target)
+        result, truncated, info = episode.step(prev, prev_seen, action, None if sim.fault else self._percept)
         info.update(step_time_s=sim.time - start_time, robot_time_s=sim.time)
-        self._ended = result.terminated or truncated
         if sim.fault is not None:
             info["fault"] = sim.fault
         return self._state(), result.reward, result.terminated, truncated, info
@@ -226,7 +204,7 @@ class MujocoEnv(gym.Env):
             "sound": sim.localizer.theta_bearing_deg(pose.body_yaw),
             "scenario": sim.scene.scenario,
             "scenario_name": SCENARIO_NAMES.get(sim.scene.scenario, "custom scene"),
-            "step": self._steps,
+            "step": 0 if self.episode is None else self.episode.steps,
             "action": None if self._last_action is None else self._last_action.name,
             "view": (spec.VIEW_WIDTH_DEG, spec.VIEW_HEIGHT_DEG),
             "head_limit": self.config.task.head_yaw_limit_deg,

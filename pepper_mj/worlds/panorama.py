@@ -34,6 +34,7 @@ from pepper_mj.actions import (
     pose_delta,
     to_action,
 )
+from pepper_mj.episode import Episode
 from pepper_mj.hearing.calibration import check_room, draw_error_deg
 from pepper_mj.observation import (
     NO_SOUND,
@@ -45,7 +46,6 @@ from pepper_mj.observation import (
     sonar_state,
     sound_state,
 )
-from pepper_mj.rewards import judge
 from pepper_mj.scenes.paper import DEFAULT_SAMPLER, SamplerConfig
 from pepper_mj.scenes.people import Person
 from pepper_mj.scenes.projection import camera_distance_m, elevation_deg, panorama_body, panorama_face
@@ -53,16 +53,7 @@ from pepper_mj.scenes.scene import SCENARIO_NAMES, PanoramaPoints, Scene
 from pepper_mj.scenes.source import episode_scene
 from pepper_mj.scenes.walking import bearing_point, standing_at, walk
 from pepper_mj.sensors import body_in_range, face_resolved, sonar_reading_m
-from pepper_mj.task import (
-    DEFAULT_TASK,
-    Percept,
-    Pose,
-    TaskConfig,
-    end_step,
-    faced_the_voice,
-    follow_camera,
-    greeted,
-)
+from pepper_mj.task import DEFAULT_TASK, Percept, Pose, TaskConfig, follow_camera
 from pepper_mj.worlds.options import WorldOptions
 from pepper_mj.worlds.panorama_drawing import PanoramaFigure
 
@@ -187,7 +178,6 @@ class PanoramaEnv(gym.Env):
         self.observation_space = observation_space(self.config.task.voice_cue)
         self.action_space = gym.spaces.Discrete(N_ACTIONS)
         self.scene = Scene()
-        self._task = self.config.task
         self._targets: tuple[Target, ...] = ()
         self._walkers: dict[int, tuple[np.ndarray, int]] = {}
         """Person index -> (floor position, next waypoint) of everyone walking."""
@@ -196,8 +186,8 @@ class PanoramaEnv(gym.Env):
         self._percept = Percept(Observation(), self._pose)
         self._seen: int | None = None
         """Index of the person whose face or body the latest state holds."""
-        self._ended = True  # no episode yet: reset() first
-        self._steps = 0
+        self.episode: Episode | None = None
+        """The episode under way (None: reset() first)."""
         self._last_action: Action | None = None
         self._figure: Any = None
 
@@ -215,7 +205,8 @@ class PanoramaEnv(gym.Env):
         return self._percept.obs.to_array(self.config.task.voice_cue)
 
     def step(self, action: Any):
-        if self._ended:
+        episode = self.episode
+        if episode is None or episode.ended:
             raise gym.error.ResetNeeded("the episode has ended (or not begun): call reset() before step()")
         action = to_action(action)
         if action is Action.RESET:
@@ -229,15 +220,8 @@ class PanoramaEnv(gym.Env):
         self._walk(self.config.action_s)
         obs, self._seen = self._observe(new_pose)
         self._percept = Percept(obs, new_pose)
-        self._steps += 1
         self._last_action = action
-        scene = self.scene
-        faced = greeted(prev, prev_seen)
-        result = judge(prev, action, self._percept, self._task, faced == scene.target, self._voice_faced)
-        self._voice_faced = faced_the_voice(self._voice_faced, prev)
-        truncated, info = end_step(result, self._steps, self.config.max_episode_steps, scene.scenario,
-                                   scene.expected, faced, scene.target)
-        self._ended = result.terminated or truncated
+        result, truncated, info = episode.step(prev, prev_seen, action, self._percept)
         if self.render_mode == "human":
             self.render()
         return self._state(), result.reward, result.terminated, truncated, info
@@ -273,7 +257,7 @@ class PanoramaEnv(gym.Env):
             "sound": None if self._sound_azimuth is None else _wrap(self._sound_azimuth - body_yaw),
             "scenario": self.scene.scenario,
             "scenario_name": SCENARIO_NAMES.get(self.scene.scenario, "custom scene"),
-            "step": self._steps,
+            "step": 0 if self.episode is None else self.episode.steps,
             "action": None if self._last_action is None else self._last_action.name,
             "view": (self.config.view_width_deg, self.config.view_height_deg),
             "head_limit": self.config.task.head_yaw_limit_deg,
@@ -293,14 +277,13 @@ class PanoramaEnv(gym.Env):
         """Stage ``scene``: its people where their figures (or the paper-literal sampler's points) put
         them on the panorama."""
         self.scene = scene
-        self._task = scene.task(self.config.task)
+        self.episode = Episode(scene, self.config.task, self.config.max_episode_steps)
         points = scene.points or (None,) * len(scene.people)
         camera = self.config.camera_range
         self._targets = tuple(Target.of(p, q, camera) for p, q in zip(scene.people, points, strict=True))
         self._walkers = {} if scene.points is not None else {
             i: (bearing_point(p.azimuth_deg, p.distance_m), 0) for i, p in enumerate(scene.people) if p.waypoints
         }
-        self._voice_faced = False
         self._sound_azimuth = scene.sound_azimuth_deg
         if self._sound_azimuth is not None:
             self._sound_azimuth += self._sound_error_deg(self._sound_azimuth)
@@ -309,8 +292,6 @@ class PanoramaEnv(gym.Env):
         if k and self.np_random.random() < 0.5:
             steps = int(self.np_random.integers(1, k + 1)) * int(self.np_random.choice((-1, 1)))
             self._pose = Pose(view_y=spec.VIEW_REFERENCE_Y_DEG + steps * self.config.pitch_step_deg)
-        self._steps = 0
-        self._ended = False
         self._last_action = None
         obs, self._seen = self._observe(self._pose)
         self._percept = Percept(obs, self._pose)

@@ -25,11 +25,11 @@ import numpy as np
 
 from pepper_mj.actions import Action
 from pepper_mj.hall.hall_files import Hall
-from pepper_mj.rewards import judge
+from pepper_mj.episode import Episode
 from pepper_mj.scenes.cases import Case, episode_seed
 from pepper_mj.scenes.scene import Scene
 from pepper_mj.scenes.source import episode_scene
-from pepper_mj.task import COMPLETIONS, Outcome, Percept, greeted, is_success, out_of_bounds
+from pepper_mj.task import COMPLETIONS, Outcome, Percept
 from pepper_mj.worlds import WorldSpec
 from pepper_mj.worlds.pepper_sim import PepperSim
 
@@ -89,7 +89,8 @@ class Stager:
         self._on_record = on_record
         self.world = config.world.world_config()
         self.sim = PepperSim(self.world.sim)
-        self.task = self.world.task
+        self.episode = Episode(Scene(), self.world.task, self.world.max_episode_steps)
+        """The staged scene's task (judged by robot time here, not by steps)."""
         self._case_index = -1
         self._episode_counts = [0] * len(self.cases)
         self._scene_start = 0.0
@@ -111,7 +112,7 @@ class Stager:
         rng = np.random.default_rng(seed)
         scene = episode_scene(options, rng, self.world.sampler)
         self.sim.stage(scene, rng)
-        self.task = scene.task(self.world.task)
+        self.episode = Episode(scene, self.world.task, self.world.max_episode_steps)
         self._scene_start = clock
         self._pending = None
         self.serial += 1
@@ -158,7 +159,7 @@ class Stager:
             "outcome": outcome.value,
             "greeted": faced,
             "target": scene.target,
-            "success": is_success(outcome, scene.expected) and faced == scene.target,
+            "success": self.episode.success(outcome, faced),
             "robot_seconds": round(clock - self._scene_start, 3),
         }
         if note:
@@ -189,14 +190,13 @@ class Stager:
             return
         if not self.judging or self._pending is not None or self.staged_case() is None:
             return
-        if out_of_bounds(self.sim.commanded_pose(), self.task):
+        if self.episode.out_of_bounds(self.sim.commanded_pose()):
             self.end(Outcome.BOUNDARY, clock)
             return
         scene_time = clock - self._scene_start
-        waiting = None
+        waiting, faced = None, None
         if idle_s >= self.config.wait_judge_s or scene_time >= self.config.scene_timeout_s:
-            waiting = judge(percept, Action.WAIT, percept, self.task)  # sensed at most one period ago
-        faced = greeted(percept, seen)
+            waiting, faced = self.episode.verdict(percept, seen, Action.WAIT)  # sensed at most one period ago
         if waiting is not None and waiting.terminated and waiting.outcome in COMPLETIONS:
             self.end(waiting.outcome, clock, faced)
         elif scene_time >= self.config.scene_timeout_s:
@@ -208,8 +208,8 @@ class Stager:
         call lasts no longer than its own motion here: 0 more seconds)."""
         if not self.judging or self._pending is not None or self.staged_case() is None:
             return 0.0
-        result = judge(percept, action, percept, self.task)
-        self._pending = (result.outcome, greeted(percept, seen), effective_at)
+        result, faced = self.episode.verdict(percept, seen, action)
+        self._pending = (result.outcome, faced, effective_at)
         return 0.0
 
 
