@@ -21,6 +21,7 @@ the hall.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -32,7 +33,7 @@ from pepper_mj.hall.hall_files import Hall
 from pepper_mj.observation import Observation
 from pepper_mj.policy import Policy
 from pepper_mj.scenes.people import Person
-from pepper_mj.scenes.scene import Scene, expected_outcome
+from pepper_mj.scenes.scene import Scene, first_to_greet
 from pepper_mj.scenes.walking import bearing_point
 from pepper_mj.service.clock import SimClock
 from pepper_mj.service.loop import SIMULATED, run_loop
@@ -194,19 +195,23 @@ class HallMoments:
 
 
 def _wanted(frames: list[dict[int, Sighting]], near: list[int]) -> tuple[int | None, Outcome]:
-    """The hall's rule at the moment's start: a caller, else the nearest waiting, else the nearest who
-    arrives to wait within the horizon (``near`` is nearest first)."""
+    """Whom the moment is to greet, by the one rule (:func:`~pepper_mj.scenes.scene.first_to_greet`),
+    from who wants the robot at its start: a caller, else the nearest waiting, else the nearest who
+    arrives to wait within the horizon (where they will stand); nobody: wait (``near`` is nearest first)."""
     now = frames[0]
-    for state in ("calling", "waiting"):
+
+    def standing(state: str) -> list[tuple[int, Person]]:
+        return [(vid, now[vid].person) for vid in near if now[vid].state == state]
+
+    def arriving() -> Iterator[tuple[int, Person]]:  # looked through only when nobody calls or waits
         for vid in near:
-            if now[vid].state == state:
-                return vid, expected_outcome(now[vid].person)
-    for vid in near:
-        if now[vid].state in ("walking", "approaching") and now[vid].kind in ("visitor", "child", "caller"):
-            arrived = [f[vid] for f in frames if vid in f and f[vid].state == "waiting"]
-            if arrived:
-                return vid, expected_outcome(arrived[0].person)
-    return None, Outcome.IDLE
+            if now[vid].state in ("walking", "approaching") and now[vid].kind in ("visitor", "child", "caller"):
+                arrived = next((f[vid] for f in frames if vid in f and f[vid].state == "waiting"), None)
+                if arrived is not None:
+                    yield vid, arrived.person
+
+    chosen = first_to_greet([standing("calling"), standing("waiting"), arriving()])
+    return chosen if chosen is not None else (None, Outcome.IDLE)  # type: ignore[return-value]
 
 
 def _as_walked(track: list[Sighting], horizon: int) -> Person:

@@ -3,12 +3,14 @@
 A :class:`Scene` says what is physically there and which
 :class:`~pepper_mj.task.Outcome` the robot should end with, and for whom. Both
 worlds build from the same scene: the panorama projects it to angles, the
-MuJoCo world places bodies. :func:`who_to_greet` is the one written rule that
-names the person an episode concerns (docs/paper-interpretation.md).
+MuJoCo world places bodies. :func:`first_to_greet` is the one written rule that
+names whom the robot is to greet, :func:`who_to_greet` it applied to a scene
+(docs/paper-interpretation.md); a hall's moments apply it too.
 """
 
 from __future__ import annotations
 
+from collections.abc import Hashable, Iterable
 from dataclasses import dataclass, replace
 from typing import NamedTuple
 
@@ -115,9 +117,22 @@ def in_view_at_start(person: Person) -> bool:
     )
 
 
+def first_to_greet(tiers: Iterable[Iterable[tuple[Hashable, Person]]]) -> tuple[Hashable, Outcome] | None:
+    """The who-to-greet rule's choice (docs/paper-interpretation.md), for a scene and a hall alike: the
+    first person of the first tier that holds anyone, greeted (INTERACT) within the interaction range
+    and watched (WAIT while centred) beyond it; None when nobody is in any tier.
+
+    The tiers come in priority order, each nearest first, each person as (who, where they stand): those
+    calling the robot first, then those it is to attend (in a scene, the people it can see from where
+    it stands; in a hall, those waiting in front of it, then those who come to wait there)."""
+    for tier in tiers:
+        for who, person in tier:
+            return who, expected_outcome(person)
+    return None
+
+
 def who_to_greet(scene: Scene) -> tuple[int | None, Outcome]:
-    """The one written who-to-greet rule (docs/paper-interpretation.md): the person an episode
-    concerns and the outcome it calls for.
+    """The person an episode concerns and the outcome it calls for, by :func:`first_to_greet`:
 
     1. Someone speaking comes first: they are calling for the robot.
     2. Otherwise the nearest person the robot can see from where it stands (``in_view_at_start``).
@@ -126,11 +141,10 @@ def who_to_greet(scene: Scene) -> tuple[int | None, Outcome]:
     4. With nobody to attend, a sound with nobody at it means return (RESET), and nothing at all
        means wait.
     """
-    for i, person in enumerate(scene.people):
-        if person.speaking:
-            return i, expected_outcome(person)
-    seen = [i for i, person in enumerate(scene.people) if in_view_at_start(person)]
-    if seen:
-        nearest = min(seen, key=lambda i: scene.people[i].distance_m)
-        return nearest, expected_outcome(scene.people[nearest])
+    people = list(enumerate(scene.people))
+    callers = sorted(((i, p) for i, p in people if p.speaking), key=lambda ip: ip[1].distance_m)
+    seen = sorted(((i, p) for i, p in people if in_view_at_start(p)), key=lambda ip: ip[1].distance_m)
+    chosen = first_to_greet([callers, seen])
+    if chosen is not None:
+        return chosen  # type: ignore[return-value]
     return None, Outcome.RETURNED if scene.sounds else Outcome.IDLE

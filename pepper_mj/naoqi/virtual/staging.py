@@ -24,8 +24,8 @@ from typing import Any
 import numpy as np
 
 from pepper_mj.actions import Action
-from pepper_mj.hall.hall_files import Hall
 from pepper_mj.episode import Episode
+from pepper_mj.hall.hall_files import Hall
 from pepper_mj.scenes.cases import Case, episode_seed
 from pepper_mj.scenes.scene import Scene
 from pepper_mj.scenes.source import episode_scene
