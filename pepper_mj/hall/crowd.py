@@ -37,7 +37,8 @@ import shapely
 import shapely.ops
 
 from pepper_mj import spec
-from pepper_mj.hall.hall_files import KINDS, PEPPER_CLEARANCE_M, Door, Hall, Point
+from pepper_mj.hall.hall_files import PEPPER_CLEARANCE_M, Door, Hall, Point
+from pepper_mj.hall.visitors import COMING, KINDS, WANTING, Kind, State
 from pepper_mj.scenes.people import Person
 
 DT_S = 0.01
@@ -56,7 +57,6 @@ LINE_M = (1.8, 2.8)
 social distance at which people stand near a group they mean to join (Hall 1966: 1.2-3.6 m)."""
 LINE_DEG = 40.0
 """How far to either side of Pepper's front the line spreads."""
-STANDING = ("waiting", "calling", "talking", "seated", "queued")
 
 
 @dataclass
@@ -64,15 +64,13 @@ class Visitor:
     """One person's stay in the hall, as the owner's figures need it (times in robot seconds)."""
 
     id: int
-    kind: str
+    kind: Kind
     entered_s: float
     height_m: float
     build: float
     patience_s: float
     exit: int
-    state: str = "walking"
-    """walking (to their place), queueing (to the line), queued, waiting, calling, approaching, talking,
-    seated, leaving, gone."""
+    state: State = State.WALKING
     queued_s: float | None = None
     """When they joined the line (None: they never waited their turn)."""
     wanted_s: float | None = None
@@ -104,7 +102,7 @@ class Visitor:
         def at(t: float | None) -> float | None:
             return None if t is None else round(t + offset_s, 2)
 
-        return {"id": self.id, "kind": self.kind, "entered_s": at(self.entered_s), "queued_s": at(self.queued_s),
+        return {"id": self.id, "kind": self.kind.value, "entered_s": at(self.entered_s), "queued_s": at(self.queued_s),
                 "wanted_s": at(self.wanted_s), "greeted_s": [at(t) for t in self.greeted_s],
                 "response_s": round(self.response_s, 2), "left_s": at(self.left_s)}
 
@@ -155,30 +153,30 @@ class Crowd:
                 self._leave_hall(visitor, now)
                 continue
             visitor.position = (float(agent.position[0]), float(agent.position[1]))
-            if visitor.state in ("walking", "queueing", "approaching", "leaving"):
+            if visitor.state in (State.WALKING, State.QUEUEING, State.APPROACHING, State.LEAVING):
                 ox, oy = agent.orientation
                 if ox or oy:
                     visitor.heading = math.atan2(oy, ox)
-            if visitor.state in ("waiting", "calling", "approaching") and not busy:
+            if visitor.state in WANTING and not busy:
                 visitor.response_s += dt
-                visitor.waited_s += dt * (visitor.state != "approaching")
+                visitor.waited_s += dt * (visitor.state != State.APPROACHING)
             self._behave(visitor, now, gaze_deg, line)
         if not busy:
             self._next_in_line(now)
 
     def _behave(self, visitor: Visitor, now: float, gaze_deg: float, line: bool) -> None:
         state, position = visitor.state, visitor.position
-        if line and state == "walking" and visitor.kind in ("visitor", "child") and visitor.queued_s is None:
-            self._walk_to(visitor, self._line_spot(), "queueing", now)
+        if line and state == State.WALKING and visitor.kind in (Kind.VISITOR, Kind.CHILD) and visitor.queued_s is None:
+            self._walk_to(visitor, self._line_spot(), State.QUEUEING, now)
             visitor.queued_s = now
-        elif state in ("walking", "queueing", "approaching") and visitor.spot is not None:
+        elif state in (State.WALKING, State.QUEUEING, State.APPROACHING) and visitor.spot is not None:
             if math.dist(position, visitor.spot) < ARRIVED_M:
                 self._arrived(visitor, now, line)
             elif now - visitor.set_off_s > GIVE_UP_WALKING_S:
                 self._go(visitor)
-        elif state == "waiting" and visitor.waited_s > visitor.patience_s:
+        elif state == State.WAITING and visitor.waited_s > visitor.patience_s:
             self._go(visitor)
-        elif state == "calling":
+        elif state == State.CALLING:
             if visitor.waited_s > visitor.patience_s:
                 visitor.speaking = False
                 self._go(visitor)
@@ -189,39 +187,39 @@ class Crowd:
             bearing = self.bearing_deg(position)
             if abs(spec.wrap_deg(bearing - gaze_deg)) < FACED_DEG:
                 visitor.speaking = False
-                self._walk_to(visitor, self._front_spot(0.7, 1.0, bearing, self.rng), "approaching", now)
-        elif state == "seated" and now >= visitor.until_s:
+                self._walk_to(visitor, self._front_spot(0.7, 1.0, bearing, self.rng), State.APPROACHING, now)
+        elif state == State.SEATED and now >= visitor.until_s:
             self._go(visitor)
 
     def _arrived(self, visitor: Visitor, now: float, line: bool) -> None:
-        if visitor.state == "queueing":
-            visitor.state = "queued"
-        elif visitor.kind == "caller" and visitor.state == "walking" and line:
-            visitor.state, visitor.queued_s = "queued", now  # waits silently where they meant to call from
-        elif visitor.kind == "caller" and visitor.state == "walking":
-            visitor.state, visitor.wanted_s, visitor.next_burst_s = "calling", now, now
-        elif visitor.kind == "seated":
-            visitor.state, visitor.until_s, visitor.heading = "seated", now + visitor.stay_s, visitor.seat_heading
+        if visitor.state == State.QUEUEING:
+            visitor.state = State.QUEUED
+        elif visitor.kind == Kind.CALLER and visitor.state == State.WALKING and line:
+            visitor.state, visitor.queued_s = State.QUEUED, now  # waits silently where they meant to call from
+        elif visitor.kind == Kind.CALLER and visitor.state == State.WALKING:
+            visitor.state, visitor.wanted_s, visitor.next_burst_s = State.CALLING, now, now
+        elif visitor.kind == Kind.SEATED:
+            visitor.state, visitor.until_s, visitor.heading = State.SEATED, now + visitor.stay_s, visitor.seat_heading
         else:  # a visitor, a child, or a caller who walked up
-            visitor.state = "waiting"
+            visitor.state = State.WAITING
             if visitor.wanted_s is None:
                 visitor.wanted_s = now
 
     def in_line(self) -> list[Visitor]:
         """Those waiting their turn, first first: in the line, on their way to it, or stepping up from it."""
         return sorted((v for v in self.visitors.values() if v.queued_s is not None and v.wanted_s is None
-                       and v.state in ("queueing", "queued", "walking")), key=lambda v: v.queued_s)
+                       and v.state in (State.QUEUEING, State.QUEUED, State.WALKING)), key=lambda v: v.queued_s)
 
     def _next_in_line(self, now: float) -> None:
         """The robot is free: with nobody else wanting it or stepping up, the first in line steps up."""
         line = self.in_line()
-        if not line or line[0].state != "queued" or self.wanting():
+        if not line or line[0].state != State.QUEUED or self.wanting():
             return
         first = line[0]
-        if first.kind == "caller":
-            first.state, first.wanted_s, first.next_burst_s = "calling", now, now
+        if first.kind == Kind.CALLER:
+            first.state, first.wanted_s, first.next_burst_s = State.CALLING, now, now
         else:
-            self._walk_to(first, self._standing_spot(self.rng), "walking", now)
+            self._walk_to(first, self._standing_spot(self.rng), State.WALKING, now)
 
     # -- who arrives ---------------------------------------------------------------------------
     def _gap(self, door: Door) -> float:
@@ -232,8 +230,8 @@ class Crowd:
         if list(self.sim.agents_in_range(start, 2 * RADIUS_M + 0.1)):
             return  # the doorway is full: this arrival does not come in
         traffic, rng = self.hall.traffic, self.arrivals
-        kind = str(rng.choice(KINDS, p=[traffic.shares[k] for k in KINDS]))
-        child = kind == "child"
+        kind = Kind(str(rng.choice(KINDS, p=[traffic.shares[k] for k in KINDS])))
+        child = kind == Kind.CHILD
         away = [i for i, e in enumerate(self.hall.exits) if math.dist(e.middle, door.middle) > 1.5]
         exits = away or list(range(len(self.hall.exits)))  # a passer-by goes on, not back out
         visitor = Visitor(
@@ -241,13 +239,13 @@ class Crowd:
             height_m=rng.uniform(1.0, 1.35) if child else rng.uniform(1.55, 1.90),
             build=rng.uniform(0.85, 1.15), patience_s=rng.uniform(*traffic.patience_s),
             exit=exits[int(rng.integers(len(exits)))])
-        if kind == "seated":
+        if kind == Kind.SEATED:
             visitor.stay_s, visitor.seat_heading = rng.uniform(*traffic.seated_s), rng.uniform(-math.pi, math.pi)
-        place = {"visitor": self._standing_spot, "child": self._standing_spot, "caller": self._calling_spot,
-                 "seated": self._seat}.get(kind, lambda: None)()
+        place = {Kind.VISITOR: self._standing_spot, Kind.CHILD: self._standing_spot, Kind.CALLER: self._calling_spot,
+                 Kind.SEATED: self._seat}.get(kind, lambda: None)()
         if place is None:  # a passer-by, or nowhere to stand: on to the exit
             journey, stage = self._exit_journeys[visitor.exit]
-            visitor.state = "leaving"
+            visitor.state = State.LEAVING
         else:
             journey, stage = self._journey_to(place)
             visitor.spot, visitor.set_off_s = place, now
@@ -312,7 +310,7 @@ class Crowd:
         stage = self.sim.add_waypoint_stage(spot, 0.1)
         return self.sim.add_journey(jps.JourneyDescription([stage])), stage
 
-    def _walk_to(self, visitor: Visitor, spot: Point | None, state: str, now: float) -> None:
+    def _walk_to(self, visitor: Visitor, spot: Point | None, state: State, now: float) -> None:
         if spot is None:
             self._go(visitor)
             return
@@ -323,10 +321,10 @@ class Crowd:
         """Off to their exit."""
         journey, stage = self._exit_journeys[visitor.exit]
         self.sim.switch_agent_journey(visitor.agent, journey, stage)
-        visitor.state, visitor.spot, visitor.speaking = "leaving", None, False
+        visitor.state, visitor.spot, visitor.speaking = State.LEAVING, None, False
 
     def _leave_hall(self, visitor: Visitor, now: float) -> None:
-        visitor.state, visitor.left_s = "gone", now
+        visitor.state, visitor.left_s = State.GONE, now
         self.gone.append(self.visitors.pop(visitor.id))
 
     # -- the robot's side -------------------------------------------------------------------------
@@ -337,8 +335,8 @@ class Crowd:
             return False
         visitor.greeted_s.append(now)
         visitor.response_s = max(visitor.response_s - (self.time_s - now), 0.0)  # not the greeting's own time
-        if visitor.kind in ("visitor", "child", "caller") and visitor.state != "leaving":
-            visitor.state, visitor.speaking = "talking", False
+        if visitor.kind in COMING and visitor.state != State.LEAVING:
+            visitor.state, visitor.speaking = State.TALKING, False
             self._hold(visitor)
             return True
         return False
@@ -356,7 +354,7 @@ class Crowd:
     def wanting(self) -> list[Visitor]:
         """Those who want the robot now and have not been greeted: waiting in front of it or calling."""
         return [v for v in self.visitors.values()
-                if v.wanted_s is not None and not v.greeted_s and v.state in ("waiting", "calling", "approaching")]
+                if v.wanted_s is not None and not v.greeted_s and v.state in WANTING]
 
     def people(self) -> list[tuple[Visitor, Person]]:
         """Everyone in the hall as the MuJoCo scene places them (robot start frame), nearest first."""
@@ -364,12 +362,12 @@ class Crowd:
         for visitor in self.visitors.values():
             x, y = self.hall.to_robot(visitor.position)
             azimuth = math.degrees(math.atan2(y, x))
-            if visitor.state in ("waiting", "calling", "talking", "queued"):
+            if visitor.state in (State.WAITING, State.CALLING, State.TALKING, State.QUEUED):
                 facing = 0.0  # turned to the robot
             else:
                 heading = math.degrees(visitor.heading) - self.hall.facing_deg
                 facing = spec.wrap_deg(heading - azimuth - 180.0)
-            seated = visitor.state == "seated"
+            seated = visitor.state == State.SEATED
             shown.append((visitor, Person(azimuth, math.hypot(x, y), 0.72 * visitor.height_m if seated
                                           else visitor.height_m, visitor.speaking, visitor.build, facing)))
         return sorted(shown, key=lambda pair: pair[1].distance_m)

@@ -20,8 +20,7 @@ from typing import Any
 
 import numpy as np
 
-COMING = ("visitor", "child", "caller")
-"""The kinds that come for the robot."""
+from pepper_mj.hall.visitors import COMING, Kind
 
 
 def wanted(visitor: dict[str, Any]) -> bool:
@@ -50,7 +49,7 @@ def summary(visitors: list[dict[str, Any]], greetings: list[dict[str, Any]], hou
     responses = np.array([min(v["response_s"], wait_s(v)) for v in greeted])
     with_line = np.array([wait_with_line_s(v) for v in greeted])
     lined = [v for v in visitors if v["queued_s"] is not None]
-    passers = [v for v in visitors if v["kind"] == "passer_by"]
+    passers = [v for v in visitors if v["kind"] == Kind.PASSER_BY]
     return {
         "hours": hours,
         "visitors": len(visitors),

@@ -15,12 +15,13 @@ from pathlib import Path
 from typing import Any
 
 from pepper_mj.files import bundled_files, named_file
+from pepper_mj.hall.visitors import KINDS
 from pepper_mj.hearing.room import Room
 from pepper_mj.settings import read_toml
 
 Point = tuple[float, float]
-KINDS = ("passer_by", "visitor", "caller", "child", "seated")
-"""Who comes into a hall (docs/hall-files.md says what each one does)."""
+
+
 PEPPER_CLEARANCE_M = 0.35
 """Pepper's base radius: the station must have this much floor around it."""
 DOOR_TOLERANCE_M = 0.05

@@ -28,8 +28,9 @@ import numpy as np
 
 from pepper_mj import spec
 from pepper_mj.actions import Action
-from pepper_mj.hall.crowd import STANDING, Crowd
+from pepper_mj.hall.crowd import Crowd
 from pepper_mj.hall.hall_files import Hall
+from pepper_mj.hall.visitors import COMING, STANDING, Kind, State
 from pepper_mj.observation import Observation
 from pepper_mj.policy import Policy
 from pepper_mj.scenes.people import Person
@@ -63,8 +64,8 @@ class Sighting:
     """One person at one recorded moment, in the robot's start frame."""
 
     person: Person
-    kind: str
-    state: str
+    kind: Kind
+    state: State
 
 
 WANTED = Observation(fx=0.0, fy=0.0, bx=0.0, by=0.0, d=0.2)
@@ -200,17 +201,17 @@ def _wanted(frames: list[dict[int, Sighting]], near: list[int]) -> tuple[int | N
     arrives to wait within the horizon (where they will stand); nobody: wait (``near`` is nearest first)."""
     now = frames[0]
 
-    def standing(state: str) -> list[tuple[int, Person]]:
+    def standing(state: State) -> list[tuple[int, Person]]:
         return [(vid, now[vid].person) for vid in near if now[vid].state == state]
 
     def arriving() -> Iterator[tuple[int, Person]]:  # looked through only when nobody calls or waits
         for vid in near:
-            if now[vid].state in ("walking", "approaching") and now[vid].kind in ("visitor", "child", "caller"):
-                arrived = next((f[vid] for f in frames if vid in f and f[vid].state == "waiting"), None)
+            if now[vid].state in (State.WALKING, State.APPROACHING) and now[vid].kind in COMING:
+                arrived = next((f[vid] for f in frames if vid in f and f[vid].state == State.WAITING), None)
                 if arrived is not None:
                     yield vid, arrived.person
 
-    chosen = first_to_greet([standing("calling"), standing("waiting"), arriving()])
+    chosen = first_to_greet([standing(State.CALLING), standing(State.WAITING), arriving()])
     return chosen if chosen is not None else (None, Outcome.IDLE)  # type: ignore[return-value]
 
 
@@ -218,7 +219,7 @@ def _as_walked(track: list[Sighting], horizon: int) -> Person:
     """A person as they stand at the moment's start, walking where they went next."""
     first = track[0]
     if first.state in STANDING:  # they stay for the robot (or their seat) while the episode lasts
-        return replace(first.person, speaking=first.state == "calling")
+        return replace(first.person, speaking=first.state == State.CALLING)
     start = _point(first.person)
     points = [_point(s.person) for s in track[WAYPOINT_EVERY::WAYPOINT_EVERY]] + [_point(track[-1].person)]
     path = [p for p, q in zip(points, [start, *points[:-1]], strict=True) if math.dist(p, q) > 0.05]

@@ -10,13 +10,14 @@ from typing import Any
 import numpy as np
 
 from pepper_mj.hall.hall_files import Hall
+from pepper_mj.hall.visitors import WANTING, Kind
 
 WINDOW_S = 600.0
 VIDEO_S = 120.0
 """The video shows the busiest two minutes, four times faster than they were."""
 VIDEO_SPEEDUP = 4.0
-KIND_COLOURS = {"passer_by": "0.6", "visitor": "tab:blue", "child": "tab:cyan", "caller": "tab:red",
-                "seated": "tab:green"}
+KIND_COLOURS = {Kind.PASSER_BY: "0.6", Kind.VISITOR: "tab:blue", Kind.CHILD: "tab:cyan", Kind.CALLER: "tab:red",
+                Kind.SEATED: "tab:green"}
 ROWS = (
     ("wanted", "wanted the robot", "{:d}"),
     ("greeted_wanted", "of them greeted", "{:.1%}"),
@@ -164,7 +165,7 @@ def video(timeline: dict[str, Any], hall: Hall, out: Path) -> tuple[float, float
                 a = math.radians(azimuth)
                 fx, fy = hall.to_floor((distance * math.cos(a), distance * math.sin(a)))
                 colour = KIND_COLOURS.get(kind, "k")
-                wanting = state in ("waiting", "calling", "approaching")
+                wanting = state in WANTING
                 ax.plot(fx, fy, "o", ms=9, mfc="none" if wanting else colour, mec=colour, mew=2)
             ax.set_aspect("equal")
             ax.set_xlim(min(xs) - 0.5, max(xs) + 0.5)

@@ -25,6 +25,7 @@ import numpy as np
 
 from pepper_mj.hall.crowd import Crowd
 from pepper_mj.hall.hall_files import Hall
+from pepper_mj.hall.visitors import Kind
 from pepper_mj.scenes.scene import Scene
 from pepper_mj.sensors import body_in_range
 from pepper_mj.worlds import WorldSpec
@@ -42,7 +43,7 @@ SAMPLE_S = 0.5
 class Greeting:
     time_s: float
     visitor: int | None
-    kind: str | None
+    kind: Kind | None
     answered: bool
     wrong: bool
     """Someone else (or nobody) was greeted while a visitor or caller was waiting."""
