@@ -5,7 +5,7 @@ from __future__ import annotations
 from enum import IntEnum
 from typing import NamedTuple
 
-from pepper_mj import spec
+from pepper_mj import pepper
 
 BODY_STEP_DEG = 5.0
 HEAD_YAW_STEP_DEG = 1.0
@@ -72,11 +72,11 @@ def joint_step(
     The MuJoCo world and the qi bridge both command their steps from here."""
     delta = pose_delta(action, body_step_deg, head_yaw_step_deg, pitch_step_deg)
     if delta.body_yaw:
-        return "BaseYaw", spec.rad(delta.body_yaw)
+        return "BaseYaw", pepper.rad(delta.body_yaw)
     if delta.head_yaw:
-        return "HeadYaw", spec.rad(delta.head_yaw)
+        return "HeadYaw", pepper.rad(delta.head_yaw)
     if delta.look_up:
-        return "HeadPitch", spec.rad(-delta.look_up)
+        return "HeadPitch", pepper.rad(-delta.look_up)
     return None
 
 

@@ -29,7 +29,7 @@ from typing import NamedTuple
 import numpy as np
 from gymnasium import spaces
 
-from pepper_mj import spec
+from pepper_mj import pepper
 
 NOT_SEEN = -1.0
 NO_SOUND = -2.0
@@ -103,22 +103,22 @@ def image_offsets(alpha_deg: float | None, beta_deg: float | None) -> tuple[floa
     """
     if alpha_deg is None or beta_deg is None or not (math.isfinite(alpha_deg) and math.isfinite(beta_deg)):
         return NOT_SEEN, NOT_SEEN
-    x = -alpha_deg / spec.OFFSET_NORMALISER_X_DEG
-    y = beta_deg / spec.OFFSET_NORMALISER_Y_DEG
+    x = -alpha_deg / pepper.OFFSET_NORMALISER_X_DEG
+    y = beta_deg / pepper.OFFSET_NORMALISER_Y_DEG
     return min(max(x, -OFFSET_LIMIT), OFFSET_LIMIT), min(max(y, -OFFSET_LIMIT), OFFSET_LIMIT)
 
 
 def offset_angles(x: float, y: float) -> tuple[float, float]:
     """The inverse of Eq. 1-2 (before clipping): camera angles (alpha left+, beta down+, deg) of the
     normalised offsets (x, y)."""
-    return -x * spec.OFFSET_NORMALISER_X_DEG, y * spec.OFFSET_NORMALISER_Y_DEG
+    return -x * pepper.OFFSET_NORMALISER_X_DEG, y * pepper.OFFSET_NORMALISER_Y_DEG
 
 
 def sound_state(bearing_deg: float | None) -> float:
     """theta = body-relative sound bearing / 180 (positive = left); None gives -2."""
     if bearing_deg is None or not math.isfinite(bearing_deg):
         return NO_SOUND
-    return spec.wrap_deg(bearing_deg) / 180.0
+    return pepper.wrap_deg(bearing_deg) / 180.0
 
 
 def theta_bearing_deg(theta: float) -> float:
@@ -130,7 +130,7 @@ def sonar_state(range_m: float | None) -> float:
     """d = r / 3 m clipped to [0, 1]; None (nothing in range) gives 1."""
     if range_m is None or not math.isfinite(range_m):
         return 1.0
-    return min(max(range_m / spec.SONAR_NORMALISER_M, 0.0), 1.0)
+    return min(max(range_m / pepper.SONAR_NORMALISER_M, 0.0), 1.0)
 
 
 OWN_BODY_ELEVATION_DEG = -70.0
@@ -177,7 +177,7 @@ class SoundHold:
         if self._last_s is None or time_s - self._last_s > self.gap_s:
             self._sum = np.zeros(2)
             self.voice = False
-        angle = spec.rad(world_bearing_deg)
+        angle = pepper.rad(world_bearing_deg)
         self._sum += (math.cos(angle), math.sin(angle))
         self._last_s = time_s
         self.voice = self.voice or voice
@@ -195,12 +195,12 @@ class SoundHold:
     def world_bearing_deg(self) -> float | None:
         if self._last_s is None or not np.any(self._sum):
             return None
-        return spec.deg(math.atan2(self._sum[1], self._sum[0]))
+        return pepper.deg(math.atan2(self._sum[1], self._sum[0]))
 
     def body_bearing_deg(self, body_yaw_deg: float) -> float | None:
         """The held sound relative to the body now (None when nothing is held)."""
         world = self.world_bearing_deg()
-        return None if world is None else spec.wrap_deg(world - body_yaw_deg)
+        return None if world is None else pepper.wrap_deg(world - body_yaw_deg)
 
 
 Angles = tuple[float, float]

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from pepper_mj import spec
+from pepper_mj import pepper
 from pepper_mj.actions import BODY_STEP_DEG, HEAD_PITCH_STEP_DEG, HEAD_YAW_STEP_DEG, N_ACTIONS, NO_ACTION, Action
 from pepper_mj.observation import FIELDS, VOICE_FIELDS, Observation, offset_angles, theta_bearing_deg
 from pepper_mj.task import DEFAULT_TASK, Percept, Pose, TaskConfig, voice_attended
@@ -77,18 +77,18 @@ class OwnPose:
         elif action is Action.HEAD_RIGHT:
             self.head_yaw_deg -= HEAD_YAW_STEP_DEG
         elif action is Action.LOOK_UP:
-            self.pitch_down_deg = max(self.pitch_down_deg - HEAD_PITCH_STEP_DEG, spec.deg(spec.HEAD_PITCH_MIN_RAD))
+            self.pitch_down_deg = max(self.pitch_down_deg - HEAD_PITCH_STEP_DEG, pepper.deg(pepper.HEAD_PITCH_MIN_RAD))
         elif action is Action.LOOK_DOWN:
-            self.pitch_down_deg = min(self.pitch_down_deg + HEAD_PITCH_STEP_DEG, spec.deg(spec.HEAD_PITCH_MAX_RAD))
+            self.pitch_down_deg = min(self.pitch_down_deg + HEAD_PITCH_STEP_DEG, pepper.deg(pepper.HEAD_PITCH_MAX_RAD))
         elif action in (Action.RESET, Action.INTERACT):
             self.reset()
         return int(action)
 
     def can_look_down(self) -> bool:
-        return self.pitch_down_deg + HEAD_PITCH_STEP_DEG <= spec.deg(spec.HEAD_PITCH_MAX_RAD)
+        return self.pitch_down_deg + HEAD_PITCH_STEP_DEG <= pepper.deg(pepper.HEAD_PITCH_MAX_RAD)
 
     def can_look_up(self) -> bool:
-        return self.pitch_down_deg - HEAD_PITCH_STEP_DEG >= spec.deg(spec.HEAD_PITCH_MIN_RAD)
+        return self.pitch_down_deg - HEAD_PITCH_STEP_DEG >= pepper.deg(pepper.HEAD_PITCH_MIN_RAD)
 
 
 FAR_BODY_LOW_Y = 0.45

@@ -13,7 +13,7 @@ import numpy as np
 from markdown.extensions import Extension
 from markdown.treeprocessors import Treeprocessor
 
-from pepper_mj import spec
+from pepper_mj import pepper
 from pepper_mj.evaluation import Evaluation, Record, run_episode
 from pepper_mj.policy import Policy
 from pepper_mj.scenes.cases import episode_seed
@@ -21,7 +21,7 @@ from pepper_mj.scenes.scene import SCENARIO_NAMES
 from pepper_mj.worlds import WorldSpec
 from pepper_mj.worlds.panorama_drawing import PanoramaFigure
 
-_SCENARIO_RATES, _TOTAL, _POSITIVE = spec.PAPER_TABLE_V
+_SCENARIO_RATES, _TOTAL, _POSITIVE = pepper.PAPER_TABLE_V
 PAPER_TABLE_V = {
     **{k: rate / 100 for k, rate in enumerate(_SCENARIO_RATES, start=1)},
     "total": _TOTAL / 100,

@@ -16,7 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pepper_mj import settings, spec
+from pepper_mj import pepper, settings
 from pepper_mj.observation import SoundHold
 
 
@@ -26,9 +26,9 @@ def sonar_reading_m(true_range_m: float | None) -> float | None:
     Beyond the 2.5 m operational range (or nothing in the cone) there is no
     reading; surfaces closer than about 0.3 m read 0.3 m.
     """
-    if true_range_m is None or true_range_m > spec.SONAR_MAX_RANGE_M:
+    if true_range_m is None or true_range_m > pepper.SONAR_MAX_RANGE_M:
         return None
-    return max(true_range_m, spec.SONAR_TOO_CLOSE_READING_M)
+    return max(true_range_m, pepper.SONAR_TOO_CLOSE_READING_M)
 
 
 # -- camera: pinhole projection, frustum, occlusion ----------------------------------------
@@ -51,24 +51,24 @@ def horizontal_fov_deg(vfov_deg: float, aspect: float) -> float:
     return 2.0 * math.degrees(math.atan(math.tan(math.radians(vfov_deg) / 2.0) * aspect))
 
 
-def face_width_px(depth_m: float, face_width_m: float = spec.FACE_WIDTH_M,
-                  image_width_px: int = spec.FACE_DETECTION_IMAGE_WIDTH_PX,
-                  hfov_deg: float = spec.CAMERA_HFOV_DEG) -> float:
+def face_width_px(depth_m: float, face_width_m: float = pepper.FACE_WIDTH_M,
+                  image_width_px: int = pepper.FACE_DETECTION_IMAGE_WIDTH_PX,
+                  hfov_deg: float = pepper.CAMERA_HFOV_DEG) -> float:
     """How many pixels wide a face ``depth_m`` in front of the camera is (pinhole: focal length in
     pixels times width over depth)."""
     focal_px = image_width_px / 2.0 / math.tan(math.radians(hfov_deg) / 2.0)
     return focal_px * face_width_m / depth_m if depth_m > 0 else math.inf
 
 
-def face_resolved(depth_m: float, hfov_deg: float = spec.CAMERA_HFOV_DEG,
-                  min_px: float = spec.FACE_DETECTION_MIN_PX) -> bool:
+def face_resolved(depth_m: float, hfov_deg: float = pepper.CAMERA_HFOV_DEG,
+                  min_px: float = pepper.FACE_DETECTION_MIN_PX) -> bool:
     """A face ``depth_m`` in front of the camera is at least ``min_px`` wide in ALFaceDetection's image."""
     return face_width_px(depth_m, hfov_deg=hfov_deg) >= min_px
 
 
 def body_in_range(distance_m: float) -> bool:
     """A body ``distance_m`` from the camera is within ALPeoplePerception's detection range."""
-    return distance_m <= spec.PEOPLE_PERCEPTION_MAX_RANGE_M
+    return distance_m <= pepper.PEOPLE_PERCEPTION_MAX_RANGE_M
 
 
 def in_frustum(angles: tuple[float, float] | None, hfov_deg: float, vfov_deg: float) -> bool:
@@ -130,7 +130,7 @@ class SoundModel:
     """Probability that a reading is mirrored front to back (interaural-time ambiguity)."""
     dropout: float = settings.knob(0.0, low=0.0, high=1.0)
     """Probability that a buffer yields no reading."""
-    period_s: float = settings.knob(spec.SOUND_PERIOD_S, above=0.0)
+    period_s: float = settings.knob(pepper.SOUND_PERIOD_S, above=0.0)
     """One reading per audio buffer."""
     speech_s: float = settings.knob(1.0, low=0.0)
     """How long a source sounds from the start of the episode; the last reading is then held."""
@@ -219,11 +219,11 @@ class SoundLocalizer:
                 continue
             if m.dropout and self.rng.random() < m.dropout:
                 continue
-            in_head = spec.wrap_deg(source_bearing_deg - head_world_yaw_deg) + self.rng.normal(0.0, m.noise_deg)
+            in_head = pepper.wrap_deg(source_bearing_deg - head_world_yaw_deg) + self.rng.normal(0.0, m.noise_deg)
             if m.front_back_confusion and self.rng.random() < m.front_back_confusion:
                 in_head = 180.0 - in_head
-            self.hold.add(capture, spec.wrap_deg(in_head + head_world_yaw_deg), ears.voice)
-            self.capture = Capture(capture, spec.wrap_deg(in_head), 0.0, MODEL_CONFIDENCE, MODEL_ENERGY,
+            self.hold.add(capture, pepper.wrap_deg(in_head + head_world_yaw_deg), ears.voice)
+            self.capture = Capture(capture, pepper.wrap_deg(in_head), 0.0, MODEL_CONFIDENCE, MODEL_ENERGY,
                                    head_world_yaw_deg)
             self.readings += 1
 

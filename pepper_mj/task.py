@@ -15,7 +15,7 @@ from dataclasses import dataclass, replace
 from enum import StrEnum
 from typing import Any, NamedTuple
 
-from pepper_mj import settings, spec
+from pepper_mj import pepper, settings
 from pepper_mj.actions import BODY_STEP_DEG
 from pepper_mj.observation import Observation, offset_angles, theta_bearing_deg
 
@@ -57,7 +57,7 @@ class Pose(NamedTuple):
 
     body_yaw: float = 0.0
     head_yaw: float = 0.0
-    view_y: float = spec.VIEW_REFERENCE_Y_DEG
+    view_y: float = pepper.VIEW_REFERENCE_Y_DEG
 
 
 class Percept(NamedTuple):
@@ -101,18 +101,18 @@ class TaskConfig:
     by a few degrees; evaluation and the robot judge by 15."""
     sound_turn_min_decrease_deg: float = knob(BODY_STEP_DEG / 2, low=0.0)
     """Eq. 4's 'theta' - theta = 5': how much |theta| must shrink for a body turn to pay."""
-    interaction_distance: float = knob(spec.INTERACTION_DISTANCE, above=0.0, high=1.0)
+    interaction_distance: float = knob(pepper.INTERACTION_DISTANCE, above=0.0, high=1.0)
     """Eq. 7: d <= 0.5 is within interaction range."""
     facing_limit_deg: float = knob(25.0, above=0.0, high=180.0)
     """The centred face must be within this bearing of the body axis, where the
     sonar (a +-30 deg cone on the body) measures it; see the interpretation table."""
-    head_yaw_limit_deg: float = knob(spec.PAPER_HEAD_YAW_LIMIT_DEG, above=0.0)
+    head_yaw_limit_deg: float = knob(pepper.PAPER_HEAD_YAW_LIMIT_DEG, above=0.0)
     """Eq. 3: |mu_x| > 90 ends the episode."""
     view_y_min_deg: float = 0.0
     """Eq. 3: mu_y < 0 ends the episode."""
-    view_y_max_deg: float = spec.PANORAMA_HEIGHT_DEG
+    view_y_max_deg: float = pepper.PANORAMA_HEIGHT_DEG
     """Eq. 3: mu_y > 135 ends the episode."""
-    body_turn_limit_deg: float = knob(spec.BODY_TURN_LIMIT_DEG, above=0.0)
+    body_turn_limit_deg: float = knob(pepper.BODY_TURN_LIMIT_DEG, above=0.0)
     """Eq. 3: |theta_robot| > 180 ends the episode."""
     voice_cue: bool = False
     """Beyond the paper: the state carries a seventh value, 1 when the held sound is a voice
@@ -209,7 +209,7 @@ def voice_attended(percept: Percept, match_deg: float = VOICE_MATCH_DEG) -> bool
     if not obs.face_seen:
         return False
     face = percept.pose.head_yaw + offset_angles(obs.fx, obs.fy)[0]
-    return abs(spec.wrap_deg(face - voice)) <= match_deg
+    return abs(pepper.wrap_deg(face - voice)) <= match_deg
 
 
 def faced_the_voice(before: bool, percept: Percept) -> bool:

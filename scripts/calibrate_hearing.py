@@ -28,7 +28,7 @@ from tqdm import tqdm
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
 from common import machine  # noqa: E402
 
-from pepper_mj import spec  # noqa: E402
+from pepper_mj import pepper  # noqa: E402
 from pepper_mj.hearing import Room  # noqa: E402
 from pepper_mj.hearing.calibration import BIN_DEG, TABLE  # noqa: E402
 from pepper_mj.worlds.pepper_sim import PepperSim
@@ -63,7 +63,7 @@ def held_errors(room: Room, scenes: int, seed: int) -> list[list[float]]:
                 t += localizer.sound.period_s
             held = localizer.hold.world_bearing_deg()
             truth = math.degrees(math.atan2(source[1] - head[1], source[0] - head[0]))
-            errors.append(180.0 if held is None else spec.wrap_deg(held - truth))
+            errors.append(180.0 if held is None else pepper.wrap_deg(held - truth))
         bins.append([float(q) for q in np.quantile(errors, np.linspace(0.0, 1.0, 21))])
     return bins
 

@@ -28,7 +28,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from tqdm import tqdm
 
-from pepper_mj import spec
+from pepper_mj import pepper
 from pepper_mj.hearing import Room
 from pepper_mj.observation import from_own_body
 from pepper_mj.worlds.pepper_sim import PepperSim
@@ -65,8 +65,8 @@ def measure(sim: PepperSim, rt60: float | None, noise_db: float, seeds: int) -> 
                 if reading is None:
                     dropouts += 1
                     continue
-                error = spec.wrap_deg(reading.azimuth_deg - truth)
-                mirror = spec.wrap_deg(reading.azimuth_deg - (180.0 - truth))
+                error = pepper.wrap_deg(reading.azimuth_deg - truth)
+                mirror = pepper.wrap_deg(reading.azimuth_deg - (180.0 - truth))
                 confusions += abs(error) > 30.0 and abs(mirror) < abs(error)
                 errors[(azimuth, distance)].append(abs(error))
     false_readings = kept = motion_buffers = 0

@@ -12,8 +12,8 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from pepper_mj.files import atomic_write_bytes  # first: pepper_mj selects the offscreen GL backend
+from pepper_mj.worlds.mjcf import asset_dir  # noqa: E402
 from pepper_mj.worlds.mujoco import MujocoEnv  # noqa: E402
-from pepper_mj.worlds.mujoco_scene import asset_dir  # noqa: E402
 
 
 def main() -> None:

@@ -42,7 +42,7 @@ def test_evaluate_writes_the_contract_json(tmp_path: Path) -> None:
 def test_evaluate_keep_waiting_judges_waiting_as_the_robot_does(tmp_path: Path) -> None:
     """--keep-waiting: nobody there, the oracle's WAIT goes on until time runs out (300 steps) and the
     episode is still a success; the paper's protocol ends at the first WAIT."""
-    from pepper_mj import spec
+    from pepper_mj import pepper
 
     steps = {}
     for flag in ((), ("--keep-waiting",)):
@@ -53,7 +53,7 @@ def test_evaluate_keep_waiting_judges_waiting_as_the_robot_does(tmp_path: Path) 
         data = json.loads(out.read_text())
         assert data["total"]["success_rate"] == 1.0, data
         steps[bool(flag)] = data["scenarios"]["5"]["mean_steps"]
-    assert steps == {False: 1.0, True: float(spec.MAX_EPISODE_STEPS)}
+    assert steps == {False: 1.0, True: float(pepper.MAX_EPISODE_STEPS)}
 
 
 def test_evaluation_is_reproducible(tmp_path: Path) -> None:

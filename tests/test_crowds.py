@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pepper_mj import spec
+from pepper_mj import pepper
 from pepper_mj.evaluation import evaluate
 from pepper_mj.policy import ScriptedPolicy
 from pepper_mj.scenes.cases import crowd_case
@@ -38,7 +38,7 @@ def test_crowds_keep_to_the_rule_and_its_clear_cases() -> None:
         assert callers <= 1 and not (scene.sounds and callers), "one sound at most: a voice or a noise"
         for p in scene.people:
             assert 1.0 <= p.height_m <= 1.95 and 0.8 <= p.build <= 1.6
-            assert not EDGE_BAND_DEG[0] <= abs(spec.wrap_deg(p.azimuth_deg)) <= EDGE_BAND_DEG[1]
+            assert not EDGE_BAND_DEG[0] <= abs(pepper.wrap_deg(p.azimuth_deg)) <= EDGE_BAND_DEG[1]
             if p.speaking:
                 assert p.facing_deg == 0.0, "a caller looks at the robot"
         sizes.add(len(scene.people))

@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from pepper_mj import spec
+from pepper_mj import pepper
 from pepper_mj.actions import Action
 from pepper_mj.naoqi import keys
 from pepper_mj.observation import FIELDS
@@ -111,7 +111,7 @@ def test_the_virtual_robots_judge_checks_whom_it_greeted() -> None:
     try:
         motion.wakeUp()
         posture.goToPosture("StandInit", 0.5)  # judging starts on a freshly staged scene
-        up = -math.atan2(spec.FACE_HEIGHT_FRACTION * 1.7 - spec.CAMERA_HEIGHT_M, 1.2)  # NAOqi: negative looks up
+        up = -math.atan2(pepper.FACE_HEIGHT_FRACTION * 1.7 - pepper.CAMERA_HEIGHT_M, 1.2)  # NAOqi: negative looks up
         motion.angleInterpolationWithSpeed("HeadPitch", up, 0.5)
         speech.say("hello, you in front")  # the silent person
         motion.moveTo(0.0, 0.0, math.pi / 2)  # the next staging of the same family: turn to the caller

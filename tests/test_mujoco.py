@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import pepper_mj  # noqa: F401  (registers the environments)
-from pepper_mj import spec
+from pepper_mj import pepper
 from pepper_mj.actions import Action
 from pepper_mj.evaluation import evaluate
 from pepper_mj.policy import load
@@ -20,8 +20,8 @@ from pepper_mj.scenes.scene import SCENARIOS
 from pepper_mj.sensors import SoundModel
 from pepper_mj.task import Outcome, TaskConfig
 from pepper_mj.worlds import WorldSpec
+from pepper_mj.worlds.mjcf import asset_dir
 from pepper_mj.worlds.mujoco import MujocoConfig, MujocoEnv
-from pepper_mj.worlds.mujoco_scene import asset_dir
 from pepper_mj.worlds.options import WorldOptions
 from pepper_mj.worlds.sim_config import SimConfig
 
@@ -44,24 +44,25 @@ def test_robot_and_scene_compile_with_pepper_numbers() -> None:
     robot = mujoco.MjModel.from_xml_path(str(FOLDER / "pepper.xml"))
     scene = mujoco.MjModel.from_xml_path(str(FOLDER / "scene.xml"))
     for model in (robot, scene):
-        np.testing.assert_allclose(model.joint("HeadYaw").range, [-spec.HEAD_YAW_LIMIT_RAD, spec.HEAD_YAW_LIMIT_RAD])
-        np.testing.assert_allclose(model.joint("HeadPitch").range, [spec.HEAD_PITCH_MIN_RAD, spec.HEAD_PITCH_MAX_RAD])
+        yaw, pitch = model.joint("HeadYaw").range, model.joint("HeadPitch").range
+        np.testing.assert_allclose(yaw, [-pepper.HEAD_YAW_LIMIT_RAD, pepper.HEAD_YAW_LIMIT_RAD])
+        np.testing.assert_allclose(pitch, [pepper.HEAD_PITCH_MIN_RAD, pepper.HEAD_PITCH_MAX_RAD])
         for i in range(model.nu):
             joint = model.joint(int(model.actuator_trnid[i, 0]))
             assert model.actuator(i).name == joint.name, "actuators are named after their joints"
             np.testing.assert_allclose(model.actuator_ctrlrange[i], joint.range)
-        assert model.camera("CameraTop").fovy[0] == pytest.approx(spec.CAMERA_VFOV_DEG)
+        assert model.camera("CameraTop").fovy[0] == pytest.approx(pepper.CAMERA_VFOV_DEG)
         assert list(model.cam_resolution[model.camera("CameraTop").id]) == [640, 480]
         assert model.key("home") is not None
     data = mujoco.MjData(scene)
     mujoco.mj_resetDataKeyframe(scene, data, scene.key("home").id)
     mujoco.mj_forward(scene, data)
-    assert data.cam_xpos[scene.camera("CameraTop").id][2] == pytest.approx(spec.CAMERA_HEIGHT_M, abs=0.01)
-    assert data.xanchor[scene.joint("HeadYaw").id][2] == pytest.approx(spec.HEAD_YAW_AXIS_HEIGHT_M, abs=0.005)
+    assert data.cam_xpos[scene.camera("CameraTop").id][2] == pytest.approx(pepper.CAMERA_HEIGHT_M, abs=0.01)
+    assert data.xanchor[scene.joint("HeadYaw").id][2] == pytest.approx(pepper.HEAD_YAW_AXIS_HEIGHT_M, abs=0.005)
     sonar = scene.site("SonarFront").id
-    assert data.site_xpos[sonar][2] == pytest.approx(spec.SONAR_HEIGHT_M)
+    assert data.site_xpos[sonar][2] == pytest.approx(pepper.SONAR_HEIGHT_M)
     axis = data.site_xmat[sonar].reshape(3, 3)[:, 0]
-    assert math.degrees(math.atan2(axis[2], axis[0])) == pytest.approx(spec.SONAR_TILT_UP_DEG, abs=0.01)
+    assert math.degrees(math.atan2(axis[2], axis[0])) == pytest.approx(pepper.SONAR_TILT_UP_DEG, abs=0.01)
 
 
 def test_one_second_of_random_servo_targets_raises_no_warning() -> None:
@@ -127,8 +128,8 @@ def test_the_lathed_shells_carry_trimeshs_mass_and_inertia() -> None:
 def test_the_head_camera_and_the_sonar_sit_just_outside_the_shells() -> None:
     """The camera must not look out from inside the head, nor the sonar from inside the skirt."""
     trimesh = pytest.importorskip("trimesh")
-    for shell, point in (("head", spec.CAMERA_OFFSET_IN_HEAD_M), ("base", (spec.SONAR_FORWARD_M, 0.0,
-                                                                             spec.SONAR_HEIGHT_M))):
+    for shell, point in (("head", pepper.CAMERA_OFFSET_IN_HEAD_M), ("base", (pepper.SONAR_FORWARD_M, 0.0,
+                                                                             pepper.SONAR_HEIGHT_M))):
         mesh = trimesh.load(FOLDER / "meshes" / f"{shell}_shell.obj", force="mesh", process=False)
         assert not mesh.contains([point])[0], shell
         locations, _, _ = mesh.ray.intersects_location([point], [(-1.0, 0.0, 0.0)])  # towards the axis
@@ -145,13 +146,13 @@ def _person_scene(azimuth: float, distance: float, height: float = 1.7, **extra)
 def test_sonar_reads_the_nearest_surface_straight_ahead(env: MujocoEnv, surface_m: float) -> None:
     height = 1.7
     leg_radius = FIGURE["leg_l"][3] * height
-    axis_distance = spec.SONAR_FORWARD_M + leg_radius + surface_m
+    axis_distance = pepper.SONAR_FORWARD_M + leg_radius + surface_m
     env.reset(seed=0, options={"scene": _person_scene(0.0, axis_distance, height)})
     sonar = env.data.site_xpos[env.model.site("SonarFront").id]
     # analytic: the legs are vertical capsules at y = +-0.055 H; the sonar point is at their height
     lateral = FIGURE["leg_l"][4] * height
     analytic = math.hypot(axis_distance - sonar[0], lateral) - leg_radius
-    assert env.sim.sonar_m() == pytest.approx(max(analytic, spec.SONAR_TOO_CLOSE_READING_M), abs=0.05)
+    assert env.sim.sonar_m() == pytest.approx(max(analytic, pepper.SONAR_TOO_CLOSE_READING_M), abs=0.05)
 
 
 def test_sonar_reads_nothing_out_of_range_or_off_to_the_side(env: MujocoEnv) -> None:
@@ -169,7 +170,7 @@ def _analytic_angles(env: MujocoEnv, point: np.ndarray) -> tuple[float, float]:
     ry = lambda a: np.array([[math.cos(a), 0, math.sin(a)], [0, 1, 0], [-math.sin(a), 0, math.cos(a)]])  # noqa: E731
     head_axis = np.array([-0.038, 0.0, 0.334 + 0.268 + 0.079 + 0.3089])
     head_rot = rz(base) @ rz(yaw) @ ry(pitch)
-    camera = rz(base) @ head_axis + head_rot @ np.array(spec.CAMERA_OFFSET_IN_HEAD_M)
+    camera = rz(base) @ head_axis + head_rot @ np.array(pepper.CAMERA_OFFSET_IN_HEAD_M)
     local = head_rot.T @ (point - camera)  # head frame: x forward, y left, z up
     return math.degrees(math.atan2(local[1], local[0])), math.degrees(math.atan2(-local[2], local[0]))
 
@@ -179,7 +180,7 @@ def _analytic_face_angles(env: MujocoEnv, azimuth: float, distance: float, heigh
     along the bearing), seen from the camera."""
     az = math.radians(azimuth)
     radius = FIGURE["head"][3] * height
-    face = np.array([distance * math.cos(az), distance * math.sin(az), spec.FACE_HEIGHT_FRACTION * height])
+    face = np.array([distance * math.cos(az), distance * math.sin(az), pepper.FACE_HEIGHT_FRACTION * height])
     face -= 0.95 * radius * np.array([math.cos(az), math.sin(az), 0.0])
     return _analytic_angles(env, face)
 
@@ -190,19 +191,19 @@ def test_a_torso_cut_by_the_image_edge_is_reported_at_that_edge(env: MujocoEnv) 
     reported there until that middle has left (analytic angles of the centre and the band's top)."""
     distance, height = 0.65, 1.8
     env.reset(seed=0, options={"scene": _person_scene(0.0, distance, height)})
-    edge = spec.CAMERA_VFOV_DEG / 2
+    edge = pepper.CAMERA_VFOV_DEG / 2
     at_edge = 0
     for _ in range(14):
         env.step(Action.LOOK_UP)
-        centre = _analytic_angles(env, np.array([distance, 0.0, spec.BODY_HEIGHT_FRACTION * height]))
-        band_top = spec.BODY_HEIGHT_FRACTION + spec.BODY_DETECTION_BAND
+        centre = _analytic_angles(env, np.array([distance, 0.0, pepper.BODY_HEIGHT_FRACTION * height]))
+        band_top = pepper.BODY_HEIGHT_FRACTION + pepper.BODY_DETECTION_BAND
         top = _analytic_angles(env, np.array([distance, 0.0, band_top * height]))
         _, body, _ = env.sim.detections()
         if centre[1] < edge - 0.3:
             assert body == pytest.approx(centre, abs=0.5)
         elif top[1] < edge - 0.3:
             assert body is not None and body[1] == pytest.approx(edge, abs=1e-3), (centre, top, body)
-            assert env.percept.obs.by == pytest.approx(edge / spec.OFFSET_NORMALISER_Y_DEG, abs=1e-3)
+            assert env.percept.obs.by == pytest.approx(edge / pepper.OFFSET_NORMALISER_Y_DEG, abs=1e-3)
             at_edge += 1
         elif top[1] > edge + 0.3:
             assert body is None
@@ -233,7 +234,7 @@ def test_face_angles_match_the_analytic_projection_and_the_rendered_pixel(
         segmentation = renderer.render()
     finally:
         renderer.close()
-    focal = (image_height / 2) / math.tan(math.radians(spec.CAMERA_VFOV_DEG) / 2)
+    focal = (image_height / 2) / math.tan(math.radians(pepper.CAMERA_VFOV_DEG) / 2)
     u = int(round(width / 2 - focal * math.tan(math.radians(face[0]))))
     v = int(round(image_height / 2 + focal * math.tan(math.radians(face[1]))))
     head_geom = env.sim.slots.people[0].geoms["head"]
@@ -267,15 +268,15 @@ def test_commands_past_the_head_limits_are_clamped() -> None:
     for _ in range(20):
         env.step(Action.LOOK_UP)
     yaw, pitch = env.sim.joint_angles()[1:]
-    assert env.sim.joint_targets()[1] == pytest.approx(spec.HEAD_YAW_LIMIT_RAD)
-    assert env.sim.joint_targets()[2] == pytest.approx(spec.HEAD_PITCH_MIN_RAD)
-    assert yaw <= spec.HEAD_YAW_LIMIT_RAD + 1e-3 and pitch >= spec.HEAD_PITCH_MIN_RAD - 1e-3
+    assert env.sim.joint_targets()[1] == pytest.approx(pepper.HEAD_YAW_LIMIT_RAD)
+    assert env.sim.joint_targets()[2] == pytest.approx(pepper.HEAD_PITCH_MIN_RAD)
+    assert yaw <= pepper.HEAD_YAW_LIMIT_RAD + 1e-3 and pitch >= pepper.HEAD_PITCH_MIN_RAD - 1e-3
 
 
 def test_the_head_reaches_both_pitch_limits_and_settles_there(env: MujocoEnv) -> None:
     """NAOqi's range is the limit: no collision shape stops the head short of it (or steps time out)."""
     env.reset(seed=0, options={"scene": {}})
-    for limit in (spec.HEAD_PITCH_MAX_RAD, spec.HEAD_PITCH_MIN_RAD):
+    for limit in (pepper.HEAD_PITCH_MAX_RAD, pepper.HEAD_PITCH_MIN_RAD):
         env.sim.set_joint_target("HeadPitch", limit)
         start = env.sim.data.time
         env.sim.move(3.0)
@@ -298,8 +299,8 @@ def test_servo_speeds_respect_peppers_limits(env: MujocoEnv) -> None:
     for action in [Action.BODY_LEFT] * 3 + [Action.HEAD_LEFT] * 3:
         env.step(action)
         top = np.maximum(top, np.abs(env.sim.joint_speeds()))
-    assert top[0] <= spec.BASE_ANGULAR_SPEED_DEFAULT_RAD_S * 1.1
-    assert top[1] <= spec.HEAD_YAW_MAX_SPEED_RAD_S
+    assert top[0] <= pepper.BASE_ANGULAR_SPEED_DEFAULT_RAD_S * 1.1
+    assert top[1] <= pepper.HEAD_YAW_MAX_SPEED_RAD_S
 
 
 def test_scene_specs_are_validated_naming_the_key(env: MujocoEnv) -> None:

@@ -36,7 +36,7 @@ from qi_peers import (  # noqa: E402
     wait_for,
 )
 
-from pepper_mj import spec  # noqa: E402
+from pepper_mj import pepper  # noqa: E402
 from pepper_mj.naoqi import keys  # noqa: E402
 from pepper_mj.naoqi.qi_robot import QiRobot, QiRobotConfig  # noqa: E402
 from pepper_mj.naoqi.qi_session import close_session  # noqa: E402
@@ -57,11 +57,11 @@ def test_a_client_written_from_the_naoqi_docs_works_unchanged():
 
         # commands past the ranges are clamped; the servos settle at the clamped targets
         motion.setAngles("HeadYaw", 3.0, 0.5)  # past the 2.0857 rad limit
-        assert motion.getAngles("HeadYaw", False) == pytest.approx([spec.HEAD_YAW_LIMIT_RAD])
-        assert wait_for(lambda: abs(motion.getAngles("HeadYaw", True)[0] - spec.HEAD_YAW_LIMIT_RAD) < 0.01)
+        assert motion.getAngles("HeadYaw", False) == pytest.approx([pepper.HEAD_YAW_LIMIT_RAD])
+        assert wait_for(lambda: abs(motion.getAngles("HeadYaw", True)[0] - pepper.HEAD_YAW_LIMIT_RAD) < 0.01)
         motion.setAngles(["HeadYaw", "HeadPitch"], [0.0, -1.5], 0.5)  # past -0.7069 rad (up)
-        assert motion.getAngles(["HeadYaw", "HeadPitch"], False) == pytest.approx([0.0, spec.HEAD_PITCH_MIN_RAD])
-        assert wait_for(lambda: abs(motion.getAngles("HeadPitch", True)[0] - spec.HEAD_PITCH_MIN_RAD) < 0.01)
+        assert motion.getAngles(["HeadYaw", "HeadPitch"], False) == pytest.approx([0.0, pepper.HEAD_PITCH_MIN_RAD])
+        assert wait_for(lambda: abs(motion.getAngles("HeadPitch", True)[0] - pepper.HEAD_PITCH_MIN_RAD) < 0.01)
         assert motion.getLimits("HeadYaw")[0][:2] == pytest.approx([-2.08567, 2.08567])
 
         sonar = memory.getData(keys.SONAR_FRONT)

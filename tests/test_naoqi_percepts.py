@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pepper_mj import spec
+from pepper_mj import pepper
 from pepper_mj.naoqi import keys
 from pepper_mj.naoqi.percepts import (
     body_angles,
@@ -80,7 +80,7 @@ def test_sound_hold_averages_one_call_on_the_circle_and_restarts_after_silence()
     assert hold.body_bearing_deg(0.0) is None
     for t, bearing in ((0.0, 170.0), (0.17, -170.0), (0.34, 180.0)):  # one call, straddling +-180
         hold.add(t, bearing)
-    assert abs(spec.wrap_deg(hold.world_bearing_deg() - 180.0)) < 1e-9
+    assert abs(pepper.wrap_deg(hold.world_bearing_deg() - 180.0)) < 1e-9
     assert hold.body_bearing_deg(170.0) == pytest.approx(10.0)  # the body turned 170 deg left since
     hold.add(0.51, 90.0)  # still the same call: mean of unit vectors at 170, -170, 180, 90
     x = math.cos(math.radians(170)) * 2 + math.cos(math.pi) + math.cos(math.radians(90))
@@ -146,9 +146,9 @@ def test_the_virtual_robots_encoders_round_trip_through_the_bridges_decoders(
         assert face_angles(face_value) == pytest.approx(face, abs=1e-9)
         assert timestamp_s(face_value) == timestamp_s([stamp])
     assert body_angles(people_value) == (None if body is None else pytest.approx(body, abs=1e-9))
-    head = [0.0, 0.0, spec.HEAD_YAW_AXIS_HEIGHT_M, 0.0, 0.0, math.radians(head_yaw)]
+    head = [0.0, 0.0, pepper.HEAD_YAW_AXIS_HEIGHT_M, 0.0, 0.0, math.radians(head_yaw)]
     sound_value = sound_located_value(stamp, azimuth, head)
-    assert sound_bearing_deg(sound_value) == pytest.approx(spec.wrap_deg(azimuth + head_yaw), abs=1e-6)
+    assert sound_bearing_deg(sound_value) == pytest.approx(pepper.wrap_deg(azimuth + head_yaw), abs=1e-6)
     decoded = sonar_m(sonar_value(sonar))
     assert sonar_state(decoded) == pytest.approx(sonar_state(None if sonar is None else round(sonar, 2)))
     assert speech_detected(speech_detected_value(voice)) is voice

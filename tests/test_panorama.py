@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import pepper_mj  # noqa: F401  (registers the environments)
-from pepper_mj import spec
+from pepper_mj import pepper
 from pepper_mj.actions import Action
 from pepper_mj.scenes.people import Person, Sound
 from pepper_mj.scenes.scene import Scene
@@ -47,7 +47,7 @@ def _steps_until_truncated(env: gym.Env) -> int:
 def test_the_worlds_config_owns_the_step_limit_through_gym_make(world: str, config: type) -> None:
     default = gym.make(f"pepper_mj/{world}")
     assert isinstance(default.unwrapped, PanoramaEnv if world.startswith("Panorama") else MujocoEnv)
-    assert _steps_until_truncated(default) == spec.MAX_EPISODE_STEPS == 300, "the paper's limit by default"
+    assert _steps_until_truncated(default) == pepper.MAX_EPISODE_STEPS == 300, "the paper's limit by default"
     longer = gym.make(f"pepper_mj/{world}", config=config(max_episode_steps=500))
     assert _steps_until_truncated(longer) == 500
 
@@ -295,12 +295,12 @@ def test_random_start_pitch_is_off_by_default_and_in_look_steps_when_on() -> Non
     for i in range(50):
         neutral.reset(seed=i)
         views.add(neutral.percept.pose.view_y)
-    assert views == {spec.VIEW_REFERENCE_Y_DEG}
+    assert views == {pepper.VIEW_REFERENCE_Y_DEG}
     env = PanoramaEnv(PanoramaConfig(start_pitch_steps=5))
     offsets = []
     for i in range(400):
         env.reset(seed=i)
-        offsets.append(round((env.percept.pose.view_y - spec.VIEW_REFERENCE_Y_DEG) / env.config.pitch_step_deg, 9))
+        offsets.append(round((env.percept.pose.view_y - pepper.VIEW_REFERENCE_Y_DEG) / env.config.pitch_step_deg, 9))
     assert set(offsets) <= set(range(-5, 6)) and all(float(o).is_integer() for o in offsets)
     assert 0.4 < offsets.count(0) / len(offsets) < 0.6  # half of the episodes start neutral
     assert min(offsets) == -5 and max(offsets) == 5
@@ -345,7 +345,7 @@ def test_walkers_move_their_dots_along_the_waypoints_as_in_mujoco() -> None:
     env.step(Action.WAIT)
     start = Person(azimuth_deg=0.0, distance_m=3.0, height_m=1.7)
     assert env.snapshot()["bodies"][0][1] == pytest.approx(
-        65 + math.degrees(math.atan2(spec.BODY_HEIGHT_FRACTION * 1.7 - spec.CAMERA_HEIGHT_M, 2.8)), abs=1e-9)
+        65 + math.degrees(math.atan2(pepper.BODY_HEIGHT_FRACTION * 1.7 - pepper.CAMERA_HEIGHT_M, 2.8)), abs=1e-9)
     assert env._targets[0].sonar_range == pytest.approx(start.sonar_range_m - 0.2)
     assert env._targets[0].shows_face, "walking straight at the robot, they face it"
     for _ in range(15):
@@ -385,7 +385,7 @@ def test_the_torso_band_keeps_a_body_whose_centre_left_the_view_at_its_edge() ->
         if seen:
             from pepper_mj.observation import image_offsets
 
-            edge = image_offsets(0.0, spec.VIEW_HEIGHT_DEG / 2)[1]
+            edge = image_offsets(0.0, pepper.VIEW_HEIGHT_DEG / 2)[1]
             assert obs.by == pytest.approx(edge) and edge > 0.49, "reported at the bottom edge of the view"
         for _ in range(6):
             env.step(Action.LOOK_UP)

@@ -68,7 +68,7 @@ def test_the_wheel_installed_in_a_fresh_venv_loads_the_scene_and_runs_the_readme
                    check=True, timeout=300)
     check = (
         "import pepper_mj, importlib.util as u\n"
-        "from pepper_mj.worlds.mujoco_scene import asset_dir, build_model\n"
+        "from pepper_mj.worlds.mjcf import asset_dir, build_model\n"
         "from pepper_mj.scenes.scene_files import scene_file_path\n"
         "from pepper_mj.hall.hall_files import bundled_halls\n"
         "assert build_model().nbody > 10\n"

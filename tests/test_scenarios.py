@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from pepper_mj import spec
+from pepper_mj import pepper
 from pepper_mj.scenes.paper import DEFAULT_SAMPLER, SamplerConfig, sample_scene
 from pepper_mj.scenes.people import Person
 from pepper_mj.scenes.projection import elevation_deg, panorama_body, panorama_face
@@ -16,11 +16,11 @@ from pepper_mj.task import Outcome
 from pepper_mj.worlds.panorama import PanoramaEnv
 
 DRAWS = 10_000
-REF_Y = spec.VIEW_REFERENCE_Y_DEG
+REF_Y = pepper.VIEW_REFERENCE_Y_DEG
 
 
 def _bearing_gap(a: float, b: float) -> float:
-    return abs(spec.wrap_deg(a - b))
+    return abs(pepper.wrap_deg(a - b))
 
 
 def _check_person_rules(person: Person) -> None:
@@ -29,7 +29,7 @@ def _check_person_rules(person: Person) -> None:
     assert abs(by - REF_Y) <= 22.0, "B_y within mu_y +- 22 (visible when facing the person)"
     assert fy > by, "the face is above the body"
     assert abs(fx - bx) <= 2.0, "face and body within 2 deg in x"
-    close = person.sonar_range_m / spec.SONAR_NORMALISER_M <= 0.5
+    close = person.sonar_range_m / pepper.SONAR_NORMALISER_M <= 0.5
     lo, hi = DEFAULT_SAMPLER.near_range_m if close else DEFAULT_SAMPLER.far_range_m
     assert lo <= person.sonar_range_m <= hi
     assert DEFAULT_SAMPLER.height_m[0] <= person.height_m <= DEFAULT_SAMPLER.height_m[1]
@@ -96,8 +96,8 @@ def test_sonar_range_is_from_the_base_front_to_the_legs() -> None:
 
 
 def test_elevation_geometry() -> None:
-    assert elevation_deg(spec.CAMERA_HEIGHT_M + 1.0, 1.0) == pytest.approx(45.0)
-    assert elevation_deg(spec.CAMERA_HEIGHT_M, 2.0) == pytest.approx(0.0)
+    assert elevation_deg(pepper.CAMERA_HEIGHT_M + 1.0, 1.0) == pytest.approx(45.0)
+    assert elevation_deg(pepper.CAMERA_HEIGHT_M, 2.0) == pytest.approx(0.0)
     person = Person(azimuth_deg=10.0, distance_m=1.0, height_m=1.70)
     face_y = REF_Y + math.degrees(math.atan2(0.93 * 1.70 - 1.15, 1.0))
     assert panorama_face(person) == pytest.approx((10.0, face_y))

@@ -17,11 +17,11 @@ import pytest
 
 trimesh = pytest.importorskip("trimesh")
 
-from pepper_mj import spec  # noqa: E402
+from pepper_mj import pepper  # noqa: E402
 from pepper_mj.scenes.people import FIGURE, Obstacle, Person  # noqa: E402
 from pepper_mj.scenes.scene import Scene  # noqa: E402
 from pepper_mj.sensors import cone_directions, line_of_sight, sonar_range_m  # noqa: E402
-from pepper_mj.worlds.mujoco_scene import RAY_GROUPS  # noqa: E402
+from pepper_mj.worlds.mjcf import RAY_GROUPS  # noqa: E402
 from pepper_mj.worlds.pepper_sim import PepperSim  # noqa: E402
 
 TOLERANCE_M = 0.01
@@ -104,14 +104,14 @@ def test_sonar_fan_and_occlusion_rays_agree_with_the_mesh_oracle(sim: PepperSim,
     everything = [m for parts in people for m in parts] + obstacles
 
     # the sonar fan, from where the spec puts the sensor: on the base's front, tilted up
-    origin = np.array([spec.SONAR_FORWARD_M, 0.0, spec.SONAR_HEIGHT_M])
-    tilt = math.radians(spec.SONAR_TILT_UP_DEG)
+    origin = np.array([pepper.SONAR_FORWARD_M, 0.0, pepper.SONAR_HEIGHT_M])
+    tilt = math.radians(pepper.SONAR_TILT_UP_DEG)
     rotation = np.array([[math.cos(tilt), 0, -math.sin(tilt)], [0, 1, 0], [math.sin(tilt), 0, math.cos(tilt)]])
-    fan = cone_directions(spec.SONAR_CONE_DEG / 2) @ rotation.T
+    fan = cone_directions(pepper.SONAR_CONE_DEG / 2) @ rotation.T
     oracle = first_hits(everything, origin, fan).min()
     site = sim.model.site("SonarFront").id
     np.testing.assert_allclose(sim.data.site_xpos[site], origin, atol=1e-9)
-    measured = sonar_range_m(sim.model, sim.data, site, cone_directions(spec.SONAR_CONE_DEG / 2), RAY_GROUPS)
+    measured = sonar_range_m(sim.model, sim.data, site, cone_directions(pepper.SONAR_CONE_DEG / 2), RAY_GROUPS)
     if math.isinf(oracle):
         assert measured is None or measured > 9.0
     else:
@@ -137,9 +137,9 @@ def test_the_oracle_sees_what_a_hand_placed_box_hides(sim: PepperSim) -> None:
     sonar reads the box, not the person behind it."""
     scene = Scene(people=(Person(0.0, 2.0),), obstacles=(Obstacle((1.0, 0.0, 0.25), (0.05, 0.3, 0.2)),))
     sim.stage(scene, np.random.default_rng(0))
-    origin = np.array([spec.SONAR_FORWARD_M, 0.0, spec.SONAR_HEIGHT_M])
+    origin = np.array([pepper.SONAR_FORWARD_M, 0.0, pepper.SONAR_HEIGHT_M])
     ahead = first_hits([obstacle_mesh(scene.obstacles[0])], origin, np.array([[1.0, 0.0, 0.0]]))[0]
-    assert ahead == pytest.approx(1.0 - 0.05 - spec.SONAR_FORWARD_M, abs=1e-9)
+    assert ahead == pytest.approx(1.0 - 0.05 - pepper.SONAR_FORWARD_M, abs=1e-9)
     site = sim.model.site("SonarFront").id
-    measured = sonar_range_m(sim.model, sim.data, site, cone_directions(spec.SONAR_CONE_DEG / 2), RAY_GROUPS)
+    measured = sonar_range_m(sim.model, sim.data, site, cone_directions(pepper.SONAR_CONE_DEG / 2), RAY_GROUPS)
     assert measured == pytest.approx(ahead, abs=TOLERANCE_M)

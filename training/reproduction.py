@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from pepper_mj import spec
+from pepper_mj import pepper
 from pepper_mj.files import atomic_write_bytes, atomic_write_text
 
 T_975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228}
@@ -39,7 +39,7 @@ TABLE_VI = {  # (hidden, episodes) -> (sigmoid, relu)
     ((250, 125), 10000): (83.5, 43.1),
 }
 SCENARIO_TABLES = {  # name -> (hidden, episodes, activation, per-scenario 1..5, total, positive reward rate)
-    "Table V (best: 200-100, sigmoid, 10 000 episodes)": ((200, 100), 10000, "sigmoid", *spec.PAPER_TABLE_V),
+    "Table V (best: 200-100, sigmoid, 10 000 episodes)": ((200, 100), 10000, "sigmoid", *pepper.PAPER_TABLE_V),
     "Table VII (best ReLU: 200-75, 5 000 episodes)": (
         (200, 75), 5000, "relu", (56.0, 61.0, 56.0, 76.5, 100.0), 69.9, 58.5),
     "Table X (leaky ReLU: 150-75, 5 000 episodes)": (

@@ -36,7 +36,7 @@ import numpy as np
 import shapely
 import shapely.ops
 
-from pepper_mj import spec
+from pepper_mj import pepper
 from pepper_mj.hall.hall_files import PEPPER_CLEARANCE_M, Door, Hall, Point
 from pepper_mj.hall.visitors import COMING, KINDS, WANTING, Kind, State
 from pepper_mj.scenes.people import Person
@@ -185,7 +185,7 @@ class Crowd:
                 visitor.speaking = not visitor.speaking
                 visitor.next_burst_s = now + (BURST_S[0] if visitor.speaking else self.rng.uniform(*BURST_S[1]))
             bearing = self.bearing_deg(position)
-            if abs(spec.wrap_deg(bearing - gaze_deg)) < FACED_DEG:
+            if abs(pepper.wrap_deg(bearing - gaze_deg)) < FACED_DEG:
                 visitor.speaking = False
                 self._walk_to(visitor, self._front_spot(0.7, 1.0, bearing, self.rng), State.APPROACHING, now)
         elif state == State.SEATED and now >= visitor.until_s:
@@ -366,7 +366,7 @@ class Crowd:
                 facing = 0.0  # turned to the robot
             else:
                 heading = math.degrees(visitor.heading) - self.hall.facing_deg
-                facing = spec.wrap_deg(heading - azimuth - 180.0)
+                facing = pepper.wrap_deg(heading - azimuth - 180.0)
             seated = visitor.state == State.SEATED
             shown.append((visitor, Person(azimuth, math.hypot(x, y), 0.72 * visitor.height_m if seated
                                           else visitor.height_m, visitor.speaking, visitor.build, facing)))

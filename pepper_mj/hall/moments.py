@@ -26,7 +26,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from pepper_mj import spec
+from pepper_mj import pepper
 from pepper_mj.actions import Action
 from pepper_mj.hall.crowd import Crowd
 from pepper_mj.hall.hall_files import Hall
@@ -186,9 +186,9 @@ class HallMoments:
         frames = self.frames[start:start + HORIZON_FRAMES]
         near = self._near(start)
         target_id, outcome = _wanted(frames, near)
-        chosen = near[: spec.MAX_PEOPLE]
+        chosen = near[: pepper.MAX_PEOPLE]
         if target_id is not None and target_id not in chosen:
-            chosen = [*chosen[: spec.MAX_PEOPLE - 1], target_id]
+            chosen = [*chosen[: pepper.MAX_PEOPLE - 1], target_id]
         people = tuple(_as_walked([f[vid] for f in frames if vid in f], len(frames)) for vid in chosen)
         target = None if target_id is None else chosen.index(target_id)
         walking = target is not None and bool(people[target].waypoints)
@@ -232,7 +232,7 @@ def _as_walked(track: list[Sighting], horizon: int) -> Person:
         (x0, y0), (x1, y1) = ([start, *path])[-2:]
         heading = math.atan2(y1 - y0, x1 - x0)
         path.append((x1 + BEYOND_M * math.cos(heading), y1 + BEYOND_M * math.sin(heading)))
-    waypoints = tuple((spec.deg(math.atan2(y, x)), math.hypot(x, y)) for x, y in path)
+    waypoints = tuple((pepper.deg(math.atan2(y, x)), math.hypot(x, y)) for x, y in path)
     return replace(first.person, speaking=False, facing_deg=0.0, waypoints=waypoints, speed_mps=speed)
 
 

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pepper_mj import settings, spec
+from pepper_mj import pepper, settings
 from pepper_mj.hearing import signals
 from pepper_mj.hearing.room import SPEED_OF_SOUND_M_S, Room
 from pepper_mj.hearing.srp import SrpPhat
@@ -125,7 +125,7 @@ class AcousticLocalizer:
             self.capture = reading
             self.readings += 1
             if not from_own_body(reading.elevation_deg):
-                self.hold.add(end, spec.wrap_deg(reading.azimuth_deg + ears.head_world_yaw_deg), ears.voice)
+                self.hold.add(end, pepper.wrap_deg(reading.azimuth_deg + ears.head_world_yaw_deg), ears.voice)
 
     def theta_bearing_deg(self, body_yaw_deg: float) -> float | None:
         return self.hold.body_bearing_deg(body_yaw_deg)

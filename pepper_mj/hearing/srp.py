@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from pepper_mj import spec
+from pepper_mj import pepper
 from pepper_mj.hearing.signals import BAND_HZ
 
 SMOOTHING_BINS = 8
@@ -60,7 +60,7 @@ class SrpPhat:
                                                             np.arange(-COARSE[1], COARSE[1] + 0.1, FINE[1]),
                                                             indexing="ij")], 1)
         fine = self._coarse[:, None, :] + offsets[None, :, :]
-        fine[..., 0] = spec.wrap_deg(fine[..., 0])
+        fine[..., 0] = pepper.wrap_deg(fine[..., 0])
         fine[..., 1] = np.clip(fine[..., 1], -ELEVATION_LIMIT_DEG, ELEVATION_LIMIT_DEG)
         self._fine = fine  # coarse direction x its neighbourhood x (azimuth, elevation)
         self._coarse_taps = self._taps(self._coarse)

@@ -29,7 +29,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from pepper_mj import spec
+from pepper_mj import pepper
 from pepper_mj.naoqi import keys
 from pepper_mj.observation import Observation, from_own_body, sensed_state
 from pepper_mj.sensors import MODEL_CONFIDENCE, MODEL_ENERGY
@@ -48,7 +48,7 @@ def _angles(alpha: Any, beta: Any) -> tuple[float, float] | None:
     a, b = _number(alpha), _number(beta)
     if a is None or b is None or abs(a) > MAX_CAMERA_ANGLE_RAD or abs(b) > MAX_CAMERA_ANGLE_RAD:
         return None
-    return spec.deg(a), spec.deg(b)
+    return pepper.deg(a), pepper.deg(b)
 
 
 def _nearest(candidates: list[tuple[tuple[float, float] | None, float]], far_first: bool) -> tuple[float, float] | None:
@@ -93,7 +93,7 @@ def sound_bearing_deg(sound_located: Any) -> float | None:
         return None
     if azimuth is None or head_yaw is None:
         return None
-    return spec.wrap_deg(spec.deg(azimuth + head_yaw))
+    return pepper.wrap_deg(pepper.deg(azimuth + head_yaw))
 
 
 def own_body_sound(sound_located: Any) -> bool:
@@ -104,7 +104,7 @@ def own_body_sound(sound_located: Any) -> bool:
         elevation = _number(sound_located[1][1])
     except (TypeError, IndexError, KeyError):
         return False
-    return elevation is not None and from_own_body(spec.deg(elevation))
+    return elevation is not None and from_own_body(pepper.deg(elevation))
 
 
 def sonar_m(value: Any) -> float | None:
@@ -182,14 +182,14 @@ def face_detected_value(stamp: Stamp, face_deg: tuple[float, float] | None, came
     """FaceDetected for one face at camera angles (alpha, beta) in degrees, or ``[]`` for none."""
     if face_deg is None:
         return []
-    shape = [0, spec.rad(face_deg[0]), spec.rad(face_deg[1]), FACE_SIZE_RAD, FACE_SIZE_RAD]
+    shape = [0, pepper.rad(face_deg[0]), pepper.rad(face_deg[1]), FACE_SIZE_RAD, FACE_SIZE_RAD]
     faces = [[shape, [0, [], [], [], []]], [4, []]]  # one FaceInfo, then Time_Filtered_Reco_Info
     return [stamp, faces, camera, camera, 0]
 
 
 def people_detected_value(stamp: Stamp, body_deg: tuple[float, float] | None, camera: Pose6D) -> list:
     """PeoplePerception/PeopleDetected for one person at image angles (yaw, pitch) in degrees."""
-    people = [] if body_deg is None else [[1, PERSON_DISTANCE_M, spec.rad(body_deg[1]), spec.rad(body_deg[0])]]
+    people = [] if body_deg is None else [[1, PERSON_DISTANCE_M, pepper.rad(body_deg[1]), pepper.rad(body_deg[0])]]
     return [stamp, people, camera, camera, 0]
 
 
@@ -198,7 +198,7 @@ def sound_located_value(stamp: Stamp, azimuth_deg: float, head: Pose6D, elevatio
     """ALSoundLocalization/SoundLocated: a source at ``azimuth_deg`` (and ``elevation_deg``) in the
     head frame, heard with the head at ``head`` (Position6D in the torso and the robot frame alike:
     no torso motion)."""
-    return [stamp, [spec.rad(azimuth_deg), spec.rad(elevation_deg), confidence, energy], head, head]
+    return [stamp, [pepper.rad(azimuth_deg), pepper.rad(elevation_deg), confidence, energy], head, head]
 
 
 def speech_detected_value(voice: bool) -> int:
@@ -208,4 +208,4 @@ def speech_detected_value(voice: bool) -> int:
 
 def sonar_value(range_m: float | None) -> float:
     """The front sonar key: metres to two decimals, or what it holds when nothing is in range."""
-    return spec.SONAR_NOTHING_READING_M if range_m is None else round(range_m, 2)
+    return pepper.SONAR_NOTHING_READING_M if range_m is None else round(range_m, 2)

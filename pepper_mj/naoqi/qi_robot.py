@@ -35,7 +35,7 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
-from pepper_mj import spec
+from pepper_mj import pepper
 from pepper_mj.actions import Action, joint_step
 from pepper_mj.naoqi import keys
 from pepper_mj.naoqi.percepts import (
@@ -56,10 +56,10 @@ from pepper_mj.service.robot import Disconnected, Interrupted, Reading, Robot, R
 log = logging.getLogger("pepper_mj.robot")
 CLIENT_NAME = "pepper_mj"
 READ_KEYS = (*keys.PERCEPT_KEYS, *keys.HALT_KEYS)
-HEAD_SETTLED_RAD = spec.rad(0.5)
+HEAD_SETTLED_RAD = pepper.rad(0.5)
 HEAD_RANGE_RAD = {
-    "HeadYaw": (-spec.HEAD_YAW_LIMIT_RAD, spec.HEAD_YAW_LIMIT_RAD),
-    "HeadPitch": (spec.HEAD_PITCH_MIN_RAD, spec.HEAD_PITCH_MAX_RAD),
+    "HeadYaw": (-pepper.HEAD_YAW_LIMIT_RAD, pepper.HEAD_YAW_LIMIT_RAD),
+    "HeadPitch": (pepper.HEAD_PITCH_MIN_RAD, pepper.HEAD_PITCH_MAX_RAD),
 }
 VOICE_EXTRACTOR = "ALSpeechRecognition"
 """Its SpeechDetected key is the voice cue; a robot whose recogniser will not start still runs, without it."""
@@ -67,7 +67,7 @@ VOICE_EXTRACTOR = "ALSpeechRecognition"
 
 @dataclass(frozen=True)
 class QiRobotConfig:
-    head_speed_fraction: float = spec.HEAD_SPEED_FRACTION
+    head_speed_fraction: float = pepper.HEAD_SPEED_FRACTION
     """ALMotion.setAngles' fractionMaxSpeed for head steps (the MuJoCo world uses the same)."""
     greeting: str = (
         "^start(animations/Stand/Gestures/Hey_1) Hello! Nice to meet you. ^wait(animations/Stand/Gestures/Hey_1)"
@@ -310,7 +310,7 @@ class QiRobot(Robot):
             heading = math.nan
         if not math.isfinite(heading):
             raise RobotError(f"ALMotion.getRobotPosition answered {position!r}: no finite heading")
-        return spec.deg(heading)
+        return pepper.deg(heading)
 
     def read(self) -> Reading:
         reply = self._call("ALMemory", "getListData", list(READ_KEYS))
@@ -376,7 +376,7 @@ class QiRobot(Robot):
             fraction = min(max(self.config.head_speed_fraction, 0.01), 1.0)
             self._call("ALMotion", "setAngles", list(keys.HEAD_JOINTS), [0.0, 0.0], fraction)
         # either way the base turns back to its post, the heading the run started with
-        back = spec.rad(spec.wrap_deg(self._start_heading - self._odometry()))
+        back = pepper.rad(pepper.wrap_deg(self._start_heading - self._odometry()))
         if abs(back) > 1e-3:
             self._motion("ALMotion", "moveTo", 0.0, 0.0, back)
         self._forget_sound()

@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from pepper_mj import spec
+from pepper_mj import pepper
 from pepper_mj.scenes.paper import DEFAULT_SAMPLER, SamplerConfig, sample_person
 from pepper_mj.scenes.people import Person, Sound, axis_distance_m
 from pepper_mj.scenes.scene import Scene, expected_outcome, in_view_at_start, who_to_greet
@@ -120,7 +120,7 @@ def _draw(rng: np.random.Generator, cfg: SamplerConfig) -> Scene:
             break
         height = _stature(rng, STATURES)
         person = sample_person(rng, float(rng.uniform(-180.0, 180.0)), replace(cfg, height_m=height), speaking=False)
-        aside = abs(spec.wrap_deg(person.azimuth_deg)) > EDGE_BAND_DEG[1]
+        aside = abs(pepper.wrap_deg(person.azimuth_deg)) > EDGE_BAND_DEG[1]
         facing = float(rng.uniform(150.0, 210.0)) if aside and rng.random() < TURNED_AWAY else 0.0
         person = replace(person, build=float(rng.uniform(*BUILD)), facing_deg=facing)
         if all(_apart(person, other) for other in people):
@@ -143,23 +143,23 @@ def clear(scene: Scene) -> bool:
     - a noise with nobody in the start view has nobody on the robot's way to it (within the view's
       half-width of the arc from the start heading to the noise), or the turn would find them.
     """
-    half_view = spec.VIEW_WIDTH_DEG / 2
-    if any(EDGE_BAND_DEG[0] <= abs(spec.wrap_deg(p.azimuth_deg)) <= EDGE_BAND_DEG[1] for p in scene.people):
+    half_view = pepper.VIEW_WIDTH_DEG / 2
+    if any(EDGE_BAND_DEG[0] <= abs(pepper.wrap_deg(p.azimuth_deg)) <= EDGE_BAND_DEG[1] for p in scene.people):
         return False
     target, _ = who_to_greet(scene)
     if target is not None:
         aim = scene.people[target]
         for other in scene.people:
-            near = abs(spec.wrap_deg(other.azimuth_deg - aim.azimuth_deg)) < TARGET_CLEAR_DEG
+            near = abs(pepper.wrap_deg(other.azimuth_deg - aim.azimuth_deg)) < TARGET_CLEAR_DEG
             if other is not aim and near and other.distance_m <= aim.distance_m:
                 return False
     callers = [p for p in scene.people if p.speaking]
     if scene.sounds and not callers and not any(in_view_at_start(p) for p in scene.people):
-        noise = spec.wrap_deg(scene.sounds[0].azimuth_deg)
+        noise = pepper.wrap_deg(scene.sounds[0].azimuth_deg)
         for p in scene.people:
-            bearing = spec.wrap_deg(p.azimuth_deg)
+            bearing = pepper.wrap_deg(p.azimuth_deg)
             on_the_way = bearing * noise > 0 and abs(bearing) <= abs(noise) + half_view
-            if on_the_way or abs(spec.wrap_deg(bearing - noise)) <= half_view:
+            if on_the_way or abs(pepper.wrap_deg(bearing - noise)) <= half_view:
                 return False
     return True
 
@@ -171,7 +171,7 @@ def _stature(rng: np.random.Generator, table: dict[tuple[float, float], float]) 
 
 
 def _apart(a: Person, b: Person) -> bool:
-    bearing = abs(spec.wrap_deg(a.azimuth_deg - b.azimuth_deg))
+    bearing = abs(pepper.wrap_deg(a.azimuth_deg - b.azimuth_deg))
     return bearing >= APART_DEG or abs(a.distance_m - b.distance_m) >= APART_M
 
 

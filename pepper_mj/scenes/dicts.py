@@ -11,7 +11,7 @@ import numbers
 
 import numpy as np
 
-from pepper_mj import spec
+from pepper_mj import pepper
 from pepper_mj.scenes.people import Obstacle, Person, Sound
 from pepper_mj.scenes.scene import Scene, expected_outcome, who_to_greet
 from pepper_mj.task import Outcome
@@ -96,7 +96,7 @@ def scene_from_dict(spec_: dict, where: str = "scene") -> Scene:
     if unknown:
         raise ValueError(f"{where}: unknown key {sorted(unknown)[0]!r} (known: {', '.join(SCENE_DATA_KEYS)})")
     lists = {}
-    limits = {"people": spec.MAX_PEOPLE, "sounds": spec.MAX_SOUNDS, "obstacles": spec.MAX_OBSTACLES}
+    limits = {"people": pepper.MAX_PEOPLE, "sounds": pepper.MAX_SOUNDS, "obstacles": pepper.MAX_OBSTACLES}
     for key, most in limits.items():
         value = spec_.get(key, [])
         if not isinstance(value, (list, tuple)):

@@ -20,7 +20,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from pepper_mj import spec
+from pepper_mj import pepper
 from pepper_mj.scenes.paper import SamplerConfig, sample_scene
 from pepper_mj.scenes.people import Person, axis_distance_m
 from pepper_mj.scenes.scene import PanoramaPoints, Scene
@@ -39,10 +39,10 @@ def sample_literal(scenario: int, rng: np.random.Generator, sampler: SamplerConf
 
     def draw_person(rng: np.random.Generator, azimuth: float, cfg: SamplerConfig, speaking: bool) -> Person:
         d = float(rng.uniform(*cfg.literal_d))
-        body_y = spec.VIEW_REFERENCE_Y_DEG + float(rng.uniform(-cfg.body_view_margin_deg, cfg.body_view_margin_deg))
+        body_y = pepper.VIEW_REFERENCE_Y_DEG + float(rng.uniform(-cfg.body_view_margin_deg, cfg.body_view_margin_deg))
         face_y = body_y + float(rng.uniform(*FACE_ABOVE_BODY_DEG))
         face_dx = float(rng.uniform(-FACE_OFF_BODY_DEG, FACE_OFF_BODY_DEG))
-        axis = axis_distance_m(d * spec.SONAR_NORMALISER_M, STATURE_M)
+        axis = axis_distance_m(d * pepper.SONAR_NORMALISER_M, STATURE_M)
         points.append(PanoramaPoints(face_y, body_y, face_dx))
         return Person(azimuth_deg=azimuth, distance_m=axis, height_m=STATURE_M, speaking=speaking)
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pepper_mj import settings, spec
+from pepper_mj import pepper, settings
 from pepper_mj.observation import sonar_state
 from pepper_mj.scenes.people import Person, Sound, axis_distance_m
 from pepper_mj.scenes.projection import panorama_body
@@ -65,10 +65,10 @@ class SamplerConfig:
         edge = DEFAULT_TASK.interaction_distance  # Eq. 7, on d = sonar_state(range)
         if not sonar_state(self.near_range_m[1]) < edge:
             raise ValueError(f"SamplerConfig.near_range_m must keep d below {edge} (a sonar range under "
-                             f"{edge * spec.SONAR_NORMALISER_M:g} m), got {self.near_range_m!r}")
+                             f"{edge * pepper.SONAR_NORMALISER_M:g} m), got {self.near_range_m!r}")
         if not sonar_state(self.far_range_m[0]) > edge:
             raise ValueError(f"SamplerConfig.far_range_m must keep d above {edge} (a sonar range over "
-                             f"{edge * spec.SONAR_NORMALISER_M:g} m), got {self.far_range_m!r}")
+                             f"{edge * pepper.SONAR_NORMALISER_M:g} m), got {self.far_range_m!r}")
 
 
 DEFAULT_SAMPLER = SamplerConfig()
@@ -80,7 +80,7 @@ def _uniform(rng: np.random.Generator, bounds: tuple[float, float]) -> float:
 
 def _bearing_outside(rng: np.random.Generator, centre: float, exclusion: float) -> float:
     """A bearing uniform on the circle except within ``exclusion`` deg of ``centre``."""
-    return spec.wrap_deg(centre + float(rng.choice((-1.0, 1.0))) * float(rng.uniform(exclusion, 180.0)))
+    return pepper.wrap_deg(centre + float(rng.choice((-1.0, 1.0))) * float(rng.uniform(exclusion, 180.0)))
 
 
 def sample_person(rng: np.random.Generator, azimuth: float, cfg: SamplerConfig, speaking: bool) -> Person:
@@ -91,7 +91,7 @@ def sample_person(rng: np.random.Generator, azimuth: float, cfg: SamplerConfig, 
         sonar_range = _uniform(rng, cfg.near_range_m if near else cfg.far_range_m)
         person = Person(azimuth_deg=azimuth, distance_m=axis_distance_m(sonar_range, height), height_m=height,
                         speaking=speaking)
-        if abs(panorama_body(person)[1] - spec.VIEW_REFERENCE_Y_DEG) <= cfg.body_view_margin_deg:
+        if abs(panorama_body(person)[1] - pepper.VIEW_REFERENCE_Y_DEG) <= cfg.body_view_margin_deg:
             return person
     raise ValueError(f"no person of height {cfg.height_m} m fits the view at the sampled distances")
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from pepper_mj import spec
+from pepper_mj import pepper
 
 # A person's figure as fractions of stature H (build b widens torso and legs; arms sit wider with it):
 # part -> (kind, z0, z1, radius, lateral offset). Capsules run vertically from z0*H to z1*H.
@@ -46,17 +46,17 @@ class Person:
 
     @property
     def face_height_m(self) -> float:
-        return spec.FACE_HEIGHT_FRACTION * self.height_m
+        return pepper.FACE_HEIGHT_FRACTION * self.height_m
 
     @property
     def body_height_m(self) -> float:
-        return spec.BODY_HEIGHT_FRACTION * self.height_m
+        return pepper.BODY_HEIGHT_FRACTION * self.height_m
 
     @property
     def sonar_range_m(self) -> float:
         """What the front sonar measures to this person when facing them: from the sonar on the
         base's front to the front of their legs (the nearest surface at the sonar's height)."""
-        return self.distance_m - spec.SONAR_FORWARD_M - leg_radius_m(self.height_m, self.build)
+        return self.distance_m - pepper.SONAR_FORWARD_M - leg_radius_m(self.height_m, self.build)
 
 
 def leg_radius_m(height_m: float, build: float = 1.0) -> float:
@@ -66,7 +66,7 @@ def leg_radius_m(height_m: float, build: float = 1.0) -> float:
 def axis_distance_m(sonar_range_m: float, height_m: float, build: float = 1.0) -> float:
     """How far from the robot's axis a person stands whose legs the sonar reads at ``sonar_range_m``
     (the inverse of :attr:`Person.sonar_range_m`)."""
-    return sonar_range_m + spec.SONAR_FORWARD_M + leg_radius_m(height_m, build)
+    return sonar_range_m + pepper.SONAR_FORWARD_M + leg_radius_m(height_m, build)
 
 
 @dataclass(frozen=True)

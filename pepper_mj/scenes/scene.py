@@ -16,7 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pepper_mj import spec
+from pepper_mj import pepper
 from pepper_mj.hearing.room import Room
 from pepper_mj.observation import sonar_state
 from pepper_mj.scenes.people import Obstacle, Person, Sound
@@ -112,8 +112,8 @@ def in_view_at_start(person: Person) -> bool:
     """The robot can see this person from where it stands: within the camera's width of its start
     heading, and facing it closely enough for a face detector (a turned back shows no face)."""
     return (
-        abs(spec.wrap_deg(person.azimuth_deg)) <= spec.VIEW_WIDTH_DEG / 2
-        and abs(spec.wrap_deg(person.facing_deg)) <= spec.FACE_DETECTION_MAX_TURN_DEG
+        abs(pepper.wrap_deg(person.azimuth_deg)) <= pepper.VIEW_WIDTH_DEG / 2
+        and abs(pepper.wrap_deg(person.facing_deg)) <= pepper.FACE_DETECTION_MAX_TURN_DEG
     )
 
 

@@ -7,13 +7,13 @@ from dataclasses import replace
 
 import numpy as np
 
-from pepper_mj import spec
+from pepper_mj import pepper
 from pepper_mj.scenes.people import Person
 
 
 def bearing_point(azimuth_deg: float, distance_m: float) -> np.ndarray:
     """A floor point in the robot's start frame from a bearing (left +) and a distance."""
-    az = spec.rad(azimuth_deg)
+    az = pepper.rad(azimuth_deg)
     return np.array([distance_m * math.cos(az), distance_m * math.sin(az)])
 
 
@@ -36,12 +36,12 @@ def walk(person: Person, position: np.ndarray, progress: int, dt: float) -> tupl
         if step >= length:
             progress += 1
     if person.waypoints and progress >= len(person.waypoints):
-        heading = math.atan2(-position[1], -position[0]) + spec.rad(person.facing_deg)
+        heading = math.atan2(-position[1], -position[0]) + pepper.rad(person.facing_deg)
     return position, progress, heading
 
 
 def standing_at(person: Person, position: np.ndarray, heading: float | None) -> Person:
     """``person`` as they stand at ``position`` with yaw ``heading`` (None: as they face now)."""
-    azimuth = spec.deg(math.atan2(position[1], position[0]))
-    facing = person.facing_deg if heading is None else spec.wrap_deg(spec.deg(heading) - azimuth - 180.0)
+    azimuth = pepper.deg(math.atan2(position[1], position[0]))
+    facing = person.facing_deg if heading is None else pepper.wrap_deg(pepper.deg(heading) - azimuth - 180.0)
     return replace(person, azimuth_deg=azimuth, distance_m=float(np.hypot(*position)), facing_deg=facing)

@@ -21,7 +21,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from pepper_mj import settings, spec
+from pepper_mj import pepper, settings
 from pepper_mj.actions import N_ACTIONS, Action, joint_step, to_action
 from pepper_mj.episode import Episode
 from pepper_mj.observation import Observation, observation_space
@@ -29,7 +29,7 @@ from pepper_mj.scenes.paper import DEFAULT_SAMPLER, SamplerConfig
 from pepper_mj.scenes.scene import SCENARIO_NAMES
 from pepper_mj.scenes.source import episode_scene
 from pepper_mj.task import DEFAULT_TASK, Percept, Pose, TaskConfig, follow_camera
-from pepper_mj.worlds.mujoco_scene import mujoco
+from pepper_mj.worlds.mjcf import mujoco
 from pepper_mj.worlds.options import WorldOptions
 from pepper_mj.worlds.pepper_sim import JOINTS, PepperSim
 from pepper_mj.worlds.sim_config import SimConfig
@@ -50,7 +50,7 @@ class MujocoConfig:
     """The simulated robot: sound model, servo speeds, face detector."""
     task: TaskConfig = DEFAULT_TASK
     sampler: SamplerConfig = DEFAULT_SAMPLER
-    max_episode_steps: int = knob(spec.MAX_EPISODE_STEPS, low=1, high=1_000_000)
+    max_episode_steps: int = knob(pepper.MAX_EPISODE_STEPS, low=1, high=1_000_000)
     wait_s: float = knob(0.2, above=0.0)
     """How long WAIT lets the world run."""
     max_motion_s: float = knob(3.0, above=0.0)
@@ -191,9 +191,9 @@ class MujocoEnv(gym.Env):
         camera_height = sim.camera_height_m()
 
         def panorama_point(point: np.ndarray) -> tuple[float, float]:
-            bearing = spec.wrap_deg(math.degrees(math.atan2(point[1], point[0])) - pose.body_yaw)
+            bearing = pepper.wrap_deg(math.degrees(math.atan2(point[1], point[0])) - pose.body_yaw)
             elevation = math.degrees(math.atan2(point[2] - camera_height, math.hypot(point[0], point[1])))
-            return bearing, spec.VIEW_REFERENCE_Y_DEG + elevation
+            return bearing, pepper.VIEW_REFERENCE_Y_DEG + elevation
 
         points = sim.people_points()
         return {
@@ -206,6 +206,6 @@ class MujocoEnv(gym.Env):
             "scenario_name": SCENARIO_NAMES.get(sim.scene.scenario, "custom scene"),
             "step": 0 if self.episode is None else self.episode.steps,
             "action": None if self._last_action is None else self._last_action.name,
-            "view": (spec.VIEW_WIDTH_DEG, spec.VIEW_HEIGHT_DEG),
+            "view": (pepper.VIEW_WIDTH_DEG, pepper.VIEW_HEIGHT_DEG),
             "head_limit": self.config.task.head_yaw_limit_deg,
         }

@@ -24,7 +24,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from pepper_mj import settings, spec
+from pepper_mj import pepper, settings
 from pepper_mj.actions import (
     BODY_STEP_DEG,
     HEAD_PITCH_STEP_DEG,
@@ -57,7 +57,7 @@ from pepper_mj.task import DEFAULT_TASK, Percept, Pose, TaskConfig, follow_camer
 from pepper_mj.worlds.options import WorldOptions
 from pepper_mj.worlds.panorama_drawing import PanoramaFigure
 
-_wrap = spec.wrap_deg
+_wrap = pepper.wrap_deg
 
 
 knob = settings.knob
@@ -67,16 +67,16 @@ knob = settings.knob
 class PanoramaConfig:
     """Everything the panorama world is parameterised by; defaults are the paper's."""
 
-    view_width_deg: float = knob(spec.VIEW_WIDTH_DEG, above=0.0, high=360.0)
+    view_width_deg: float = knob(pepper.VIEW_WIDTH_DEG, above=0.0, high=360.0)
     """Width of the view rectangle (the paper's 55.7 deg)."""
-    view_height_deg: float = knob(spec.VIEW_HEIGHT_DEG, above=0.0, high=spec.PANORAMA_HEIGHT_DEG)
+    view_height_deg: float = knob(pepper.VIEW_HEIGHT_DEG, above=0.0, high=pepper.PANORAMA_HEIGHT_DEG)
     """Height of the view rectangle (43.7 deg)."""
     body_step_deg: float = knob(BODY_STEP_DEG, above=0.0)
     head_yaw_step_deg: float = knob(HEAD_YAW_STEP_DEG, above=0.0)
     pitch_step_deg: float = knob(HEAD_PITCH_STEP_DEG, above=0.0)
-    sonar_half_cone_deg: float = knob(spec.SONAR_CONE_DEG / 2, above=0.0, high=180.0)
+    sonar_half_cone_deg: float = knob(pepper.SONAR_CONE_DEG / 2, above=0.0, high=180.0)
     """The sonar sees people within this bearing of the body's front."""
-    max_episode_steps: int = knob(spec.MAX_EPISODE_STEPS, low=1, high=1_000_000)
+    max_episode_steps: int = knob(pepper.MAX_EPISODE_STEPS, low=1, high=1_000_000)
     action_s: float = knob(0.2, above=0.0)
     """Seconds of the world one action takes, for people walking their waypoints (the MuJoCo
     world's WAIT; its head and body steps take about as long)."""
@@ -99,7 +99,7 @@ class PanoramaConfig:
     (a robot may begin looking anywhere, e.g. after tracking someone); 0 = the paper's neutral start."""
     body_band: bool = False
     """Beyond the paper: as in the MuJoCo world, a body whose centre has left the view is still
-    reported, at the view's edge, while the middle of the torso (``spec.BODY_DETECTION_BAND`` of
+    reported, at the view's edge, while the middle of the torso (``pepper.BODY_DETECTION_BAND`` of
     stature either side of the centre) is in view; the paper's body is a point."""
     camera_range: bool = False
     """Beyond the paper, as in the MuJoCo world: faces only as far as the camera resolves them and
@@ -148,10 +148,10 @@ class Target:
         if points is not None:
             return cls(person.azimuth_deg, points.face_y, points.body_y, person.sonar_range_m, resolved,
                        points.face_dx, body_in_range=in_range)
-        band = spec.BODY_DETECTION_BAND * person.height_m
-        torso_y = tuple(spec.VIEW_REFERENCE_Y_DEG + elevation_deg(person.body_height_m + dz, person.distance_m)
+        band = pepper.BODY_DETECTION_BAND * person.height_m
+        torso_y = tuple(pepper.VIEW_REFERENCE_Y_DEG + elevation_deg(person.body_height_m + dz, person.distance_m)
                         for dz in (-band, band))
-        facing = abs(spec.wrap_deg(person.facing_deg)) <= spec.FACE_DETECTION_MAX_TURN_DEG
+        facing = abs(pepper.wrap_deg(person.facing_deg)) <= pepper.FACE_DETECTION_MAX_TURN_DEG
         return cls(person.azimuth_deg, panorama_face(person)[1], panorama_body(person)[1], person.sonar_range_m,
                    facing and resolved, torso_y=torso_y, body_in_range=in_range)
 
@@ -291,7 +291,7 @@ class PanoramaEnv(gym.Env):
         k = self.config.start_pitch_steps
         if k and self.np_random.random() < 0.5:
             steps = int(self.np_random.integers(1, k + 1)) * int(self.np_random.choice((-1, 1)))
-            self._pose = Pose(view_y=spec.VIEW_REFERENCE_Y_DEG + steps * self.config.pitch_step_deg)
+            self._pose = Pose(view_y=pepper.VIEW_REFERENCE_Y_DEG + steps * self.config.pitch_step_deg)
         self._last_action = None
         obs, self._seen = self._observe(self._pose)
         self._percept = Percept(obs, self._pose)

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from pepper_mj import spec
+from pepper_mj import pepper
 
 FACE_COLOUR = "#7f7f7f"
 BODY_COLOUR = "#2ca02c"
@@ -40,7 +40,7 @@ class PanoramaFigure:
         ax = self.axes
         ax.clear()
         ax.set_xlim(180, -180)  # positive bearing = left, drawn on the left
-        ax.set_ylim(0, spec.PANORAMA_HEIGHT_DEG)
+        ax.set_ylim(0, pepper.PANORAMA_HEIGHT_DEG)
         ax.set_xticks(np.arange(-180, 181, 45))
         ax.set_yticks(np.arange(0, 136, 45))
         ax.set_xlabel("bearing from the body's front (deg, left +)", fontsize=self.fontsize)
@@ -72,7 +72,7 @@ class PanoramaFigure:
             ax.plot([x], [y], "o", color=FACE_COLOUR, ms=11)
         if snap["sound"] is not None:  # a sound has a bearing only: a line with a star on top
             ax.axvline(snap["sound"], color=SOUND_COLOUR, lw=2.0, alpha=0.8, zorder=1)
-            ax.plot([snap["sound"]], [spec.PANORAMA_HEIGHT_DEG - 6], "*", color=SOUND_COLOUR, ms=16, mec="k", mew=0.6)
+            ax.plot([snap["sound"]], [pepper.PANORAMA_HEIGHT_DEG - 6], "*", color=SOUND_COLOUR, ms=16, mec="k", mew=0.6)
         action = snap["action"] or "-"
         ax.set_title(
             f"scenario {snap['scenario']}: {snap['scenario_name']}   step {snap['step']}   action {action}",

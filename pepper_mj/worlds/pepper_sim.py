@@ -2,7 +2,7 @@
 
 This is dm_control's Physics half. :class:`PepperSim` owns the compiled scene
 (Pepper plus the people, sound and obstacle slots of
-:mod:`pepper_mj.worlds.mujoco_scene`), moves the servo commands towards their
+:mod:`pepper_mj.worlds.mjcf`), moves the servo commands towards their
 targets at Pepper's speeds every 20 ms tick (ALMotion runs at 50 Hz), walks
 the people, and senses: camera frustum plus occlusion rays for faces and
 bodies, a ray fan for the front sonar (:mod:`pepper_mj.sensors`), a held sound
@@ -24,7 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pepper_mj import spec
+from pepper_mj import pepper
 from pepper_mj.hearing import AcousticLocalizer
 from pepper_mj.observation import Angles, sensed_state
 from pepper_mj.scenes.people import Person
@@ -44,17 +44,17 @@ from pepper_mj.sensors import (
     sonar_reading_m,
 )
 from pepper_mj.task import Percept, Pose
-from pepper_mj.worlds.mujoco_scene import RAY_GROUPS, SceneSlots, build_model, mujoco, walk_people
+from pepper_mj.worlds.mjcf import RAY_GROUPS, SceneSlots, build_model, mujoco, walk_people
 from pepper_mj.worlds.sim_config import SimConfig
 
-TORSO_OFFSETS = tuple(sorted(np.linspace(-spec.BODY_DETECTION_BAND, spec.BODY_DETECTION_BAND, 9).tolist(), key=abs))
+TORSO_OFFSETS = tuple(sorted(np.linspace(-pepper.BODY_DETECTION_BAND, pepper.BODY_DETECTION_BAND, 9).tolist(), key=abs))
 """Points up and down the middle of the torso (fractions of stature from the body centre), nearest the
 centre first: where a person detector finds the body."""
 JOINTS = ("BaseYaw", "HeadYaw", "HeadPitch")
 """The joints the task moves, in NAOqi's names and signs (positive pitch looks down)."""
 ARM_JOINTS = ("RShoulderPitch", "RShoulderRoll", "RElbowRoll")
-MAX_SPEED_RAD_S = {"BaseYaw": spec.BASE_ANGULAR_SPEED_MAX_RAD_S, "HeadYaw": spec.HEAD_YAW_MAX_SPEED_RAD_S,
-                   "HeadPitch": spec.HEAD_PITCH_MAX_SPEED_RAD_S}
+MAX_SPEED_RAD_S = {"BaseYaw": pepper.BASE_ANGULAR_SPEED_MAX_RAD_S, "HeadYaw": pepper.HEAD_YAW_MAX_SPEED_RAD_S,
+                   "HeadPitch": pepper.HEAD_PITCH_MAX_SPEED_RAD_S}
 CONTROL_TICK_S = 0.02
 # INTERACT's wave: (right-arm targets ShoulderPitch, ShoulderRoll, ElbowRoll in rad, seconds)
 WAVE = ((-0.9, -0.6, 0.4, 0.5), (-0.9, -0.6, 1.3, 0.35), (-0.9, -0.6, 0.4, 0.35), (-0.9, -0.6, 1.3, 0.35),
@@ -107,15 +107,15 @@ class PepperSim:
         self._low = m.actuator_ctrlrange[self._ctrl, 0].copy()
         self._high = m.actuator_ctrlrange[self._ctrl, 1].copy()
         self._speed = np.array([self.config.base_speed_rad_s,
-                                self.config.head_speed_fraction * spec.HEAD_YAW_MAX_SPEED_RAD_S,
-                                self.config.head_speed_fraction * spec.HEAD_PITCH_MAX_SPEED_RAD_S])
+                                self.config.head_speed_fraction * pepper.HEAD_YAW_MAX_SPEED_RAD_S,
+                                self.config.head_speed_fraction * pepper.HEAD_PITCH_MAX_SPEED_RAD_S])
         self._camera = m.camera("CameraTop").id
         self._vfov = float(m.cam_fovy[self._camera])
         width, height = m.cam_resolution[self._camera]
         self._hfov = horizontal_fov_deg(self._vfov, width / height)
         self._sonar = m.site("SonarFront").id
         self._head_body = m.body("Head").id
-        self._sonar_directions = cone_directions(spec.SONAR_CONE_DEG / 2)
+        self._sonar_directions = cone_directions(pepper.SONAR_CONE_DEG / 2)
         self._home = m.key("home").id
         self._substeps = max(1, round(CONTROL_TICK_S / m.opt.timestep))
         self._mics = np.array([m.site(name).id for name in MICROPHONES])
@@ -214,7 +214,7 @@ class PepperSim:
     def settled(self) -> bool:
         """Every servo is at its target and nearly still (the end of a motion)."""
         qpos, qvel, target = self.data.qpos, self.data.qvel, self._target
-        tolerance = spec.rad(self.config.settle_tolerance_deg)
+        tolerance = pepper.rad(self.config.settle_tolerance_deg)
         return all(abs(qpos[i] - target[k]) < tolerance and abs(qvel[j]) < 0.05  # three joints: no numpy
                    for k, (i, j) in enumerate(self._dofs))
 
@@ -344,7 +344,7 @@ class PepperSim:
 
     def _body_angles(self, slot, height_m: float, cam_pos: np.ndarray, cam_mat: np.ndarray) -> Angles | None:
         """The body as a person detector reports it: the torso's centre; when the top or bottom edge
-        of the image cuts the middle of the torso (``spec.BODY_DETECTION_BAND``), the box of the part
+        of the image cuts the middle of the torso (``pepper.BODY_DETECTION_BAND``), the box of the part
         in view reaches that edge, so the body is reported there while some of that middle is in view
         and unoccluded (docs/paper-interpretation.md, close range)."""
         m, d = self.model, self.data
@@ -366,7 +366,7 @@ class PepperSim:
         w, _, _, z = self.data.mocap_quat[mocap]
         yaw = 2.0 * math.atan2(z, w)
         to_camera = math.atan2(cam_pos[1] - face_point[1], cam_pos[0] - face_point[0])
-        return abs(spec.wrap_deg(math.degrees(to_camera - yaw))) <= self.config.face_max_turn_deg
+        return abs(pepper.wrap_deg(math.degrees(to_camera - yaw))) <= self.config.face_max_turn_deg
 
     def sonar_m(self) -> float | None:
         """The front sonar's report in metres (None: nothing within its range)."""
@@ -393,4 +393,4 @@ class PepperSim:
 
 def _as_pose(joints: np.ndarray) -> Pose:
     base, yaw, pitch = (math.degrees(q) for q in joints)
-    return Pose(body_yaw=base, head_yaw=yaw, view_y=spec.VIEW_REFERENCE_Y_DEG - pitch)
+    return Pose(body_yaw=base, head_yaw=yaw, view_y=pepper.VIEW_REFERENCE_Y_DEG - pitch)

@@ -17,7 +17,7 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from pepper_mj import spec
+from pepper_mj import pepper
 from pepper_mj.actions import Action
 from pepper_mj.naoqi import keys
 from pepper_mj.naoqi.percepts import (
@@ -203,15 +203,15 @@ class VirtualPepper:
         self._write(keys.SONAR_FRONT, sonar_value(sensed.sonar_m))
 
     def _sound_located(self, capture: Capture) -> list:
-        base, _, pitch = (spec.deg(float(q)) for q in self.sim.joint_angles())
-        head_yaw = spec.rad(capture.head_world_yaw_deg - base)
-        head = [0.0, 0.0, spec.HEAD_YAW_AXIS_HEIGHT_M, 0.0, spec.rad(pitch), head_yaw]
+        base, _, pitch = (pepper.deg(float(q)) for q in self.sim.joint_angles())
+        head_yaw = pepper.rad(capture.head_world_yaw_deg - base)
+        head = [0.0, 0.0, pepper.HEAD_YAW_AXIS_HEIGHT_M, 0.0, pepper.rad(pitch), head_yaw]
         return sound_located_value(self._timestamp(self.stager.scene_start + capture.time_s), capture.azimuth_deg, head,
                                    capture.elevation_deg, capture.confidence, capture.energy)
 
     def _camera_pose(self) -> Pose6D:
         _, yaw, pitch = self.sim.joint_angles()
-        return [spec.CAMERA_OFFSET_IN_HEAD_M[0], 0.0, spec.CAMERA_HEIGHT_M, 0.0, float(pitch), float(yaw)]
+        return [pepper.CAMERA_OFFSET_IN_HEAD_M[0], 0.0, pepper.CAMERA_HEIGHT_M, 0.0, float(pitch), float(yaw)]
 
     # -- memory -----------------------------------------------------------------------------
     def _write(self, key: str, value: Any) -> None:
@@ -277,7 +277,7 @@ class VirtualPepper:
 
     def set_base_velocity(self, rad_s: float) -> None:
         """ALMotion.move's rotation, clamped to the base's maximum; 0 stops it."""
-        limit = spec.BASE_ANGULAR_SPEED_MAX_RAD_S
+        limit = pepper.BASE_ANGULAR_SPEED_MAX_RAD_S
         self._base_velocity = min(max(rad_s, -limit), limit)
 
     @property
@@ -327,7 +327,7 @@ class VirtualPepper:
         else:
             self.judge_terminal(Action.RESET, takes_s=0.5)
         for joint in JOINTS[1:]:
-            self.sim.set_joint_target(joint, 0.0, STAND_HEAD_SPEED_FRACTION * spec.HEAD_YAW_MAX_SPEED_RAD_S)
+            self.sim.set_joint_target(joint, 0.0, STAND_HEAD_SPEED_FRACTION * pepper.HEAD_YAW_MAX_SPEED_RAD_S)
 
     def rest(self) -> None:
         """ALMotion.rest: not awake, and judging stops until the next stand-up."""

@@ -18,17 +18,17 @@ from collections.abc import Callable
 from typing import Any
 from urllib.parse import urlsplit
 
-from pepper_mj import spec
+from pepper_mj import pepper
 from pepper_mj.naoqi import keys
 from pepper_mj.naoqi.virtual.robot import VirtualPepper
 from pepper_mj.worlds.pepper_sim import JOINTS, MAX_SPEED_RAD_S
 
 log = logging.getLogger("pepper_mj.virtual")
 HEAD_LIMITS = {
-    "HeadYaw": [-spec.HEAD_YAW_LIMIT_RAD, spec.HEAD_YAW_LIMIT_RAD, spec.HEAD_YAW_MAX_SPEED_RAD_S,
-                spec.HEAD_JOINT_MAX_TORQUE_NM],
-    "HeadPitch": [spec.HEAD_PITCH_MIN_RAD, spec.HEAD_PITCH_MAX_RAD, spec.HEAD_PITCH_MAX_SPEED_RAD_S,
-                  spec.HEAD_JOINT_MAX_TORQUE_NM],
+    "HeadYaw": [-pepper.HEAD_YAW_LIMIT_RAD, pepper.HEAD_YAW_LIMIT_RAD, pepper.HEAD_YAW_MAX_SPEED_RAD_S,
+                pepper.HEAD_JOINT_MAX_TORQUE_NM],
+    "HeadPitch": [pepper.HEAD_PITCH_MIN_RAD, pepper.HEAD_PITCH_MAX_RAD, pepper.HEAD_PITCH_MAX_SPEED_RAD_S,
+                  pepper.HEAD_JOINT_MAX_TORQUE_NM],
 }
 
 
@@ -129,7 +129,7 @@ class ALMotion:
             if abs(values[0]) > 1e-6 or abs(values[1]) > 1e-6:
                 log.warning("moveTo: the virtual base only rotates; x=%.3f y=%.3f ignored", values[0], values[1])
             sim = self._r.sim
-            sim.set_joint_target("BaseYaw", sim.joint_targets()[0] + values[2], spec.BASE_ANGULAR_SPEED_DEFAULT_RAD_S)
+            sim.set_joint_target("BaseYaw", sim.joint_targets()[0] + values[2], pepper.BASE_ANGULAR_SPEED_DEFAULT_RAD_S)
         return self._r.wait_settled(10.0)
 
     def move(self, x: float, y: float, theta: float) -> None:

@@ -1,4 +1,4 @@
-"""The MuJoCo scene: Pepper plus slots for people, sound sources and obstacles.
+"""The MJCF model: Pepper (scene.xml) plus slots for people, sound sources and obstacles.
 
 The model is compiled once per environment (``build_model``) with a fixed
 number of slots, each a mocap body; ``SceneSlots.apply`` places a
@@ -26,14 +26,14 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from pepper_mj import spec
+from pepper_mj import pepper
 from pepper_mj.scenes.people import FIGURE, Obstacle, Person
 from pepper_mj.scenes.scene import Scene
 from pepper_mj.scenes.walking import walk
 
 PARKED = np.array([0.0, 0.0, -50.0])
 RAY_GROUPS = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)  # sensor rays see group 0 only
-MAX_PEOPLE, MAX_SOUNDS, MAX_OBSTACLES = spec.MAX_PEOPLE, spec.MAX_SOUNDS, spec.MAX_OBSTACLES
+MAX_PEOPLE, MAX_SOUNDS, MAX_OBSTACLES = pepper.MAX_PEOPLE, pepper.MAX_SOUNDS, pepper.MAX_OBSTACLES
 SHIRTS = ((0.75, 0.25, 0.2, 1), (0.2, 0.45, 0.75, 1), (0.3, 0.6, 0.35, 1), (0.6, 0.45, 0.7, 1))
 SKIN = (0.87, 0.72, 0.6, 1)
 TROUSERS = (0.22, 0.22, 0.28, 1)
@@ -149,7 +149,7 @@ class SceneSlots:
         for i, (mocap, _) in enumerate(self.sounds):
             if i < len(scene.sounds):
                 s = scene.sounds[i]
-                az = spec.rad(s.azimuth_deg)
+                az = pepper.rad(s.azimuth_deg)
                 data.mocap_pos[mocap] = (s.distance_m * math.cos(az), s.distance_m * math.sin(az), s.height_m)
             else:
                 data.mocap_pos[mocap] = PARKED
@@ -189,10 +189,10 @@ class SceneSlots:
             m.geom_rbound[g] = float(np.linalg.norm(half)) if kind != "sphere" else r
             m.geom_aabb[g] = (0.0, 0.0, 0.0, *half)
         head_r = FIGURE["head"][3] * height
-        face_z = spec.FACE_HEIGHT_FRACTION * height
+        face_z = pepper.FACE_HEIGHT_FRACTION * height
         m.site_pos[slot.face_site] = (0.95 * head_r, 0.0, face_z)
         m.site_pos[slot.mouth_site] = (0.9 * head_r, 0.0, face_z - 0.4 * head_r)
-        m.site_pos[slot.body_site] = (0.0, 0.0, spec.BODY_HEIGHT_FRACTION * height)
+        m.site_pos[slot.body_site] = (0.0, 0.0, pepper.BODY_HEIGHT_FRACTION * height)
 
     def _shape_obstacle(self, geom: int, obstacle: Obstacle) -> None:
         half = np.asarray(obstacle.size, dtype=float)
@@ -218,6 +218,6 @@ def place_person(
 ) -> None:
     """Stand a person at (azimuth, distance) from the robot's start position, turned ``facing_deg``
     away from looking straight at the robot (0 = facing it)."""
-    az = spec.rad(azimuth_deg)
+    az = pepper.rad(azimuth_deg)
     data.mocap_pos[slot.mocap] = (distance_m * math.cos(az), distance_m * math.sin(az), 0.0)
-    data.mocap_quat[slot.mocap] = yaw_quat(az + math.pi + spec.rad(facing_deg))
+    data.mocap_quat[slot.mocap] = yaw_quat(az + math.pi + pepper.rad(facing_deg))
