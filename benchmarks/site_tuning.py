@@ -43,7 +43,7 @@ def main() -> None:
         tuned = _timed(site, Path(folder) / "site")
         peer = _timed(plain, Path(folder) / "plain")
     full = tuned * recipe.algorithm.episodes / episodes
-    print(f"{episodes} episodes from {recipe.algorithm.init}, {site.site.share:.0%} of them {args.hall}'s moments")
+    print(f"{episodes} episodes from {recipe.init.policy}, {site.site.share:.0%} of them {args.hall}'s moments")
     print(f"site ({args.hall}): {tuned:7.1f} s wall (the recipe's {recipe.algorithm.episodes} episodes: "
           f"{full / 60:.1f} min; target <= 15)")
     print(f"plain:          {peer:7.1f} s wall")

@@ -94,8 +94,8 @@ def sweeps(engines: dict[str, Engine], episodes: int, evaluation_episodes: int) 
     work = Path(tempfile.mkdtemp(prefix="sweep_speed_"))
     try:
         config = work / "small.toml"
-        small = base.with_settings(name="small", **{"algorithm.episodes": episodes, "algorithm.eval_every": 0,
-                                                    "algorithm.checkpoint_every": 0})
+        small = base.with_settings(name="small", **{"algorithm.episodes": episodes, "run.eval_every": 0,
+                                                    "run.checkpoint_every": 0})
         atomic_write_text(config, experiment_toml(small))
         walls = {name: sweep_wall(engine, config, work / name, evaluation_episodes) for name, engine in engines.items()}
     finally:

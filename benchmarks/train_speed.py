@@ -212,7 +212,7 @@ def main() -> None:
     args = parser.parse_args()
     eval_episodes = 20
     (paper_best,) = load_experiment(ROOT / "training/configs/paper_best.toml")
-    cfg = paper_best.with_settings(**{"algorithm.eval_every": 0, "algorithm.checkpoint_every": 0})
+    cfg = paper_best.with_settings(**{"run.eval_every": 0, "run.checkpoint_every": 0})
     if args.smoke:  # learning starts after 3000 steps: a budget just past it, one evaluation
         args.budget_steps, args.eval_every, args.skip_paper_best, eval_episodes = 5000, 1000, True, 1
     print(f"machine: {machine()}; torch {torch.__version__}, 1 thread")

@@ -59,6 +59,8 @@ experiments = st.fixed_dictionaries({}, optional={
     "name": st.sampled_from(["run", "", "a b"]) | scalars,
     "algorithm": table(["episodes", "learning_rate", "buffer_size", "learning_starts", "batch_size", "gamma",
                         "epsilon_start", "epsilon_end", "loss", "eval_every", "seed", "target_update"]),
+    "run": table(["eval_every", "checkpoint_every", "keep_best"]),
+    "init": table(["policy", "member"]),
     "network": table(owners.settable(NetworkConfig)),
     "world": world,
     "grid": st.dictionaries(st.sampled_from(["network.hidden", "algorithm.episodes", "network.activation", "hidden",

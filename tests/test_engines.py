@@ -29,7 +29,7 @@ from pepper_mj.worlds import WorldSpec  # noqa: E402
 
 PEPPER_MJ = [sys.executable, "-m", "pepper_mj"]
 TINY = ("[algorithm]\nepisodes = 20\nbuffer_size = 200\nlearning_starts = 64\nbatch_size = 32\n"
-        "eval_every = 0\ncheckpoint_every = 10\n[network]\nhidden = [16, 8]\n")
+        "[run]\neval_every = 0\ncheckpoint_every = 10\n[network]\nhidden = [16, 8]\n")
 
 
 # Ray workers import the project from their own environment (the editable install here); this test

@@ -12,13 +12,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 from pepper_mj_training.config import (
-    FLAT_KEYS,
     Experiment,
-    convert_file,
     experiment_from_meta,
     experiment_from_tables,
     load_experiment,
 )
+from pepper_mj_training.old_forms import FLAT_KEYS, convert_file
 
 from pepper_mj.scenes.paper import DEFAULT_SAMPLER
 from pepper_mj.task import DEFAULT_TASK
@@ -99,6 +98,45 @@ def test_the_old_flat_form_is_refused_naming_where_each_key_went_and_converts_to
     assert tomllib.loads(convert_file(flat))["world"]["task"] == {"rewards": "who-to-greet", "voice_cue": True}
 
 
+OLD_TABLES = """name = "cadence"
+[algorithm]
+episodes = 300
+eval_every = 100
+eval_episodes_per_scenario = 5
+keep_best = true
+checkpoint_every = 50
+init = "builtin:default"
+init_member = 2
+
+[grid]
+"algorithm.checkpoint_every" = [50, 150]
+"""
+
+
+def test_the_old_tables_form_is_refused_naming_where_each_key_went_and_converts(tmp_path: Path) -> None:
+    """The run's cadence and its start moved out of [algorithm] (SB3 keeps its callbacks apart from the
+    algorithm's arguments); --convert rewrites a file, and a checkpoint of that form reads as before."""
+    old = tmp_path / "old.toml"
+    old.write_text(OLD_TABLES)
+    with pytest.raises(ValueError) as refused:
+        load_experiment(old)
+    message = str(refused.value)
+    assert "\n" not in message and "pepper-mj train --convert" in message
+    for key, place in (("eval_every", "[run] eval_every"), ("keep_best", "[run] keep_best"),
+                       ("init", "[init] policy"), ("init_member", "[init] member")):
+        assert f"[algorithm] {key} -> {place}" in message
+    converted = tmp_path / "converted.toml"
+    converted.write_text(convert_file(old))
+    runs = load_experiment(converted)
+    assert [r.run.checkpoint_every for r in runs] == [50, 150]
+    for run in runs:
+        assert (run.algorithm.episodes, run.run.eval_every, run.run.eval_episodes_per_scenario) == (300, 100, 5)
+        assert run.run.keep_best and (run.init.policy, run.init.member) == ("builtin:default", 2)
+    meta = tomllib.loads(OLD_TABLES)
+    meta.pop("grid")
+    assert experiment_from_meta(meta, "checkpoint") == runs[0].with_settings(name="cadence")
+
+
 @pytest.mark.parametrize("flags", [{"identity_reward": True}, {"identity_reward": True, "voice_latch": True}])
 def test_reward_flag_combinations_no_kept_policy_trains_with_are_not_converted(tmp_path: Path, flags: dict) -> None:
     flat = tmp_path / "flags.toml"
@@ -177,6 +215,8 @@ episodes = 20
 buffer_size = 200
 learning_starts = 64
 batch_size = 32
+
+[run]
 eval_every = 0
 checkpoint_every = 0
 

@@ -41,12 +41,11 @@ def test_model_folder_has_the_menagerie_files() -> None:
 
 
 def test_robot_and_scene_compile_with_pepper_numbers() -> None:
-    robot = mujoco.MjModel.from_xml_path(str(FOLDER / "pepper.xml"))
-    scene = mujoco.MjModel.from_xml_path(str(FOLDER / "scene.xml"))
+    yaw, pitch = pepper.HEAD_YAW_LIMIT_RAD, [pepper.HEAD_PITCH_MIN_RAD, pepper.HEAD_PITCH_MAX_RAD]
+    robot, scene = (mujoco.MjModel.from_xml_path(str(FOLDER / name)) for name in ("pepper.xml", "scene.xml"))
     for model in (robot, scene):
-        yaw, pitch = model.joint("HeadYaw").range, model.joint("HeadPitch").range
-        np.testing.assert_allclose(yaw, [-pepper.HEAD_YAW_LIMIT_RAD, pepper.HEAD_YAW_LIMIT_RAD])
-        np.testing.assert_allclose(pitch, [pepper.HEAD_PITCH_MIN_RAD, pepper.HEAD_PITCH_MAX_RAD])
+        ranges = [*model.joint("HeadYaw").range, *model.joint("HeadPitch").range]
+        np.testing.assert_allclose(ranges, [-yaw, yaw, *pitch])
         for i in range(model.nu):
             joint = model.joint(int(model.actuator_trnid[i, 0]))
             assert model.actuator(i).name == joint.name, "actuators are named after their joints"

@@ -54,7 +54,7 @@ def test_a_crafted_architecture_with_a_valid_digest_is_a_clear_error(tmp_path: P
 def test_a_diverging_training_stops_with_a_one_line_error_and_writes_no_policy(tmp_path: Path) -> None:
     config = tmp_path / "diverge.toml"
     config.write_text('name = "diverge"\n[algorithm]\nepisodes = 60\nbuffer_size = 200\nlearning_starts = 64\n'
-                      'batch_size = 32\neval_every = 0\ncheckpoint_every = 0\nlearning_rate = 1e30\n'
+                      'batch_size = 32\nlearning_rate = 1e30\n[run]\neval_every = 0\ncheckpoint_every = 0\n'
                       '[network]\nhidden = [16, 8]\n')
     out = tmp_path / "run"
     done = subprocess.run([*PEPPER_MJ, "train", "--config", str(config), "--out", str(out), "--no-progress",
@@ -69,7 +69,7 @@ def test_two_trainings_into_one_folder_one_runs_the_other_stops_at_once(tmp_path
 
     config = tmp_path / "long.toml"
     config.write_text('name = "long"\n[algorithm]\nepisodes = 5000\nbuffer_size = 200\nlearning_starts = 64\n'
-                      'batch_size = 32\neval_every = 0\ncheckpoint_every = 20\n[network]\nhidden = [16, 8]\n')
+                      'batch_size = 32\n[run]\neval_every = 0\ncheckpoint_every = 20\n[network]\nhidden = [16, 8]\n')
     out = tmp_path / "run"
     command = [*PEPPER_MJ, "train", "--config", str(config), "--out", str(out), "--no-progress", "--no-tensorboard"]
     first = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -140,7 +140,7 @@ def test_an_unusable_gl_backend_is_one_line_before_any_evaluation(tmp_path: Path
 @pytest.mark.parametrize("table, key, value, message", [
     ("network", "hidden", [True, True], r"\[network\].hidden\[0\] must be an integer"),
     ("network", "hidden", [0, 8], r"NetworkConfig.hidden must be within \[1, 4096\]"),
-    ("algorithm", "eval_episodes_per_scenario", 0, r"TrainConfig.eval_episodes_per_scenario must be within \[1, "),
+    ("run", "eval_episodes_per_scenario", 0, r"RunConfig.eval_episodes_per_scenario must be within \[1, "),
     ("world.task", "rewards", "identity", "TaskConfig.rewards must be one of paper, who-to-greet"),
 ])
 def test_odd_training_configs_are_refused(table: str, key: str, value, message: str) -> None:

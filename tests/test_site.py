@@ -83,14 +83,14 @@ def test_passers_by_are_nobody_to_greet_and_walk_where_jupedsim_walked_them(tmp_
 def test_fine_tuning_starts_from_the_policys_own_weights(tmp_path: Path) -> None:
     base = Trainer(tiny(algorithm__episodes=10), tmp_path / "base")
     policy = base.run(progress=False, tensorboard=False)
-    tuned = Trainer(tiny(algorithm__init=str(policy), algorithm__seed=5), tmp_path / "tuned")
+    tuned = Trainer(tiny(init__policy=str(policy), algorithm__seed=5), tmp_path / "tuned")
     weights, _ = load_checkpoint(policy)
     for name, tensor in tuned.q.state_dict().items():
         assert torch.equal(tensor, weights["q"][name]) and torch.equal(tuned.target.state_dict()[name], tensor)
     with pytest.raises(ValueError, match=r"not this experiment's \[network\]"):
-        Trainer(tiny(algorithm__init="builtin:default"), tmp_path / "other")
-    with pytest.raises(ValueError, match="init_member 3 is not one"):
-        Trainer(tiny(algorithm__init=str(policy), algorithm__init_member=3), tmp_path / "third")
+        Trainer(tiny(init__policy="builtin:default"), tmp_path / "other")
+    with pytest.raises(ValueError, match="member 3 is not one"):
+        Trainer(tiny(init__policy=str(policy), init__member=3), tmp_path / "third")
 
 
 def _train(*args: str) -> subprocess.CompletedProcess:
@@ -103,7 +103,7 @@ def test_cli_fine_tunes_the_default_to_a_hall_and_refuses_bad_input_in_a_line(tm
     done = _train("--init", "builtin:default", "--hall", "corridor", "--episodes", "20", "--out", str(out))
     assert done.returncode == 0, done.stderr
     tensors, meta = load_checkpoint(out / "policy.pt")
-    assert meta["config"]["site"]["hall"] == "corridor" and meta["config"]["algorithm"]["init"] == "builtin:default"
+    assert meta["config"]["site"]["hall"] == "corridor" and meta["config"]["init"]["policy"] == "builtin:default"
     assert meta["config"]["name"] == "site-corridor"
     shipped, _ = load_checkpoint(SHIPPED / "default.pt")  # no update before learning_starts: member 1 as shipped
     assert all(torch.equal(t, shipped["ensemble"][0][k]) for k, t in tensors["q"].items())

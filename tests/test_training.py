@@ -94,7 +94,7 @@ def test_a_checkpoint_from_before_the_target_memo_resumes(tmp_path: Path) -> Non
 def test_a_tiny_task_is_learned(tmp_path: Path) -> None:
     """Smoke test: a few hundred episodes learn 'nobody, no sound: wait' (random: 1 in 9 per step),
     with Q(s, WAIT) well above every other action's value."""
-    trainer = Trainer(tiny(algorithm__episodes=400, algorithm__checkpoint_every=0), tmp_path / "tiny")
+    trainer = Trainer(tiny(algorithm__episodes=400, run__checkpoint_every=0), tmp_path / "tiny")
     trainer.run(progress=False, tensorboard=False)
     result = evaluate(trainer.policy, WorldSpec("panorama"), 50, seed=5, progress=False)
     random = evaluate(load("builtin:random"), WorldSpec("panorama"), 50, seed=5, progress=False)
@@ -198,8 +198,8 @@ def test_cli_train_writes_a_checkpoint_that_policy_load_accepts(tmp_path: Path) 
 
 
 def test_learning_rate_anneals_and_the_best_evaluation_is_kept(tmp_path: Path) -> None:
-    cfg = tiny(algorithm__episodes=40, algorithm__final_learning_rate=1e-4, algorithm__eval_every=20,
-               algorithm__eval_episodes_per_scenario=2, algorithm__keep_best=True)
+    cfg = tiny(algorithm__episodes=40, algorithm__final_learning_rate=1e-4, run__eval_every=20,
+               run__eval_episodes_per_scenario=2, run__keep_best=True)
     trainer = Trainer(cfg, tmp_path / "run")
     trainer.run(progress=False, tensorboard=False)
     assert trainer.learner.learning_rate == pytest.approx(1e-4)

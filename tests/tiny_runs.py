@@ -7,7 +7,8 @@ from pepper_mj_training.config import Experiment, experiment_from_tables
 TINY = experiment_from_tables({
     "name": "tiny",
     "algorithm": {"episodes": 60, "buffer_size": 500, "learning_starts": 64, "batch_size": 32, "target_update": 20,
-                  "epsilon_decay_steps": 300.0, "eval_every": 0, "checkpoint_every": 30},
+                  "epsilon_decay_steps": 300.0},
+    "run": {"eval_every": 0, "checkpoint_every": 30},
     "network": {"hidden": [32, 16]},
 }, "tiny")
 

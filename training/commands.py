@@ -6,7 +6,8 @@ import argparse
 from dataclasses import replace
 from pathlib import Path
 
-from pepper_mj_training.config import convert_file, load_experiment
+from pepper_mj_training.config import load_experiment
+from pepper_mj_training.old_forms import convert_file
 from pepper_mj_training.sweep import run_sweep
 from pepper_mj_training.trainer import Trainer
 
@@ -41,13 +42,13 @@ def train_command(args: argparse.Namespace) -> int:
         experiment = runs[0]
         if args.hall is not None:  # the trainer reads it, before anything runs
             experiment = replace(experiment, name=f"{experiment.name}-{Path(args.hall).stem}")
-        given = {"algorithm.seed": args.seed, "algorithm.episodes": args.episodes, "algorithm.init": args.init,
+        given = {"algorithm.seed": args.seed, "algorithm.episodes": args.episodes, "init.policy": args.init,
                  "site.hall": args.hall}
         overrides = {path: value for path, value in given.items() if value is not None}
         if overrides:
             experiment = experiment.with_settings(**overrides)
-        if experiment.algorithm.init:
-            checkpoint_file(experiment.algorithm.init)  # an unknown policy is one line too
+        if experiment.init.policy:
+            checkpoint_file(experiment.init.policy)  # an unknown policy is one line too
         out = args.out or Path("runs") / f"{experiment.name}-seed{experiment.algorithm.seed}"
         check_unlocked(out)
         if (out / "checkpoint.pt").exists():

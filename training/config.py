@@ -4,6 +4,8 @@
     extends = "paper_best.toml"    # optional: start from another file's tables (path relative to this one)
 
     [algorithm]        TrainConfig: the Double DQN's own settings (the paper's Table III)
+    [run]              RunConfig: the run's cadence (periodic evaluations, the best policy, checkpoints)
+    [init]             InitConfig: where the run starts (a trained policy's network; default: random)
     [network]          pepper_mj.qnetwork.NetworkConfig: the Q-network's shape and inputs
     [world]            pepper_mj.worlds.panorama.PanoramaConfig: the panorama trained in
     [world.task]       pepper_mj.task.TaskConfig: the reward set, thresholds, the voice cue
@@ -12,9 +14,11 @@
     [grid]             "table.key" = [values, ...]: one run per combination (a sweep; Table VI)
 
 stable-baselines3's split (algorithm arguments, ``policy_kwargs``, env
-arguments) is the model. A file of the old flat form (every key at the top) is
-refused with a line naming the table each key moved to;
-:func:`convert_flat` (``pepper-mj train --convert FILE``) rewrites one.
+arguments, and the callbacks apart from them) is the model. A file of an old
+form (every key at the top; or the cadence and the start among the
+algorithm's settings) is refused with a line naming the table each key moved
+to; :func:`convert_old` (``pepper-mj train --convert FILE``) rewrites one, and
+a checkpoint of an old form is read through it.
 See docs/training.md.
 """
 
@@ -25,9 +29,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from pepper_mj_training.old_forms import MOVED, convert_old, moved
+
 from pepper_mj import settings
 from pepper_mj.qnetwork import NetworkConfig
-from pepper_mj.scenes.paper import DEFAULT_SAMPLER
 from pepper_mj.worlds.panorama import PanoramaConfig
 
 knob = settings.knob
@@ -69,6 +74,23 @@ class TrainConfig:
     """TD loss: mse (the paper) or huber."""
     max_grad_norm: float = knob(0.0, low=0.0)
     """Clip the gradient norm to this (0 = no clipping, the paper)."""
+    seed: int = knob(0, low=0, high=2**63 - 1)
+    """Seeds the network, the exploration and the training scenes."""
+
+    def __post_init__(self) -> None:
+        settings.check(self)
+        if self.loss not in LOSSES:
+            raise ValueError(f"TrainConfig.loss must be one of {', '.join(LOSSES)}, got {self.loss!r}")
+        if self.epsilon_end > self.epsilon_start:
+            raise ValueError("TrainConfig needs epsilon_end <= epsilon_start")
+        if self.learning_starts < self.batch_size or self.buffer_size < self.batch_size:
+            raise ValueError("TrainConfig needs learning_starts and buffer_size of at least batch_size")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """The run's cadence around the algorithm (SB3's callbacks): an experiment's ``[run]``."""
+
     eval_every: int = knob(1000, low=0, high=100_000_000)
     """Greedy evaluation every this many episodes (0 = never)."""
     eval_episodes_per_scenario: int = knob(20, low=1, high=100_000)
@@ -79,22 +101,23 @@ class TrainConfig:
     from test scenes."""
     checkpoint_every: int = knob(1000, low=0, high=100_000_000)
     """Full checkpoint every this many episodes (and at the end)."""
-    seed: int = knob(0, low=0, high=2**63 - 1)
-    """Seeds the network, the exploration and the training scenes."""
-    init: str = ""
-    """Beyond the paper: the policy whose Q-network the run starts from (a checkpoint or
-    ``builtin:NAME``, of this experiment's ``[network]``; empty: random weights, the paper)."""
-    init_member: int = knob(1, low=1, high=64)
-    """Which of ``init``'s networks, when it is an ensemble (1 = the first)."""
 
     def __post_init__(self) -> None:
         settings.check(self)
-        if self.loss not in LOSSES:
-            raise ValueError(f"TrainConfig.loss must be one of {', '.join(LOSSES)}, got {self.loss!r}")
-        if self.epsilon_end > self.epsilon_start:
-            raise ValueError("TrainConfig needs epsilon_end <= epsilon_start")
-        if self.learning_starts < self.batch_size or self.buffer_size < self.batch_size:
-            raise ValueError("TrainConfig needs learning_starts and buffer_size of at least batch_size")
+
+
+@dataclass(frozen=True)
+class InitConfig:
+    """Where a run starts: an experiment's ``[init]``."""
+
+    policy: str = ""
+    """Beyond the paper: the policy whose Q-network the run starts from (a checkpoint or
+    ``builtin:NAME``, of this experiment's ``[network]``; empty: random weights, the paper)."""
+    member: int = knob(1, low=1, high=64)
+    """Which of ``policy``'s networks, when it is an ensemble (1 = the first)."""
+
+    def __post_init__(self) -> None:
+        settings.check(self)
 
 
 @dataclass(frozen=True)
@@ -110,8 +133,12 @@ class SiteConfig:
     """How much of the hall's traffic is run (beside a stand-in for the robot at its post) to draw the
     moments from."""
 
+    def __post_init__(self) -> None:
+        settings.check(self)
 
-TABLES = {"algorithm": TrainConfig, "network": NetworkConfig, "world": PanoramaConfig, "site": SiteConfig}
+
+TABLES = {"algorithm": TrainConfig, "run": RunConfig, "init": InitConfig, "network": NetworkConfig,
+          "world": PanoramaConfig, "site": SiteConfig}
 
 
 @dataclass(frozen=True)
@@ -120,6 +147,8 @@ class Experiment:
 
     name: str = "run"
     algorithm: TrainConfig = field(default_factory=TrainConfig)
+    run: RunConfig = field(default_factory=RunConfig)
+    init: InitConfig = field(default_factory=InitConfig)
     network: NetworkConfig = field(default_factory=NetworkConfig)
     world: PanoramaConfig = field(default_factory=PanoramaConfig)
     site: SiteConfig = field(default_factory=SiteConfig)
@@ -140,15 +169,23 @@ class Experiment:
         return {"name": self.name, **{table: settings.to_table(getattr(self, table)) for table in TABLES}}
 
 
-def _refuse_flat(data: dict[str, Any], where: str, allowed: tuple[str, ...] = ()) -> None:
+def _refuse_old(data: dict[str, Any], where: str, allowed: tuple[str, ...] = ()) -> None:
+    """Refuse a file of an old form, naming where each key went."""
     flat = [key for key in data if key not in ("name", *TABLES, *allowed)]
     if flat:
-        raise ValueError(f"{where}: {_moved(flat)}")
+        raise ValueError(f"{where}: {moved(flat)}")
+    algorithm = data.get("algorithm", {})
+    keys = algorithm if isinstance(algorithm, dict) else {}
+    old = [f"algorithm.{key}" for key in keys if f"algorithm.{key}" in MOVED]
+    if old:
+        places = ", ".join("[{}] {} -> [{}] {}".format(*path.split("."), *MOVED[path].split(".")) for path in old)
+        raise ValueError(f"{where}: the run's cadence and its start have tables of their own ({places}); "
+                         "`pepper-mj train --convert FILE` prints the file in the current tables (docs/training.md)")
 
 
 def experiment_from_tables(data: dict[str, Any], where: str) -> Experiment:
     """An experiment from an experiment file's tables (``extends`` and ``[grid]`` already resolved)."""
-    _refuse_flat(data, where)
+    _refuse_old(data, where)
     name = data.get("name", "run")
     if not isinstance(name, str) or not name:
         raise ValueError(f"{where}: name must be a non-empty string, got {name!r}")
@@ -162,7 +199,7 @@ def load_experiment(path: str | Path) -> list[Experiment]:
     file = Path(path)
     data = _read(file, ())
     data.setdefault("name", file.stem)
-    _refuse_flat(data, str(file), allowed=("grid",))
+    _refuse_old(data, str(file), allowed=("grid",))
     if not isinstance(data["name"], str) or not data["name"]:
         raise ValueError(f"{file}: name must be a non-empty string, got {data['name']!r}")
     grid = data.pop("grid", None)
@@ -253,105 +290,8 @@ def experiment_toml(experiment: Experiment) -> str:
     return settings.toml_text(experiment.to_tables())
 
 
-# -- the old flat form ----------------------------------------------------------------------
-_SAME = {
-    "algorithm": ("episodes", "learning_rate", "final_learning_rate", "gamma", "buffer_size", "learning_starts",
-                  "batch_size", "target_update", "train_frequency", "epsilon_start", "epsilon_end",
-                  "epsilon_decay_steps", "loss", "max_grad_norm", "eval_every", "eval_episodes_per_scenario",
-                  "keep_best", "checkpoint_every", "seed"),
-    "network": ("hidden", "activation", "dueling", "range_input", "centred_input"),
-    "world": ("max_episode_steps", "sound_noise_deg", "sound_outlier_probability", "sound_outlier_deg",
-              "detection_jitter", "start_pitch_steps", "body_band"),
-    "world.task": ("voice_cue", "reset_sound_threshold_deg"),
-    "world.sampler": ("crowd_probability", "walker_probability", "close_probability", "literal_probability"),
-}
-FLAT_KEYS: dict[str, str] = {key: f"{table}.{key}" for table, keys in _SAME.items() for key in keys}
-"""Where each key of the old flat form went (a path of the tables)."""
-FLAT_KEYS.update({
-    "last_action_input": "network.last_action",
-    "last_move_input": "network.last_move",
-    "min_height_m": "world.sampler.height_m",
-    "near_range_max_m": "world.sampler.near_range_m",
-    "far_range_min_m": "world.sampler.far_range_m",
-    "identity_reward": "world.task.rewards",
-    "localiser_errors": "world.task.rewards",
-    "voice_latch": "world.task.rewards",
-})
-REWARD_FLAGS = ("identity_reward", "localiser_errors", "voice_latch")
-
-
-def _moved(keys: list[str]) -> str:
-    places = ", ".join(
-        f"{key} -> [{FLAT_KEYS[key].rsplit('.', 1)[0]}] {FLAT_KEYS[key].rsplit('.', 1)[1]}" if key in FLAT_KEYS
-        else f"{key} (not a setting)" for key in keys)
-    return (f"keys outside the tables are the old flat form ({places}); `pepper-mj train --convert FILE` prints "
-            "the file in tables (docs/training.md)")
-
-
-def convert_flat(data: dict[str, Any], where: str) -> dict[str, Any]:
-    """An experiment file of the old flat form (and its ``[grid]``), as tables."""
-    data = dict(data)
-    grid = data.pop("grid", None)
-    tables: dict[str, Any] = {"name": data.pop("name")} if "name" in data else {}
-    if "extends" in data:
-        tables["extends"] = data.pop("extends")
-    flags = {flag: data.pop(flag) for flag in REWARD_FLAGS if flag in data}
-    if any(flags.values()):
-        if not all(flags.get(flag) for flag in REWARD_FLAGS):
-            raise ValueError(f"{where}: {', '.join(f'{k} = {v}' for k, v in flags.items())} is a reward set no kept "
-                             "policy trains with; the kept sets are rewards = \"paper\" (none of the three) and "
-                             "\"who-to-greet\" (all three)")
-        _put(tables, "world.task.rewards", "who-to-greet")
-    waiting = data.pop("keep_waiting_probability", 0.0)
-    if waiting:
-        raise ValueError(f"{where}: keep_waiting_probability = {waiting} is no longer a training setting (judge "
-                         "waiting as on the robot with evaluate --keep-waiting)")
-    for key, value in data.items():
-        if key not in FLAT_KEYS:
-            raise ValueError(f"{where}: unknown key {key!r}")
-        _put(tables, FLAT_KEYS[key], _flat_value(key, value))
-    if grid is not None:
-        if not isinstance(grid, dict):
-            raise ValueError(f"{where}: [grid] must be a table")
-        tables["grid"] = {FLAT_KEYS.get(key, key): value for key, value in grid.items()}
-    return tables
-
-
-def _flat_value(key: str, value: Any) -> Any:
-    """A flat key's value in its new place (the sampler's ranges were given by one end)."""
-    if key == "min_height_m":
-        return [value, DEFAULT_SAMPLER.height_m[1]]
-    if key == "near_range_max_m":
-        return [DEFAULT_SAMPLER.near_range_m[0], value]
-    if key == "far_range_min_m":
-        return [value, DEFAULT_SAMPLER.far_range_m[1]]
-    return value
-
-
-def _put(tables: dict[str, Any], path: str, value: Any) -> None:
-    *parents, key = path.split(".")
-    for parent in parents:
-        tables = tables.setdefault(parent, {})
-    tables[key] = value
-
-
-def convert_file(path: Path) -> str:
-    """An experiment file of the old flat form, in tables, as TOML text (``pepper-mj train --convert``)."""
-    if not path.is_file():
-        raise ValueError(f"config file {path} does not exist")
-    _, data = settings.read_toml(path)
-    tables = convert_flat(data, str(path))
-    grid = tables.pop("grid", None)
-    text = settings.toml_text(tables)
-    if grid is not None:
-        text += "\n[grid]\n" + "".join(f"{settings.toml_text({key: value})}" for key, value in grid.items())
-    return text
-
-
 def experiment_from_meta(data: dict[str, Any], where: str) -> Experiment:
-    """The experiment a checkpoint's metadata records (tables; a checkpoint of the flat form is
-    read through :func:`convert_flat`)."""
-    if "algorithm" not in data and any(key in FLAT_KEYS for key in data):
-        data = convert_flat(data, where)
-    return experiment_from_tables(data, where)
+    """The experiment a checkpoint's metadata (or a run folder's config.toml) records, of any form
+    (an old one is read through :func:`convert_old`)."""
+    return experiment_from_tables(convert_old(data, where), where)
 

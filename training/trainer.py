@@ -25,7 +25,7 @@ import math
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import torch
@@ -60,6 +60,61 @@ def epsilon(cfg: TrainConfig, step: int) -> float:
     return cfg.epsilon_end + (cfg.epsilon_start - cfg.epsilon_end) * math.exp(-step / cfg.epsilon_decay_steps)
 
 
+class Played(NamedTuple):
+    """One training episode, as the metrics record it."""
+
+    scenario: int
+    episode_return: float
+    steps: int
+    success: bool
+    outcome: str
+    epsilon: float
+    losses: list[float]
+
+
+class _EpisodeLog:
+    """Where a run's episodes are recorded: metrics.csv, TensorBoard and the progress bar."""
+
+    def __init__(self, trainer: Trainer, progress: bool, tensorboard: bool) -> None:
+        self.trainer = trainer
+        self.csv_file, self.writer = trainer._open_csv()
+        self.board = _tensorboard(trainer.out) if tensorboard else None
+        self.recent = np.zeros(100, dtype=bool)  # success of the last 100 episodes
+        self.bar = tqdm(total=trainer.cfg.episodes, initial=trainer.episode, desc=trainer.experiment.name, unit="ep",
+                        disable=None if progress else True)
+        self.started = time.perf_counter()
+
+    def record(self, played: Played) -> None:
+        episode, step, board = self.trainer.episode, self.trainer.global_step, self.board
+        self.recent[episode % 100] = played.success
+        loss = float(np.mean(played.losses)) if played.losses else math.nan
+        self.writer.writerow([episode, step, played.scenario, played.episode_return, played.steps,
+                              int(played.success), played.outcome, played.epsilon, loss])
+        if board is not None:
+            board.add_scalar("charts/episodic_return", played.episode_return, step)
+            board.add_scalar("charts/episodic_length", played.steps, step)
+            board.add_scalar("charts/epsilon", played.epsilon, step)
+            if played.losses:
+                board.add_scalar("losses/td_loss", loss, step)
+        if episode % 100 == 0:
+            rate = self.recent[: min(episode, 100)].mean()
+            sps = step / max(time.perf_counter() - self.started, 1e-9)
+            self.bar.set_postfix(success=f"{rate:.2f}", ret=f"{played.episode_return:.0f}", eps=f"{played.epsilon:.2f}")
+            if board is not None:
+                board.add_scalar("charts/success_rate", rate, step)
+                board.add_scalar("charts/SPS", sps, step)
+        self.bar.update()
+
+    def flush(self) -> None:
+        self.csv_file.flush()
+
+    def close(self) -> None:
+        self.bar.close()
+        self.csv_file.close()
+        if self.board is not None:
+            self.board.close()
+
+
 class Trainer:
     """One training run; ``Trainer(experiment, out).run()`` or ``Trainer.resume(out).run()``."""
 
@@ -73,8 +128,9 @@ class Trainer:
         task = experiment.world.task
         inputs = state_size(task.voice_cue)
         self.q, self.target = experiment.network.build(inputs, task), experiment.network.build(inputs, task)
-        if cfg.init:
-            self.q.load_state_dict(_initial_weights(cfg.init, cfg.init_member, self.q.architecture()))
+        if experiment.init.policy:
+            self.q.load_state_dict(_initial_weights(experiment.init.policy, experiment.init.member,
+                                                    self.q.architecture()))
             self.target.load_state_dict(self.q.state_dict())
         self.replay = ReplayBuffer(cfg.buffer_size, self.q.features)  # holds what the network reads
         # the memo of target values pays when fewer slots exist than rows are sampled between syncs
@@ -110,15 +166,9 @@ class Trainer:
             return self._run(progress, tensorboard, callback)
 
     def _run(self, progress: bool, tensorboard: bool, callback: Callable[[Trainer], bool] | None) -> Path:
-        cfg, name = self.cfg, self.experiment.name
+        cfg, run = self.cfg, self.experiment.run
         atomic_write_text(self.out / "config.toml", experiment_toml(self.experiment))
-        csv_file, writer = self._open_csv()
-        board = _tensorboard(self.out) if tensorboard else None
-        recent = np.zeros(100, dtype=bool)  # success of the last 100 episodes
-        bar = tqdm(
-            total=cfg.episodes, initial=self.episode, desc=name, unit="ep", disable=None if progress else True
-        )
-        started = time.perf_counter()
+        log = _EpisodeLog(self, progress, tensorboard)
         try:
             while self.episode < cfg.episodes:
                 if cfg.final_learning_rate > 0:
@@ -126,73 +176,57 @@ class Trainer:
                     self.learner.learning_rate = cfg.learning_rate + progress_fraction * (
                         cfg.final_learning_rate - cfg.learning_rate
                     )
-                obs, info = self.env.reset(options=self._site_scene())
-                last = NO_ACTION
-                obs = self.q.network_input(obs, [last])[0]
-                scenario = info["scenario"]
-                episode_return, steps, losses = 0.0, 0, []
-                while True:
-                    eps = epsilon(cfg, self.global_step)
-                    if self.rng.random() < eps:
-                        action = int(self.rng.integers(N_ACTIONS))
-                    else:
-                        action = self.learner.greedy_action(obs)
-                    next_obs, reward, terminated, truncated, info = self.env.step(action)
-                    last = self.q.remember(last, action)
-                    next_obs = self.q.network_input(next_obs, [last])[0]
-                    self.replay.add(obs, action, reward, next_obs, terminated)
-                    self.global_step += 1
-                    if self.replay.size >= cfg.learning_starts and self.global_step % cfg.train_frequency == 0:
-                        losses.append(self.update())
-                    obs = next_obs
-                    episode_return += reward
-                    steps += 1
-                    if terminated or truncated:
-                        break
-                if losses and not math.isfinite(sum(losses)):
-                    raise TrainingDiverged(f"training diverged in episode {self.episode}: the loss is "
-                                           f"{sum(losses) / len(losses)} (try a lower learning_rate); {self.out} "
-                                           "keeps the last checkpoint written before it")
+                played = self.play_episode()
                 self.episode += 1
-                success = bool(info["is_success"])
-                recent[self.episode % 100] = success
-                loss = float(np.mean(losses)) if losses else math.nan
-                writer.writerow(
-                    [self.episode, self.global_step, scenario, episode_return, steps, int(success), info["outcome"],
-                     eps, loss]
-                )
-                if board is not None:
-                    board.add_scalar("charts/episodic_return", episode_return, self.global_step)
-                    board.add_scalar("charts/episodic_length", steps, self.global_step)
-                    board.add_scalar("charts/epsilon", eps, self.global_step)
-                    if losses:
-                        board.add_scalar("losses/td_loss", loss, self.global_step)
-                if self.episode % 100 == 0:
-                    rate = recent[: min(self.episode, 100)].mean()
-                    sps = self.global_step / max(time.perf_counter() - started, 1e-9)
-                    bar.set_postfix(success=f"{rate:.2f}", ret=f"{episode_return:.0f}", eps=f"{eps:.2f}")
-                    if board is not None:
-                        board.add_scalar("charts/success_rate", rate, self.global_step)
-                        board.add_scalar("charts/SPS", sps, self.global_step)
-                bar.update()
-                if cfg.eval_every and self.episode % cfg.eval_every == 0:
-                    self._periodic_eval(board)
+                log.record(played)
+                if run.eval_every and self.episode % run.eval_every == 0:
+                    self._periodic_eval(log.board)
                 stop = callback is not None and callback(self)
                 if stop or self.episode == cfg.episodes or (
-                    cfg.checkpoint_every and self.episode % cfg.checkpoint_every == 0
+                    run.checkpoint_every and self.episode % run.checkpoint_every == 0
                 ):
-                    csv_file.flush()
+                    log.flush()
                     self.save()
                 if stop:
                     break
         finally:
-            bar.close()
-            csv_file.close()
-            if board is not None:
-                board.close()
+            log.close()
         self.save_policy(self.out / "policy.pt")
-        plot_curves(self.out / "metrics.csv", self.out / "curves.png", title=name)
+        plot_curves(self.out / "metrics.csv", self.out / "curves.png", title=self.experiment.name)
         return self.out / "policy.pt"
+
+    def play_episode(self) -> Played:
+        """One episode of Algorithm 1: epsilon-greedy steps, each transition stored, and once the memory
+        holds ``learning_starts`` transitions an update every ``train_frequency`` steps."""
+        cfg = self.cfg
+        obs, info = self.env.reset(options=self._site_scene())
+        last = NO_ACTION
+        obs = self.q.network_input(obs, [last])[0]
+        scenario = info["scenario"]
+        episode_return, steps, losses = 0.0, 0, []
+        while True:
+            eps = epsilon(cfg, self.global_step)
+            if self.rng.random() < eps:
+                action = int(self.rng.integers(N_ACTIONS))
+            else:
+                action = self.learner.greedy_action(obs)
+            next_obs, reward, terminated, truncated, info = self.env.step(action)
+            last = self.q.remember(last, action)
+            next_obs = self.q.network_input(next_obs, [last])[0]
+            self.replay.add(obs, action, reward, next_obs, terminated)
+            self.global_step += 1
+            if self.replay.size >= cfg.learning_starts and self.global_step % cfg.train_frequency == 0:
+                losses.append(self.update())
+            obs = next_obs
+            episode_return += reward
+            steps += 1
+            if terminated or truncated:
+                break
+        if losses and not math.isfinite(sum(losses)):
+            raise TrainingDiverged(f"training diverged in episode {self.episode}: the loss is "
+                                   f"{sum(losses) / len(losses)} (try a lower learning_rate); {self.out} "
+                                   "keeps the last checkpoint written before it")
+        return Played(scenario, episode_return, steps, bool(info["is_success"]), info["outcome"], eps, losses)
 
     def update(self) -> float:
         """One Double DQN gradient step on a uniform minibatch; returns the loss."""
@@ -213,7 +247,7 @@ class Trainer:
         result = evaluate(
             self.policy,
             self.world,
-            self.cfg.eval_episodes_per_scenario,
+            self.experiment.run.eval_episodes_per_scenario,
             seed=EVAL_SEED_OFFSET + self.cfg.seed,
             progress=False,
             cases=paper_cases() + self._scene_rows(),
@@ -221,7 +255,7 @@ class Trainer:
         entry = {"episode": self.episode, "success_rate": result.success_rate}
         entry.update({f"scenario_{k}": s.success_rate for k, s in result.scenarios.items()})
         score = (min(s.success_rate for s in result.scenarios.values()), result.success_rate)
-        if self.cfg.keep_best and (self.best_score is None or score > tuple(self.best_score)):
+        if self.experiment.run.keep_best and (self.best_score is None or score > tuple(self.best_score)):
             self.best_score = list(score)
             self.save_policy(self.out / "best.pt")
             entry["best"] = True
@@ -331,10 +365,10 @@ def _initial_weights(spec: str, member: int, architecture: dict[str, Any]) -> di
     """The weights of network ``member`` of policy ``spec``, which must be of ``architecture``."""
     nets, _ = networks_from_checkpoint(checkpoint_file(spec))
     if member > len(nets):
-        raise ValueError(f"[algorithm] init {spec!r} holds {len(nets)} network(s); init_member {member} is not one")
+        raise ValueError(f"[init] policy {spec!r} holds {len(nets)} network(s); member {member} is not one")
     net = nets[member - 1]
     if net.architecture() != architecture:
-        raise ValueError(f"[algorithm] init {spec!r} is a network {net.architecture()}, not this experiment's "
+        raise ValueError(f"[init] policy {spec!r} is a network {net.architecture()}, not this experiment's "
                          f"[network] {architecture}")
     return net.state_dict()
 

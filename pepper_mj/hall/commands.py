@@ -10,7 +10,6 @@ from pepper_mj.arguments import engine, engine_arguments, hearing_arguments, hea
 from pepper_mj.files import FolderLock, atomic_write_text, check_output, check_unlocked, staged_folder
 from pepper_mj.hall.hall_files import bundled_halls, load_hall
 from pepper_mj.hall.report import report_md, timeline_png, video
-from pepper_mj.hall.world import hall_world
 from pepper_mj.policy import load
 from pepper_mj.work import WORKER
 
@@ -54,7 +53,8 @@ def add_hall_command(sub) -> None:
 
 
 def hall_command(args: argparse.Namespace) -> int:
-    from pepper_mj.hall.run import run_hall  # JuPedSim: the hall extra
+    from pepper_mj.hall.run import run_hall  # JuPedSim (the hall extra) and mujoco
+    from pepper_mj.hall.world import hall_world
 
     check_output(args.out, "--out", folder=True)
     check_output(args.json, "--json")

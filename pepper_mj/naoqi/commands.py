@@ -16,7 +16,6 @@ from pepper_mj.arguments import cases, hearing_arguments, hearing_world, rate, s
 from pepper_mj.files import atomic_write_text, check_output
 from pepper_mj.hall.figures import combined
 from pepper_mj.hall.hall_files import load_hall
-from pepper_mj.hall.world import hall_world
 from pepper_mj.interrupts import Interrupts
 from pepper_mj.naoqi.qi_robot import QiRobot, QiRobotConfig
 from pepper_mj.naoqi.qi_session import close_session, quiet_qi_logs
@@ -94,12 +93,15 @@ def serve_command(args: argparse.Namespace) -> int:
 
     if args.episodes < 0:
         raise ValueError(f"--episodes must not be negative, got {args.episodes}")
-    hall = None
+    hall, base = None, None
     if args.hall is not None:
         if args.scenes is not None or args.episodes:
             raise ValueError("--hall stands the robot in a hall for the whole run: it takes no --scenes or --episodes")
+        from pepper_mj.hall.world import hall_world  # JuPedSim (the hall extra)
+
         hall = load_hall(args.hall)
-    world = hearing_world(args, None if hall is None else hall_world(hall).config)
+        base = hall_world(hall).config
+    world = hearing_world(args, base)
     config = VirtualConfig(seed=args.seed, time_factor=args.time_factor, episodes=args.episodes, world=world, hall=hall)
     staged = cases(args) or paper_cases()
     quiet_qi_logs()
