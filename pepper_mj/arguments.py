@@ -11,6 +11,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from pepper_mj.checks import MAX_DEPTH, check_magnitudes, number
 from pepper_mj.engines import ENGINES, Engine, make_engine
 from pepper_mj.hearing import HEARINGS, Room
 from pepper_mj.scenes.cases import Case, family_cases
@@ -25,45 +26,44 @@ SCENES_HELP = ("a scene file (docs/scene-files.md) or the name of a bundled one:
                "sensor-sweeps, close-range, paper")
 
 
-def _number(text: str, kind: type, within, unparsed: str, outside: str):
-    """``text`` as a ``kind`` for which ``within(value)`` holds, or an argparse error (nan is outside
-    every range)."""
+def _parsed(text: str, kind: type, expected: str, **bounds: float) -> Any:
+    """``text`` read as a ``kind`` that passes the one number check (:func:`pepper_mj.checks.number`)
+    within ``bounds``, or an argparse error saying what was expected (nan is outside every range)."""
     try:
-        value = kind(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected {unparsed}, got {text!r}") from None
-    if not within(value):
-        raise argparse.ArgumentTypeError(f"expected {outside}, got {text!r}")
-    return value
+        return number(kind(text), "", integer=kind is int, **bounds)
+    except ValueError:  # not a number, or outside the bounds
+        raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}") from None
 
 
 def positive_int(text: str) -> int:
-    return _number(text, int, lambda v: v >= 1, "a positive integer", "a positive integer")
+    return _parsed(text, int, "a positive integer", low=1)
 
 
 def seed(text: str) -> int:
-    return _number(text, int, lambda v: 0 <= v <= MAX_SEED, "a non-negative integer seed", "a seed in 0..2**63-1")
+    return _parsed(text, int, "a seed in 0..2**63-1", low=0, high=MAX_SEED)
 
 
 MAX_SECONDS = 1e8  # three years: any longer run is a typing mistake (and past what a timer can hold)
+MAX_HOURS = 1000.0
 
 
 def seconds(text: str) -> float:
     """A duration in seconds: finite, not negative, at most ``MAX_SECONDS`` (0 is "never")."""
-    return _number(text, float, lambda v: 0.0 <= v <= MAX_SECONDS, "a number of seconds",
-                   f"seconds in 0..{MAX_SECONDS:g}")
+    return _parsed(text, float, f"seconds in 0..{MAX_SECONDS:g}", low=0.0, high=MAX_SECONDS)
+
+
+def hours(text: str) -> float:
+    """Simulated hours of a hall: above 0, at most ``MAX_HOURS``."""
+    return _parsed(text, float, f"hours above 0 and at most {MAX_HOURS:g}", above=0.0, high=MAX_HOURS)
 
 
 def rate(text: str) -> float:
     """A positive, finite rate (per second)."""
-    return _number(text, float, lambda v: 0.0 < v <= 1000.0, "a positive number", "a rate above 0 and at most 1000")
+    return _parsed(text, float, "a rate above 0 and at most 1000", above=0.0, high=1000.0)
 
 
 def episodes(text: str) -> int:
-    value = positive_int(text)
-    if value > MAX_EPISODES:
-        raise argparse.ArgumentTypeError(f"expected at most {MAX_EPISODES:,} episodes, got {text!r}")
-    return value
+    return _parsed(text, int, f"a positive integer of at most {MAX_EPISODES:,} episodes", low=1, high=MAX_EPISODES)
 
 
 def engine_arguments(parser: argparse.ArgumentParser, default: str) -> None:
@@ -134,16 +134,15 @@ def room(text: str) -> Room:
     """A room from ``[scene.room]`` keys written inline (``size_m = [8, 6, 3], rt60_s = 0.6``)."""
     try:
         table = tomllib.loads(f"room = {{{text}}}")["room"]
-    except tomllib.TOMLDecodeError as exc:
+    except (tomllib.TOMLDecodeError, RecursionError) as exc:
+        reason = exc if isinstance(exc, tomllib.TOMLDecodeError) else f"nests deeper than {MAX_DEPTH} levels"
         raise argparse.ArgumentTypeError(f"expected keys like 'size_m = [8, 6, 3], rt60_s = 0.6', got {text!r} "
-                                         f"({exc})") from None
-    for key in ("size_m", "robot_m"):
-        if isinstance(table.get(key), list):
-            table[key] = tuple(table[key])
+                                         f"({reason})") from None
     try:
-        return from_table(Room, table, "--room")
+        check_magnitudes(table, "")
+        return from_table(Room, table)
     except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
+        raise argparse.ArgumentTypeError(f"--room: {exc}") from None
 
 
 def world(args: argparse.Namespace, name: str, base: Any = None) -> WorldSpec:

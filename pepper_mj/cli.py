@@ -12,6 +12,7 @@ import json
 import os
 import sys
 from pathlib import Path
+from typing import Any
 
 from pepper_mj.arguments import (
     cases,
@@ -47,12 +48,25 @@ Reinforcement Learning". Policies are named by SPEC: a checkpoint path or
 builtin:NAME (builtin:default, builtin:scripted, builtin:basic-awareness,
 builtin:random).
 """
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="pepper-mj", description=DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _add_demo(sub)
+    _add_evaluate(sub)
+    _add_validate(sub)
+    _add_train(sub)
+    _add_sweep(sub)
+    add_hall_command(sub)
+    add_robot_commands(sub)
+    return parser
 
+
+def _add_demo(sub: Any) -> None:
+    """``pepper-mj demo``: the main job."""
     demo = sub.add_parser(
         "demo",
         help="the main job: evaluate the shipped policy in both worlds and write a report",
@@ -67,6 +81,9 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--no-progress", action="store_true", help="hide progress bars")
     demo.set_defaults(func=_demo)
 
+
+def _add_evaluate(sub: Any) -> None:
+    """``pepper-mj evaluate``: the paper's test protocol."""
     ev = sub.add_parser(
         "evaluate",
         help="run the paper's test protocol for one policy in one world",
@@ -85,6 +102,9 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     ev.set_defaults(func=_evaluate)
 
+
+def _add_validate(sub: Any) -> None:
+    """``pepper-mj validate``: sim-to-sim, as a report."""
     va = sub.add_parser(
         "validate",
         help="sim-to-sim: the policy in the panorama and in MuJoCo, with baselines, as a report",
@@ -104,6 +124,9 @@ def build_parser() -> argparse.ArgumentParser:
     va.add_argument("--no-progress", action="store_true", help="hide progress bars")
     va.set_defaults(func=_validate)
 
+
+def _add_train(sub: Any) -> None:
+    """``pepper-mj train``: one run (the train extra)."""
     tr = sub.add_parser(
         "train",
         help="train a Double DQN policy in the panorama world",
@@ -126,6 +149,9 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--no-tensorboard", action="store_true", help="skip TensorBoard event files")
     tr.set_defaults(func=_train)
 
+
+def _add_sweep(sub: Any) -> None:
+    """``pepper-mj sweep``: every run of configs for several seeds."""
     sw = sub.add_parser(
         "sweep",
         help="train every run of a config (a [grid]) for several seeds on a process pool, then evaluate each",
@@ -141,10 +167,6 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--episodes-per-scenario", type=episodes, default=200, metavar="N",
                     help="final evaluation episodes per scenario (default 200)")
     sw.set_defaults(func=_sweep)
-
-    add_hall_command(sub)
-    add_robot_commands(sub)
-    return parser
 
 
 def _evaluate(args: argparse.Namespace) -> int:

@@ -39,23 +39,32 @@ def _run_demo(out: Path, episodes_per_scenario: int, seed: int, progress: bool) 
     episode_png = demo_episode_png(WorldSpec("panorama"), policies[0], DEMO_EPISODE_SCENARIO, seed)
     validation = validate(policies[0], out / "validation", VALIDATION_EPISODES, seed, progress=progress)
     elapsed = time.perf_counter() - started
-
-    files: dict[str, bytes] = {"episode.png": episode_png}
-    curves = SHIPPED / "default-curves.png"
-    files["default-curves.png"] = curves.read_bytes()
+    files: dict[str, bytes] = {"episode.png": episode_png, "default-curves.png": (SHIPPED / "default-curves.png")
+                               .read_bytes()}
     for evaluation in evaluations:
         name = evaluation.policy.removeprefix("builtin:").replace("/", "_")
         files[f"evaluation-{name}.json"] = (json.dumps(evaluation.to_json(), indent=2) + "\n").encode()
-    report = "\n".join(
+    headline = (f"pepper_mj {__version__}, Python {platform.python_version()}, seed {seed}, "
+                f"{episodes_per_scenario} episodes per scenario, {elapsed:.1f} s.")
+    files["report.md"] = _report(headline, comparison_markdown(evaluations), validation).encode()
+    for name, data in files.items():
+        atomic_write_bytes(out / name, data)
+    path = out / "report.md"
+    print(f"wrote {path}")
+    return path
+
+
+def _report(headline: str, comparison: str, validation: dict) -> str:
+    """The demo's report.md: the panorama's table, the training curves, the MuJoCo validation, one episode."""
+    return "\n".join(
         [
             "# pepper_mj demo report",
             "",
-            f"pepper_mj {__version__}, Python {platform.python_version()}, seed {seed}, "
-            f"{episodes_per_scenario} episodes per scenario, {elapsed:.1f} s.",
+            headline,
             "",
             "## Success per scenario (the paper's test protocol, Section IV.B.3)",
             "",
-            comparison_markdown(evaluations),
+            comparison,
             "",
             "The paper's Table V column is its best DQN (200-100 neurons, sigmoid, 10 000 episodes).",
             "`builtin:default` is the Double DQN shipped with pepper_mj (docs/default-policy.md);",
@@ -84,10 +93,3 @@ def _run_demo(out: Path, episodes_per_scenario: int, seed: int, progress: bool) 
             "",
         ]
     )
-    files["report.md"] = report.encode()
-    for name, data in files.items():
-        atomic_write_bytes(out / name, data)
-    path = out / "report.md"
-    print(f"wrote {path}")
-    return path
-

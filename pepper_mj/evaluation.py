@@ -173,15 +173,7 @@ def evaluate(
                          "serial engine")
     world = world.for_policy(policy)
     cases = list(cases) if cases is not None else paper_cases(scenarios)
-    # a lockstep block is one batch (a batched policy's numbers may depend on the batch, so every
-    # engine batches alike); a policy with memory plays its episodes one by one, a block is a share
-    width = 1 if policy.memory else min(episodes_per_scenario, LOCKSTEP_BATCH)
-    size = min(episodes_per_scenario, EPISODES_PER_SHARE) if policy.memory else width
-    blocks = [
-        Block(world, policy.spec, case, seed, start, min(start + size, episodes_per_scenario), width)
-        for case in cases
-        for start in range(0, episodes_per_scenario, size)
-    ]
+    blocks = _blocks(world, policy, cases, episodes_per_scenario, seed)
     bar = tqdm(
         total=episodes_per_scenario * len(cases),
         desc=f"evaluate {policy.spec} in {world.name}" + (f" ({engine.name}, {engine.workers} workers)"
@@ -208,6 +200,17 @@ def evaluate(
             stats[block.case.key].add(*record)
     first = {block.case.key: results[block.key][0] for block in blocks if block.start == 0}
     return Evaluation(world, policy.spec, seed, episodes_per_scenario, stats, first)
+
+
+def _blocks(world: WorldSpec, policy: Policy, cases: list[Case], episodes_per_scenario: int, seed: int
+            ) -> list[Block]:
+    """The evaluation cut into blocks: a lockstep block is one batch (a batched policy's numbers may
+    depend on the batch, so every engine batches alike); a policy with memory plays its episodes one
+    by one, and a block is a share of them."""
+    width = 1 if policy.memory else min(episodes_per_scenario, LOCKSTEP_BATCH)
+    size = min(episodes_per_scenario, EPISODES_PER_SHARE) if policy.memory else width
+    return [Block(world, policy.spec, case, seed, start, min(start + size, episodes_per_scenario), width)
+            for case in cases for start in range(0, episodes_per_scenario, size)]
 
 
 @dataclass(frozen=True)

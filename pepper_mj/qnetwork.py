@@ -33,6 +33,7 @@ from torch import nn
 
 from pepper_mj import settings
 from pepper_mj.actions import N_ACTIONS, NO_ACTION, Action
+from pepper_mj.checks import SettingError
 from pepper_mj.files import atomic_write_bytes
 from pepper_mj.observation import FIELDS, VOICE_FIELDS
 from pepper_mj.task import TaskConfig
@@ -78,10 +79,11 @@ class NetworkConfig:
     def __post_init__(self) -> None:
         settings.check(self)
         if self.activation not in ACTIVATIONS:
-            raise ValueError(f"NetworkConfig.activation must be one of {', '.join(ACTIVATIONS)}, "
+            raise SettingError("NetworkConfig.activation", f"must be one of {', '.join(ACTIVATIONS)}, "
                              f"got {self.activation!r}")
         if self.last_move and not self.last_action:
-            raise ValueError("NetworkConfig.last_move says what the last-action input remembers: set last_action too")
+            raise SettingError("NetworkConfig.last_move", "says what the last-action input remembers: "
+                               "set last_action too")
 
     def build(self, inputs: int, task: TaskConfig) -> QNetwork:
         """The network over ``inputs`` state values, its flags at ``task``'s thresholds."""

@@ -2,69 +2,54 @@
 
 Every knob of a world, a task, a scene sampler or a training run is a field of
 the dataclass that owns it, and its bounds sit beside it (:func:`knob`); the
-owner's ``__post_init__`` calls :func:`check`. :func:`from_table` builds an
-owner from a TOML table (a nested table for a nested owner) and names the key
-at fault; :func:`to_table` writes it back whole, :func:`changed` only what
-differs from the defaults (what an evaluation's header records), and
-:func:`toml_text` renders tables as a TOML file.
+owner's ``__post_init__`` calls :func:`check`, which checks numbers with
+:func:`pepper_mj.checks.number`, as every other reader of what a user writes
+does. :func:`from_table` builds an owner from a TOML table (a nested table for
+a nested owner) and names the key at fault by its path
+(:class:`~pepper_mj.checks.SettingError`); :func:`to_table` writes it back
+whole, :func:`changed` only what differs from the defaults (what an
+evaluation's header records), and :func:`toml_text` renders tables as a TOML
+file.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
-import math
 import numbers
-import tomllib
+import re
 import types
 import typing
 from functools import cache
-from pathlib import Path
 from typing import Any
 
-LARGEST_NUMBER = 1e15  # no scene or training number is anywhere near; a 400-digit integer is a mistake
-MAX_DEPTH = 32  # no setting or scene nests half as deep
+from pepper_mj.checks import SettingError, join, number
 
 
-def knob(default: Any, *, low: float | None = None, high: float | None = None, above: float | None = None,
-         ordered: bool = False) -> Any:
+def knob(default: Any = dataclasses.MISSING, *, low: float | None = None, high: float | None = None,
+         above: float | None = None, ordered: bool = False) -> Any:
     """A dataclass field whose value (each element of a tuple) lies in ``[low, high]`` and above
-    ``above``; ``ordered``: a ``(low, high)`` pair with low <= high."""
+    ``above``; ``ordered``: a ``(low, high)`` pair with low <= high; no ``default``: a table must give it."""
     return dataclasses.field(default=default, metadata={"low": low, "high": high, "above": above,
                                                         "ordered": ordered})
 
 
 def check(instance: Any) -> None:
     """Refuse a setting of the wrong kind (its declared type), or a number that is not finite or not
-    within its knob's bounds, naming it."""
+    within its knob's bounds, naming it (``Owner.field``)."""
     owner = type(instance).__name__
     hints = _hints(type(instance))
     for f in dataclasses.fields(instance):
-        value = getattr(instance, f.name)
+        value, where = getattr(instance, f.name), f"{owner}.{f.name}"
         if not _conforms(hints[f.name], value):
-            raise ValueError(f"{owner}.{f.name} must be {_describe(hints[f.name])}, got {value!r}")
-        numbers_ = [v for v in (value if isinstance(value, tuple) else (value,))
-                    if isinstance(v, numbers.Real) and not isinstance(v, bool)]
-        for number in numbers_:
-            if not math.isfinite(number):
-                raise ValueError(f"{owner}.{f.name} must be finite, got {value!r}")
+            raise SettingError(where, f"must be {_describe(hints[f.name])}, got {value!r}")
         meta = f.metadata
-        low, high, above = meta.get("low"), meta.get("high"), meta.get("above")
-        for number in numbers_:
-            if (low is not None and number < low) or (high is not None and number > high):
-                raise ValueError(f"{owner}.{f.name} must be {_bounds(low, high)}, got {value!r}")
-            if above is not None and number <= above:
-                raise ValueError(f"{owner}.{f.name} must be above {above:g}, got {value!r}")
+        items = [(f"{where}[{i}]", v) for i, v in enumerate(value)] if isinstance(value, tuple) else [(where, value)]
+        for at, item in items:
+            if isinstance(item, numbers.Real) and not isinstance(item, bool):
+                number(item, at, meta.get("low"), meta.get("high"), meta.get("above"))
         if meta.get("ordered") and not value[0] <= value[1]:
-            raise ValueError(f"{owner}.{f.name} must be (low, high) with low <= high, got {value!r}")
-
-
-def _bounds(low: float | None, high: float | None) -> str:
-    if high is None:
-        return f"at least {low:g}"
-    if low is None:
-        return f"at most {high:g}"
-    return f"within [{low:g}, {high:g}]"
+            raise SettingError(where, f"must be (low, high) with low <= high, got {value!r}")
 
 
 @cache
@@ -122,21 +107,44 @@ def settable(cls: type) -> list[str]:
     return [f.name for f in dataclasses.fields(cls) if f.init]
 
 
-def from_table(cls: type, table: Any, where: str) -> Any:
-    """``cls`` built from a TOML table (nested tables for nested dataclasses); an unknown key, a
-    value of the wrong kind or one out of bounds is a ``ValueError`` naming ``where.key``."""
+def from_table(cls: type, table: Any, where: str = "", checked: bool = False) -> Any:
+    """``cls`` built from a TOML table (nested tables for nested dataclasses); an unknown or missing
+    key, a value of the wrong kind or one out of bounds is a :class:`SettingError` at its key path
+    under ``where``. ``checked``: run :func:`check` on it too (an owner that does not check itself as
+    it is made, because it is made often)."""
     if not isinstance(table, dict):
-        raise ValueError(f"{where} must be a table of keys, got {table!r}")
+        raise SettingError(where, f"must be a table of keys, got {table!r}")
     known = settable(cls)
     for key in table:
         if key not in known:
-            raise ValueError(f"{where}: unknown key {key!r} (known: {', '.join(known)})")
+            raise SettingError(join(where, str(key)), f"unknown key (known: {', '.join(known)})")
     hints = _hints(cls)
-    values = {key: _convert(hints[key], value, f"{where}.{key}") for key, value in table.items()}
+    required = [f.name for f in dataclasses.fields(cls) if f.init and f.default is dataclasses.MISSING
+                and f.default_factory is dataclasses.MISSING]
+    for key in required:
+        if key not in table:
+            raise SettingError(join(where, key), "is required")
+    values = {key: _convert(hints[key], value, join(where, key)) for key, value in table.items()}
     try:
-        return cls(**values)
+        made = cls(**values)
+        if checked:
+            check(made)
     except ValueError as exc:
-        raise ValueError(f"{where}: {exc}") from None
+        raise refusal(exc, cls, where) from None
+    return made
+
+
+def refusal(exc: ValueError, cls: type, where: str) -> SettingError:
+    """An owner's own refusal (``Owner.field must ...``, ``Owner needs ...``) at the key path of the
+    table it was read from."""
+    if isinstance(exc, SettingError) and exc.path.startswith(f"{cls.__name__}."):
+        return SettingError(join(where, exc.path.removeprefix(f"{cls.__name__}.")), exc.reason)
+    if isinstance(exc, SettingError):
+        return exc
+    named = re.match(rf"{cls.__name__}\.([\w\[\]]+):? (.*)", str(exc), re.S)
+    if named:
+        return SettingError(join(where, named.group(1)), named.group(2))
+    return SettingError(where, str(exc).removeprefix(f"{cls.__name__} "))
 
 
 def _convert(kind: Any, value: Any, where: str) -> Any:
@@ -149,18 +157,19 @@ def _convert(kind: Any, value: Any, where: str) -> Any:
         if len(options) == 1:
             return _convert(options[0], value, where)
     if origin is tuple:
+        value = value.tolist() if hasattr(value, "tolist") and not isinstance(value, (list, tuple)) else value  # numpy
         if not isinstance(value, (list, tuple)):
-            raise ValueError(f"{where} must be a list, got {value!r}")
+            raise SettingError(where, f"must be a list, got {value!r}")
         if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(_convert(args[0], v, f"{where}[{i}]") for i, v in enumerate(value))
+            return tuple(_convert(args[0], v, join(where, i)) for i, v in enumerate(value))
         if len(value) != len(args):
-            raise ValueError(f"{where} must be a list of {len(args)}, got {value!r}")
-        return tuple(_convert(a, v, f"{where}[{i}]") for i, (a, v) in enumerate(zip(args, value, strict=True)))
-    if kind is float and isinstance(value, int) and not isinstance(value, bool):
+            raise SettingError(where, f"must be a list of {len(args)}, got {value!r}")
+        return tuple(_convert(a, v, join(where, i)) for i, (a, v) in enumerate(zip(args, value, strict=True)))
+    if kind is float and _conforms(float, value):
         return float(value)
     if kind in (bool, int, float, str):
         if not _conforms(kind, value):
-            raise ValueError(f"{where} must be {_KIND_NAMES[kind]}, got {value!r}")
+            raise SettingError(where, f"must be {_KIND_NAMES[kind]}, got {value!r}")
         return value
     raise TypeError(f"{where}: settings of type {kind!r} cannot be read from a table")
 
@@ -195,47 +204,6 @@ def _plain(value: Any) -> Any:
     if isinstance(value, tuple):
         return [_plain(v) for v in value]
     return value
-
-
-def check_magnitudes(value: Any, where: str) -> None:
-    """Refuse numbers no float can hold (a 400-digit TOML integer) and tables or lists nested deeper
-    than ``MAX_DEPTH``, naming the key, before any arithmetic overflows or any recursion runs out
-    somewhere without a name. (It walks the data with a stack of its own: no recursion here.)"""
-    stack = [(value, where, 0)]
-    while stack:
-        item, at, depth = stack.pop()
-        if isinstance(item, (dict, list, tuple)):
-            if depth >= MAX_DEPTH:
-                raise ValueError(f"{at or 'the data'} nests deeper than {MAX_DEPTH} levels")
-            children = item.items() if isinstance(item, dict) else enumerate(item)
-            for key, child in children:
-                name = f"{at}[{key}]" if not isinstance(item, dict) else f"{at}.{key}" if at else str(key)
-                stack.append((child, name, depth + 1))
-        elif isinstance(item, int) and not isinstance(item, bool) and abs(item) > LARGEST_NUMBER:
-            raise ValueError(f"{at} must be a number of ordinary size, got a {len(str(abs(item)))}-digit integer")
-
-
-def read_toml(file: Path, error: type[ValueError] = ValueError, magnitudes: bool = True) -> tuple[str, dict[str, Any]]:
-    """A TOML file's text and data, every way it can be unreadable an ``error`` naming the file: not
-    UTF-8, not TOML, nested deeper than Python's parser reaches, and (``magnitudes``; a reader that
-    checks each table itself, to name the line, does without) nested deeper than ``MAX_DEPTH`` or
-    with numbers no float holds."""
-    try:
-        text = file.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise error(f"{file}: not UTF-8 text (byte {exc.start}: {exc.reason})") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise error(f"{file}: {exc}") from None
-    except RecursionError:
-        raise error(f"{file}: nests deeper than {MAX_DEPTH} levels") from None
-    try:
-        if magnitudes:
-            check_magnitudes(data, "")
-    except ValueError as exc:
-        raise error(f"{file}: {exc}") from None
-    return text, data
 
 
 def toml_text(tables: dict[str, Any]) -> str:

@@ -17,6 +17,7 @@ from typing import Any, NamedTuple
 
 from pepper_mj import pepper, settings
 from pepper_mj.actions import BODY_STEP_DEG
+from pepper_mj.checks import SettingError
 from pepper_mj.observation import Observation, offset_angles, theta_bearing_deg
 
 
@@ -138,7 +139,7 @@ class TaskConfig:
     def __post_init__(self) -> None:
         settings.check(self)
         if self.rewards not in REWARD_SETS:
-            raise ValueError(f"TaskConfig.rewards must be one of {', '.join(REWARD_SETS)}, got {self.rewards!r}")
+            raise SettingError("TaskConfig.rewards", f"must be one of {', '.join(REWARD_SETS)}, got {self.rewards!r}")
 
 
 DEFAULT_TASK = TaskConfig()

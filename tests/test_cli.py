@@ -121,7 +121,7 @@ def test_a_malformed_scene_file_names_line_and_key_and_runs_nothing(tmp_path: Pa
     bad.write_text('[[scene]]\nname = "x"\n[[scene.people]]\nazimuth_deg = 0\ndistance_m = 1\nheight = 2\n')
     out = tmp_path / "never.json"
     proc = run("evaluate", "--policy", "builtin:scripted", "--scenes", str(bad), "--json", str(out), "--no-progress")
-    assert proc.returncode == 2 and f"{bad}:6:" in proc.stderr and "'height'" in proc.stderr
+    assert proc.returncode == 2 and f"{bad}:6: scene[0].people[0].height: unknown key" in proc.stderr
     assert "Traceback" not in proc.stderr and not out.exists() and "evaluate" not in proc.stdout
 
 

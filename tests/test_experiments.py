@@ -42,20 +42,28 @@ def test_the_papers_configs_load_into_their_tables() -> None:
 
 
 @pytest.mark.parametrize("text, message", [
-    ("[network]\nhiden = [1, 2]\n", r"\[network\]: unknown key 'hiden' \(known: hidden, activation"),
-    ("[algorithm]\ngamma = \"high\"\n", r"\[algorithm\].gamma must be a number, got 'high'"),
-    ("[algorithm]\nlearning_rate = nan\n", "TrainConfig.learning_rate must be finite"),
-    ("[world.task]\nrewards = \"identity\"\n", "TaskConfig.rewards must be one of paper, who-to-greet"),
-    ("[world.sampler]\nnear_range_m = [0.55, 1.5]\n", "near_range_m must keep d below 0.5"),
-    ("[wrld]\nmax_episode_steps = 3\n", r"keys outside the tables.*wrld \(not a setting\)"),
-    ("[grid]\nhidden = [[4, 4]]\n", r"\[grid\] 'hidden' names no setting: use a path such as \"network.hidden\""),
+    ("[network]\nhiden = [1, 2]\n", r"bad.toml:2: network.hiden: unknown key \(known: hidden, activation"),
+    ("[algorithm]\ngamma = \"high\"\n", r"bad.toml:2: algorithm.gamma: must be a number, got 'high'"),
+    ("[algorithm]\nlearning_rate = nan\n", "bad.toml:2: algorithm.learning_rate: must be finite"),
+    ("[world.task]\nrewards = \"identity\"\n", "bad.toml:2: world.task.rewards: must be one of paper, who-to-greet"),
+    ("[world.sampler]\nnear_range_m = [0.55, 1.5]\n", "bad.toml:2: world.sampler.near_range_m: must keep d below"),
+    ("[wrld]\nmax_episode_steps = 3\n", r"bad.toml:1: wrld: keys outside the tables.*wrld \(not a setting\)"),
+    ("[grid]\nhidden = [[4, 4]]\n", r"bad.toml:2: grid.hidden: names no setting: use a path such as"),
     ('extends = "bad.toml"\n', "extends itself"),
 ])
 def test_a_bad_experiment_file_is_one_error_naming_the_table_and_key(tmp_path: Path, text: str, message: str) -> None:
+    """FILE:LINE: KEY: why, the grammar of every file a user writes."""
     bad = tmp_path / "bad.toml"
     bad.write_text(text)
     with pytest.raises(ValueError, match=message):
         load_experiment(bad)
+
+
+def test_a_mistake_in_the_file_an_experiment_extends_names_that_file(tmp_path: Path) -> None:
+    (tmp_path / "base.toml").write_text("[algorithm]\nepisodes = 20\ngamma = 7\n")
+    (tmp_path / "top.toml").write_text('extends = "base.toml"\n[network]\nhidden = [8, 4]\n')
+    with pytest.raises(ValueError, match=r"base.toml:3: algorithm.gamma: must be within \[0, 1\], got 7"):
+        load_experiment(tmp_path / "top.toml")
 
 
 FLAT = """name = "flat"

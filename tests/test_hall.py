@@ -43,10 +43,10 @@ def test_the_bundled_halls_load_and_the_format_page_shows_a_valid_one(tmp_path: 
 @pytest.mark.parametrize("change, line, message", [
     (("[10, 8], [0, 8], [0, 0]]", "[10, 8], [0, 8]]"), 4, "floor: the polygon is not closed"),
     (("from = [0, 2]\nto = [0, 4]\nrate", "from = [-1, 2]\nto = [0, 4]\nrate"), 15,
-     "entrance.from: the entrance 'street door' at [-1.0, 2.0] is not on the floor's edge (1.00 m away)"),
+     "entrance[0].from: the entrance 'street door' at [-1.0, 2.0] is not on the floor's edge (1.00 m away)"),
     (("at = [4.0, 5.5]", "at = [0.1, 5.5]"), 10, "pepper.at: Pepper at [0.1, 5.5] stands in or outside a wall"),
     (("at = [4.0, 5.5]", "at = [8.0, 6.5]"), 10, "pepper.at: Pepper at [8.0, 6.5] stands in the counter"),
-    (("rate_per_hour = 90", "rate_per_hour = -5"), 17, "entrance.rate_per_hour: the rate is negative (-5)"),
+    (("rate_per_hour = 90", "rate_per_hour = -5"), 17, "entrance[0].rate_per_hour: the rate is negative (-5)"),
     (("passer_by = 0.70", "passer_by = 0.60"), 35, "traffic: the shares of"),
 ])
 def test_a_bad_hall_file_is_one_line_naming_the_file_line_and_key(tmp_path, change, line, message) -> None:

@@ -143,7 +143,7 @@ def test_a_faces_pixel_width_at_distance_d_is_the_pinhole_projection(sim: Pepper
 
 
 @pytest.mark.parametrize("keys, message", [
-    (["rt60_s = -0.6"], "Room.rt60_s must be within [0, 3]"),
+    (["rt60_s = -0.6"], "scene[0].room.rt60_s: must be within [0, 3]"),
     (["rt60_s = 0.5", "size_m = [3, 3, 3]"], "does not hold person 0"),
 ])
 def test_a_bad_room_in_a_scene_file_is_one_line_naming_file_line_and_key(tmp_path, keys: list, message: str) -> None:

@@ -22,8 +22,8 @@ def _one_line(done: subprocess.CompletedProcess, text: str) -> None:
 
 
 @pytest.mark.parametrize("hidden, text", [
-    ("[100000000, 100000000]", "NetworkConfig.hidden must be within [1, 4096]"),
-    ("[5000, 10]", "NetworkConfig.hidden must be within [1, 4096]"),
+    ("[100000000, 100000000]", "network.hidden[0]: must be within [1, 4096]"),
+    ("[5000, 10]", "network.hidden[0]: must be within [1, 4096]"),
 ])
 def test_a_network_too_big_to_build_or_to_load_is_refused_with_the_config(tmp_path: Path, hidden: str,
                                                                           text: str) -> None:
@@ -41,7 +41,7 @@ def test_a_training_setting_too_big_to_hold_is_refused_with_the_config(tmp_path:
     config.write_text(f"[algorithm]\n{key} = {value}\n")
     done = subprocess.run([*PEPPER_MJ, "train", "--config", str(config), "--out", str(tmp_path / "run")],
                           capture_output=True, text=True, timeout=120)
-    _one_line(done, f"TrainConfig.{key} must be within")
+    _one_line(done, f"big.toml:2: algorithm.{key}: must be within")
 
 
 def _deep(levels: int) -> str:
@@ -72,9 +72,10 @@ def test_a_scene_dict_nested_thousands_deep_is_a_value_error() -> None:
 def test_strings_are_refused_as_sensor_numbers_in_a_file_and_a_dict(tmp_path: Path) -> None:
     scenes = tmp_path / "strings.toml"
     scenes.write_text('[[scene]]\nname = "quoted"\nexpected = "idle"\n[scene.sensors]\nsound_noise_deg = "10"\n')
-    with pytest.raises(ValueError, match=r"scene\[0\].sensors.sound_noise_deg must be a number or \[low, high\]"):
+    where = r"strings.toml:5: scene\[0\].sensors.sound_noise_deg"
+    with pytest.raises(ValueError, match=where + r": must be a number or \[low, high\]"):
         load_scene_file(scenes)
-    with pytest.raises(ValueError, match="sensors.sound_noise_deg must be a number"):
+    with pytest.raises(ValueError, match="sensors.sound_noise_deg: must be a number"):
         PanoramaEnv().reset(seed=0, options={"scene": {"sensors": {"sound_noise_deg": "10"}}})
 
 
@@ -104,7 +105,7 @@ def test_a_scene_file_that_is_not_utf8_is_named(tmp_path: Path) -> None:
 def test_control_characters_in_a_scene_name_are_refused(tmp_path: Path) -> None:
     scenes = tmp_path / "control.toml"
     scenes.write_text('[[scene]]\nname = "evil\\u001b[2Jname"\nexpected = "idle"\n')
-    with pytest.raises(ValueError, match="name must be a non-empty string of printable characters"):
+    with pytest.raises(ValueError, match=r"control.toml:2: scene\[0\].name: must be a non-empty string of printable"):
         load_scene_file(scenes)
 
 

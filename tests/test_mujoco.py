@@ -305,12 +305,12 @@ def test_servo_speeds_respect_peppers_limits(env: MujocoEnv) -> None:
 def test_scene_specs_are_validated_naming_the_key(env: MujocoEnv) -> None:
     bad = [
         ({"people": [{"azimuth_deg": 0, "distance_m": -1}]}, "people[0].distance_m"),
-        ({"people": [{"azimuth_deg": 0}]}, "people[0].distance_m is required"),
-        ({"people": [{"azimuth_deg": 0, "distance_m": 1, "hair": "red"}]}, "unknown key 'hair'"),
+        ({"people": [{"azimuth_deg": 0}]}, "people[0].distance_m: is required"),
+        ({"people": [{"azimuth_deg": 0, "distance_m": 1, "hair": "red"}]}, "people[0].hair: unknown key"),
         ({"sounds": [{"azimuth_deg": float("nan")}]}, "sounds[0].azimuth_deg"),
         ({"obstacles": [{"center": [1, 0], "size": [1, 1, 1]}]}, "obstacles[0].center"),
         ({"obstacles": [{"center": [1, 0, 0], "size": [1, 0, 1]}]}, "obstacles[0].size[1]"),
-        ({"crowd": []}, "unknown key 'crowd'"),
+        ({"crowd": []}, "scene.crowd: unknown key"),
         ({"people": [{"azimuth_deg": 0, "distance_m": 1, "speaking": "yes"}]}, "speaking"),
         ({"people": [{"azimuth_deg": a, "distance_m": 2} for a in range(5)]}, "at most 4 people"),
     ]
@@ -380,7 +380,7 @@ def test_people_walk_along_waypoints_and_then_face_the_robot() -> None:
 
 def test_waypoints_are_validated() -> None:
     env = MujocoEnv()
-    with pytest.raises(ValueError, match="speed_mps must be positive"):
+    with pytest.raises(ValueError, match="speed_mps: must be positive"):
         env.reset(options={"scene": {"people": [{"azimuth_deg": 0, "distance_m": 2, "waypoints": [[0, 1]]}]}})
     with pytest.raises(ValueError, match=r"waypoints\[0\]"):
         env.reset(options={"scene": {"people": [{"azimuth_deg": 0, "distance_m": 2, "waypoints": [[0]],

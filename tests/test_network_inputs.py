@@ -142,7 +142,7 @@ def test_with_last_move_a_wait_keeps_the_memory_so_a_still_world_keeps_waiting(t
     assert net.architecture()["last_move"] is True and "last_move" not in plain.nets[0].architecture()
     with pytest.raises(ValueError, match="last_move"):
         QNetwork(inputs=7, last_move=True)
-    with pytest.raises(ValueError, match="NetworkConfig.last_move says what the last-action input remembers"):
+    with pytest.raises(ValueError, match="NetworkConfig.last_move: says what the last-action input remembers"):
         NetworkConfig(last_move=True)
 
     trainer = Trainer(tiny(world__task__voice_cue=True, network__last_action=True, network__last_move=True,

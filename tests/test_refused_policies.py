@@ -107,8 +107,9 @@ def test_bad_input_is_one_line_naming_what_is_wrong(tmp_path: Path) -> None:
     for command, expected in (
         (["evaluate", "--policy", str(text)], "not a checkpoint"),
         (["evaluate", "--policy", "builtin:scripted", "--scenes", str(scene)],
-         "huge.toml:4: scene[0].people[0].azimuth_deg must be a number of ordinary size"),
-        (["train", "--config", str(config), "--out", str(tmp_path / "run")], "episodes must be a number of ordinary"),
+         "huge.toml:4: scene[0].people[0].azimuth_deg: must be a number of ordinary size"),
+        (["train", "--config", str(config), "--out", str(tmp_path / "run")],
+         "huge_config.toml:2: episodes: must be a number of ordinary"),
         (["evaluate", "--policy", "builtin:scripted", "--seed", "9" * 30], "argument --seed"),
         (["evaluate", "--policy", "builtin:scripted", "--episodes-per-scenario", "9" * 20],
          "argument --episodes-per-scenario"),
@@ -119,7 +120,7 @@ def test_bad_input_is_one_line_naming_what_is_wrong(tmp_path: Path) -> None:
     assert not (tmp_path / "run").exists()
     from pepper_mj.worlds.panorama import PanoramaEnv
 
-    with pytest.raises(ValueError, match=r"scene.people\[0\].distance_m must be a number of ordinary size"):
+    with pytest.raises(ValueError, match=r"scene.people\[0\].distance_m: must be a number of ordinary size"):
         PanoramaEnv().reset(options={"scene": {"people": [{"azimuth_deg": 0, "distance_m": int(huge)}]}})
 
 
@@ -138,10 +139,10 @@ def test_an_unusable_gl_backend_is_one_line_before_any_evaluation(tmp_path: Path
 
 
 @pytest.mark.parametrize("table, key, value, message", [
-    ("network", "hidden", [True, True], r"\[network\].hidden\[0\] must be an integer"),
-    ("network", "hidden", [0, 8], r"NetworkConfig.hidden must be within \[1, 4096\]"),
-    ("run", "eval_episodes_per_scenario", 0, r"RunConfig.eval_episodes_per_scenario must be within \[1, "),
-    ("world.task", "rewards", "identity", "TaskConfig.rewards must be one of paper, who-to-greet"),
+    ("network", "hidden", [True, True], r"config.network.hidden\[0\]: must be an integer"),
+    ("network", "hidden", [0, 8], r"config.network.hidden\[0\]: must be within \[1, 4096\]"),
+    ("run", "eval_episodes_per_scenario", 0, r"config.run.eval_episodes_per_scenario: must be within \[1, "),
+    ("world.task", "rewards", "identity", "config.world.task.rewards: must be one of paper, who-to-greet"),
 ])
 def test_odd_training_configs_are_refused(table: str, key: str, value, message: str) -> None:
     from pepper_mj_training.config import experiment_from_tables

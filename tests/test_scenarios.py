@@ -114,9 +114,9 @@ def test_sampler_config_is_validated() -> None:
         SamplerConfig(near_probability=math.nan)
     with pytest.raises(ValueError, match="height_m"):
         SamplerConfig(height_m=(1.9, 1.5))
-    with pytest.raises(ValueError, match="near_range_m must keep d below 0.5"):
+    with pytest.raises(ValueError, match="near_range_m: must keep d below 0.5"):
         SamplerConfig(near_range_m=(0.5, 1.6))
-    with pytest.raises(ValueError, match="far_range_m must keep d above 0.5"):
+    with pytest.raises(ValueError, match="far_range_m: must keep d above 0.5"):
         SamplerConfig(far_range_m=(1.4, 2.0))
     with pytest.raises(ValueError, match="fits the view"):  # a half-metre figure at the sonar's foot
         sample_scene(4, np.random.default_rng(0), SamplerConfig(height_m=(0.5, 0.5), near_range_m=(0.3, 0.3),

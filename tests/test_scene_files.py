@@ -33,13 +33,13 @@ def test_the_scenario_library_loads() -> None:
     "text, line, message",
     [
         ('[[scene]]\nname = "a"\n[[scene.people]]\nazimuth_deg = 0\ndistance_m = 1\nhair = "red"\n', 6,
-         "unknown key 'hair'"),
+         "scene[0].people[0].hair: unknown key"),
         ('[[scene]]\nname = "a"\n[[scene.people]]\nazimuth_deg = 0\ndistance_m = -2\n', 5, "people[0].distance_m"),
         ('[[scene]]\nname = "a"\n\n[[scene]]\nname = "b"\nexpected = "dance"\n', 6, "expected"),
-        ('[[scene]]\nname = "a"\ncolour = 1\n', 3, "unknown key 'colour'"),
+        ('[[scene]]\nname = "a"\ncolour = 1\n', 3, "scene[0].colour: unknown key"),
         ('[[scene]]\nname = "a"\n[[scene.people]]\nazimuth_deg = [10, 0]\ndistance_m = 1\n', 4, "low <= high"),
-        ('[[scene]]\nname = "a"\n[scene.sensors]\nsound_noise_deg = -3\n', 1, "sensors"),
-        ('[[scene]]\nname = "a"\nscenario = 9\n', 1, "unknown scenario"),
+        ('[[scene]]\nname = "a"\n[scene.sensors]\nsound_noise_deg = -3\n', 4, "sensors.sound_noise_deg: must be"),
+        ('[[scene]]\nname = "a"\nscenario = 9\n', 3, "scene[0].scenario: unknown scenario"),
         ('[[scene]]\nname = "a"\n[[scene]]\nname = "a"\n', 4, "repeats"),
         ('[[scene]]\nname = "a\n', 2, "line 2"),
     ],
@@ -70,11 +70,11 @@ def test_a_scene_dict_takes_the_keys_of_a_scene_file() -> None:
 
 
 @pytest.mark.parametrize("scene, message", [
-    ({"people": [{"azimuth_deg": 0, "distance_m": 1.2}], "target": 1}, r"scene.target must be a person index 0..0"),
-    ({"sounds": [{"azimuth_deg": 40}], "target": 0}, r"scene.target names person 0, but the scene has no people"),
-    ({"people": [{"azimuth_deg": 0, "distance_m": 1.2}], "target": "her"}, r"scene.target must be a person index"),
-    ({"scenario": 2, "target": 0}, r"scene.scenario .* cannot be combined"),
-    ({"sensors": {"sound_noise_deg": [10, 5]}}, r"scene.sensors.sound_noise_deg range"),
+    ({"people": [{"azimuth_deg": 0, "distance_m": 1.2}], "target": 1}, r"scene.target: must be a person index 0..0"),
+    ({"sounds": [{"azimuth_deg": 40}], "target": 0}, r"scene.target: names person 0, but the scene has no people"),
+    ({"people": [{"azimuth_deg": 0, "distance_m": 1.2}], "target": "her"}, r"scene.target: must be a person index"),
+    ({"scenario": 2, "target": 0}, r"scene.scenario: .* cannot be combined"),
+    ({"sensors": {"sound_noise_deg": [10, 5]}}, r"scene.sensors.sound_noise_deg: must be a range"),
 ])
 def test_bad_targets_in_a_scene_dict_name_the_key(scene: dict, message: str) -> None:
     from pepper_mj.worlds.panorama import PanoramaEnv
@@ -93,8 +93,8 @@ def test_bad_targets_and_families_are_one_line_errors_with_nothing_run(tmp_path:
     empty.write_text('[[scene]]\nname = "a"\ntarget = 0\n[[scene.sounds]]\nazimuth_deg = 40\n')
     out = tmp_path / "out.json"
     for args, text in (
-        (["--scenes", str(bad)], "bad.toml:3: scene[0].target must be a person index 0..0, got 3"),
-        (["--scenes", str(empty)], "empty.toml:3: scene[0].target names person 0, but the scene has no people"),
+        (["--scenes", str(bad)], "bad.toml:3: scene[0].target: must be a person index 0..0, got 3"),
+        (["--scenes", str(empty)], "empty.toml:3: scene[0].target: names person 0, but the scene has no people"),
         (["--scenes", "lobby", "--family", "ballroom"], "unknown family 'ballroom'"),
         (["--scenes", "lobbby"], "unknown scene file 'lobbby'"),
     ):
@@ -110,16 +110,17 @@ def test_numpy_numbers_are_numbers_and_odd_values_are_errors() -> None:
     scene = scene_from_dict({"people": [{"azimuth_deg": np.float32(10.0), "distance_m": np.int64(2)}],
                              "obstacles": [{"center": np.array([1.0, 0.0, 0.5]), "size": [0.1, 0.1, 0.1]}]})
     assert scene.people[0].azimuth_deg == 10.0 and scene.obstacles[0].center == (1.0, 0.0, 0.5)
-    for bad, message in (({"expected": []}, "expected must be one of"),
-                         ({"people": [{"azimuth_deg": np.bool_(True), "distance_m": 1}]}, "finite number")):
+    for bad, message in (({"expected": []}, "scene.expected: must be one of"),
+                         ({"people": [{"azimuth_deg": np.bool_(True), "distance_m": 1}]},
+                          r"scene.people\[0\].azimuth_deg: must be a number")):
         with pytest.raises(ValueError, match=message):
             scene_from_dict(bad)
 
 
 @pytest.mark.parametrize("text, line, message", [
     ('[[scene]]\nname = "a"\n[[scene.people]]\nazimuth_deg = 0\ndistance_m = [0.1, 3.0]\n', 5,
-     "distance_m must be within [0.3, 20], got 0.1"),  # a random draw would pass most of the time
-    ('[[scene]]\nname = "a"\n' + '[[scene.sounds]]\nazimuth_deg = 0\n' * 3, 1, "at most 2 sounds"),
+     "distance_m: must be within [0.3, 20], got 0.1"),  # a random draw would pass most of the time
+    ('[[scene]]\nname = "a"\n' + '[[scene.sounds]]\nazimuth_deg = 0\n' * 3, 3, "at most 2 sounds"),
 ])
 def test_ranges_are_checked_by_their_bounds_and_scene_sizes_at_load(tmp_path: Path, text: str, line: int,
                                                                      message: str) -> None:

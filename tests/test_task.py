@@ -232,7 +232,7 @@ VOICE_TASK = TaskConfig(voice_cue=True, rewards="who-to-greet")
 def test_rewards_are_chosen_by_name_and_an_unknown_name_is_refused() -> None:
     assert tuple(REWARDS) == REWARD_SETS == ("paper", "who-to-greet")
     assert DEFAULT_TASK.rewards == "paper"
-    with pytest.raises(ValueError, match="TaskConfig.rewards must be one of paper, who-to-greet"):
+    with pytest.raises(ValueError, match="TaskConfig.rewards: must be one of paper, who-to-greet"):
         TaskConfig(rewards="identity")
 
 

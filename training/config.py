@@ -32,6 +32,7 @@ from typing import Any
 from pepper_mj_training.old_forms import MOVED, convert_old, moved
 
 from pepper_mj import settings
+from pepper_mj.checks import SettingError, in_file, join, read_toml
 from pepper_mj.qnetwork import NetworkConfig
 from pepper_mj.worlds.panorama import PanoramaConfig
 
@@ -80,11 +81,11 @@ class TrainConfig:
     def __post_init__(self) -> None:
         settings.check(self)
         if self.loss not in LOSSES:
-            raise ValueError(f"TrainConfig.loss must be one of {', '.join(LOSSES)}, got {self.loss!r}")
+            raise SettingError("TrainConfig.loss", f"must be one of {', '.join(LOSSES)}, got {self.loss!r}")
         if self.epsilon_end > self.epsilon_start:
-            raise ValueError("TrainConfig needs epsilon_end <= epsilon_start")
+            raise SettingError("TrainConfig", "needs epsilon_end <= epsilon_start")
         if self.learning_starts < self.batch_size or self.buffer_size < self.batch_size:
-            raise ValueError("TrainConfig needs learning_starts and buffer_size of at least batch_size")
+            raise SettingError("TrainConfig", "needs learning_starts and buffer_size of at least batch_size")
 
 
 @dataclass(frozen=True)
@@ -173,61 +174,73 @@ def _refuse_old(data: dict[str, Any], where: str, allowed: tuple[str, ...] = ())
     """Refuse a file of an old form, naming where each key went."""
     flat = [key for key in data if key not in ("name", *TABLES, *allowed)]
     if flat:
-        raise ValueError(f"{where}: {moved(flat)}")
+        raise SettingError(join(where, flat[0]), moved(flat))
     algorithm = data.get("algorithm", {})
     keys = algorithm if isinstance(algorithm, dict) else {}
     old = [f"algorithm.{key}" for key in keys if f"algorithm.{key}" in MOVED]
     if old:
         places = ", ".join("[{}] {} -> [{}] {}".format(*path.split("."), *MOVED[path].split(".")) for path in old)
-        raise ValueError(f"{where}: the run's cadence and its start have tables of their own ({places}); "
-                         "`pepper-mj train --convert FILE` prints the file in the current tables (docs/training.md)")
+        raise SettingError(join(where, old[0]), f"the run's cadence and its start have tables of their own "
+                           f"({places}); `pepper-mj train --convert FILE` prints the file in the current tables "
+                           "(docs/training.md)")
 
 
-def experiment_from_tables(data: dict[str, Any], where: str) -> Experiment:
-    """An experiment from an experiment file's tables (``extends`` and ``[grid]`` already resolved)."""
+def experiment_from_tables(data: dict[str, Any], where: str = "") -> Experiment:
+    """An experiment from an experiment file's tables (``extends`` and ``[grid]`` already resolved); a
+    mistake is a :class:`~pepper_mj.checks.SettingError` at its key path under ``where``."""
     _refuse_old(data, where)
     name = data.get("name", "run")
     if not isinstance(name, str) or not name:
-        raise ValueError(f"{where}: name must be a non-empty string, got {name!r}")
-    tables = {table: settings.from_table(cls, data.get(table, {}), f"{where} [{table}]")
-              for table, cls in TABLES.items()}
+        raise SettingError(join(where, "name"), f"must be a non-empty string, got {name!r}")
+    tables = {table: settings.from_table(cls, data.get(table, {}), join(where, table)) for table, cls in TABLES.items()}
     return Experiment(name, **tables)
 
 
 def load_experiment(path: str | Path) -> list[Experiment]:
-    """All runs an experiment file describes: one, or one per ``[grid]`` combination."""
+    """All runs an experiment file describes: one, or one per ``[grid]`` combination; a mistake is one
+    line naming the file (or the file it extends), the line and the key."""
     file = Path(path)
-    data = _read(file, ())
-    data.setdefault("name", file.stem)
-    _refuse_old(data, str(file), allowed=("grid",))
+    sources: list[tuple[Path, str]] = []
+    data = _read(file, (), sources)
+    try:
+        return _runs(data, file.stem)
+    except SettingError as exc:
+        raise in_file(exc, sources) from None
+
+
+def _runs(data: dict[str, Any], stem: str) -> list[Experiment]:
+    data.setdefault("name", stem)
+    _refuse_old(data, "", allowed=("grid",))
     if not isinstance(data["name"], str) or not data["name"]:
-        raise ValueError(f"{file}: name must be a non-empty string, got {data['name']!r}")
+        raise SettingError("name", f"must be a non-empty string, got {data['name']!r}")
     grid = data.pop("grid", None)
     if grid is None:
-        return [experiment_from_tables(data, str(file))]
-    axes = _grid_axes(grid, str(file))
+        return [experiment_from_tables(data)]
+    axes = _grid_axes(grid)
     runs = []
     for values in itertools.product(*axes.values()):
         combo = dict(zip(axes, values, strict=True))
         tables = _with_paths(data, combo)
         tables["name"] = _run_name(data["name"], combo)
-        runs.append(experiment_from_tables(tables, f"{file} [grid]"))
+        runs.append(experiment_from_tables(tables))
     return runs
 
 
-def _read(file: Path, seen: tuple[Path, ...]) -> dict[str, Any]:
-    """A file's tables, on top of the file it ``extends``."""
+def _read(file: Path, seen: tuple[Path, ...], sources: list[tuple[Path, str]]) -> dict[str, Any]:
+    """A file's tables, on top of the file it ``extends``; each file's text goes into ``sources``."""
     if not file.is_file():
         raise ValueError(f"config file {file} does not exist")
     if file.resolve() in seen:
         raise ValueError(f"{file}: extends itself (through {' -> '.join(str(s) for s in seen)})")
-    _, data = settings.read_toml(file)
+    text, data = read_toml(file)
+    sources.append((file, text))
     base = data.pop("extends", None)
     if base is None:
         return data
     if not isinstance(base, str):
-        raise ValueError(f"{file}: extends must be the path of another experiment file, got {base!r}")
-    parent = _read(file.parent / base, (*seen, file.resolve()))
+        raise in_file(SettingError("extends", f"must be the path of another experiment file, got {base!r}"),
+                      [(file, text)])
+    parent = _read(file.parent / base, (*seen, file.resolve()), sources)
     parent.pop("name", None)
     return _merged(parent, data)
 
@@ -239,10 +252,10 @@ def _merged(base: dict[str, Any], top: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def _grid_axes(grid: Any, where: str) -> dict[str, list[Any]]:
+def _grid_axes(grid: Any) -> dict[str, list[Any]]:
     """``[grid]``'s axes by path (``"network.hidden"``), in the file's order."""
     if not isinstance(grid, dict) or not grid:
-        raise ValueError(f"{where}: [grid] must map setting paths to non-empty lists of values")
+        raise SettingError("grid", "must map setting paths to non-empty lists of values")
     axes: dict[str, list[Any]] = {}
 
     def walk(table: dict[str, Any], prefix: str) -> None:
@@ -253,13 +266,13 @@ def _grid_axes(grid: Any, where: str) -> dict[str, list[Any]]:
             elif isinstance(value, list) and value:
                 axes[path] = value
             else:
-                raise ValueError(f"{where}: [grid] {path} must be a non-empty list of values, got {value!r}")
+                raise SettingError(f"grid.{path}", f"must be a non-empty list of values, got {value!r}")
 
     walk(grid, "")
     for path in axes:
         if path.split(".")[0] not in TABLES or "." not in path:
-            raise ValueError(f"{where}: [grid] {path!r} names no setting: use a path such as \"network.hidden\" "
-                             f"(tables: {', '.join(TABLES)})")
+            raise SettingError(f"grid.{path}", "names no setting: use a path such as \"network.hidden\" "
+                               f"(tables: {', '.join(TABLES)})")
     return axes
 
 
@@ -271,7 +284,7 @@ def _with_paths(data: dict[str, Any], combo: dict[str, Any]) -> dict[str, Any]:
         for parent in parents:
             table = table.setdefault(parent, {})
             if not isinstance(table, dict):
-                raise ValueError(f"[grid] {path}: {parent} is not a table")
+                raise SettingError(f"grid.{path}", f"{parent} is not a table")
         table[key] = value
     return tables
 
@@ -292,6 +305,9 @@ def experiment_toml(experiment: Experiment) -> str:
 
 def experiment_from_meta(data: dict[str, Any], where: str) -> Experiment:
     """The experiment a checkpoint's metadata (or a run folder's config.toml) records, of any form
-    (an old one is read through :func:`convert_old`)."""
-    return experiment_from_tables(convert_old(data, where), where)
+    (an old one is read through :func:`convert_old`); ``where`` names the checkpoint in a mistake."""
+    try:
+        return experiment_from_tables(convert_old(data, where))
+    except SettingError as exc:
+        raise ValueError(f"{where}: {exc}") from None
 

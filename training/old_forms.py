@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from pepper_mj import settings
+from pepper_mj.checks import read_toml
 from pepper_mj.scenes.paper import DEFAULT_SAMPLER
 
 MOVED = {"algorithm.eval_every": "run.eval_every",
@@ -135,7 +136,7 @@ def convert_file(path: Path) -> str:
     """An experiment file of an old form, in the current tables, as TOML text (``pepper-mj train --convert``)."""
     if not path.is_file():
         raise ValueError(f"config file {path} does not exist")
-    _, data = settings.read_toml(path)
+    _, data = read_toml(path)
     tables = convert_old(data, str(path))
     grid = tables.pop("grid", None)
     text = settings.toml_text(tables)

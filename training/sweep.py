@@ -24,7 +24,7 @@ from pepper_mj_training.config import Experiment, experiment_from_meta, load_exp
 from pepper_mj_training.trainer import Trainer
 from tqdm.auto import tqdm
 
-from pepper_mj import settings
+from pepper_mj.checks import read_toml
 from pepper_mj.engines import Engine
 from pepper_mj.evaluation import evaluate
 from pepper_mj.files import FolderLock, atomic_write_text
@@ -83,7 +83,7 @@ def _finished_runs(out: Path) -> dict[str, Path]:
     finished = {}
     for done in sorted(out.glob("*/evaluation.json")):
         try:  # a run's config.toml, written by the trainer of its day: of any form
-            cfg = experiment_from_meta(settings.read_toml(done.parent / "config.toml")[1], str(done.parent))
+            cfg = experiment_from_meta(read_toml(done.parent / "config.toml")[1], str(done.parent))
         except (ValueError, OSError):
             continue  # not a run folder of ours: leave it alone
         finished.setdefault(_run_key(cfg), done.parent)

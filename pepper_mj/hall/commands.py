@@ -6,24 +6,12 @@ import argparse
 import json
 from pathlib import Path
 
-from pepper_mj.arguments import engine, engine_arguments, hearing_arguments, hearing_world, seed
+from pepper_mj.arguments import engine, engine_arguments, hearing_arguments, hearing_world, hours, seed
 from pepper_mj.files import FolderLock, atomic_write_text, check_output, check_unlocked, staged_folder
 from pepper_mj.hall.hall_files import bundled_halls, load_hall
 from pepper_mj.hall.report import report_md, timeline_png, video
 from pepper_mj.policy import load
 from pepper_mj.work import WORKER
-
-MAX_HOURS = 1000.0
-
-
-def hours(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of hours, got {text!r}") from None
-    if not 0.0 < value <= MAX_HOURS:
-        raise argparse.ArgumentTypeError(f"expected hours above 0 and at most {MAX_HOURS:g}, got {text!r}")
-    return value
 
 
 def add_hall_command(sub) -> None:

@@ -1,23 +1,23 @@
 """Hall files: a hall's floor, doors, furniture, Pepper's station, its traffic and its acoustics.
 
 A hall file (docs/hall-files.md) is TOML in the hall's own metres (x, y on the
-floor). It is read and checked as a whole; a mistake is one line naming the
-file, the line and the key: a floor polygon that is not closed, a door off the
+floor). It is read and checked as a whole, with the grammar of every file a
+user writes (:mod:`pepper_mj.checks`); a mistake is one line naming the file,
+the line and the key: a floor polygon that is not closed, a door off the
 floor's edge, Pepper inside a wall or a piece of furniture, a negative rate.
 """
 
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from pepper_mj.checks import SettingError, in_file, number, read_toml
 from pepper_mj.files import bundled_files, named_file
 from pepper_mj.hall.visitors import KINDS
 from pepper_mj.hearing.room import Room
-from pepper_mj.settings import read_toml
 
 Point = tuple[float, float]
 
@@ -161,63 +161,46 @@ def load_hall(value: str | Path) -> Hall:
     """The hall a file (or a bundled name: shop, corridor, museum) describes, checked as a whole."""
     file = named_file(value, bundled_halls(), HallFileError, "hall file")
     text, data = read_toml(file, HallFileError)
-    reader = _Reader(file, text)
-    return reader.hall(data)
+    try:
+        return _Reader(file).hall(data)
+    except SettingError as exc:
+        raise in_file(exc, [(file, text)], HallFileError) from None
 
 
 class _Reader:
-    """Checks a hall file's tables and names the line of the key at fault."""
+    """Checks a hall file's tables; a mistake is a :class:`~pepper_mj.checks.SettingError` at its key path."""
 
     TOP = {"name", "floor", "height_m", "rt60_s", "noise_db", "pepper", "entrance", "exit", "furniture", "traffic"}
 
-    def __init__(self, file: Path, text: str) -> None:
-        self.file, self.lines = file, text.splitlines()
-
-    def fail(self, key: str, message: str, table: str | None = None, index: int = 0) -> HallFileError:
-        return HallFileError(f"{self.file}:{self._line(key, table, index)}: {key}: {message}")
-
-    def _line(self, key: str, table: str | None, index: int) -> int:
-        """The line of ``key`` in the ``index``-th ``[table]`` / ``[[table]]`` (None: the top level)."""
-        current, seen = None, -1
-        leaf = key.rsplit(".", 1)[-1]
-        for number, line in enumerate(self.lines, start=1):
-            header = re.match(r"^\s*\[\[?\s*([\w.]+)\s*\]\]?", line)
-            if header:
-                current = header.group(1)
-                seen += current == table
-                if current == table and seen == index and key == table:
-                    return number
-                continue
-            if current == table and (table is None or seen == index) and re.match(rf"^\s*{leaf}\s*=", line):
-                return number
-        return 1
+    def __init__(self, file: Path) -> None:
+        self.file = file
 
     def hall(self, data: dict[str, Any]) -> Hall:
         for key in data:
             if key not in self.TOP:
-                raise self.fail(key, f"unknown key (use {', '.join(sorted(self.TOP))})")
+                raise SettingError(key, f"unknown key (use {', '.join(sorted(self.TOP))})")
         floor = self.polygon(data.get("floor"))
         pepper_table = self.table(data, "pepper")
-        pepper = self.point(pepper_table.get("at"), "pepper.at", "pepper")
-        facing = self.number(pepper_table.get("facing_deg", 0.0), "pepper.facing_deg", "pepper", -360.0, 360.0)
+        pepper = self.point(pepper_table.get("at"), "pepper.at")
+        facing = number(pepper_table.get("facing_deg", 0.0), "pepper.facing_deg", -360.0, 360.0)
         entrances = tuple(self.door(t, i, "entrance", floor) for i, t in enumerate(self.tables(data, "entrance")))
         exits = tuple(self.door(t, i, "exit", floor) for i, t in enumerate(self.tables(data, "exit")))
         if not entrances or not exits:
-            raise self.fail("entrance" if not entrances else "exit", "a hall needs at least one entrance and one exit")
+            raise SettingError("exit" if entrances else "entrance", "a hall needs at least one entrance and one exit")
         furniture = tuple(self.furniture(t, i, floor) for i, t in enumerate(self.tables(data, "furniture")))
         if not inside(floor, pepper) or edge_distance(floor, pepper) < PEPPER_CLEARANCE_M:
-            raise self.fail("pepper.at", f"Pepper at {list(pepper)} stands in or outside a wall (it needs "
-                            f"{PEPPER_CLEARANCE_M} m of floor around it)", "pepper")
+            raise SettingError("pepper.at", f"Pepper at {list(pepper)} stands in or outside a wall (it needs "
+                               f"{PEPPER_CLEARANCE_M} m of floor around it)")
         for item in furniture:
             if box_distance(item, pepper) < PEPPER_CLEARANCE_M:
-                raise self.fail("pepper.at", f"Pepper at {list(pepper)} stands in the {item.name}", "pepper")
+                raise SettingError("pepper.at", f"Pepper at {list(pepper)} stands in the {item.name}")
         return Hall(
             name=self.text(data.get("name", self.file.stem), "name"),
-            floor=floor, pepper=pepper, facing_deg=facing, entrances=entrances, exits=exits, furniture=furniture,
-            traffic=self.traffic(self.table(data, "traffic")),
-            height_m=self.number(data.get("height_m", 3.0), "height_m", None, 2.0, 30.0),
-            rt60_s=self.number(data.get("rt60_s", 0.0), "rt60_s", None, 0.0, 5.0),
-            noise_db=self.number(data.get("noise_db", 40.0), "noise_db", None, 0.0, 90.0),
+            floor=floor, pepper=pepper, facing_deg=float(facing), entrances=entrances, exits=exits,
+            furniture=furniture, traffic=self.traffic(self.table(data, "traffic")),
+            height_m=float(number(data.get("height_m", 3.0), "height_m", 2.0, 30.0)),
+            rt60_s=float(number(data.get("rt60_s", 0.0), "rt60_s", 0.0, 5.0)),
+            noise_db=float(number(data.get("noise_db", 40.0), "noise_db", 0.0, 90.0)),
             source=str(self.file),
         )
 
@@ -225,101 +208,95 @@ class _Reader:
     def table(self, data: dict[str, Any], key: str) -> dict[str, Any]:
         value = data.get(key, {})
         if not isinstance(value, dict):
-            raise self.fail(key, "must be a table")
+            raise SettingError(key, "must be a table")
         return value
 
     def tables(self, data: dict[str, Any], key: str) -> list[dict[str, Any]]:
         value = data.get(key, [])
         if not isinstance(value, list) or not all(isinstance(t, dict) for t in value):
-            raise self.fail(key, f"must be [[{key}]] tables")
+            raise SettingError(key, f"must be [[{key}]] tables")
         return value
 
     def text(self, value: Any, key: str) -> str:
         if not isinstance(value, str) or not value.strip():
-            raise self.fail(key, "must be a non-empty string")
+            raise SettingError(key, "must be a non-empty string")
         return value
 
-    def number(self, value: Any, key: str, table: str | None, low: float, high: float, index: int = 0) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not low <= value <= high:
-            raise self.fail(key, f"must be a number in {low:g}..{high:g}, got {value!r}", table, index)
-        return float(value)
-
-    def point(self, value: Any, key: str, table: str | None, index: int = 0) -> Point:
-        if (not isinstance(value, list) or len(value) != 2
-                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and abs(v) < 1e4 for v in value)):
-            raise self.fail(key, f"must be a point [x, y] in metres, got {value!r}", table, index)
-        return (float(value[0]), float(value[1]))
+    def point(self, value: Any, key: str) -> Point:
+        if not isinstance(value, list) or len(value) != 2:
+            raise SettingError(key, f"must be a point [x, y] in metres, got {value!r}")
+        x, y = (float(number(v, f"{key}[{i}]", -1e4, 1e4)) for i, v in enumerate(value))
+        return (x, y)
 
     def polygon(self, value: Any) -> tuple[Point, ...]:
         if not isinstance(value, list) or len(value) < 4:
-            raise self.fail("floor", "must list the floor's corners [[x, y], ...], the first repeated at the end")
-        points = tuple(self.point(v, "floor", None) for v in value)
+            raise SettingError("floor", "must list the floor's corners [[x, y], ...], the first repeated at the end")
+        points = tuple(self.point(v, f"floor[{i}]") for i, v in enumerate(value))
         if points[0] != points[-1]:
-            raise self.fail("floor", f"the polygon is not closed: it ends at {list(points[-1])}, not at its first "
-                            f"corner {list(points[0])}")
+            raise SettingError("floor", f"the polygon is not closed: it ends at {list(points[-1])}, not at its first "
+                               f"corner {list(points[0])}")
         area = 0.5 * sum(x0 * y1 - x1 * y0 for (x0, y0), (x1, y1) in zip(points, points[1:], strict=False))
         if abs(area) < 1.0:
-            raise self.fail("floor", f"the floor's area is {abs(area):.2g} m^2: at least 1 m^2")
+            raise SettingError("floor", f"the floor's area is {abs(area):.2g} m^2: at least 1 m^2")
         return points
 
     def door(self, table: dict[str, Any], index: int, kind: str, floor: tuple[Point, ...]) -> Door:
+        at = f"{kind}[{index}]"
         allowed = {"name", "from", "to"} | ({"rate_per_hour"} if kind == "entrance" else set())
         for key in table:
             if key not in allowed:
-                raise self.fail(key, f"unknown key in [[{kind}]] (use {', '.join(sorted(allowed))})", kind, index)
-        name = self.text(table.get("name", f"{kind} {index + 1}"), f"{kind}.name")
-        start = self.point(table.get("from"), f"{kind}.from", kind, index)
-        end = self.point(table.get("to"), f"{kind}.to", kind, index)
+                raise SettingError(f"{at}.{key}", f"unknown key in [[{kind}]] (use {', '.join(sorted(allowed))})")
+        name = self.text(table.get("name", f"{kind} {index + 1}"), f"{at}.name")
+        start = self.point(table.get("from"), f"{at}.from")
+        end = self.point(table.get("to"), f"{at}.to")
         for key, point in (("from", start), ("to", end)):
             if edge_distance(floor, point) > DOOR_TOLERANCE_M:
-                raise self.fail(f"{kind}.{key}", f"the {kind} {name!r} at {list(point)} is not on the floor's edge "
-                                f"({edge_distance(floor, point):.2f} m away)", kind, index)
+                raise SettingError(f"{at}.{key}", f"the {kind} {name!r} at {list(point)} is not on the floor's edge "
+                                   f"({edge_distance(floor, point):.2f} m away)")
         if math.dist(start, end) < 0.6:
-            raise self.fail(f"{kind}.to", f"the {kind} {name!r} is {math.dist(start, end):.2f} m wide: at least "
-                            "0.6 m", kind, index)
+            raise SettingError(f"{at}.to", f"the {kind} {name!r} is {math.dist(start, end):.2f} m wide: at least 0.6 m")
         rate = 0.0
         if kind == "entrance":
             value = table.get("rate_per_hour")
             if isinstance(value, (int, float)) and not isinstance(value, bool) and value < 0:
-                raise self.fail("entrance.rate_per_hour", f"the rate is negative ({value!r})", kind, index)
-            rate = self.number(value, "entrance.rate_per_hour", kind, 0.0, MAX_RATE_PER_HOUR, index)
+                raise SettingError(f"{at}.rate_per_hour", f"the rate is negative ({value!r})")
+            rate = float(number(value, f"{at}.rate_per_hour", 0.0, MAX_RATE_PER_HOUR))
         return Door(name, start, end, rate)
 
     def furniture(self, table: dict[str, Any], index: int, floor: tuple[Point, ...]) -> Furniture:
-        allowed = {"name", "from", "to", "height_m", "seats"}
+        at, allowed = f"furniture[{index}]", {"name", "from", "to", "height_m", "seats"}
         for key in table:
             if key not in allowed:
-                raise self.fail(key, f"unknown key in [[furniture]] (use {', '.join(sorted(allowed))})",
-                                "furniture", index)
-        name = self.text(table.get("name", f"furniture {index + 1}"), "furniture.name")
-        a = self.point(table.get("from"), "furniture.from", "furniture", index)
-        b = self.point(table.get("to"), "furniture.to", "furniture", index)
+                raise SettingError(f"{at}.{key}", f"unknown key in [[furniture]] (use {', '.join(sorted(allowed))})")
+        name = self.text(table.get("name", f"furniture {index + 1}"), f"{at}.name")
+        a = self.point(table.get("from"), f"{at}.from")
+        b = self.point(table.get("to"), f"{at}.to")
         low, high = (min(a[0], b[0]), min(a[1], b[1])), (max(a[0], b[0]), max(a[1], b[1]))
         if not all(inside(floor, corner) for corner in (low, high, (low[0], high[1]), (high[0], low[1]))):
-            raise self.fail("furniture.from", f"the {name} reaches outside the floor", "furniture", index)
-        height = self.number(table.get("height_m", 0.9), "furniture.height_m", "furniture", 0.1, 3.0, index)
+            raise SettingError(f"{at}.from", f"the {name} reaches outside the floor")
+        height = float(number(table.get("height_m", 0.9), f"{at}.height_m", 0.1, 3.0))
         seats = table.get("seats", False)
         if not isinstance(seats, bool):
-            raise self.fail("furniture.seats", "must be true or false", "furniture", index)
+            raise SettingError(f"{at}.seats", "must be true or false")
         return Furniture(name, low, high, height, seats)
 
     def traffic(self, table: dict[str, Any]) -> Traffic:
         allowed = set(KINDS) | {"patience_s", "conversation_s", "seated_s"}
         for key in table:
             if key not in allowed:
-                raise self.fail(f"traffic.{key}", f"unknown key (use {', '.join(sorted(allowed))})", "traffic")
-        shares = {k: self.number(table.get(k, 0.0), f"traffic.{k}", "traffic", 0.0, 1.0) for k in KINDS}
+                raise SettingError(f"traffic.{key}", f"unknown key (use {', '.join(sorted(allowed))})")
+        shares = {k: float(number(table.get(k, 0.0), f"traffic.{k}", 0.0, 1.0)) for k in KINDS}
         if abs(sum(shares.values()) - 1.0) > 1e-6:
-            raise self.fail("traffic", f"the shares of {', '.join(KINDS)} sum to {sum(shares.values()):g}, not 1",
-                            "traffic")
+            raise SettingError("traffic", f"the shares of {', '.join(KINDS)} sum to {sum(shares.values()):g}, not 1")
         spans = {key: self.span(table.get(key, default), f"traffic.{key}")
                  for key, default in (("patience_s", [20.0, 60.0]), ("conversation_s", [15.0, 40.0]),
                                       ("seated_s", [120.0, 600.0]))}
         return Traffic(shares, **spans)
 
     def span(self, value: Any, key: str) -> tuple[float, float]:
-        if (not isinstance(value, list) or len(value) != 2
-                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
-                or not 0 < value[0] <= value[1] <= 86400):
-            raise self.fail(key, f"must be a range [low, high] of seconds, 0 < low <= high, got {value!r}", "traffic")
-        return (float(value[0]), float(value[1]))
+        if not isinstance(value, list) or len(value) != 2:
+            raise SettingError(key, f"must be a range [low, high] of seconds, 0 < low <= high, got {value!r}")
+        low, high = (float(number(v, f"{key}[{i}]", above=0.0, high=86400.0)) for i, v in enumerate(value))
+        if not low <= high:
+            raise SettingError(key, f"must be a range [low, high] of seconds, 0 < low <= high, got {value!r}")
+        return (low, high)

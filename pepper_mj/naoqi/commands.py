@@ -88,8 +88,41 @@ def serve_command(args: argparse.Namespace) -> int:
     stop = interrupts.event
     check_mujoco(render=False)
     check_output(args.json, "--json")
-    from pepper_mj.naoqi.virtual import VirtualConfig, VirtualPepper, episode_summary, serve
+    from pepper_mj.naoqi.virtual import VirtualPepper, serve
     from pepper_mj.naoqi.virtual.faults import parse_faults, schedule
+
+    config = _virtual_config(args)
+    quiet_qi_logs()
+    robot = VirtualPepper(cases(args) or paper_cases(), config)
+    faults = [fault for spec in args.inject or () for fault in parse_faults(spec, robot)]
+    session = serve(robot, args.listen)
+    robot.start()
+    timers = schedule(faults, robot)
+    print(f"virtual Pepper listening on {', '.join(session.endpoints())} (time factor {config.time_factor:g})",
+          flush=True)
+    try:
+        seen = 0
+        while not stop.is_set() and not robot.finished:
+            seen = _report_scenes(robot, seen)
+            stop.wait(0.2)
+        _report_scenes(robot, seen)
+    finally:
+        for timer in timers:
+            timer.cancel()
+        interrupts.restore()
+        robot.stop()
+        close_session(session)
+    summary = _served(robot, config, args.seed)
+    if args.json is not None:
+        atomic_write_text(args.json, json.dumps(summary, indent=2))
+    for scene, row in summary.get("scenes", {}).items():
+        print(f"scene {scene}: {row['successes']}/{row['episodes']} successful")
+    _exit_now(0)
+
+
+def _virtual_config(args: argparse.Namespace) -> Any:
+    """The virtual Pepper the flags ask for: scenes in turn, or a hall for the whole run."""
+    from pepper_mj.naoqi.virtual import VirtualConfig
 
     if args.episodes < 0:
         raise ValueError(f"--episodes must not be negative, got {args.episodes}")
@@ -101,53 +134,35 @@ def serve_command(args: argparse.Namespace) -> int:
 
         hall = load_hall(args.hall)
         base = hall_world(hall).config
-    world = hearing_world(args, base)
-    config = VirtualConfig(seed=args.seed, time_factor=args.time_factor, episodes=args.episodes, world=world, hall=hall)
-    staged = cases(args) or paper_cases()
-    quiet_qi_logs()
-    robot = VirtualPepper(staged, config)
-    faults = [fault for spec in args.inject or () for fault in parse_faults(spec, robot)]
-    session = serve(robot, args.listen)
-    robot.start()
-    timers = schedule(faults, robot)
-    endpoints = ", ".join(session.endpoints())
-    print(f"virtual Pepper listening on {endpoints} (time factor {config.time_factor:g})", flush=True)
-    seen = 0
+    return VirtualConfig(seed=args.seed, time_factor=args.time_factor, episodes=args.episodes,
+                         world=hearing_world(args, base), hall=hall)
 
-    def report() -> int:
-        records = robot.memory["PepperMJ/Episodes"]
-        for rec in records[seen:]:
-            verdict = "ok" if rec["success"] else "FAILED"
-            try:
-                print(f"scene {rec['scene']}: {rec['outcome']} (expected {rec['expected']}) {verdict}", flush=True)
-            except BrokenPipeError:  # nobody reads our output any more: keep serving
-                pass
-        return len(records)
 
-    try:
-        while not stop.is_set() and not robot.finished:
-            seen = report()
-            stop.wait(0.2)
-        report()
-    finally:
-        for timer in timers:
-            timer.cancel()
-        interrupts.restore()
-        robot.stop()
-        close_session(session)
+def _report_scenes(robot: Any, seen: int) -> int:
+    """Print the scenes judged since the first ``seen``; returns how many are judged now."""
+    records = robot.memory["PepperMJ/Episodes"]
+    for rec in records[seen:]:
+        verdict = "ok" if rec["success"] else "FAILED"
+        try:
+            print(f"scene {rec['scene']}: {rec['outcome']} (expected {rec['expected']}) {verdict}", flush=True)
+        except BrokenPipeError:  # nobody reads our output any more: keep serving
+            pass
+    return len(records)
+
+
+def _served(robot: Any, config: Any, seed: int) -> dict[str, Any]:
+    """What the server writes to --json: every judged scene, or a hall's records and figures."""
+    from pepper_mj.naoqi.virtual import episode_summary
+
     records = list(robot.memory["PepperMJ/Episodes"])
-    summary = {"episodes": records, "scenes": episode_summary(records), "said": list(robot.memory["PepperMJ/Said"])}
-    if hall is not None:
-        day = robot.stager.hall_records()
-        summary = {"hall": hall.name, "seed": args.seed, "world_spec": world.to_json(),
-                   "summary": combined([{"hour": 0, **day}]), **day}
-        print(f"hall {hall.name}: {summary['summary']['wanted']} wanted the robot, "
-              f"{summary['summary']['greetings']} greetings", flush=True)
-    if args.json is not None:
-        atomic_write_text(args.json, json.dumps(summary, indent=2))
-    for scene, row in summary.get("scenes", {}).items():
-        print(f"scene {scene}: {row['successes']}/{row['episodes']} successful")
-    _exit_now(0)
+    if config.hall is None:
+        return {"episodes": records, "scenes": episode_summary(records), "said": list(robot.memory["PepperMJ/Said"])}
+    day = robot.stager.hall_records()
+    summary = {"hall": config.hall.name, "seed": seed, "world_spec": config.world.to_json(),
+               "summary": combined([{"hour": 0, **day}]), **day}
+    print(f"hall {config.hall.name}: {summary['summary']['wanted']} wanted the robot, "
+          f"{summary['summary']['greetings']} greetings", flush=True)
+    return summary
 
 
 def _exit_now(code: int) -> None:
@@ -201,17 +216,26 @@ def run_command(args: argparse.Namespace) -> int:
     finally:
         interrupts.restore()
         timer.cancel()
-    if received:
+    given_back = [] if robot is None else robot.give_back_faults
+    _end_summary(summary, args, interrupts, error, given_back, policy, started)
+    code = 128 + received[0] if received else EXIT_CODES[summary["ended"]]
+    _exit_now(code or (EXIT_CODES["fault"] if given_back else 0))
+    return 0  # not reached
+
+
+def _end_summary(summary: dict[str, Any], args: argparse.Namespace, interrupts: Interrupts, error: str | None,
+                 given_back: list[str], policy: Any, started: float) -> None:
+    """How the run ended and what could not be given back, into the summary, --json and the terminal."""
+    if interrupts.received:
         summary["ended"] = "signal"
     elif error is not None:
         summary["ended"] = "fault"
     elif summary["ended"] == "signal":  # stop was set, but by the timer
         summary["ended"] = "max_seconds"
-    given_back = [] if robot is None else robot.give_back_faults
     summary["faults"] = [*summary["faults"], *({"fault": f"give back: {f}", "count": 1} for f in given_back)]
     summary.update(gave_back=not given_back, policy=args.policy if policy is None else policy.spec, url=args.url,
                    wall_seconds=round(time.monotonic() - started, 3))
-    if received:
+    if interrupts.received:
         summary["signal"] = interrupts.signal_name
     if args.json is not None:
         atomic_write_text(args.json, json.dumps(summary, indent=2))
@@ -224,9 +248,6 @@ def run_command(args: argparse.Namespace) -> int:
               f"{len(summary['faults'])} fault entries; ended: {summary['ended']}")
     if given_back:
         print(f"pepper-mj: robot: could not give the robot back: {'; '.join(given_back)}", file=sys.stderr)
-    code = 128 + received[0] if received else EXIT_CODES[summary["ended"]]
-    _exit_now(code or (EXIT_CODES["fault"] if given_back else 0))
-    return 0  # not reached
 
 
 ROBOT_COMMANDS = (serve_command, run_command)

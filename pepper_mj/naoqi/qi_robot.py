@@ -35,8 +35,9 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
-from pepper_mj import pepper
+from pepper_mj import pepper, settings
 from pepper_mj.actions import Action, joint_step
+from pepper_mj.checks import SettingError
 from pepper_mj.naoqi import keys
 from pepper_mj.naoqi.percepts import (
     body_angles,
@@ -54,6 +55,7 @@ from pepper_mj.observation import SOUND_HOLD_S, SoundHold, sensed_state
 from pepper_mj.service.robot import Disconnected, Interrupted, Reading, Robot, RobotError, Stalled
 
 log = logging.getLogger("pepper_mj.robot")
+knob = settings.knob
 CLIENT_NAME = "pepper_mj"
 READ_KEYS = (*keys.PERCEPT_KEYS, *keys.HALT_KEYS)
 HEAD_SETTLED_RAD = pepper.rad(0.5)
@@ -67,30 +69,35 @@ VOICE_EXTRACTOR = "ALSpeechRecognition"
 
 @dataclass(frozen=True)
 class QiRobotConfig:
-    head_speed_fraction: float = pepper.HEAD_SPEED_FRACTION
+    head_speed_fraction: float = knob(pepper.HEAD_SPEED_FRACTION, above=0.0, high=1.0)
     """ALMotion.setAngles' fractionMaxSpeed for head steps (the MuJoCo world uses the same)."""
     greeting: str = (
         "^start(animations/Stand/Gestures/Hey_1) Hello! Nice to meet you. ^wait(animations/Stand/Gestures/Hey_1)"
     )
     """What INTERACT says, with ALAnimatedSpeech's animation tags."""
-    sound_hold_s: float = SOUND_HOLD_S
+    sound_hold_s: float = knob(SOUND_HOLD_S, above=0.0)
     """A held sound reading expires after this long (robot clock)."""
-    head_settle_timeout_s: float = 0.3
+    head_settle_timeout_s: float = knob(0.3, above=0.0)
     """Longest wait for the head to reach a step's target (1 deg at 0.15 of its speed takes ~20 ms)."""
-    motion_timeout_s: float = 10.0
+    motion_timeout_s: float = knob(10.0, above=0.0)
     """Longest wait for a blocking motion (moveTo, goToPosture, wakeUp, say)."""
-    call_timeout_s: float = 2.0
+    call_timeout_s: float = knob(2.0, above=0.0)
     """Longest wait for any other call (reads, setAngles, stopMove, service lookups); a read takes
     milliseconds."""
-    connect_timeout_s: float = 5.0
+    connect_timeout_s: float = knob(5.0, above=0.0)
     """Longest wait for the peer to complete qi's handshake (in the child process, then here)."""
-    close_step_s: float = 0.3
+    close_step_s: float = knob(0.3, above=0.0)
     """Longest wait to open a session again when ``close`` finds the link lost."""
-    close_budget_s: float = 1.2
+    close_budget_s: float = knob(1.2, above=0.0)
     """Longest time ``close`` waits for the give-back calls, all sent at once: a run must end
     within 2 s of Ctrl-C."""
     force: bool = False
     """Move even when external collision protection is off."""
+
+    def __post_init__(self) -> None:
+        settings.check(self)
+        if not self.greeting.strip():
+            raise SettingError("QiRobotConfig.greeting", "must say something: a greeting in silence greets nobody")
 
 
 class QiRobot(Robot):

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pepper_mj import pepper, settings
+from pepper_mj.checks import SettingError
 from pepper_mj.observation import sonar_state
 from pepper_mj.scenes.people import Person, Sound, axis_distance_m
 from pepper_mj.scenes.projection import panorama_body
@@ -64,10 +65,10 @@ class SamplerConfig:
         settings.check(self)
         edge = DEFAULT_TASK.interaction_distance  # Eq. 7, on d = sonar_state(range)
         if not sonar_state(self.near_range_m[1]) < edge:
-            raise ValueError(f"SamplerConfig.near_range_m must keep d below {edge} (a sonar range under "
+            raise SettingError("SamplerConfig.near_range_m", f"must keep d below {edge} (a sonar range under "
                              f"{edge * pepper.SONAR_NORMALISER_M:g} m), got {self.near_range_m!r}")
         if not sonar_state(self.far_range_m[0]) > edge:
-            raise ValueError(f"SamplerConfig.far_range_m must keep d above {edge} (a sonar range over "
+            raise SettingError("SamplerConfig.far_range_m", f"must keep d above {edge} (a sonar range over "
                              f"{edge * pepper.SONAR_NORMALISER_M:g} m), got {self.far_range_m!r}")
 
 

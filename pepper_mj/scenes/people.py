@@ -11,7 +11,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from pepper_mj import pepper
+from pepper_mj import pepper, settings
+
+knob = settings.knob
 
 # A person's figure as fractions of stature H (build b widens torso and legs; arms sit wider with it):
 # part -> (kind, z0, z1, radius, lateral offset). Capsules run vertically from z0*H to z1*H.
@@ -35,14 +37,15 @@ class Person:
     start (:func:`pepper_mj.scenes.walking.walk`), in every world.
     """
 
-    azimuth_deg: float
-    distance_m: float
-    height_m: float = 1.70
+    azimuth_deg: float = knob(low=-1e9, high=1e9)
+    distance_m: float = knob(low=0.3, high=20.0)
+    height_m: float = knob(1.70, low=0.5, high=2.5)
     speaking: bool = False
-    build: float = 1.0
-    facing_deg: float = 0.0
+    build: float = knob(1.0, low=0.5, high=2.0)
+    facing_deg: float = knob(0.0, low=-1e9, high=1e9)
     waypoints: tuple[tuple[float, float], ...] = ()
-    speed_mps: float = 0.0
+    """Each (azimuth_deg, distance_m) as bounded as the person's own."""
+    speed_mps: float = knob(0.0, low=0.0, high=3.0)
 
     @property
     def face_height_m(self) -> float:
@@ -73,14 +76,14 @@ def axis_distance_m(sonar_range_m: float, height_m: float, build: float = 1.0) -
 class Sound:
     """A sound with nobody at its source (a door, a radio)."""
 
-    azimuth_deg: float
-    distance_m: float = 2.0
-    height_m: float = 1.0
+    azimuth_deg: float = knob(low=-1e9, high=1e9)
+    distance_m: float = knob(2.0, low=0.3, high=20.0)
+    height_m: float = knob(1.0, low=0.0, high=3.0)
 
 
 @dataclass(frozen=True)
 class Obstacle:
     """A box in the robot's start frame (x forward, y left, z up), MuJoCo half-sizes."""
 
-    center: tuple[float, float, float]
-    size: tuple[float, float, float]
+    center: tuple[float, float, float] = knob(low=-1e3, high=1e3)
+    size: tuple[float, float, float] = knob(low=1e-3, high=1e3)

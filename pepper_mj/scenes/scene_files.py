@@ -11,7 +11,6 @@ key named, before anything runs.
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -19,13 +18,14 @@ from typing import Any
 
 import numpy as np
 
+from pepper_mj.checks import SettingError, check_magnitudes, in_file, join, read_toml
 from pepper_mj.files import bundled_files, named_file
 from pepper_mj.hearing.room import Room
 from pepper_mj.scenes.dicts import scene_from_dict
 from pepper_mj.scenes.paper import DEFAULT_SAMPLER, sample_scene
 from pepper_mj.scenes.scene import Scene, check_scenario
 from pepper_mj.sensors import SoundModel
-from pepper_mj.settings import check_magnitudes, read_toml
+from pepper_mj.settings import refusal
 
 SCENE_KEYS = {"name", "expected", "target", "keep_waiting", "scenario", "sensors", "room", "people", "sounds",
               "obstacles"}
@@ -94,30 +94,29 @@ def _room(values: dict[str, Any]) -> Room:
 def _check_room(table: Any, spec: dict[str, Any], where: str) -> dict[str, Any]:
     """A ``[scene.room]`` table: known keys, numbers or ranges, a valid room at every end of its ranges,
     and the scene's people, sounds and waypoints inside it, clear of its walls, however it is drawn."""
+    where = f"{where}.room"
     if not isinstance(table, dict):
-        raise ValueError(f"{where}.room must be a table of keys, got {table!r}")
+        raise SettingError(where, f"must be a table of keys, got {table!r}")
     for key, value in table.items():
         if key not in ROOM_KEYS:
-            raise ValueError(f"{where}.room: unknown key {key!r} (known: {', '.join(ROOM_KEYS)})")
+            raise SettingError(join(where, key), f"unknown key (known: {', '.join(ROOM_KEYS)})")
         parts = value if key in VECTOR_KEYS and isinstance(value, list) else [value]
         if key in VECTOR_KEYS and (not isinstance(value, list) or len(value) != (3 if key == "size_m" else 2)):
-            raise ValueError(f"{where}.room.{key} must be a list of {3 if key == 'size_m' else 2} numbers or "
-                             f"[low, high] ranges, got {value!r}")
+            raise SettingError(join(where, key), f"must be a list of {3 if key == 'size_m' else 2} numbers or "
+                               f"[low, high] ranges, got {value!r}")
         for part in parts:
             if not (_is_range(part) or _is_number(part)):
-                raise ValueError(f"{where}.room.{key} must be a number or [low, high], got {value!r}")
-    _check_ranges(table, f"{where}.room")
+                raise SettingError(join(where, key), f"must be a number or [low, high], got {value!r}")
+    _check_ranges(table, where)
     for end in (0, 1):
         values = _resolve(table, lambda bounds, end=end: float(bounds[end]))
         try:
             room = _room(values)
         except ValueError as exc:
-            named = re.search(r"Room\.(\w+)", str(exc))
-            key = f".{named.group(1)}" if named else ""
-            raise ValueError(f"{where}.room{key}: {exc}") from None
+            raise refusal(exc, Room, where) from None
         stray = _stray(spec, room)
         if stray:
-            raise ValueError(f"{where}.room.size_m: the {_size(room)} m room does not hold {stray}")
+            raise SettingError(f"{where}.size_m", f"the {_size(room)} m room does not hold {stray}")
     return dict(table)
 
 
@@ -127,7 +126,7 @@ def check_world_room(families: list[SceneFamily], room: Room) -> None:
     for family in families:
         stray = None if family.room_table or family.scenario is not None else _stray(family.spec, room)
         if stray:
-            raise ValueError(f"--room: the {_size(room)} m room does not hold family {family.name!r}'s {stray}")
+            raise SettingError("--room", f"the {_size(room)} m room does not hold family {family.name!r}'s {stray}")
 
 
 def _size(room: Room) -> str:
@@ -222,7 +221,7 @@ def _check_ranges(value: Any, path: str, key: str = "") -> None:
         if _is_range(component):
             low, high = component
             if not (math.isfinite(low) and math.isfinite(high) and low <= high):
-                raise ValueError(f"{where} range must be [low, high] with low <= high, got {component!r}")
+                raise SettingError(where, f"must be a range [low, high] with low <= high, got {component!r}")
 
 
 def bundled_scene_files() -> dict[str, Path]:
@@ -241,28 +240,12 @@ def load_scene_file(path: str | Path, only: list[str] | None = None) -> list[Sce
     """Every family of a scene file (a path or a bundled name), validated as a whole (one bad key
     refuses the file); ``only`` keeps the named families, in the file's order."""
     file = scene_file_path(path)
-    text, data = read_toml(file, SceneFileError, magnitudes=False)  # each table's, with its line, below
-    unknown = set(data) - {"scene"}
-    if unknown:
-        key = sorted(unknown)[0]
-        raise SceneFileError(f"{file}:{_line_of(text, key)}: unknown top-level key {key!r} (use [[scene]] tables)")
-    tables = data.get("scene")
-    if not isinstance(tables, list) or not tables:
-        raise SceneFileError(f"{file}: no [[scene]] table")
-    families, names = [], set()
-    for index, table in enumerate(tables):
-        try:
-            family = family_from_table(table, index)
-            for end in (0, 1):  # every range at its low end, then at its high end: the bounds the worlds may see
-                ends = replace(family, spec=_resolve(family.spec, lambda bounds, end=end: bounds[end]))
-                ends.sample(np.random.default_rng(0))
-        except ValueError as exc:
-            raise SceneFileError(f"{file}:{_locate(text, index, str(exc))}: {exc}") from None
-        if family.name in names:
-            message = f"scene[{index}].name {family.name!r} repeats"
-            raise SceneFileError(f"{file}:{_locate(text, index, message)}: {message}")
-        names.add(family.name)
-        families.append(family)
+    text, data = read_toml(file, SceneFileError)
+    try:
+        families = _families(data)
+    except SettingError as exc:
+        raise in_file(exc, [(file, text)], SceneFileError) from None
+    names = {family.name for family in families}
     if only:
         unknown = [name for name in only if name not in names]
         if unknown:
@@ -271,96 +254,73 @@ def load_scene_file(path: str | Path, only: list[str] | None = None) -> list[Sce
     return families
 
 
+def _families(data: dict[str, Any]) -> list[SceneFamily]:
+    """Every family of a scene file's data, each checked at both ends of its ranges."""
+    unknown = set(data) - {"scene"}
+    if unknown:
+        raise SettingError(sorted(unknown)[0], "unknown top-level key (use [[scene]] tables)")
+    tables = data.get("scene")
+    if not isinstance(tables, list) or not tables:
+        raise SettingError("scene", "no [[scene]] table")
+    families, names = [], set()
+    for index, table in enumerate(tables):
+        family = family_from_table(table, index)
+        for end in (0, 1):  # every range at its low end, then at its high end: the bounds the worlds may see
+            ends = replace(family, spec=_resolve(family.spec, lambda bounds, end=end: bounds[end]))
+            ends.sample(np.random.default_rng(0))
+        if family.name in names:
+            raise SettingError(f"scene[{index}].name", f"{family.name!r} repeats")
+        names.add(family.name)
+        families.append(family)
+    return families
+
+
 def family_from_table(table: dict[str, Any], index: int, where: str | None = None, named: bool = True) -> SceneFamily:
     """One family from a ``[[scene]]`` table (or a scene dict, ``named=False``: ``name`` optional)."""
     where = where or f"scene[{index}]"
     if not isinstance(table, dict):
-        raise ValueError(f"{where} must be a table of keys, got {type(table).__name__}")
+        raise SettingError(where, f"must be a table of keys, got {type(table).__name__}")
     check_magnitudes(table, where)
     unknown = set(table) - SCENE_KEYS
     if unknown:
-        raise ValueError(f"{where}: unknown key {sorted(unknown)[0]!r} (known: {', '.join(sorted(SCENE_KEYS))})")
+        raise SettingError(join(where, sorted(unknown)[0]), f"unknown key (known: {', '.join(sorted(SCENE_KEYS))})")
     name = table.get("name", None if named else "scene")
     if not isinstance(name, str) or not name or not name.isprintable():
-        raise ValueError(f"{where}.name must be a non-empty string of printable characters, got {name!r}")
+        raise SettingError(f"{where}.name", f"must be a non-empty string of printable characters, got {name!r}")
     expected = table.get("expected")
     if expected is not None and (not isinstance(expected, str) or expected not in OUTCOMES):
-        raise ValueError(f"{where}.expected must be one of {', '.join(OUTCOMES)}, got {expected!r}")
+        raise SettingError(f"{where}.expected", f"must be one of {', '.join(OUTCOMES)}, got {expected!r}")
     keep_waiting = table.get("keep_waiting", False)
     if not isinstance(keep_waiting, bool):
-        raise ValueError(f"{where}.keep_waiting must be true or false, got {keep_waiting!r}")
+        raise SettingError(f"{where}.keep_waiting", f"must be true or false, got {keep_waiting!r}")
     sensors = table.get("sensors", {})
     if not isinstance(sensors, dict) or set(sensors) - set(SENSOR_KEYS):
-        bad = sorted(set(sensors) - set(SENSOR_KEYS))[0] if isinstance(sensors, dict) else sensors
-        raise ValueError(f"{where}.sensors: unknown key {bad!r} (known: {', '.join(SENSOR_KEYS)})")
+        if not isinstance(sensors, dict):
+            raise SettingError(f"{where}.sensors", f"must be a table of keys, got {sensors!r}")
+        bad = sorted(set(sensors) - set(SENSOR_KEYS))[0]
+        raise SettingError(f"{where}.sensors.{bad}", f"unknown key (known: {', '.join(SENSOR_KEYS)})")
     for key, value in sensors.items():
         if not (_is_range(value) or _is_number(value)):
-            raise ValueError(f"{where}.sensors.{key} must be a number or [low, high], got {value!r}")
+            raise SettingError(f"{where}.sensors.{key}", f"must be a number or [low, high], got {value!r}")
     _check_ranges(sensors, f"{where}.sensors")
     for end in (0, 1):  # both ends of every range make a valid sound model
         try:
             SoundModel(**{SENSOR_KEYS[k]: float(v[end] if _is_range(v) else v) for k, v in sensors.items()})
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"{where}.sensors: {exc}") from None
+        except ValueError as exc:
+            field = refusal(exc, SoundModel, "")
+            key = next((k for k, f in SENSOR_KEYS.items() if f == field.path), field.path)
+            raise SettingError(join(f"{where}.sensors", key), field.reason) from None
     scenario = table.get("scenario")
     spec = {k: table[k] for k in ("people", "sounds", "obstacles") if k in table}
     target = table.get("target")
     if scenario is not None:
         if spec or target is not None:
-            raise ValueError(f"{where}.scenario draws the paper's scene; it cannot be combined with "
-                             "people, sounds, obstacles or target")
-        scenario = check_scenario(scenario)
+            raise SettingError(f"{where}.scenario", "draws the paper's scene; it cannot be combined with "
+                               "people, sounds, obstacles or target")
+        try:
+            scenario = check_scenario(scenario)
+        except ValueError as exc:
+            raise SettingError(f"{where}.scenario", str(exc)) from None
     _check_ranges(spec, where)
     room = _check_room(table["room"], spec, where) if "room" in table else {}
     return SceneFamily(name, index, spec, scenario, expected, keep_waiting, dict(sensors), target, where, room)
-
-
-_ARRAY_HEADER = re.compile(r"^\s*\[\[\s*([A-Za-z0-9_.]+)\s*\]\]")
-_KEY = re.compile(r"scene\[\d+\](?:\.(people|sounds|obstacles)\[(\d+)\])?(?:\.room\b)?\.?([A-Za-z_0-9]+)?")
-
-
-def _line_of(text: str, key: str) -> int:
-    for number, line in enumerate(text.splitlines(), start=1):
-        if re.match(rf"^\s*{re.escape(key)}\s*[=.\[]", line) or line.strip().startswith(f"[{key}"):
-            return number
-    return 1
-
-
-def _locate(text: str, scene_index: int, message: str) -> int:
-    """The line of the key an error message names, inside the scene_index-th [[scene]] table."""
-    match = _KEY.search(message)
-    part, part_index, key = (match.group(1), match.group(2), match.group(3)) if match else (None, None, None)
-    if key is None:  # "scene[0]: unknown key 'x'" names the key in quotes
-        quoted = re.search(r"key '([^']+)'", message)
-        key = quoted.group(1) if quoted else None
-    lines = text.splitlines()
-    scene_seen, part_seen, inside = -1, -1, False
-    for number, line in enumerate(lines, start=1):
-        header = _ARRAY_HEADER.match(line)
-        if header:
-            table = header.group(1)
-            if table == "scene":
-                scene_seen += 1
-                part_seen = -1
-                inside = scene_seen == scene_index and part is None
-            elif table == f"scene.{part}" and scene_seen == scene_index:
-                part_seen += 1
-                inside = part_seen == int(part_index)
-            else:
-                inside = False
-            if inside and key is None:
-                return number
-            continue
-        if line.strip().startswith("[") and not line.strip().startswith("[["):  # [scene.room], [scene.sensors]
-            inside = part is None and scene_seen == scene_index
-        if inside and key and re.match(rf"^\s*{re.escape(key)}\s*=", line):
-            return number
-    # the key may be missing (a required key) or inside an inline table: point at the table
-    scene_seen = -1
-    for number, line in enumerate(lines, start=1):
-        header = _ARRAY_HEADER.match(line)
-        if header and header.group(1) == "scene":
-            scene_seen += 1
-            if scene_seen == scene_index:
-                return number
-    return 1

@@ -23,6 +23,7 @@ import numpy as np
 
 from pepper_mj import pepper, settings
 from pepper_mj.actions import N_ACTIONS, Action, joint_step, to_action
+from pepper_mj.checks import SettingError
 from pepper_mj.episode import Episode
 from pepper_mj.observation import Observation, observation_space
 from pepper_mj.scenes.paper import DEFAULT_SAMPLER, SamplerConfig
@@ -64,7 +65,8 @@ class MujocoConfig:
         settings.check(self)
         follow_camera(self, self.sim.camera_range)
         if self.render_camera not in RENDER_CAMERAS:
-            raise ValueError(f"MujocoConfig.render_camera must be one of {RENDER_CAMERAS}, got {self.render_camera!r}")
+            raise SettingError("MujocoConfig.render_camera",
+                               f"must be one of {RENDER_CAMERAS}, got {self.render_camera!r}")
         if self.sampler.literal_probability:
             raise ValueError("the paper-literal sampler draws panorama points, which the MuJoCo world cannot "
                              "place as bodies: use it in the panorama")

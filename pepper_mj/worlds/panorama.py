@@ -34,6 +34,7 @@ from pepper_mj.actions import (
     pose_delta,
     to_action,
 )
+from pepper_mj.checks import SettingError
 from pepper_mj.episode import Episode
 from pepper_mj.hearing.calibration import check_room, draw_error_deg
 from pepper_mj.observation import (
@@ -115,7 +116,7 @@ class PanoramaConfig:
         if self.sound_error_table:
             check_room(self.sound_error_table)
             if self.sound_noise_deg or self.sound_outlier_probability:
-                raise ValueError("PanoramaConfig.sound_error_table draws the held error from acoustic hearing's "
+                raise SettingError("PanoramaConfig.sound_error_table", "draws the held error from acoustic hearing's "
                                  "calibration: leave sound_noise_deg and sound_outlier_probability at 0")
 
 

@@ -16,13 +16,13 @@ leak into the next.
 from __future__ import annotations
 
 import logging
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from pepper_mj import settings
 from pepper_mj.actions import Action
 from pepper_mj.episode import Episode
 from pepper_mj.hall.hall_files import Hall
@@ -34,6 +34,7 @@ from pepper_mj.worlds import WorldSpec
 from pepper_mj.worlds.pepper_sim import PepperSim
 
 log = logging.getLogger("pepper_mj.virtual")
+knob = settings.knob
 ENDS_THE_SCENE = frozenset({Outcome.INTERACTED, Outcome.WRONG_INTERACT, Outcome.RETURNED, Outcome.WRONG_RESET})
 
 
@@ -41,14 +42,14 @@ ENDS_THE_SCENE = frozenset({Outcome.INTERACTED, Outcome.WRONG_INTERACT, Outcome.
 class VirtualConfig:
     """How scenes are staged and judged (robot seconds, i.e. simulated time)."""
 
-    seed: int = 0
-    time_factor: float = 1.0
+    seed: int = knob(0, low=0, high=2**63 - 1)
+    time_factor: float = knob(1.0, above=0.0, high=1000.0)
     """Robot seconds per wall second."""
-    wait_judge_s: float = 3.0
+    wait_judge_s: float = knob(3.0, above=0.0)
     """A scene that waiting completes ends after this long without a motion command."""
-    scene_timeout_s: float = 90.0
-    intermission_s: float = 15.0
-    episodes: int = 0
+    scene_timeout_s: float = knob(90.0, above=0.0)
+    intermission_s: float = knob(15.0, low=0.0)
+    episodes: int = knob(0, low=0)
     """Stop staging after this many judged scenes (0 = forever)."""
     world: WorldSpec = field(default_factory=lambda: WorldSpec("mujoco"))
     """The MuJoCo world whose simulated robot, task and scene sampler the scenes are staged with."""
@@ -56,12 +57,7 @@ class VirtualConfig:
     """A hall to stand in for the whole run instead of scenes (``robot serve --hall``)."""
 
     def __post_init__(self) -> None:
-        for name in ("time_factor", "wait_judge_s", "scene_timeout_s"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a positive finite number, got {value!r}")
-        if not (math.isfinite(self.intermission_s) and self.intermission_s >= 0) or self.episodes < 0:
-            raise ValueError("intermission_s and episodes must not be negative")
+        settings.check(self)
 
 
 class Stager:
