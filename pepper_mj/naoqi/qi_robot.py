@@ -20,8 +20,8 @@ ahead and the same turn: each episode starts at home, each stimulus here too.
 Every call has a deadline (``call_timeout_s``, ``motion_timeout_s`` for the
 blocking motions and speech) and is cut short when the run ends (the
 ``interrupt`` event: a signal, ``--max-seconds``): calls go out as qi futures
-and are waited on in short slices. A call past its deadline raises
-:class:`~pepper_mj.service.robot.Stalled`. The URL, the credentials of
+and are waited on in short slices (:mod:`pepper_mj.naoqi.qi_link`). A call
+past its deadline raises :class:`~pepper_mj.service.robot.Stalled`. The URL, the credentials of
 ``tcps://`` and the check of the peer before libqi sees it are
 :mod:`pepper_mj.naoqi.reach`'s.
 """
@@ -49,10 +49,11 @@ from pepper_mj.naoqi.percepts import (
     speech_detected,
     timestamp_s,
 )
-from pepper_mj.naoqi.qi_session import close_session, error_reason, new_session
-from pepper_mj.naoqi.reach import POLL_S, PORT_HINT, check_peer, check_url, credentials
+from pepper_mj.naoqi.qi_link import QiLink
+from pepper_mj.naoqi.qi_session import error_reason
+from pepper_mj.naoqi.reach import POLL_S, check_peer, check_url, credentials
 from pepper_mj.observation import SOUND_HOLD_S, SoundHold, sensed_state
-from pepper_mj.service.robot import Disconnected, Interrupted, Reading, Robot, RobotError, Stalled
+from pepper_mj.service.robot import Disconnected, Reading, Robot, RobotError, Stalled
 
 log = logging.getLogger("pepper_mj.robot")
 knob = settings.knob
@@ -110,8 +111,7 @@ class QiRobot(Robot):
         self.interrupt = interrupt or threading.Event()
         self._secure = self.url.startswith("tcps://")
         self._credentials = credentials(self.interrupt) if self._secure else None
-        self._session: Any = None
-        self._s: dict[str, Any] = {}
+        self.link = QiLink(self.url, self._credentials, self.config, self.interrupt)
         self._restore: dict[str, Any] = {}
         self._halt_baseline: list[Any] = []
         self._head = {"HeadYaw": 0.0, "HeadPitch": 0.0}
@@ -129,46 +129,33 @@ class QiRobot(Robot):
         """Check the peer, connect, check the safety state, quiet Autonomous Life and BasicAwareness,
         stand up."""
         check_peer(self.url, self._credentials, self.config.connect_timeout_s, self.interrupt)
-        self._open_session(self.config.connect_timeout_s, self.config.call_timeout_s)
-        if not self._call("ALMotion", "getExternalCollisionProtectionEnabled", "All") and not self.config.force:
-            self._drop_session()
+        self.link.open(self.config.connect_timeout_s, self.config.call_timeout_s)
+        if not self.link.call("ALMotion", "getExternalCollisionProtectionEnabled", "All") and not self.config.force:
+            self.link.drop()
             raise RobotError("external collision protection is off on the robot; turn it on, or pass --force")
         if "life" not in self._restore:  # on a reconnect, keep what was there before we first came
-            self._restore["life"] = self._call("ALAutonomousLife", "getState")
+            self._restore["life"] = self.link.call("ALAutonomousLife", "getState")
             self._restore["awareness"] = self._awareness(None)
-        self._call("ALAutonomousLife", "setState", "disabled")
+        self.link.call("ALAutonomousLife", "setState", "disabled")
         self._awareness(False)
         for name in keys.EXTRACTORS:
             try:
-                self._call(name, "subscribe", CLIENT_NAME)
+                self.link.call(name, "subscribe", CLIENT_NAME)
             except RobotError as err:
                 if name != VOICE_EXTRACTOR or isinstance(err, Disconnected):
                     raise
                 log.warning("no voice cue: %s refused to start (%s); every sound counts as a noise", name, err)
-        present = self._call("ALMemory", "getDataListName")
+        present = self.link.call("ALMemory", "getDataListName")
         for key in keys.HALT_KEYS:
             if key not in present:
-                self._call("ALMemory", "insertData", key, 0)
-        self._halt_baseline = self._call("ALMemory", "getListData", list(keys.HALT_KEYS))
-        self._call("ALMotion", "wakeUp", timeout_s=self.config.motion_timeout_s)
-        self._call("ALRobotPosture", "goToPosture", "StandInit", 0.5, timeout_s=self.config.motion_timeout_s)
+                self.link.call("ALMemory", "insertData", key, 0)
+        self._halt_baseline = self.link.call("ALMemory", "getListData", list(keys.HALT_KEYS))
+        self.link.call("ALMotion", "wakeUp", timeout_s=self.config.motion_timeout_s)
+        self.link.call("ALRobotPosture", "goToPosture", "StandInit", 0.5, timeout_s=self.config.motion_timeout_s)
         self._head = {"HeadYaw": 0.0, "HeadPitch": 0.0}
         self._heading = self._start_heading = self._odometry()
         self._forget_sound()
         log.info("connected to %s; Autonomous Life was %r", self.url, self._restore["life"])
-
-    def _open_session(self, connect_s: float, lookup_s: float, interruptible: bool = True) -> None:
-        """A session to the robot with its services looked up, each step with a deadline."""
-        session = new_session(self._credentials)
-        self._session = session  # from here on, close() gives back whatever the start changed
-        try:
-            self._await(session.connect(self.url, _async=True), "connecting", connect_s, interruptible)
-        except Stalled:
-            raise Stalled(f"cannot connect to {self.url}: no qi answer within {connect_s:g} s ({PORT_HINT})") from None
-        names = ("ALMotion", "ALMemory", "ALRobotPosture", "ALAnimatedSpeech", "ALAutonomousLife", "ALBasicAwareness")
-        for name in (*names, *keys.EXTRACTORS):
-            self._s[name] = self._await(session.service(name, _async=True), f"looking up {name}", lookup_s,
-                                        interruptible)
 
     def _awareness(self, enable: bool | None, timeout_s: float | None = None, interruptible: bool = True) -> Any:
         """Query (None) or set BasicAwareness, with NAOqi 2.9's or 2.5's method names."""
@@ -179,11 +166,12 @@ class QiRobot(Robot):
             names = ("setEnabled", "startAwareness" if enable else "stopAwareness")
             args = (enable,)
         try:
-            return self._call("ALBasicAwareness", names[0], *args, timeout_s=timeout_s, interruptible=interruptible)
+            return self.link.call("ALBasicAwareness", names[0], *args, timeout_s=timeout_s,
+                                  interruptible=interruptible)
         except (AttributeError, RobotError) as err:
             if isinstance(err, Disconnected):
                 raise
-            return self._call("ALBasicAwareness", names[1], timeout_s=timeout_s, interruptible=interruptible)
+            return self.link.call("ALBasicAwareness", names[1], timeout_s=timeout_s, interruptible=interruptible)
 
     def close(self) -> None:
         """Stop, head to neutral, unsubscribe, give Life and BasicAwareness back; never raises.
@@ -193,16 +181,16 @@ class QiRobot(Robot):
         most, so a call that hangs holds back none of the others. What did not answer, or failed, is
         in ``give_back_faults``. A session lost mid-run is opened once more to give the robot back."""
         self.give_back_faults = []
-        if self._session is None and not self._restore:
+        if self.link.session is None and not self._restore:
             return  # nothing on the robot was changed
         step_s = self.config.close_step_s
-        if self._session is None or not self._session.isConnected():
-            self._drop_session()
+        if self.link.session is None or not self.link.session.isConnected():
+            self.link.drop()
             try:
-                self._open_session(step_s, step_s, interruptible=False)
+                self.link.open(step_s, step_s, interruptible=False)
             except RobotError as err:
                 self._give_back_failed("reaching the robot to give it back", err)
-                self._drop_session()
+                self.link.drop()
                 return
         steps = [
             ("ALMotion", "stopMove", ()),
@@ -229,7 +217,7 @@ class QiRobot(Robot):
                 future.value()
             except RuntimeError as err:
                 self._give_back_failed(what, err)
-        self._drop_session()
+        self.link.drop()
 
     def _send_give_back(self, service: str, method: str | tuple[str, str], args: tuple) -> tuple[str, Any]:
         """Send one give-back call (a method NAOqi 2.9 names and 2.5 does not is sent by its 2.5 name);
@@ -238,7 +226,7 @@ class QiRobot(Robot):
         for i, name in enumerate(names):
             what = f"{service}.{name}"
             try:
-                return what, self._send(service, name, *(args if i == 0 else ()))
+                return what, self.link.send(service, name, *(args if i == 0 else ()))
             except AttributeError:  # not a method of this NAOqi: the next name
                 continue
             except Exception as err:
@@ -253,64 +241,13 @@ class QiRobot(Robot):
         self.give_back_faults.append(f"{what}: {reason}")
 
     def reconnect(self) -> None:
-        self._drop_session()
+        self.link.drop()
         self.connect()
-
-    def _drop_session(self) -> None:
-        if self._session is not None:
-            close_session(self._session)
-        self._session = None
-        self._s = {}
-
-    def _error(self, err: RuntimeError) -> RobotError:
-        if not self._s:  # still connecting
-            return Disconnected(f"cannot connect to {self.url}: {error_reason(err)}")
-        if self._session is None or not self._session.isConnected():
-            return Disconnected(f"lost the robot: {error_reason(err)}")
-        return RobotError(error_reason(err))
-
-    def _await(self, future: Any, what: str, timeout_s: float | None = None, interruptible: bool = True) -> Any:
-        """The future's value, waited on in slices of ``POLL_S``: :class:`Stalled` past the deadline
-        (default ``call_timeout_s``), :class:`Interrupted` as soon as the run ends."""
-        timeout_s = self.config.call_timeout_s if timeout_s is None else timeout_s
-        deadline = time.monotonic() + timeout_s
-        while not future.isFinished():  # (value() or hasError() on an unfinished future would block)
-            if interruptible and self.interrupt.is_set():
-                raise Interrupted(f"while waiting for {what}")
-            left = deadline - time.monotonic()
-            if left <= 0:
-                raise Stalled(f"{what} did not answer within {timeout_s:g} s")
-            future.wait(max(1, int(1000 * min(left, POLL_S))))
-        try:
-            return future.value()
-        except RuntimeError as err:
-            raise self._error(err) from None
-
-    def _send(self, service: str, method: str, *args: Any) -> Any:
-        """Send ``service.method(*args)`` to the robot; returns its future."""
-        if self._session is None:
-            raise Disconnected("not connected")
-        try:
-            return getattr(self._s[service], method)(*args, _async=True)
-        except RuntimeError as err:
-            raise self._error(err) from None
-
-    def _call(self, service: str, method: str, *args: Any, timeout_s: float | None = None,
-              interruptible: bool = True) -> Any:
-        """``service.method(*args)`` on the robot, with a deadline."""
-        return self._await(self._send(service, method, *args), f"{service}.{method}", timeout_s, interruptible)
-
-    def _motion(self, service: str, method: str, *args: Any) -> float:
-        """A blocking motion or speech call; returns the ``time.perf_counter()`` at which it went out."""
-        future = self._send(service, method, *args)
-        sent = time.perf_counter()
-        self._await(future, f"{service}.{method}", self.config.motion_timeout_s)
-        return sent
 
     # -- percepts -----------------------------------------------------------------------
     def _odometry(self) -> float:
         """The body's heading in the odometry frame, degrees (a fault, not a guess, when it is not a number)."""
-        position = self._call("ALMotion", "getRobotPosition", True)
+        position = self.link.call("ALMotion", "getRobotPosition", True)
         try:
             heading = float(position[2])
         except (TypeError, ValueError, IndexError):
@@ -320,7 +257,7 @@ class QiRobot(Robot):
         return pepper.deg(heading)
 
     def read(self) -> Reading:
-        reply = self._call("ALMemory", "getListData", list(READ_KEYS))
+        reply = self.link.call("ALMemory", "getListData", list(READ_KEYS))
         if not isinstance(reply, (list, tuple)) or len(reply) != len(READ_KEYS):
             count = len(reply) if isinstance(reply, (list, tuple)) else type(reply).__name__
             raise RobotError(f"ALMemory.getListData answered {count} values for {len(READ_KEYS)} keys")
@@ -370,25 +307,25 @@ class QiRobot(Robot):
             self._head[joint] = min(max(self._head[joint] + step, low), high)
             fraction = min(max(self.config.head_speed_fraction, 0.01), 1.0)
             targets = [self._head[j] for j in keys.HEAD_JOINTS]
-            self._call("ALMotion", "setAngles", list(keys.HEAD_JOINTS), targets, fraction)
+            self.link.call("ALMotion", "setAngles", list(keys.HEAD_JOINTS), targets, fraction)
             sent = time.perf_counter()
             self._settle_head(targets)
             return sent
         if step_of is not None:  # the base: BaseYaw stands for the omni base's rotation
-            return self._motion("ALMotion", "moveTo", 0.0, 0.0, step_of[1])
+            return self.link.motion("ALMotion", "moveTo", 0.0, 0.0, step_of[1])
         if action is Action.RESET:
-            sent = self._motion("ALRobotPosture", "goToPosture", "StandInit", 0.5)
+            sent = self.link.motion("ALRobotPosture", "goToPosture", "StandInit", 0.5)
         else:  # INTERACT, then the head looks ahead again, as at the start of a run
-            sent = self._motion("ALAnimatedSpeech", "say", self.config.greeting)
+            sent = self.link.motion("ALAnimatedSpeech", "say", self.config.greeting)
             fraction = min(max(self.config.head_speed_fraction, 0.01), 1.0)
-            self._call("ALMotion", "setAngles", list(keys.HEAD_JOINTS), [0.0, 0.0], fraction)
+            self.link.call("ALMotion", "setAngles", list(keys.HEAD_JOINTS), [0.0, 0.0], fraction)
         # either way the base turns back to its post, the heading the run started with
         back = pepper.rad(pepper.wrap_deg(self._start_heading - self._odometry()))
         if abs(back) > 1e-3:
-            self._motion("ALMotion", "moveTo", 0.0, 0.0, back)
+            self.link.motion("ALMotion", "moveTo", 0.0, 0.0, back)
         self._forget_sound()
         # the posture and the speech animation moved the head: steps go on from where it is now
-        commanded = self._call("ALMotion", "getAngles", list(keys.HEAD_JOINTS), False)
+        commanded = self.link.call("ALMotion", "getAngles", list(keys.HEAD_JOINTS), False)
         self._head = dict(zip(keys.HEAD_JOINTS, (float(a) for a in commanded), strict=True))
         return sent
 
@@ -397,10 +334,10 @@ class QiRobot(Robot):
         after the step, as in the worlds the policy was trained and validated in."""
         deadline = time.monotonic() + self.config.head_settle_timeout_s
         while time.monotonic() < deadline:
-            angles = self._call("ALMotion", "getAngles", list(keys.HEAD_JOINTS), True)
+            angles = self.link.call("ALMotion", "getAngles", list(keys.HEAD_JOINTS), True)
             if max(abs(a - t) for a, t in zip(angles, targets, strict=True)) < HEAD_SETTLED_RAD:
                 return
             time.sleep(0.005)
 
     def stop(self) -> None:
-        self._call("ALMotion", "stopMove")
+        self.link.call("ALMotion", "stopMove")

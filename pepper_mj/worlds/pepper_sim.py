@@ -6,7 +6,8 @@ This is dm_control's Physics half. :class:`PepperSim` owns the compiled scene
 targets at Pepper's speeds every 20 ms tick (ALMotion runs at 50 Hz), walks
 the people, and senses: camera frustum plus occlusion rays for faces and
 bodies, a ray fan for the front sonar (:mod:`pepper_mj.sensors`), a held sound
-bearing from the model or the microphones (:mod:`pepper_mj.hearing`). Two
+bearing from the model or the microphones (:mod:`pepper_mj.hearing`); what the
+head camera sees is :mod:`pepper_mj.worlds.head_camera`'s. Two
 drivers hold one:
 
 * :class:`pepper_mj.worlds.mujoco.MujocoEnv` turns the nine discrete actions
@@ -33,21 +34,15 @@ from pepper_mj.sensors import (
     Capture,
     Ears,
     SoundLocalizer,
-    body_in_range,
-    camera_angles,
     cone_directions,
-    face_resolved,
-    horizontal_fov_deg,
-    in_frustum,
-    line_of_sight,
     sonar_range_m,
     sonar_reading_m,
 )
 from pepper_mj.task import Percept, Pose
+from pepper_mj.worlds.head_camera import HeadCamera
 from pepper_mj.worlds.mjcf import RAY_GROUPS, SceneSlots, build_model, mujoco, walk_people
 from pepper_mj.worlds.sim_config import SimConfig
 
-TORSO_OFFSETS = tuple(sorted(np.linspace(-pepper.BODY_DETECTION_BAND, pepper.BODY_DETECTION_BAND, 9).tolist(), key=abs))
 """Points up and down the middle of the torso (fractions of stature from the body centre), nearest the
 centre first: where a person detector finds the body."""
 JOINTS = ("BaseYaw", "HeadYaw", "HeadPitch")
@@ -109,10 +104,7 @@ class PepperSim:
         self._speed = np.array([self.config.base_speed_rad_s,
                                 self.config.head_speed_fraction * pepper.HEAD_YAW_MAX_SPEED_RAD_S,
                                 self.config.head_speed_fraction * pepper.HEAD_PITCH_MAX_SPEED_RAD_S])
-        self._camera = m.camera("CameraTop").id
-        self._vfov = float(m.cam_fovy[self._camera])
-        width, height = m.cam_resolution[self._camera]
-        self._hfov = horizontal_fov_deg(self._vfov, width / height)
+        self.camera = HeadCamera(m, self.config)
         self._sonar = m.site("SonarFront").id
         self._head_body = m.body("Head").id
         self._sonar_directions = cone_directions(pepper.SONAR_CONE_DEG / 2)
@@ -311,62 +303,8 @@ class PepperSim:
 
     def detections(self) -> tuple[Angles | None, Angles | None, int | None]:
         """Camera angles (alpha, beta) in degrees of the face and body the robot sees, if any, and
-        the index of their person.
-
-        Of several people, the nearest to the camera is reported (the paper's state holds one face
-        and one body; the who-to-greet rule attends the nearest person in view).
-        """
-        m, d = self.model, self.data
-        cam_pos, cam_mat = d.cam_xpos[self._camera], d.cam_xmat[self._camera]
-        best: tuple[float, Angles | None, Angles | None, int] | None = None
-        for i, slot in enumerate(self.slots.people[: len(self.scene.people)]):
-            face_point, body_point = d.site_xpos[slot.face_site], d.site_xpos[slot.body_site]
-            face = camera_angles(face_point, cam_pos, cam_mat)
-            face_ok = (
-                in_frustum(face, self._hfov, self._vfov)
-                and self._large_enough(face_point, cam_pos, cam_mat)
-                and self._faces_camera(slot.mocap, face_point, cam_pos)
-                and line_of_sight(m, d, cam_pos, face_point, slot.body, RAY_GROUPS)
-            )
-            body = self._body_angles(slot, self.scene.people[i].height_m, cam_pos, cam_mat)
-            body_ok = body is not None
-            if not (face_ok or body_ok):
-                continue
-            distance = float(np.linalg.norm((face_point if face_ok else body_point) - cam_pos))
-            if best is None or distance < best[0]:
-                best = (distance, face if face_ok else None, body if body_ok else None, i)
-        return (None, None, None) if best is None else best[1:]
-
-    def _large_enough(self, face_point: np.ndarray, cam_pos: np.ndarray, cam_mat: np.ndarray) -> bool:
-        """The face is at least the detector's minimum width in its image (with ``camera_range``)."""
-        depth = float(-(cam_mat.reshape(3, 3).T @ (face_point - cam_pos))[2])
-        return not self.config.camera_range or face_resolved(depth, self._hfov, self.config.face_min_px)
-
-    def _body_angles(self, slot, height_m: float, cam_pos: np.ndarray, cam_mat: np.ndarray) -> Angles | None:
-        """The body as a person detector reports it: the torso's centre; when the top or bottom edge
-        of the image cuts the middle of the torso (``pepper.BODY_DETECTION_BAND``), the box of the part
-        in view reaches that edge, so the body is reported there while some of that middle is in view
-        and unoccluded (docs/paper-interpretation.md, close range)."""
-        m, d = self.model, self.data
-        centre = d.site_xpos[slot.body_site]
-        angles = camera_angles(centre, cam_pos, cam_mat)
-        if angles is None or (self.config.camera_range and not body_in_range(float(np.linalg.norm(centre - cam_pos)))):
-            return None
-        if in_frustum(angles, self._hfov, self._vfov):
-            return angles if line_of_sight(m, d, cam_pos, centre, slot.body, RAY_GROUPS) else None
-        edge = 0.5 * self._vfov * (1.0 - 1e-6)
-        for offset in TORSO_OFFSETS:  # from the centre outwards, up and down the torso
-            point = centre + np.array([0.0, 0.0, offset * height_m])
-            seen = camera_angles(point, cam_pos, cam_mat)
-            if in_frustum(seen, self._hfov, self._vfov) and line_of_sight(m, d, cam_pos, point, slot.body, RAY_GROUPS):
-                return seen[0], min(max(angles[1], -edge), edge)
-        return None
-
-    def _faces_camera(self, mocap: int, face_point: np.ndarray, cam_pos: np.ndarray) -> bool:
-        w, _, _, z = self.data.mocap_quat[mocap]
-        yaw = 2.0 * math.atan2(z, w)
-        to_camera = math.atan2(cam_pos[1] - face_point[1], cam_pos[0] - face_point[0])
-        return abs(pepper.wrap_deg(math.degrees(to_camera - yaw))) <= self.config.face_max_turn_deg
+        the index of their person (:meth:`HeadCamera.detections`)."""
+        return self.camera.detections(self.data, self.slots.people[: len(self.scene.people)], self.scene.people)
 
     def sonar_m(self) -> float | None:
         """The front sonar's report in metres (None: nothing within its range)."""
@@ -383,7 +321,7 @@ class PepperSim:
 
     # -- for drawings ---------------------------------------------------------------------
     def camera_height_m(self) -> float:
-        return float(self.data.cam_xpos[self._camera][2])
+        return float(self.data.cam_xpos[self.camera.id][2])
 
     def people_points(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """World (face centre, body centre) of every person in the scene."""
