@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 import re
+import shutil
+import subprocess
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -35,7 +39,6 @@ def test_the_wheel_installed_in_a_fresh_venv_loads_the_scene_and_runs_the_readme
     """``pip wheel .``, installed into a new venv (its dependencies borrowed from this one through a
     path entry, so nothing is downloaded), loads the MJCF scene and the bundled scene files from
     site-packages, not from here, and runs the README's Python example as a user would copy it."""
-    import subprocess
     import sys
     import sysconfig
     import zipfile
@@ -98,3 +101,16 @@ def test_no_shipped_file_holds_a_path_of_the_machine_that_built_it() -> None:
              if path.is_file() and "__pycache__" not in path.parts
              for mark in marks if mark in path.read_bytes()]
     assert not found, found
+
+
+def test_each_earlier_default_of_the_changelog_is_a_commit_of_this_history_that_holds_it() -> None:
+    """Tags do not travel with a clone: the changelog names each shipped default by its commit."""
+    if shutil.which("git") is None or not (ROOT / ".git").exists():
+        pytest.skip("not a git checkout")
+    table = (ROOT / "CHANGELOG.md").read_text().split("## Changes users see")[0]
+    commits = re.findall(r"^\| `default-[\d.]+` \| ([0-9a-f]{7,40}) \|", table, re.M)
+    assert len(commits) >= 9, commits
+    for commit in commits:
+        done = subprocess.run(["git", "-C", str(ROOT), "cat-file", "-e", f"{commit}:pepper_mj/policies/default.pt"],
+                              capture_output=True, timeout=30)
+        assert done.returncode == 0, f"{commit} is not a commit of this history holding pepper_mj/policies/default.pt"
