@@ -161,6 +161,9 @@ def world(args: argparse.Namespace, name: str, base: Any = None) -> WorldSpec:
     if args.room is not None:
         if args.hearing != "acoustic":
             raise ValueError("--room is where acoustic hearing listens: give --hearing acoustic too")
+        if not hasattr(config, "sim"):
+            raise ValueError(f"--room is where Pepper's simulated microphones listen, in the MuJoCo world; the "
+                             f"{name} world hears the paper's exact bearings")
         config = replace(config, sim=replace(config.sim, room=args.room))
     return WorldSpec(name, config, options)
 

@@ -83,19 +83,26 @@ seed = [1, 2]
 """
 
 
-def test_the_old_flat_form_is_refused_naming_where_each_key_went_and_converts_to_the_same_runs(tmp_path: Path) -> None:
-    flat = tmp_path / "flat.toml"
-    flat.write_text(FLAT)
+def _refused_then_converted(tmp_path: Path, text: str, moved: dict[str, str]) -> list[Experiment]:
+    """A file of an old form is refused in one line naming where each of ``moved``'s keys went, and
+    --convert's rewrite of it loads: its runs."""
+    old = tmp_path / "old.toml"
+    old.write_text(text)
     with pytest.raises(ValueError) as refused:
-        load_experiment(flat)
+        load_experiment(old)
     message = str(refused.value)
     assert "\n" not in message and "pepper-mj train --convert" in message
-    for key, place in (("episodes", "[algorithm] episodes"), ("last_action_input", "[network] last_action"),
-                       ("min_height_m", "[world.sampler] height_m"), ("identity_reward", "[world.task] rewards")):
-        assert f"{key} -> {place}" in message
+    for key, place in moved.items():
+        assert f"{key} -> {place}" in message, message
     converted = tmp_path / "converted.toml"
-    converted.write_text(convert_file(flat))
-    runs = load_experiment(converted)
+    converted.write_text(convert_file(old))
+    return load_experiment(converted)
+
+
+def test_the_old_flat_form_is_refused_naming_where_each_key_went_and_converts_to_the_same_runs(tmp_path: Path) -> None:
+    runs = _refused_then_converted(tmp_path, FLAT, {
+        "episodes": "[algorithm] episodes", "last_action_input": "[network] last_action",
+        "min_height_m": "[world.sampler] height_m", "identity_reward": "[world.task] rewards"})
     assert [r.name for r in runs] == ["flat_seed1", "flat_seed2"] and [r.algorithm.seed for r in runs] == [1, 2]
     run = runs[0]
     assert run.algorithm.episodes == 70000 and run.network.last_action
@@ -103,7 +110,8 @@ def test_the_old_flat_form_is_refused_naming_where_each_key_went_and_converts_to
     assert run.world.sampler.height_m == (1.0, DEFAULT_SAMPLER.height_m[1])
     assert run.world.sampler.near_range_m == (DEFAULT_SAMPLER.near_range_m[0], 1.45)
     assert run.world.sampler.crowd_probability == 0.3
-    assert tomllib.loads(convert_file(flat))["world"]["task"] == {"rewards": "who-to-greet", "voice_cue": True}
+    converted = tomllib.loads(convert_file(tmp_path / "old.toml"))
+    assert converted["world"]["task"] == {"rewards": "who-to-greet", "voice_cue": True}
 
 
 OLD_TABLES = """name = "cadence"
@@ -124,18 +132,9 @@ init_member = 2
 def test_the_old_tables_form_is_refused_naming_where_each_key_went_and_converts(tmp_path: Path) -> None:
     """The run's cadence and its start moved out of [algorithm] (SB3 keeps its callbacks apart from the
     algorithm's arguments); --convert rewrites a file, and a checkpoint of that form reads as before."""
-    old = tmp_path / "old.toml"
-    old.write_text(OLD_TABLES)
-    with pytest.raises(ValueError) as refused:
-        load_experiment(old)
-    message = str(refused.value)
-    assert "\n" not in message and "pepper-mj train --convert" in message
-    for key, place in (("eval_every", "[run] eval_every"), ("keep_best", "[run] keep_best"),
-                       ("init", "[init] policy"), ("init_member", "[init] member")):
-        assert f"[algorithm] {key} -> {place}" in message
-    converted = tmp_path / "converted.toml"
-    converted.write_text(convert_file(old))
-    runs = load_experiment(converted)
+    runs = _refused_then_converted(tmp_path, OLD_TABLES, {
+        "[algorithm] eval_every": "[run] eval_every", "[algorithm] keep_best": "[run] keep_best",
+        "[algorithm] init": "[init] policy", "[algorithm] init_member": "[init] member"})
     assert [r.run.checkpoint_every for r in runs] == [50, 150]
     for run in runs:
         assert (run.algorithm.episodes, run.run.eval_every, run.run.eval_episodes_per_scenario) == (300, 100, 5)

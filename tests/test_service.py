@@ -13,7 +13,7 @@ from pepper_mj.policy import Policy, load
 from pepper_mj.service.clock import SimClock
 from pepper_mj.service.episodes import EpisodeRobot
 from pepper_mj.service.loop import SIMULATED, LoopConfig, run_loop
-from pepper_mj.service.robot import Reading, Robot
+from pepper_mj.service.robot import Reading, SimulatedRobot
 
 
 def test_the_loop_completes_the_mujoco_worlds_episodes_one_after_another() -> None:
@@ -27,7 +27,7 @@ def test_the_loop_completes_the_mujoco_worlds_episodes_one_after_another() -> No
     assert summary["interactions"] == summary["actions"]["INTERACT"] >= 1
 
 
-class _Ticking(Robot):
+class _Ticking(SimulatedRobot):
     """A robot on a simulated clock whose actions take 0.3 s each and whose percept is empty."""
 
     def __init__(self) -> None:
@@ -45,10 +45,6 @@ class _Ticking(Robot):
     def execute(self, action: Action) -> None:
         self.time += 0.3
 
-    def connect(self) -> None: ...
-    def close(self) -> None: ...
-    def reconnect(self) -> None: ...
-    def stop(self) -> None: ...
 
 
 class _Waits(Policy):

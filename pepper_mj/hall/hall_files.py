@@ -18,6 +18,7 @@ from pepper_mj.checks import SettingError, in_file, number, read_toml
 from pepper_mj.files import bundled_files, named_file
 from pepper_mj.hall.visitors import KINDS
 from pepper_mj.hearing.room import Room
+from pepper_mj.settings import refusal
 
 Point = tuple[float, float]
 
@@ -26,6 +27,8 @@ PEPPER_CLEARANCE_M = 0.35
 """Pepper's base radius: the station must have this much floor around it."""
 DOOR_TOLERANCE_M = 0.05
 MAX_RATE_PER_HOUR = 3600.0
+ROOM_KEYS = {"size_m": "floor", "robot_m": "pepper.at"}
+"""Where a hall file gives what its acoustic room is made of (the others have the room's own names)."""
 
 
 class HallFileError(ValueError):
@@ -194,15 +197,21 @@ class _Reader:
         for item in furniture:
             if box_distance(item, pepper) < PEPPER_CLEARANCE_M:
                 raise SettingError("pepper.at", f"Pepper at {list(pepper)} stands in the {item.name}")
-        return Hall(
+        hall = Hall(
             name=self.text(data.get("name", self.file.stem), "name"),
             floor=floor, pepper=pepper, facing_deg=float(facing), entrances=entrances, exits=exits,
             furniture=furniture, traffic=self.traffic(self.table(data, "traffic")),
             height_m=float(number(data.get("height_m", 3.0), "height_m", 2.0, 30.0)),
-            rt60_s=float(number(data.get("rt60_s", 0.0), "rt60_s", 0.0, 5.0)),
-            noise_db=float(number(data.get("noise_db", 40.0), "noise_db", 0.0, 90.0)),
+            rt60_s=float(number(data.get("rt60_s", 0.0), "rt60_s")),
+            noise_db=float(number(data.get("noise_db", 40.0), "noise_db")),
             source=str(self.file),
         )
+        try:  # the acoustic room's own bounds (reverberation, background), checked where the hall names them
+            _ = hall.room
+        except ValueError as exc:
+            refused = refusal(exc, Room, "")
+            raise SettingError(ROOM_KEYS.get(refused.path, refused.path), refused.reason) from None
+        return hall
 
     # -- tables and values ----------------------------------------------------------------------
     def table(self, data: dict[str, Any], key: str) -> dict[str, Any]:

@@ -38,7 +38,7 @@ from pepper_mj.scenes.scene import Scene, first_to_greet
 from pepper_mj.scenes.walking import bearing_point
 from pepper_mj.service.clock import SimClock
 from pepper_mj.service.loop import SIMULATED, run_loop
-from pepper_mj.service.robot import Reading, Robot
+from pepper_mj.service.robot import Reading, SimulatedRobot
 from pepper_mj.task import Outcome
 
 HORIZON_S = 20.0
@@ -72,7 +72,7 @@ WANTED = Observation(fx=0.0, fy=0.0, bx=0.0, by=0.0, d=0.2)
 """What the stand-in senses while someone wants it: a face centred in front."""
 
 
-class StandIn(Robot):
+class StandIn(SimulatedRobot):
     """The robot's stand-in at its post, without physics: it senses whoever wants it (and nobody else) as
     a face centred in front, its INTERACT greets the first of them and talks for one of the hall's
     conversations, and each action lasts one recorded frame of the crowd (``frames`` in all)."""
@@ -113,18 +113,6 @@ class StandIn(Robot):
         self.frames.append({v.id: Sighting(p, v.kind, v.state) for v, p in crowd.people()})
         self.busy.append(self.talking is not None)
         self._pass_frame()
-
-    def connect(self) -> None:
-        pass
-
-    def close(self) -> None:
-        pass
-
-    def reconnect(self) -> None:
-        pass
-
-    def stop(self) -> None:
-        pass
 
 
 class StandInPolicy(Policy):

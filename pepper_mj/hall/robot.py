@@ -19,7 +19,7 @@ from pepper_mj.hall.hall_files import Hall
 from pepper_mj.hall.world import HallWorld
 from pepper_mj.observation import Observation
 from pepper_mj.service.clock import SimClock
-from pepper_mj.service.robot import Reading, Robot
+from pepper_mj.service.robot import Reading, SimulatedRobot
 from pepper_mj.task import Percept, Pose, greeted
 from pepper_mj.worlds import WorldSpec
 from pepper_mj.worlds.mujoco import perform
@@ -28,7 +28,7 @@ DRAIN_S = 300.0
 """After a shard's time, how long at most those still waiting are served, nobody else coming in."""
 
 
-class HallRobot(Robot):
+class HallRobot(SimulatedRobot):
     """One robot in ``hall``'s ``world`` (a MuJoCo world spec, :func:`~pepper_mj.hall.world.hall_world`),
     from an empty hall at time 0, open for ``seconds`` and then, the doors closed, until nobody who came
     in that time waits for it (or their turn) any more, at most ``drain_s`` longer."""
@@ -45,18 +45,6 @@ class HallRobot(Robot):
         self._percept = Percept(Observation(), Pose())
         self._person: int | None = None
         self._shown: list[int] = []
-
-    def connect(self) -> None:
-        pass
-
-    def close(self) -> None:
-        pass
-
-    def reconnect(self) -> None:
-        pass
-
-    def stop(self) -> None:
-        pass
 
     def day_over(self) -> bool:
         """The hall has closed and nobody it let in still waits for the robot (or the drain ran out)."""

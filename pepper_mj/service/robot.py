@@ -80,3 +80,20 @@ class Robot(Protocol):
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+class SimulatedRobot(Robot):
+    """A robot inside a simulation: nothing to connect to or give back, and nothing that moves between
+    its actions (each runs to its end in ``execute``), so nothing to stop."""
+
+    def connect(self) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+    def reconnect(self) -> None:
+        pass
+
+    def stop(self) -> None:
+        pass
