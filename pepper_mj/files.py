@@ -236,9 +236,13 @@ def check_output(path: str | os.PathLike[str] | None, flag: str, folder: bool = 
         raise ValueError(f"{flag} {target}: {ancestor} is a file, not a folder")
     if not os.access(ancestor, os.W_OK | os.X_OK):
         raise ValueError(f"{flag} {target}: cannot write in {ancestor}")
+    if folder or not target.exists() or target.is_file():  # what is written beside it, then renamed into place
+        _probe(ancestor if folder or not target.exists() else target.parent, target, flag)
     if folder or not target.exists():
         return
     mode = target.stat()
+    if stat.S_ISCHR(mode.st_mode) and (os.major(mode.st_rdev), os.minor(mode.st_rdev)) == FULL_DEVICE:
+        raise ValueError(f"{flag} {target} refuses every write (no space left on device): give a file")
     if stat.S_ISREG(mode.st_mode):
         if not mode.st_mode & stat.S_IWUSR:  # (the mode, not os.access: root may write anything)
             raise ValueError(f"{flag} {target} is read-only: make it writable, or give another name")
@@ -249,6 +253,21 @@ def check_output(path: str | os.PathLike[str] | None, flag: str, folder: bool = 
             _HELD[str(target)] = _open_for_writing(target)
         except OSError as err:
             raise ValueError(f"{flag} {target}: {err.strerror}") from None
+
+
+FULL_DEVICE = (1, 7)
+"""Linux's /dev/full (a character device: major 1, minor 7), which answers every write with ENOSPC."""
+
+
+def _probe(folder: Path, target: Path, flag: str) -> None:
+    """Make and remove a file in ``folder``: the permission bits say nothing to root, nor of a file system
+    that is read-only or takes no files (/proc, /sys)."""
+    try:
+        handle, name = tempfile.mkstemp(dir=folder, prefix=".pepper_mj-probe-")
+    except OSError as err:
+        raise ValueError(f"{flag} {target}: cannot write in {folder} ({err.strerror})") from None
+    os.close(handle)
+    os.unlink(name)
 
 
 def _check_name_lengths(target: Path, flag: str) -> None:

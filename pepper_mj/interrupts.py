@@ -30,8 +30,14 @@ class Interrupts:
         self._previous: dict[int, Any] = {}
 
     def install(self) -> Interrupts:
+        """Catch the ending signals, but one this process was told to ignore (``nohup`` ignores SIGHUP)."""
         for sig in ENDING:
-            self._previous.setdefault(sig, signal.signal(sig, self._handler))
+            if sig in self._previous:
+                continue
+            previous = signal.getsignal(sig)
+            if previous is signal.SIG_IGN:
+                continue
+            self._previous[sig] = signal.signal(sig, self._handler)
         return self
 
     def _handler(self, signum: int, _frame: Any) -> None:

@@ -4,11 +4,8 @@ summary. Real processes, the virtual Pepper over qi on loopback, a real pseudo-t
 
 from __future__ import annotations
 
-import fcntl
 import json
 import os
-import pty
-import select
 import signal
 import subprocess
 import termios
@@ -20,6 +17,7 @@ import pytest
 qi = pytest.importorskip("qi")
 
 from qi_peers import PEPPER_MJ, virtual_pepper, wait_for  # noqa: E402
+from terminals import hang_up, on_a_terminal, read_until  # noqa: E402
 
 from pepper_mj.naoqi import keys  # noqa: E402
 from pepper_mj.naoqi.qi_session import close_session, new_session  # noqa: E402
@@ -102,41 +100,6 @@ def test_a_signal_in_the_first_second_still_writes_the_summary(tmp_path: Path) -
     assert summary["ended"] == "signal" and summary["signal"] == "SIGINT" and summary["steps"] == 0
 
 
-def _on_a_terminal(args: list[str], env: dict) -> tuple[subprocess.Popen, int]:
-    """The command with a pseudo-terminal as its controlling terminal (its stdin too); returns the
-    process and the terminal's master side."""
-    master, slave = pty.openpty()
-
-    def take_the_terminal() -> None:
-        os.setsid()
-        fcntl.ioctl(0, termios.TIOCSCTTY, 0)
-
-    proc = subprocess.Popen(args, stdin=slave, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
-                            preexec_fn=take_the_terminal)
-    os.close(slave)
-    return proc, master
-
-
-def _read_until(master: int, text: bytes, timeout: float = 60.0) -> bytes:
-    """What the terminal showed until ``text``, the timeout, or the process closing it (EIO)."""
-    seen, deadline = b"", time.monotonic() + timeout
-    while text not in seen and time.monotonic() < deadline:
-        if select.select([master], [], [], 0.1)[0]:
-            try:
-                seen += os.read(master, 1024)
-            except OSError:  # the other side is closed: the process has ended
-                break
-    return seen
-
-
-def _hang_up(proc: subprocess.Popen, master: int) -> None:
-    """Close the terminal; a process a failed check left running is killed, not leaked to the next test."""
-    os.close(master)
-    if proc.poll() is None:
-        proc.kill()
-    proc.communicate(timeout=30)
-
-
 MAX_SECONDS_AT_PROMPT = 8.0
 """Long enough for the prompt to come up on a loaded machine (the bound covers the whole start)."""
 
@@ -146,10 +109,10 @@ def test_the_password_prompt_gives_way_to_ctrl_c_a_signal_or_max_seconds(ending:
     out = tmp_path / "run.json"
     env = {k: v for k, v in os.environ.items() if k != "PEPPER_PASSWORD"}
     limit = MAX_SECONDS_AT_PROMPT if ending == "max_seconds" else 60.0
-    proc, master = _on_a_terminal([*PEPPER_MJ, "robot", "run", "--url", "tcps://127.0.0.1:9503", "--json", str(out),
+    proc, master = on_a_terminal([*PEPPER_MJ, "robot", "run", "--url", "tcps://127.0.0.1:9503", "--json", str(out),
                                    "--policy", "builtin:scripted", "--max-seconds", f"{limit:g}"], env)
     try:
-        shown = _read_until(master, b"password for")
+        shown = read_until(master, b"password for")
         assert b"password for nao on the robot:" in shown, f"the prompt is up: {shown!r}"
         echo_off = not termios.tcgetattr(master)[3] & termios.ECHO
         sent = time.monotonic()
@@ -161,7 +124,7 @@ def test_the_password_prompt_gives_way_to_ctrl_c_a_signal_or_max_seconds(ending:
         took = time.monotonic() - sent
         echo_back = bool(termios.tcgetattr(master)[3] & termios.ECHO)
     finally:
-        _hang_up(proc, master)
+        hang_up(proc, master)
     assert echo_off and echo_back, "no echo while asking; the terminal as it was after"
     if ending == "max_seconds":
         assert took <= limit + SIGNAL_S and proc.returncode == 1, (took, stderr)
@@ -179,14 +142,14 @@ def test_an_empty_password_is_refused_from_the_environment_and_the_prompt_alike(
         done = subprocess.run(args, capture_output=True, text=True, env={**env, "PEPPER_PASSWORD": ""}, timeout=60)
         returncode, stderr = done.returncode, done.stderr
     else:
-        proc, master = _on_a_terminal(args, env)
+        proc, master = on_a_terminal(args, env)
         try:
-            _read_until(master, b"password for")
+            read_until(master, b"password for")
             os.write(master, b"\n")
             _, stderr = proc.communicate(timeout=30)
             returncode = proc.returncode
         finally:
-            _hang_up(proc, master)
+            hang_up(proc, master)
     assert returncode == 1 and "the password is empty" in stderr and stderr.count("\n") == 1, stderr
 
 

@@ -45,7 +45,8 @@ def add_robot_commands(sub: Any) -> None:
         "BasicAwareness on a qi standalone session, backed by the MuJoCo scene stepping in real time (or "
         "--time-factor times faster). Stages the paper's five scenarios in turn (or the families of --scenes), "
         "a new one after each INTERACT or RESET, and reports each scene's outcome. Runs until Ctrl-C or "
-        "--episodes scenes are judged.",
+        "--episodes scenes are judged. Exit status: 0 once --episodes are judged, 128+N after signal N "
+        "(the --json summary written first, as robot run does).",
     )
     rs.add_argument("--listen", default="tcp://127.0.0.1:9559", metavar="URL", help="default tcp://127.0.0.1:9559")
     scene_arguments(rs)
@@ -98,26 +99,23 @@ def serve_command(args: argparse.Namespace) -> int:
     session = serve(robot, args.listen)
     robot.start()
     timers = schedule(faults, robot)
-    print(f"virtual Pepper listening on {', '.join(session.endpoints())} (time factor {config.time_factor:g})",
-          flush=True)
+    _say(f"virtual Pepper listening on {', '.join(session.endpoints())} (time factor {config.time_factor:g})")
     try:
         seen = 0
         while not stop.is_set() and not robot.finished:
             seen = _report_scenes(robot, seen)
             stop.wait(0.2)
         _report_scenes(robot, seen)
-    finally:
+    finally:  # the ending signals stay caught until the summary is written: a second one must not lose it
         for timer in timers:
             timer.cancel()
-        interrupts.restore()
         robot.stop()
         close_session(session)
     summary = _served(robot, config, args.seed)
     if args.json is not None:
         atomic_write_text(args.json, json.dumps(summary, indent=2))
-    for scene, row in summary.get("scenes", {}).items():
-        print(f"scene {scene}: {row['successes']}/{row['episodes']} successful")
-    _exit_now(0)
+    _tell_served(summary, config)
+    _exit_now(128 + interrupts.received[0] if interrupts.received else 0)
 
 
 def _virtual_config(args: argparse.Namespace) -> Any:
@@ -143,10 +141,7 @@ def _report_scenes(robot: Any, seen: int) -> int:
     records = robot.memory["PepperMJ/Episodes"]
     for rec in records[seen:]:
         verdict = "ok" if rec["success"] else "FAILED"
-        try:
-            print(f"scene {rec['scene']}: {rec['outcome']} (expected {rec['expected']}) {verdict}", flush=True)
-        except BrokenPipeError:  # nobody reads our output any more: keep serving
-            pass
+        _say(f"scene {rec['scene']}: {rec['outcome']} (expected {rec['expected']}) {verdict}")
     return len(records)
 
 
@@ -158,11 +153,25 @@ def _served(robot: Any, config: Any, seed: int) -> dict[str, Any]:
     if config.hall is None:
         return {"episodes": records, "scenes": episode_summary(records), "said": list(robot.memory["PepperMJ/Said"])}
     day = robot.stager.hall_records()
-    summary = {"hall": config.hall.name, "seed": seed, "world_spec": config.world.to_json(),
-               "summary": combined([{"hour": 0, **day}]), **day}
-    print(f"hall {config.hall.name}: {summary['summary']['wanted']} wanted the robot, "
-          f"{summary['summary']['greetings']} greetings", flush=True)
-    return summary
+    return {"hall": config.hall.name, "seed": seed, "world_spec": config.world.to_json(),
+            "summary": combined([{"hour": 0, **day}]), **day}
+
+
+def _tell_served(summary: dict[str, Any], config: Any) -> None:
+    if config.hall is not None:
+        _say(f"hall {config.hall.name}: {summary['summary']['wanted']} wanted the robot, "
+             f"{summary['summary']['greetings']} greetings")
+    for scene, row in summary.get("scenes", {}).items():
+        _say(f"scene {scene}: {row['successes']}/{row['episodes']} successful")
+
+
+def _say(*values: object, file: Any = None, flush: bool = True) -> None:
+    """Print, as long as someone reads: a terminal that closed (EIO) or a pipe nobody reads (EPIPE) must not
+    end a run that still has the robot to give back and its summary to write."""
+    try:
+        print(*values, file=file or sys.stdout, flush=flush)
+    except OSError:
+        pass
 
 
 def _exit_now(code: int) -> None:
@@ -206,15 +215,14 @@ def run_command(args: argparse.Namespace) -> int:
             raise Interrupted("before the robot was reached")
         robot = QiRobot(args.url, config, interrupt=stop)  # asks for the password of tcps://
         with robot:
-            print(f"connected to {args.url}; running {policy.spec} at {args.rate_hz:g} Hz (Ctrl-C stops)", flush=True)
+            _say(f"connected to {args.url}; running {policy.spec} at {args.rate_hz:g} Hz (Ctrl-C stops)")
             summary = run_loop(robot, policy, loop_config, stop)
     except RobotError as err:
         error = str(err)
         if stop.is_set() and not received:
             error = f"the robot was not started within --max-seconds {args.max_seconds:g} ({error})"
         summary["faults"] = [*summary["faults"], {"fault": f"start: {error}", "count": 1}]
-    finally:
-        interrupts.restore()
+    finally:  # the ending signals stay caught until the process ends: a second one must not lose the summary
         timer.cancel()
     given_back = [] if robot is None else robot.give_back_faults
     _end_summary(summary, args, interrupts, error, given_back, policy, started)
@@ -240,14 +248,14 @@ def _end_summary(summary: dict[str, Any], args: argparse.Namespace, interrupts: 
     if args.json is not None:
         atomic_write_text(args.json, json.dumps(summary, indent=2))
     if error is not None:
-        print(f"pepper-mj: robot: {error}", file=sys.stderr)
+        _say(f"pepper-mj: robot: {error}", file=sys.stderr)
     else:
         lat = summary["latency_ms"]
         p99 = "n/a" if lat["p99"] is None else f"{lat['p99']:.1f} ms"
-        print(f"{summary['steps']} steps, {summary['interactions']} interactions, latency p99 {p99}, "
-              f"{len(summary['faults'])} fault entries; ended: {summary['ended']}")
+        _say(f"{summary['steps']} steps, {summary['interactions']} interactions, latency p99 {p99}, "
+             f"{len(summary['faults'])} fault entries; ended: {summary['ended']}")
     if given_back:
-        print(f"pepper-mj: robot: could not give the robot back: {'; '.join(given_back)}", file=sys.stderr)
+        _say(f"pepper-mj: robot: could not give the robot back: {'; '.join(given_back)}", file=sys.stderr)
 
 
 ROBOT_COMMANDS = (serve_command, run_command)

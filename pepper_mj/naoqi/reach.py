@@ -79,14 +79,23 @@ def ask(prompt: str, interrupt: threading.Event) -> str:
             if interrupt.is_set():
                 raise Interrupted("at the password prompt; nothing was sent to the robot")
             if select.select([tty], [], [], POLL_S)[0]:
-                chunk = os.read(tty, 1024)
+                try:
+                    chunk = os.read(tty, 1024)
+                except OSError:  # the terminal closed (its SIGHUP ends the run)
+                    if interrupt.wait(POLL_S):
+                        raise Interrupted("at the password prompt; nothing was sent to the robot") from None
+                    raise RobotError("the terminal closed at the password prompt; nothing was sent to the robot") \
+                        from None
                 if not chunk:  # Ctrl-D
                     raise RobotError("no password given; nothing was sent to the robot")
                 answer += chunk
         return answer.split(b"\n")[0].decode("utf-8", "replace").rstrip("\r")
-    finally:
-        termios.tcsetattr(tty, termios.TCSAFLUSH, before)
-        os.write(tty, b"\n")
+    finally:  # the terminal as it was, where it is still there (a closed one answers EIO)
+        try:
+            termios.tcsetattr(tty, termios.TCSAFLUSH, before)
+            os.write(tty, b"\n")
+        except (termios.error, OSError):
+            pass
         os.close(tty)
 
 
