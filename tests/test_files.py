@@ -56,7 +56,7 @@ def test_evaluate_json_into_a_device_node_leaves_the_node(tmp_path: Path) -> Non
     assert done.returncode == 0, done.stderr
     assert stat.S_ISCHR(null.lstat().st_mode) and null.lstat().st_rdev == os.makedev(1, 3)
     done = subprocess.run([*EVALUATE, str(full)], capture_output=True, text=True, timeout=120)
-    assert done.returncode == 2 and done.stderr.count("\n") == 1 and "No space left" in done.stderr
+    assert done.returncode == 2 and done.stderr.count("\n") == 1 and "no space left" in done.stderr.lower()
     assert stat.S_ISCHR(full.lstat().st_mode) and full.lstat().st_rdev == os.makedev(1, 7)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["full", "null"], "no stray temporary files"
 
