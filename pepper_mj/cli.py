@@ -26,6 +26,7 @@ from pepper_mj.arguments import (
     world_arguments,
 )
 from pepper_mj.demo import run_demo
+from pepper_mj.engines import Ended
 from pepper_mj.evaluation import evaluate
 from pepper_mj.files import atomic_write_text, check_output, check_unlocked
 from pepper_mj.hall.commands import add_hall_command
@@ -249,6 +250,9 @@ def main(argv: list[str] | None = None, held: Interrupts | None = None) -> int:
     except KeyboardInterrupt:
         print("pepper-mj: interrupted", file=sys.stderr)
         return 130
+    except Ended as ended:  # its workers are stopped already; nothing half-written is left
+        print(f"pepper-mj: {ended}", file=sys.stderr)
+        return 128 + ended.signum
     except (ValueError, OSError) as exc:
         if os.environ.get("PEPPER_MJ_DEBUG"):
             raise

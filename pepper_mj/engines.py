@@ -18,10 +18,15 @@ in which they come back.
 
 from __future__ import annotations
 
+import ctypes
 import os
+import signal
 import socket
+import sys
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
 from multiprocessing import get_context
 from typing import Any
 from urllib.parse import urlsplit
@@ -34,14 +39,41 @@ RAY_RETRIES = 3
 CLUSTER_INSTALL = "pip install -c constraints.txt 'pepper_mj[cluster]'"
 
 
+STOPPING = (signal.SIGTERM, signal.SIGHUP)
+"""The signals that end a command while an engine works (Ctrl-C is Python's KeyboardInterrupt)."""
+PR_SET_PDEATHSIG = 1
+
+
+class Ended(Exception):
+    """SIGTERM or SIGHUP reached the driver while an engine worked: the work stops, its workers with it."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(f"ended by {signal.Signals(signum).name}")
+        self.signum = signum
+
+
 def _one_thread_call(fn: Callable[[Any], Any], item: Any) -> Any:
     """Run ``fn(item)`` with one compute thread (the worker side of every engine)."""
     single_thread()
     return fn(item)
 
 
+def _worker_started() -> None:
+    """A local worker ends with its driver: the ending signals act as they would on any process (a worker
+    spawned by ``pepper-mj`` held them, as the command does), Ctrl-C is the driver's to handle, and on
+    Linux the kernel ends the worker if the driver dies first, however it dies."""
+    for sig in STOPPING:
+        signal.signal(sig, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+        if os.getppid() == 1:  # the driver was gone before the signal was asked for
+            os._exit(1)
+
+
 class Engine:
-    """Runs ``fn`` over items; ``map_unordered`` yields ``fn(item)`` as each one finishes."""
+    """Runs ``fn`` over items; ``map_unordered`` yields ``fn(item)`` as each one finishes. Used as a context,
+    it turns SIGTERM and SIGHUP into :class:`Ended` in the driver and stops its workers on any error."""
 
     name = "serial"
 
@@ -49,19 +81,33 @@ class Engine:
         if workers < 1:
             raise ValueError(f"--workers must be at least 1, got {workers}")
         self.workers = workers
+        self._previous: dict[int, Any] = {}
 
     def map_unordered(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[Any]:
         for item in items:
             yield fn(item)
 
-    def close(self) -> None:
-        pass
+    def close(self, now: bool = False) -> None:
+        """Release the workers; ``now``: without waiting for the work they are doing."""
 
     def __enter__(self) -> Engine:
+        if threading.current_thread() is threading.main_thread():
+            for sig in STOPPING:
+                if signal.getsignal(sig) is not signal.SIG_IGN:  # nohup's ignored SIGHUP stays ignored
+                    self._previous[sig] = signal.signal(sig, _raise_ended)
         return self
 
-    def __exit__(self, *exc: object) -> None:
-        self.close()
+    def __exit__(self, kind: type[BaseException] | None, *exc: object) -> None:
+        try:
+            self.close(now=kind is not None)
+        finally:
+            for sig, handler in self._previous.items():
+                signal.signal(sig, handler)
+            self._previous.clear()
+
+
+def _raise_ended(signum: int, _frame: Any) -> None:
+    raise Ended(signum)
 
 
 class LocalEngine(Engine):
@@ -71,15 +117,19 @@ class LocalEngine(Engine):
 
     def __init__(self, workers: int) -> None:
         super().__init__(workers)
-        self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"))
+        self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=get_context("spawn"),
+                                         initializer=_worker_started)
 
     def map_unordered(self, fn: Callable[[Any], Any], items: Sequence[Any]) -> Iterator[Any]:
         futures = [self._pool.submit(_one_thread_call, fn, item) for item in items]
         for future in as_completed(futures):
             yield future.result()
 
-    def close(self) -> None:
-        self._pool.shutdown(cancel_futures=True)
+    def close(self, now: bool = False) -> None:
+        if now:  # the pool would wait for the work in hand (an hour of a hall): its processes end now
+            for process in list(getattr(self._pool, "_processes", {}).values()):
+                process.terminate()
+        self._pool.shutdown(wait=not now, cancel_futures=True)
 
 
 class RayEngine(Engine):
@@ -111,17 +161,35 @@ class RayEngine(Engine):
         ray = self._ray
         task = ray.remote(num_cpus=1, max_retries=self.retries)(_one_thread_call)
         pending = [task.remote(fn, item) for item in items]
+        ended = False
         try:
             while pending:
-                done, pending = ray.wait(pending, num_returns=1)
-                yield ray.get(done[0])
+                with _ended_through_ray():
+                    done, pending = ray.wait(pending, num_returns=1)
+                    result = ray.get(done[0])
+                yield result
+        except Ended:
+            ended = True  # the instance goes down with the driver (close): cancelling under it crashes Ray's core
+            raise
         finally:
-            for ref in pending:  # the driver stopped listening (an error, Ctrl-C): stop the rest
+            for ref in pending if not ended else ():  # the driver stopped listening (an error, Ctrl-C): stop the rest
                 ray.cancel(ref, force=True)
 
-    def close(self) -> None:
+    def close(self, now: bool = False) -> None:
         if self._started and self._ray.is_initialized():
             self._ray.shutdown()
+
+
+@contextmanager
+def _ended_through_ray() -> Iterator[None]:
+    """:class:`Ended` raised by the signal handler inside Ray's compiled wait comes out as a SystemError
+    caused by it: let it out as itself."""
+    try:
+        yield
+    except SystemError as err:
+        if isinstance(err.__cause__, Ended):
+            raise err.__cause__ from None
+        raise
 
 
 def check_reachable(address: str, timeout_s: float = 3.0, handshake_s: float = 5.0) -> None:
@@ -155,6 +223,16 @@ def check_reachable(address: str, timeout_s: float = 3.0, handshake_s: float = 5
         channel.close()
 
 
+def _on_this_machine(workers: int) -> int:
+    """``workers`` if this machine has as many cores: each worker is a process of one compute thread, and
+    more of them than cores only share the cores and multiply the memory."""
+    cores = os.cpu_count() or 1
+    if workers > cores:
+        raise ValueError(f"--workers {workers}: this machine has {cores} cores, and a worker runs on one; "
+                         f"give at most --workers {cores} (or --engine ray --address HOST:PORT for a cluster)")
+    return workers
+
+
 def make_engine(name: str, workers: int | None = None, address: str | None = None) -> Engine:
     """The engine called ``name`` with ``workers`` (default: this machine's cores)."""
     workers = workers if workers is not None else (os.cpu_count() or 1)
@@ -166,8 +244,8 @@ def make_engine(name: str, workers: int | None = None, address: str | None = Non
     if name == "local":
         if address is not None:
             raise ValueError("--address is for --engine ray")
-        return LocalEngine(workers)
+        return LocalEngine(_on_this_machine(workers))
     if name == "ray":
-        return RayEngine(workers, address)
+        return RayEngine(workers if address is not None else _on_this_machine(workers), address)
     raise ValueError(f"unknown engine {name!r}: use one of {', '.join(ENGINES)}")
 
