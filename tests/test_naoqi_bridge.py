@@ -189,7 +189,7 @@ def test_collision_protection_off_refuses_to_move_unless_forced():
         robot.collision_protection = False
         with pytest.raises(RobotError, match="collision protection"):
             QiRobot(url).connect()
-        assert not robot.awake and robot.motion_log == []
+        assert not robot.awake and not robot.motion_log
         forced = QiRobot(url, QiRobotConfig(force=True))
         with forced:
             assert robot.awake
@@ -247,7 +247,7 @@ def test_tcps_needs_a_password_and_a_refused_authentication_is_a_clean_error(mon
     with virtual_pepper() as (robot, plain):
         with pytest.raises(Disconnected, match="cannot connect"):
             QiRobot(plain.replace("tcp://", "tcps://")).connect()
-        assert not robot.awake and robot.motion_log == []
+        assert not robot.awake and not robot.motion_log
 
 
 def test_bad_robot_urls_are_rejected_before_connecting():
@@ -316,7 +316,7 @@ def test_robot_run_with_a_bad_policy_is_one_line_and_touches_nothing():
         done = subprocess.run([*PEPPER_MJ, "robot", "run", "--url", url, "--policy", "builtin:nope"],
                               capture_output=True, text=True, timeout=60)
         assert done.returncode == 2 and done.stderr.count("\n") == 1 and "nope" in done.stderr
-        assert robot.motion_log == [] and robot.life_state == "solitary"
+        assert not robot.motion_log and robot.life_state == "solitary"
 
 
 @pytest.mark.slow
@@ -361,7 +361,7 @@ def test_a_failed_wake_up_gives_everything_back_and_reports_the_robots_message(t
         assert done.stderr.count("\n") == 1, done.stderr
         assert robot.life_state == "solitary" and robot.awareness, "Life and BasicAwareness given back"
         assert all(not names for names in robot.subscribers.values()), "the extractors unsubscribed"
-        assert robot.motion_log == []
+        assert not robot.motion_log
 
 
 @pytest.mark.parametrize("call, tamper, fault", [

@@ -10,9 +10,9 @@ from typing import Any
 import numpy as np
 
 from pepper_mj.hall.hall_files import Hall
+from pepper_mj.hall.timeline import busiest_window
 from pepper_mj.hall.visitors import WANTING, Kind
 
-WINDOW_S = 600.0
 VIDEO_S = 120.0
 """The video shows the busiest two minutes, four times faster than they were."""
 VIDEO_SPEEDUP = 4.0
@@ -42,23 +42,6 @@ ROWS = (
 
 def _cell(value: Any, form: str) -> str:
     return "-" if value is None else form.format(value)
-
-
-def busiest_window(samples: list, window_s: float = WINDOW_S) -> tuple[float, float]:
-    """The ten minutes with the most people-seconds within 4 m of Pepper."""
-    if not samples:
-        return 0.0, window_s
-    times = [t for t, _, _ in samples]
-    crowd = [sum(d < 4.0 for *_, d in people) for _, _, people in samples]
-    best, best_start, j, total = -1, times[0], 0, 0
-    for i, t in enumerate(times):
-        total += crowd[i]
-        while times[j] < t - window_s:
-            total -= crowd[j]
-            j += 1
-        if total > best:
-            best, best_start = total, max(t - window_s, times[0])
-    return best_start, best_start + window_s
 
 
 def timeline_png(timeline: dict[str, Any], out: Path) -> tuple[float, float]:

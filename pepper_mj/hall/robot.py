@@ -34,9 +34,9 @@ class HallRobot(SimulatedRobot):
     in that time waits for it (or their turn) any more, at most ``drain_s`` longer."""
 
     def __init__(self, hall: Hall, world: WorldSpec, seed: int | tuple[int, ...], seconds: float,
-                 drain_s: float = DRAIN_S) -> None:
+                 drain_s: float = DRAIN_S, timeline: bool = False) -> None:
         self.config = world.world_config()
-        self.world = HallWorld(hall, seed, self.config)
+        self.world = HallWorld(hall, seed, self.config, timeline)
         self.sim, self.crowd = self.world.sim, self.world.crowd
         self.clock = SimClock(lambda: self.sim.time, self.sim.run)
         self.seconds, self.drain_s = seconds, drain_s
@@ -55,8 +55,9 @@ class HallRobot(SimulatedRobot):
         return not (sim.time < end + self.drain_s and waited_for)
 
     def note(self, name: str) -> None:
-        """The loop's step, as the report's timeline shows it."""
-        self.actions.append((round(self.world.time_s, 2), name))
+        """The loop's step, as the report's timeline shows it (when the world samples one)."""
+        if self.world.sampling:
+            self.actions.append((round(self.world.time_s, 2), name))
 
     def read(self) -> Reading:
         sim = self.sim

@@ -19,6 +19,7 @@ from pepper_mj.engines import Engine
 from pepper_mj.hall.figures import combined, per_hour
 from pepper_mj.hall.hall_files import Hall
 from pepper_mj.hall.robot import HallRobot
+from pepper_mj.hall.timeline import busier, busiest
 from pepper_mj.policy import Policy
 from pepper_mj.service.loop import SIMULATED, run_loop
 from pepper_mj.work import Loaded, run_work
@@ -46,15 +47,14 @@ def serve_hour(hall: Hall, world: WorldSpec, policy: Policy, seed: int, hour: in
                timeline: bool = False) -> dict[str, Any]:
     """One hour of service (an independent shard, from an empty hall), its clock from ``hour`` * 1 h;
     with ``timeline``, the samples of who was where and what the robot did, for the report."""
-    robot = HallRobot(hall, world.for_policy(policy), (seed, hour), seconds)
+    robot = HallRobot(hall, world.for_policy(policy), (seed, hour), seconds, timeline=timeline)
     summary = run_loop(robot, policy, SIMULATED, clock=robot.clock, until=robot.day_over, watch=robot.note)
     if summary["halted"] is not None:
         raise RuntimeError(summary["halted"])
     offset = hour * 3600.0
     result = {"hour": hour, **robot.world.records(offset), "seconds": seconds}
-    if timeline:
-        result["timeline"] = {"samples": [(t + offset, gaze, people) for t, gaze, people in robot.world.timeline],
-                              "actions": [(t + offset, name) for t, name in robot.actions]}
+    if timeline:  # the hour's busiest ten minutes: what the report may show of it
+        result["timeline"] = busiest(robot.world.timeline, robot.actions, offset)
     return result
 
 
@@ -68,15 +68,18 @@ def run_hall(hall: Hall, hall_file: str, world: WorldSpec, policies: list[str], 
     shards = [Shard(hall, world, spec, seed, hour, seconds, i == 0)
               for i, spec in enumerate(policies) for hour, seconds in enumerate(lengths)]
     results: list[dict[str, Any]] = []
+    window = None
     with tqdm(total=len(shards), desc="simulated hours", unit="h", disable=not progress) as bar:
         for result in engine.map_unordered(run_work, shards):
+            if "timeline" in result:  # the run keeps its busiest window, not every hour's samples
+                window = busier(window, result.pop("timeline"))
             results.append(result)
             bar.update()
     by_policy = {spec: sorted((r for r in results if r["policy"] == spec), key=lambda r: r["hour"])
                  for spec in policies}
     main = by_policy[policies[0]]
-    timeline = {"samples": [x for shard in main for x in shard["timeline"]["samples"]],
-                "actions": [x for shard in main for x in shard["timeline"]["actions"]]}
+    timeline = {"samples": window["samples"], "actions": window["actions"]} if window else {"samples": [],
+                                                                                          "actions": []}
     return {
         "hall": hall.name,
         "hall_file": hall_file,

@@ -25,6 +25,7 @@ import numpy as np
 
 from pepper_mj.hall.crowd import Crowd
 from pepper_mj.hall.hall_files import Hall
+from pepper_mj.hall.timeline import SAMPLE_S
 from pepper_mj.hall.visitors import Kind
 from pepper_mj.scenes.scene import Scene
 from pepper_mj.sensors import body_in_range
@@ -35,8 +36,6 @@ from pepper_mj.worlds.pepper_sim import PepperSim
 SLOTS = 4
 FAREWELL_S = 3.0
 """A conversation ends with the person walking off while the robot says goodbye."""
-SAMPLE_S = 0.5
-"""How often the timeline is sampled (the report's plot and its top-down video)."""
 
 
 @dataclass
@@ -69,10 +68,12 @@ def hall_world(hall: Hall, base: MujocoConfig | None = None) -> WorldSpec:
 
 class HallWorld:
     """One hall around one simulated robot, from an empty hall at time 0; ``seed`` seeds the arrivals,
-    the crowd's other draws, the robot's sensors and the conversations, apart."""
+    the crowd's other draws, the robot's sensors and the conversations, apart. ``timeline``: sample who
+    was where for the report (a server that runs for days does not)."""
 
-    def __init__(self, hall: Hall, seed: int | tuple[int, ...], config: MujocoConfig) -> None:
-        self.hall, self.config = hall, config
+    def __init__(self, hall: Hall, seed: int | tuple[int, ...], config: MujocoConfig, timeline: bool = False
+                 ) -> None:
+        self.hall, self.config, self.sampling = hall, config, timeline
         arrivals, behaviour, sensors, self.rng = (np.random.default_rng(s) for s in
                                                   np.random.SeedSequence(seed).spawn(4))
         self.sim = PepperSim(config.sim)
@@ -113,7 +114,7 @@ class HallWorld:
         self.shown = slots
         self.sim.show(tuple(by_id[vid] for vid in slots), reshaped)
         now = self.crowd.time_s
-        if now >= self._next_sample:
+        if self.sampling and now >= self._next_sample:
             self._next_sample += SAMPLE_S
             self.timeline.append((round(now, 1), round(self.gaze_deg(), 1), [
                 (v.id, v.kind, v.state, round(p.azimuth_deg, 1), round(p.distance_m, 2)) for v, p in people]))

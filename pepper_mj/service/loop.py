@@ -91,6 +91,50 @@ def run_loop(
     return _Run(robot, policy, config or LoopConfig(), stop, clock or WallClock(stop), until, watch).run()
 
 
+class _Latencies:
+    """Each decision's latency, kept as its minute's figures once the minute is over and as a histogram of
+    the whole run (bins 0.9 % wide): a run of days holds a few numbers a minute, not every decision."""
+
+    EDGES_MS = np.geomspace(1e-3, 1e5, 2001)
+
+    def __init__(self) -> None:
+        self.minute: int | None = None
+        self.current = array("f")
+        self.by_minute: list[dict[str, Any]] = []
+        self.counts = np.zeros(len(self.EDGES_MS) + 1, dtype=np.int64)
+
+    def add(self, since_start_s: float, seconds: float) -> None:
+        minute = int(since_start_s // 60)
+        if minute != self.minute:
+            self._close_minute()
+            self.minute = minute
+        self.current.append(1000.0 * seconds)
+
+    def _close_minute(self) -> None:
+        if self.minute is None or not self.current:
+            return
+        ms = np.asarray(self.current, dtype=float)
+        self.by_minute.append({"minute": self.minute, "decisions": int(ms.size), **_percentiles(ms)})
+        self.counts += np.bincount(np.searchsorted(self.EDGES_MS, ms), minlength=self.counts.size)
+        self.current = array("f")
+
+    def overall(self) -> dict[str, float | None]:
+        """The whole run's p50 and p99, from the histogram (to the width of a bin)."""
+        self._close_minute()
+        self.minute = None
+        total = int(self.counts.sum())
+        if not total:
+            return {"p50": None, "p99": None}
+        cumulative = np.cumsum(self.counts)
+        centres = np.sqrt(self.EDGES_MS[:-1] * self.EDGES_MS[1:])
+        mids = np.concatenate([[self.EDGES_MS[0]], centres, [self.EDGES_MS[-1]]])
+
+        def at(q: float) -> float:
+            return float(mids[int(np.searchsorted(cumulative, q * total))])
+
+        return {"p50": at(0.5), "p99": at(0.99)}
+
+
 class _Faults:
     """Fault log for the summary: consecutive repeats of one fault are counted, not repeated."""
 
@@ -117,8 +161,7 @@ class _Run:
         self.start = clock.now()
         self.faults = _Faults(clock)
         self.actions: Counter[str] = Counter()
-        # each decision's time since the start and its latency (seconds), 8 bytes a decision: a run of days stays small
-        self.latencies = (array("f"), array("f"))
+        self.latencies = _Latencies()
         self.steps = self.interactions = self.reconnects = 0
         self.holding = False
         self.last_stamp: float | None = None
@@ -185,8 +228,7 @@ class _Run:
                 self.interactions += action is Action.INTERACT
                 self.policy.reset()
                 self.idle.at_post()
-        self.latencies[0].append(t0 - self.start)
-        self.latencies[1].append(sent - t0)
+        self.latencies.add(t0 - self.start, sent - t0)
         self.actions[name or action.name] += 1
         self.steps += 1
         return True
@@ -257,18 +299,14 @@ class _Run:
         return 0
 
     def summary(self) -> dict[str, Any]:
-        when = np.asarray(self.latencies[0], dtype=float)
-        ms = np.asarray(self.latencies[1], dtype=float) * 1000.0
-        minutes = (when // 60).astype(int)
-        by_minute = [{"minute": int(m), "decisions": int((minutes == m).sum()), **_percentiles(ms[minutes == m])}
-                     for m in np.unique(minutes)]
+        overall = self.latencies.overall()
         return {
             "steps": self.steps,
             "interactions": self.interactions,
             "actions": {a.name: self.actions.get(a.name, 0) for a in Action},
             "returns": self.actions.get("RETURN", 0),
-            "latency_ms": _percentiles(ms),
-            "latency_ms_by_minute": by_minute,
+            "latency_ms": overall,
+            "latency_ms_by_minute": list(self.latencies.by_minute),
             "faults": self.faults.entries,
             "reconnects": self.reconnects,
             "halted": self.halted,

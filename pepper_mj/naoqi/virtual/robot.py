@@ -14,6 +14,7 @@ import logging
 import math
 import threading
 import time
+from collections import deque
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -39,6 +40,9 @@ from pepper_mj.worlds.pepper_sim import CONTROL_TICK_S, JOINTS, WAVE, WAVE_S, Se
 log = logging.getLogger("pepper_mj.virtual")
 
 PERCEPTION_PERIOD_S = 0.1  # face and people extractors: about 10 Hz
+LOG_LENGTH = 20_000
+"""How many of the latest calls and motions the robot remembers (a minute of a loop at 200 Hz): a server
+that runs for days must not grow with them."""
 SPEECH_S_PER_CHAR = 0.06
 STAND_HEAD_SPEED_FRACTION = 0.3  # goToPosture's head speed
 
@@ -62,15 +66,16 @@ class VirtualPepper:
         self.tampered: dict[str, Callable[[Any], Any]] = {}
         """Service calls ("ALMemory.getListData") whose reply passes through the function, as a faulty
         robot's would (a short list, a NaN)."""
-        self.call_log: list[tuple[float, str]] = []
-        """(wall time, "Service.method") of every service call received."""
+        self.call_log: deque[tuple[float, str]] = deque(maxlen=LOG_LENGTH)
+        """(wall time, "Service.method") of the latest service calls received."""
         self.perception_paused = False
         self.subscribers: dict[str, set[str]] = {name: set() for name in keys.EXTRACTORS}
         self.awake = False
         self.life_state = "solitary"
         self.awareness = True
         self.collision_protection = True
-        self.motion_log: list[tuple[float, str]] = []  # (wall time, call) of every accepted motion command
+        self.motion_log: deque[tuple[float, str]] = deque(maxlen=LOG_LENGTH)
+        """(wall time, call) of the latest accepted motion commands."""
         self._last_command = 0.0
         self._wave_start: float | None = None
         self._base_velocity = 0.0
