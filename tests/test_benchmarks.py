@@ -13,12 +13,14 @@ import pytest
 BENCHMARKS = Path(__file__).resolve().parent.parent / "benchmarks"
 SCRIPTS = sorted(p for p in BENCHMARKS.glob("*.py") if p.name != "common.py")
 NEEDS = {"robot_latency.py": "qi", "endurance.py": "qi", "sweep_speed.py": "ray", "train_speed.py": "stable_baselines3",
-         "hearing_speed.py": "pyroomacoustics", "hall_speed.py": "jupedsim", "site_tuning.py": "jupedsim"}
+         "hearing_speed.py": "pyroomacoustics", "hall_speed.py": "jupedsim", "site_tuning.py": "jupedsim",
+         "load.py": "qi", "hall_memory.py": "jupedsim"}
 PRINTS = {"panorama_speed.py": "ratio panorama/CartPole", "mujoco_speed.py": "ratio MuJoCo/panorama",
           "train_speed.py": "ratio ours/SB3", "robot_latency.py": "ratio loop/bare",
           "sweep_speed.py": "ratio ray/local", "endurance.py": "ratio last/first window",
           "hearing_speed.py": "ratio acoustic/model", "hall_speed.py": "ratio service/pedestrians",
-          "site_tuning.py": "ratio site/plain"}
+          "site_tuning.py": "ratio site/plain", "load.py": "ratio last/first window",
+          "hall_memory.py": "ratio long/short"}
 
 
 def test_every_benchmark_is_covered() -> None:
