@@ -21,7 +21,7 @@ from pepper_mj.threads import single_thread
 single_thread()
 
 from pepper_mj.hall.crowd import Crowd  # noqa: E402
-from pepper_mj.hall.hall_files import load_hall  # noqa: E402
+from pepper_mj.hall.halls import load_hall  # noqa: E402
 from pepper_mj.hall.run import serve_hour  # noqa: E402
 from pepper_mj.hall.world import hall_world  # noqa: E402
 from pepper_mj.policy import load  # noqa: E402

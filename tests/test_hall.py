@@ -17,7 +17,8 @@ pytest.importorskip("jupedsim")
 
 from pepper_mj.hall.crowd import Crowd  # noqa: E402
 from pepper_mj.hall.figures import combined, summary, wait_s  # noqa: E402
-from pepper_mj.hall.hall_files import HallFileError, bundled_halls, load_hall  # noqa: E402
+from pepper_mj.hall.hall_files import HallFileError, bundled_halls  # noqa: E402
+from pepper_mj.hall.halls import load_hall  # noqa: E402
 from pepper_mj.hall.world import HallWorld, hall_world  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -13,7 +13,7 @@ pytest.importorskip("jupedsim")
 
 from qi_peers import loop_in_thread, virtual_pepper, wait_for  # noqa: E402
 
-from pepper_mj.hall.hall_files import load_hall  # noqa: E402
+from pepper_mj.hall.halls import load_hall  # noqa: E402
 from pepper_mj.naoqi.qi_robot import QiRobot  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

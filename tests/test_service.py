@@ -68,7 +68,7 @@ def visitor_hall(tmp_path: Path):
     pytest.importorskip("jupedsim")
     from test_hall import _only
 
-    from pepper_mj.hall.hall_files import load_hall
+    from pepper_mj.hall.halls import load_hall
 
     return load_hall(_only("visitor", tmp_path, 60))
 

@@ -18,7 +18,7 @@ from pepper_mj_training.trainer import Trainer  # noqa: E402
 from tiny_runs import tiny  # noqa: E402
 
 from pepper_mj.hall.crowd import ARRIVED_M  # noqa: E402
-from pepper_mj.hall.hall_files import load_hall  # noqa: E402
+from pepper_mj.hall.halls import load_hall  # noqa: E402
 from pepper_mj.hall.moments import FRAME_S, WAYPOINT_EVERY, HallMoments  # noqa: E402
 from pepper_mj.policy import SHIPPED  # noqa: E402
 from pepper_mj.qnetwork import load_checkpoint  # noqa: E402

@@ -17,7 +17,7 @@ pytest.importorskip("jupedsim")
 from pepper_mj.cli import main  # noqa: E402
 from pepper_mj.engines import LocalEngine  # noqa: E402
 from pepper_mj.evaluation import Block  # noqa: E402
-from pepper_mj.hall.hall_files import load_hall  # noqa: E402
+from pepper_mj.hall.halls import load_hall  # noqa: E402
 from pepper_mj.hall.run import Shard  # noqa: E402
 from pepper_mj.hall.world import hall_world  # noqa: E402
 from pepper_mj.policy import checkpoint_file  # noqa: E402

@@ -38,7 +38,8 @@ from tqdm.auto import tqdm
 from pepper_mj.actions import N_ACTIONS, NO_ACTION
 from pepper_mj.evaluation import evaluate
 from pepper_mj.files import FolderLock, atomic_write_text
-from pepper_mj.hall.hall_files import Hall, load_hall
+from pepper_mj.hall.hall_files import Hall
+from pepper_mj.hall.halls import load_hall
 from pepper_mj.observation import state_size
 from pepper_mj.policy import DQNPolicy, checkpoint_file
 from pepper_mj.qnetwork import all_finite, load_checkpoint, networks_from_checkpoint, save_checkpoint

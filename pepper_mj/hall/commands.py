@@ -8,7 +8,8 @@ from pathlib import Path
 
 from pepper_mj.arguments import engine, engine_arguments, hearing_arguments, hearing_world, hours, seed
 from pepper_mj.files import FolderLock, atomic_write_text, check_output, check_unlocked, staged_folder
-from pepper_mj.hall.hall_files import bundled_halls, load_hall
+from pepper_mj.hall.hall_files import bundled_halls
+from pepper_mj.hall.halls import load_hall
 from pepper_mj.hall.report import report_md, timeline_png, video
 from pepper_mj.policy import load
 from pepper_mj.work import WORKER

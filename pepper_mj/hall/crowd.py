@@ -37,19 +37,22 @@ import shapely
 import shapely.ops
 
 from pepper_mj import pepper
-from pepper_mj.hall.hall_files import PEPPER_CLEARANCE_M, Door, Hall, Point
+from pepper_mj.hall.hall_files import Door, Hall, Point
 from pepper_mj.hall.visitors import COMING, KINDS, WANTING, Kind, State
+from pepper_mj.hall.walkable import RADIUS_M, clear_area, door_area, walkable_area
 from pepper_mj.scenes.people import Person
 
 DT_S = 0.01
 """JuPedSim's step (its default); the robot's 20 ms tick is two of them."""
-RADIUS_M = 0.2
 ARRIVED_M = 0.3
 """A person this close to where they were going has arrived there."""
 FACED_DEG = 15.0
 """A caller walks up once the robot's gaze is this close to them."""
 BURST_S = (1.2, (2.0, 4.0))
 """A caller's bursts: 1.2 s of speech, then a silence drawn in 2-4 s."""
+GIVE_UP_LEAVING_S = 300.0
+"""Someone who has made for an exit this long and not reached it (held fast in a crowd, or where JuPedSim's
+walkers lock against each other) leaves by another way: nobody stays in a hall for ever."""
 GIVE_UP_WALKING_S = 90.0
 """Someone who could not reach their place in this long goes away (a blocked approach)."""
 LINE_M = (1.8, 2.8)
@@ -115,16 +118,12 @@ class Crowd:
         self.arrivals = arrivals
         """Who arrives when, who they are and where they go: its own stream, so that every policy in a
         hall meets the same people (``rng`` draws what depends on the robot: bursts, walking up)."""
-        floor = shapely.Polygon(hall.floor)
-        blocked = [shapely.box(*f.low, *f.high) for f in hall.furniture]
-        blocked.append(shapely.Point(hall.pepper).buffer(PEPPER_CLEARANCE_M))
-        self.walkable = floor.difference(shapely.union_all(blocked))
-        self._clear = self.walkable.buffer(-RADIUS_M - 0.05)
+        self.walkable = walkable_area(hall)
+        self._clear = clear_area(self.walkable)
         self.sim = jps.Simulation(model=jps.CollisionFreeSpeedModel(), geometry=self.walkable, dt=DT_S)
         self._exit_journeys = []
         for door in hall.exits:
-            area = shapely.LineString([door.start, door.end]).buffer(0.4).intersection(self.walkable)
-            stage = self.sim.add_exit_stage(area)
+            stage = self.sim.add_exit_stage(door_area(door, self.walkable))
             self._exit_journeys.append((self.sim.add_journey(jps.JourneyDescription([stage])), stage))
         self.visitors: dict[int, Visitor] = {}
         self.gone: list[Visitor] = []
@@ -190,6 +189,9 @@ class Crowd:
                 self._walk_to(visitor, self._front_spot(0.7, 1.0, bearing, self.rng), State.APPROACHING, now)
         elif state == State.SEATED and now >= visitor.until_s:
             self._go(visitor)
+        elif state == State.LEAVING and now - visitor.set_off_s > GIVE_UP_LEAVING_S:
+            self.sim.mark_agent_for_removal(visitor.agent)
+            self._leave_hall(visitor, now)
 
     def _arrived(self, visitor: Visitor, now: float, line: bool) -> None:
         if visitor.state == State.QUEUEING:
@@ -245,7 +247,7 @@ class Crowd:
                  Kind.SEATED: self._seat}.get(kind, lambda: None)()
         if place is None:  # a passer-by, or nowhere to stand: on to the exit
             journey, stage = self._exit_journeys[visitor.exit]
-            visitor.state = State.LEAVING
+            visitor.state, visitor.set_off_s = State.LEAVING, now
         else:
             journey, stage = self._journey_to(place)
             visitor.spot, visitor.set_off_s = place, now
@@ -321,7 +323,7 @@ class Crowd:
         """Off to their exit."""
         journey, stage = self._exit_journeys[visitor.exit]
         self.sim.switch_agent_journey(visitor.agent, journey, stage)
-        visitor.state, visitor.spot, visitor.speaking = State.LEAVING, None, False
+        visitor.state, visitor.spot, visitor.speaking, visitor.set_off_s = State.LEAVING, None, False, self.time_s
 
     def _leave_hall(self, visitor: Visitor, now: float) -> None:
         visitor.state, visitor.left_s = State.GONE, now

@@ -1,10 +1,12 @@
 """Hall files: a hall's floor, doors, furniture, Pepper's station, its traffic and its acoustics.
 
 A hall file (docs/hall-files.md) is TOML in the hall's own metres (x, y on the
-floor). It is read and checked as a whole, with the grammar of every file a
-user writes (:mod:`pepper_mj.checks`); a mistake is one line naming the file,
-the line and the key: a floor polygon that is not closed, a door off the
-floor's edge, Pepper inside a wall or a piece of furniture, a negative rate.
+floor). Its content is read and checked as a whole here, with the grammar of
+every file a user writes (:mod:`pepper_mj.checks`): a floor polygon that is
+not closed, a door off the floor's edge or across it, Pepper inside a wall or
+a piece of furniture, a negative rate, seated visitors without a bench; a
+mistake is one line naming the file, the line and the key.
+:func:`pepper_mj.hall.halls.load_hall` also checks that people can walk it.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from pepper_mj.checks import SettingError, in_file, number, read_toml
-from pepper_mj.files import bundled_files, named_file
+from pepper_mj.files import bundled_files
 from pepper_mj.hall.visitors import KINDS
 from pepper_mj.hearing.room import Room
 from pepper_mj.settings import refusal
@@ -27,6 +29,9 @@ PEPPER_CLEARANCE_M = 0.35
 """Pepper's base radius: the station must have this much floor around it."""
 DOOR_TOLERANCE_M = 0.05
 MAX_RATE_PER_HOUR = 3600.0
+MIN_FURNITURE_M = 0.05
+"""The least width and depth of a piece of furniture (a thinner one is a mistake, not a wall)."""
+MAX_NAME_CHARS = 200
 ROOM_KEYS = {"size_m": "floor", "robot_m": "pepper.at"}
 """Where a hall file gives what its acoustic room is made of (the others have the room's own names)."""
 
@@ -160,9 +165,9 @@ def bundled_halls() -> dict[str, Path]:
     return bundled_files(here / "bundled", here.parent.parent / "halls")
 
 
-def load_hall(value: str | Path) -> Hall:
-    """The hall a file (or a bundled name: shop, corridor, museum) describes, checked as a whole."""
-    file = named_file(value, bundled_halls(), HallFileError, "hall file")
+def read_hall(file: Path) -> Hall:
+    """The hall a file describes, its own content checked (:func:`pepper_mj.hall.halls.load_hall` checks
+    its walkability too)."""
     text, data = read_toml(file, HallFileError)
     try:
         return _Reader(file).hall(data)
@@ -197,8 +202,11 @@ class _Reader:
         for item in furniture:
             if box_distance(item, pepper) < PEPPER_CLEARANCE_M:
                 raise SettingError("pepper.at", f"Pepper at {list(pepper)} stands in the {item.name}")
+        if self.shares_seated(data) and not any(item.seats for item in furniture):
+            raise SettingError("traffic.seated", "seated visitors need somewhere to sit: a [[furniture]] with "
+                               "seats = true")
         hall = Hall(
-            name=self.text(data.get("name", self.file.stem), "name"),
+            name=self.name(data.get("name", self.file.stem)),
             floor=floor, pepper=pepper, facing_deg=float(facing), entrances=entrances, exits=exits,
             furniture=furniture, traffic=self.traffic(self.table(data, "traffic")),
             height_m=float(number(data.get("height_m", 3.0), "height_m", 2.0, 30.0)),
@@ -210,7 +218,9 @@ class _Reader:
             _ = hall.room
         except ValueError as exc:
             refused = refusal(exc, Room, "")
-            raise SettingError(ROOM_KEYS.get(refused.path, refused.path), refused.reason) from None
+            key = refused.path.split("[")[0]
+            why = f"the acoustic room ({key}) {refused.reason}" if key in ROOM_KEYS else refused.reason
+            raise SettingError(ROOM_KEYS.get(key, key), why) from None
         return hall
 
     # -- tables and values ----------------------------------------------------------------------
@@ -225,6 +235,17 @@ class _Reader:
         if not isinstance(value, list) or not all(isinstance(t, dict) for t in value):
             raise SettingError(key, f"must be [[{key}]] tables")
         return value
+
+    def shares_seated(self, data: dict[str, Any]) -> bool:
+        traffic = data.get("traffic", {})
+        return isinstance(traffic, dict) and isinstance(traffic.get("seated"), (int, float)) and traffic["seated"] > 0
+
+    def name(self, value: Any) -> str:
+        name = self.text(value, "name")
+        if len(name) > MAX_NAME_CHARS or not name.isprintable():
+            raise SettingError("name", f"must be printable and at most {MAX_NAME_CHARS} characters (it heads the "
+                               "report)")
+        return name
 
     def text(self, value: Any, key: str) -> str:
         if not isinstance(value, str) or not value.strip():
@@ -262,6 +283,10 @@ class _Reader:
             if edge_distance(floor, point) > DOOR_TOLERANCE_M:
                 raise SettingError(f"{at}.{key}", f"the {kind} {name!r} at {list(point)} is not on the floor's edge "
                                    f"({edge_distance(floor, point):.2f} m away)")
+        along = [(start[0] + f * (end[0] - start[0]), start[1] + f * (end[1] - start[1])) for f in (0.25, 0.5, 0.75)]
+        if any(edge_distance(floor, point) > DOOR_TOLERANCE_M for point in along):
+            raise SettingError(f"{at}.to", f"the {kind} {name!r} runs across the floor or round a corner, not along "
+                               "one wall: a door is a straight opening in one wall")
         if math.dist(start, end) < 0.6:
             raise SettingError(f"{at}.to", f"the {kind} {name!r} is {math.dist(start, end):.2f} m wide: at least 0.6 m")
         rate = 0.0
@@ -281,7 +306,11 @@ class _Reader:
         a = self.point(table.get("from"), f"{at}.from")
         b = self.point(table.get("to"), f"{at}.to")
         low, high = (min(a[0], b[0]), min(a[1], b[1])), (max(a[0], b[0]), max(a[1], b[1]))
-        if not all(inside(floor, corner) for corner in (low, high, (low[0], high[1]), (high[0], low[1]))):
+        if min(high[0] - low[0], high[1] - low[1]) < MIN_FURNITURE_M:
+            raise SettingError(f"{at}.to", f"the {name} is {high[0] - low[0]:.2f} x {high[1] - low[1]:.2f} m: at "
+                               f"least {MIN_FURNITURE_M:g} m each way")
+        corners = (low, high, (low[0], high[1]), (high[0], low[1]))
+        if not all(inside(floor, c) or edge_distance(floor, c) <= DOOR_TOLERANCE_M for c in corners):
             raise SettingError(f"{at}.from", f"the {name} reaches outside the floor")
         height = float(number(table.get("height_m", 0.9), f"{at}.height_m", 0.1, 3.0))
         seats = table.get("seats", False)

@@ -15,7 +15,7 @@ from typing import Any
 from pepper_mj.arguments import cases, hearing_arguments, hearing_world, rate, scene_arguments, seconds, seed
 from pepper_mj.files import atomic_write_text, check_output
 from pepper_mj.hall.figures import combined
-from pepper_mj.hall.hall_files import load_hall
+from pepper_mj.hall.halls import load_hall
 from pepper_mj.interrupts import Interrupts
 from pepper_mj.naoqi.qi_robot import QiRobot, QiRobotConfig
 from pepper_mj.naoqi.qi_session import close_session, quiet_qi_logs

@@ -14,6 +14,7 @@ from pepper_mj import pepper
 from pepper_mj.checks import SettingError, join, number
 from pepper_mj.scenes.people import Obstacle, Person, Sound
 from pepper_mj.scenes.scene import Scene, expected_outcome, who_to_greet
+from pepper_mj.scenes.walking import bearing_point
 from pepper_mj.settings import from_table
 from pepper_mj.task import Outcome
 
@@ -60,6 +61,7 @@ def scene_from_dict(spec_: dict, where: str = "scene") -> Scene:
     sounds = [from_table(Sound, e, f"{where}.sounds[{i}]", checked=True) for i, e in enumerate(lists["sounds"])]
     obstacles = [from_table(Obstacle, e, f"{where}.obstacles[{i}]", checked=True)
                  for i, e in enumerate(lists["obstacles"])]
+    _check_clear(people, obstacles, where)
     scene = Scene(people=tuple(people), sounds=tuple(sounds), obstacles=tuple(obstacles))
     target, expected = who_to_greet(scene)
     if "target" in spec_:
@@ -78,6 +80,27 @@ def scene_from_dict(spec_: dict, where: str = "scene") -> Scene:
                                "rule finds nobody to attend from where the robot starts (no caller, nobody in view): "
                                "name them with target (someone who walks in is judged where they stop)")
     return Scene(scene.people, scene.sounds, scene.obstacles, expected=expected, scenario=0, target=target)
+
+
+ROBOT_HEIGHT_M = 1.2
+"""Pepper's height: an obstacle whose box holds the robot's axis below it encloses the robot."""
+
+
+def _check_clear(people: list[Person], obstacles: list[Obstacle], where: str) -> None:
+    """No obstacle encloses the robot or a person where they start (a scene the robot wins by seeing nobody)."""
+    for i, box in enumerate(obstacles):
+        if _holds(box, 0.0, 0.0, ROBOT_HEIGHT_M):
+            raise SettingError(f"{where}.obstacles[{i}]", "encloses the robot (a box around its axis)")
+        for j, person in enumerate(people):
+            x, y = bearing_point(person.azimuth_deg, person.distance_m)
+            if _holds(box, float(x), float(y), person.height_m):
+                raise SettingError(f"{where}.obstacles[{i}]", f"encloses person {j} where they stand")
+
+
+def _holds(box: Obstacle, x: float, y: float, top_m: float) -> bool:
+    """The box holds the vertical axis at (x, y) somewhere between the floor and ``top_m``."""
+    (cx, cy, cz), (sx, sy, sz) = box.center, box.size
+    return abs(x - cx) <= sx and abs(y - cy) <= sy and cz - sz <= top_m and cz + sz >= 0.0
 
 
 def _target(value: object, people: int, where: str) -> int | None:
