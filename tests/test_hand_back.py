@@ -135,3 +135,50 @@ def test_the_server_and_the_run_end_alike_on_a_signal(tmp_path: Path) -> None:
     stderr = _end(proc)
     assert proc.returncode == 128 + signal.SIGHUP, stderr  # as robot run's: 128 + N after signal N
     assert "episodes" in json.loads(out.read_text())
+
+
+def test_one_nan_head_angle_is_not_kept_to_steer_the_steps_after_it() -> None:
+    """``--inject getAngles=nan`` for a moment: the head steps after the fault move the head again at once
+    (a NaN kept as the head's angle made every later target NaN until the next RESET)."""
+    import math
+
+    from pepper_mj.actions import Action
+    from pepper_mj.naoqi.qi_robot import QiRobot
+    from pepper_mj.naoqi.virtual.faults import nan
+
+    with virtual_pepper() as (robot, url):
+        client = QiRobot(url)
+        with client:
+            robot.tampered["ALMotion.getAngles"] = nan
+            client.execute(Action.RESET)  # reads the head's angles after the posture: one NaN
+            del robot.tampered["ALMotion.getAngles"]
+            client.execute(Action.HEAD_LEFT)
+            yaw_target = float(robot.sim.joint_targets()[1])
+    assert math.isfinite(yaw_target) and yaw_target == pytest.approx(math.radians(1.0), abs=1e-6)
+
+
+def test_an_injected_hang_stalls_only_its_own_call() -> None:
+    """stopMove hung: setAngles on the same service is still answered; three calls hung at once: every other
+    call still is (a hang held a thread of the service, and three held all of libqi's); a hung call is
+    answered once its hang is lifted."""
+    from pepper_mj.naoqi.qi_session import close_session, new_session
+
+    with virtual_pepper() as (robot, url):
+        session = new_session(None)
+        session.connect(url)
+        try:
+            motion, memory = session.service("ALMotion"), session.service("ALMemory")
+            robot.hangs.update({"ALMotion.stopMove", "ALMotion.moveTo", "ALRobotPosture.goToPosture"})
+            hung = [motion.stopMove(_async=True), motion.moveTo(0.0, 0.0, 0.1, _async=True)]
+            time.sleep(0.5)
+            started = time.monotonic()
+            motion.wakeUp()
+            motion.setAngles(["HeadYaw"], [0.1], 0.2)
+            assert memory.getData("Device/SubDeviceList/Platform/Front/Sonar/Sensor/Value") is not None
+            assert motion.getAngles("Head", False) == pytest.approx([0.1, 0.0])
+            assert time.monotonic() - started < 2.0, "the other calls are answered at once"
+            assert not any(future.isFinished() for future in hung)
+            robot.hangs.clear()
+            assert wait_for(lambda: all(future.isFinished() for future in hung), 10.0), "answered once lifted"
+        finally:
+            close_session(session)

@@ -325,9 +325,21 @@ class QiRobot(Robot):
             self.link.motion("ALMotion", "moveTo", 0.0, 0.0, back)
         self._forget_sound()
         # the posture and the speech animation moved the head: steps go on from where it is now
-        commanded = self.link.call("ALMotion", "getAngles", list(keys.HEAD_JOINTS), False)
-        self._head = dict(zip(keys.HEAD_JOINTS, (float(a) for a in commanded), strict=True))
+        self._head = self._head_angles()
         return sent
+
+    def _head_angles(self) -> dict[str, float]:
+        """The head's commanded angles as the robot reports them; a reply that is not two finite angles is
+        not kept (one bad reading would steer every later step): the posture's, the head ahead, instead."""
+        commanded = self.link.call("ALMotion", "getAngles", list(keys.HEAD_JOINTS), False)
+        try:
+            angles = [float(a) for a in commanded]
+        except (TypeError, ValueError):
+            angles = []
+        if len(angles) != len(keys.HEAD_JOINTS) or not all(math.isfinite(a) for a in angles):
+            log.warning("ALMotion.getAngles answered %r: the head taken as ahead, as the posture puts it", commanded)
+            return {joint: 0.0 for joint in keys.HEAD_JOINTS}
+        return dict(zip(keys.HEAD_JOINTS, angles, strict=True))
 
     def _settle_head(self, targets: list[float]) -> None:
         """Wait (briefly) until the head reaches its targets, so that the next percept is taken

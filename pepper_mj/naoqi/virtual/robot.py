@@ -239,14 +239,20 @@ class VirtualPepper:
         if self.memory_latency_s:
             time.sleep(self.memory_latency_s)
 
-    def before_call(self, call: str) -> None:
-        """Log a service call and apply the faults injected for it: raise, or hang."""
+    def before_call(self, call: str) -> bool:
+        """Log a service call and apply a failure injected for it (raise); True: it hangs (injected), and
+        is to be answered only once the hang is lifted (:meth:`after_hang`)."""
         self.call_log.append((time.monotonic(), call))
         if call in self.failures:
             raise RuntimeError(self.failures[call])
         if call in self.hangs:
             log.warning("%s hangs (injected)", call)
-            self.wait_until(lambda: call not in self.hangs, math.inf)
+            return True
+        return False
+
+    def after_hang(self, call: str) -> None:
+        """Wait, on the caller's own thread, until ``call`` no longer hangs (or the robot stops)."""
+        self.wait_until(lambda: call not in self.hangs, math.inf)
 
     # -- motion -----------------------------------------------------------------------------
     def command(self, name: str) -> bool:

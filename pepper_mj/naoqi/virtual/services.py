@@ -14,6 +14,7 @@ from __future__ import annotations
 import functools
 import logging
 import math
+import threading
 from collections.abc import Callable
 from typing import Any
 from urllib.parse import urlsplit
@@ -38,14 +39,21 @@ def _same(reply: Any) -> Any:
 
 def _service(cls: type) -> type:
     """Route each public method of a service class through the robot's fault injection; the call
-    is named ``"<service>.<method>"`` after the instance's ``_name``."""
+    is named ``"<service>.<method>"`` after the instance's ``_name``. A call injected to hang is
+    answered later through a qi future, from a thread of its own: it stalls only itself, never the
+    other calls of its service nor libqi's threads."""
 
     def faulty(method: Callable[..., Any]) -> Callable[..., Any]:
         @functools.wraps(method)  # qi reads the signature through __wrapped__
         def call(self: Any, *args: Any, **kwargs: Any) -> Any:
             name = f"{self._name}.{method.__name__}"
-            self._r.before_call(name)
-            return self._r.tampered.get(name, _same)(method(self, *args, **kwargs))
+
+            def reply() -> Any:
+                return self._r.tampered.get(name, _same)(method(self, *args, **kwargs))
+
+            if self._r.before_call(name):
+                return _later(lambda: (self._r.after_hang(name), reply())[1])
+            return reply()
 
         return call
 
@@ -53,6 +61,22 @@ def _service(cls: type) -> type:
         if callable(value) and not attr.startswith("_"):
             setattr(cls, attr, faulty(value))
     return cls
+
+
+def _later(answer: Callable[[], Any]) -> Any:
+    """A qi future of ``answer()``, computed on a thread of its own (qi sends the reply when it is set)."""
+    import qi
+
+    promise = qi.Promise()
+
+    def run() -> None:
+        try:
+            promise.setValue(answer())
+        except Exception as err:  # the call's own failure, as its reply
+            promise.setError(str(err))
+
+    threading.Thread(target=run, name="virtual-pepper-hang", daemon=True).start()
+    return promise.future()
 
 
 def _names(names: Any) -> list[str]:
@@ -344,5 +368,6 @@ def serve(robot: VirtualPepper, listen_url: str) -> Any:
         reason = str(err).strip().splitlines()[-1].split(" [")[0]  # drop libqi's source location
         raise ValueError(f"cannot listen on {listen_url}: {reason}") from None
     for name, service in services(robot).items():
+        qi.multiThreaded()(type(service))  # one call may wait (a blocking motion, a hang) while others are answered
         session.registerService(name, service)
     return session
