@@ -140,19 +140,19 @@ def test_a_call_that_never_returns_ends_the_run_in_time_and_gives_the_robot_back
         _, stderr = proc.communicate(timeout=60)
         ended = time.monotonic()
         life, awareness = robot.life_state, robot.awareness
-        robot.hangs.clear()  # the hung call returns; a stopMove queued behind it on ALMotion now runs
-        assert wait_for(lambda: _served_after(robot, "ALMotion.stopMove", hung), 10.0), "stopMove was sent"
+        assert _served_after(robot, "ALMotion.stopMove", hung), "stopMove was sent"
+        robot.hangs.clear()
     summary = json.loads(out.read_text())
-    # a stopMove queued behind a hung ALMotion call is sent but not answered in time: the summary says so
-    stuck = call.startswith("ALMotion.")
-    assert summary["gave_back"] is not stuck
-    assert stuck is any(f["fault"].startswith("give back: ALMotion.stopMove") for f in summary["faults"])
+    # a hung moveTo holds back nothing else: the stopMove beside it (NAOqi's way to cut a motion short) is
+    # answered, as on a Pepper, whose ALMotion takes calls side by side
+    assert summary["gave_back"] is True
+    assert not any(f["fault"].startswith("give back") for f in summary["faults"]), summary["faults"]
     if ending != "max_seconds":
         assert ended - sent <= SIGINT_S, ended - sent
         assert proc.returncode == 128 + signal.Signals[ending], stderr
     else:
         assert ended - began <= max_seconds + GRACE_S, ended - began
-        assert proc.returncode == (1 if stuck else 0), stderr
+        assert proc.returncode == 0, stderr
     assert life == "solitary" and awareness, "Life and BasicAwareness as the run found them"
     assert summary["ended"] == ("max_seconds" if ending == "max_seconds" else "signal") and summary["steps"] > 0
     assert summary.get("signal") == (None if ending == "max_seconds" else ending)
