@@ -39,6 +39,8 @@ RAY_RETRIES = 3
 CLUSTER_INSTALL = "pip install -c constraints.txt 'pepper_mj[cluster]'"
 
 
+RAY_WAIT_S = 0.5
+"""How long the driver waits on Ray at a time before it looks at its signals again."""
 STOPPING = (signal.SIGTERM, signal.SIGHUP)
 """The signals that end a command while an engine works (Ctrl-C is Python's KeyboardInterrupt)."""
 PR_SET_PDEATHSIG = 1
@@ -164,8 +166,10 @@ class RayEngine(Engine):
         ended = False
         try:
             while pending:
-                with _ended_through_ray():
-                    done, pending = ray.wait(pending, num_returns=1)
+                with _ended_through_ray():  # a short wait: a signal is heard between waits, not after a shard
+                    done, pending = ray.wait(pending, num_returns=1, timeout=RAY_WAIT_S)
+                    if not done:
+                        continue
                     result = ray.get(done[0])
                 yield result
         except Ended:

@@ -3,10 +3,13 @@ no more workers than cores. Real processes, real engines."""
 
 from __future__ import annotations
 
+import contextlib
+import os
 import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
@@ -56,19 +59,35 @@ def _working(pids: set[int], name: str) -> int:
     return count
 
 
-def _started(args: list[str], out: Path, working: str = "spawn_main") -> tuple[subprocess.Popen, set[int]]:
-    """The command, once two of its workers (processes whose command line holds ``working``) are at work."""
-    proc = subprocess.Popen([*args, "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 120
-    while _working(_children(proc.pid), working) < 2 and time.monotonic() < deadline:
-        time.sleep(0.2)
-    time.sleep(2.0)  # into their first shard
-    return proc, _children(proc.pid)
+@pytest.fixture
+def start() -> Iterator[Callable[..., tuple[subprocess.Popen, set[int]]]]:
+    """Starts the command, returning once two of its workers (processes whose command line holds
+    ``working``) are at work; whatever a failed test leaves running is killed after it."""
+    started: list[tuple[subprocess.Popen, set[int]]] = []
+
+    def started_command(args: list[str], out: Path, working: str = "spawn_main") -> tuple[subprocess.Popen, set[int]]:
+        proc = subprocess.Popen([*args, "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 120
+        while _working(_children(proc.pid), working) < 2 and time.monotonic() < deadline:
+            time.sleep(0.2)
+        time.sleep(2.0)  # into their first shard
+        started.append((proc, _children(proc.pid)))
+        return started[-1]
+
+    yield started_command
+    for proc, workers in started:
+        for pid in _alive(workers | _children(proc.pid)):
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
+        if proc.poll() is None:
+            proc.kill()
+        proc.communicate()
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP, signal.SIGINT], ids=lambda s: s.name)
-def test_a_signal_to_a_local_engines_driver_ends_it_and_every_worker(sig: signal.Signals, tmp_path: Path) -> None:
-    proc, workers = _started([*HALL, "--engine", "local", "--workers", "2"], tmp_path / "out")
+def test_a_signal_to_a_local_engines_driver_ends_it_and_every_worker(sig: signal.Signals, tmp_path: Path,
+                                                                     start) -> None:
+    proc, workers = start([*HALL, "--engine", "local", "--workers", "2"], tmp_path / "out")
     assert len(workers) >= 2, "the pool's workers (and its resource tracker) are running"
     proc.send_signal(sig)
     _, stderr = proc.communicate(timeout=30)
@@ -80,8 +99,8 @@ def test_a_signal_to_a_local_engines_driver_ends_it_and_every_worker(sig: signal
     assert "Traceback" not in stderr and not (tmp_path / "out" / "hall.json").exists()
 
 
-def test_the_workers_end_when_their_driver_is_killed(tmp_path: Path) -> None:
-    proc, workers = _started([*HALL, "--engine", "local", "--workers", "2"], tmp_path / "out")
+def test_the_workers_end_when_their_driver_is_killed(tmp_path: Path, start) -> None:
+    proc, workers = start([*HALL, "--engine", "local", "--workers", "2"], tmp_path / "out")
     proc.kill()  # SIGKILL: the driver can do nothing; the kernel tells the workers
     proc.communicate(timeout=30)
     deadline = time.monotonic() + 15
@@ -90,9 +109,9 @@ def test_the_workers_end_when_their_driver_is_killed(tmp_path: Path) -> None:
     assert not _alive(workers), f"workers left behind: {_alive(workers)}"
 
 
-def test_sigterm_to_a_ray_driver_ends_it_as_sigterm_without_rays_dump(tmp_path: Path) -> None:
+def test_sigterm_to_a_ray_driver_ends_it_as_sigterm_without_rays_dump(tmp_path: Path, start) -> None:
     pytest.importorskip("ray")
-    proc, _ = _started([*HALL, "--engine", "ray", "--workers", "2"], tmp_path / "out", working="_one_thread_call")
+    proc, _ = start([*HALL, "--engine", "ray", "--workers", "2"], tmp_path / "out", working="_one_thread_call")
     proc.send_signal(signal.SIGTERM)
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 128 + signal.SIGTERM, stderr
