@@ -36,6 +36,16 @@ class SettingError(ValueError):
         return SettingError(join(prefix, self.path), self.reason)
 
 
+def shown(text: object) -> str:
+    """``text`` as a terminal or a report may show it: a control character (an escape sequence, a newline
+    in a name) is written as its escape, so that nothing a user or a peer wrote moves the cursor, paints
+    the terminal or splits a one-line message."""
+    text = str(text)
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 def join(prefix: str, key: str | int) -> str:
     """``prefix``'s key ``key`` (a name, or an index of a list)."""
     if isinstance(key, int):

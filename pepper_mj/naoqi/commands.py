@@ -25,7 +25,7 @@ from pepper_mj.scenes.cases import paper_cases
 from pepper_mj.service.loop import LoopConfig, run_loop
 from pepper_mj.service.robot import Interrupted, RobotError
 
-EXIT_CODES = {"max_seconds": 0, "fault": 1, "fall": 3}
+EXIT_CODES = {"max_seconds": 0, "fault": 1, "fall": 3, "taken_over": 4}
 """``robot run``'s exit code by how it ended; after a signal it is 128 + the signal's number, as a shell's."""
 
 
@@ -70,8 +70,9 @@ def add_robot_commands(sub: Any) -> None:
         "and act at --rate-hz; continue with the next stimulus after each INTERACT or RESET. For tcps:// the "
         "user and password come from PEPPER_USER (default nao) and PEPPER_PASSWORD, or a prompt. Ctrl-C stops "
         "the robot, turns the head to neutral and gives Autonomous Life back, within 2 s; every call to the robot "
-        "has a deadline. Exit status: 0 after --max-seconds, 1 fault (start failed, robot unreachable), 3 a fall "
-        "or a failed move, 128+N after signal N.",
+        "has a deadline. One run holds a robot at a time: a second is refused, unless it passes --take-over. "
+        "Exit status: 0 after --max-seconds, 1 fault (start failed, robot unreachable, held by another run), "
+        "3 a fall or a failed move, 4 taken over by another run, 128+N after signal N.",
     )
     rr.add_argument("--url", required=True, metavar="URL", help="tcp://HOST:9559 (NAOqi 2.5) or tcps://HOST:9503 (2.9)")
     rr.add_argument("--policy", default="builtin:default", metavar="SPEC", help="default builtin:default")
@@ -81,6 +82,9 @@ def add_robot_commands(sub: Any) -> None:
     rr.add_argument("--json", type=Path, metavar="FILE", help="write the run summary here")
     rr.add_argument("--greeting", metavar="TEXT", help="what INTERACT says (ALAnimatedSpeech text)")
     rr.add_argument("--force", action="store_true", help="move even with external collision protection off")
+    rr.add_argument("--take-over", action="store_true",
+                    help="take the robot from another pepper-mj run that holds it: that run ends touching nothing, "
+                         "and this one gives back the state the first run found")
     rr.set_defaults(func=run_command)
 
 
@@ -198,7 +202,7 @@ def run_command(args: argparse.Namespace) -> int:
     stop, received = interrupts.event, interrupts.received
     check_output(args.json, "--json")  # before anything connects: the summary must have a place to go
     loop_config = LoopConfig(rate_hz=args.rate_hz, max_seconds=args.max_seconds)
-    config = QiRobotConfig(force=args.force)
+    config = QiRobotConfig(force=args.force, take_over=args.take_over)
     if args.greeting is not None:
         config = replace(config, greeting=args.greeting)
     quiet_qi_logs()

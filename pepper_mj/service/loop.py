@@ -40,7 +40,7 @@ from pepper_mj.actions import Action
 from pepper_mj.policy import Policy
 from pepper_mj.post import IdleWatch
 from pepper_mj.service.clock import WallClock
-from pepper_mj.service.robot import Disconnected, Interrupted, Reading, Robot, RobotError
+from pepper_mj.service.robot import Disconnected, Interrupted, Reading, Robot, RobotError, TakenOver
 from pepper_mj.worlds.options import WorldOptions
 
 log = logging.getLogger("pepper_mj.robot")
@@ -188,6 +188,10 @@ class _Run:
             except Interrupted as err:
                 self.faults.add(f"the run ended {err}")  # what the robot was doing: running() says why
                 break
+            except TakenOver as err:
+                self.faults.add(str(err))
+                self.ended = "taken_over"
+                break
             except Disconnected as err:
                 if not self.recover(err):
                     break
@@ -269,7 +273,7 @@ class _Run:
         _try_stop(self.robot)
         back = self.reconnect()
         if back is None:
-            self.ended = "fault"
+            self.ended = self.ended or "fault"
             return False
         self.reconnects += back
         self.last_fresh = self.clock.now()
@@ -292,6 +296,10 @@ class _Run:
             except Interrupted as err:
                 self.faults.add(f"the run ended {err}")
                 return 0
+            except TakenOver as err:
+                self.faults.add(str(err))
+                self.ended = "taken_over"
+                return None
             except RobotError as err:
                 self.faults.add(f"reconnect failed: {err}")
             clock.wait(wait)

@@ -29,6 +29,10 @@ class Stalled(Disconnected):
     """A call to the robot did not answer before its deadline: the link is treated as lost."""
 
 
+class TakenOver(RobotError):
+    """Another controller took the robot over: the run ends and touches nothing (the taker gives it back)."""
+
+
 class Interrupted(RobotError):
     """A wait on the robot was cut short because the run is ending (a signal, --max-seconds)."""
 

@@ -1,0 +1,99 @@
+"""Whose run holds a robot: a claim in ALMemory, so that two runs never drive one Pepper unknowingly.
+
+A run that takes a robot quiets Autonomous Life and BasicAwareness and must give back what it found.
+A second run that started on a robot already held would find Life disabled, save that as the state to
+give back, and leave the robot disabled for good; the first run's give-back would unsubscribe the
+extractors under the second. So the holder writes a claim under :data:`HELD_KEY`: who it is, the state
+it found (which whoever ends last gives back), and a beat it counts up every :data:`BEAT_S` while it
+runs. ALMemory has no compare-and-set; a claim is read back after it is written.
+
+A run that finds a claim watches its beat. A beat that moves is a live run: refused, unless the new run
+takes over knowingly (``--take-over``), adopting the state the holder saved; the holder sees a claim not
+its own at its next beat and ends touching nothing. A beat that stands still longer than the holder's
+longest blocking call is a run that ended without giving the robot back (killed): its saved state is
+adopted, never the state found now.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import threading
+import time
+import uuid
+from dataclasses import dataclass, field
+from typing import Any
+
+from pepper_mj.checks import shown
+from pepper_mj.service.robot import RobotError
+
+HELD_KEY = "PepperMJ/HeldBy"
+"""The ALMemory key of the claim: a JSON object, or "" when nobody holds the robot."""
+BEAT_S = 1.0
+"""The holder counts its beat up this often (robot seconds do not matter: the newcomer's clock watches)."""
+WATCH_POLL_S = 0.2
+
+
+class HeldElsewhere(RobotError):
+    """Another run holds the robot: this one is refused before it changes anything."""
+
+
+@dataclass
+class Claim:
+    """This run's claim: its holder name and its beat."""
+
+    holder: str = field(default_factory=lambda: f"{socket.gethostname()}:{os.getpid()}:{uuid.uuid4().hex[:8]}")
+    beat: int = 0
+    restore: dict[str, Any] = field(default_factory=dict)
+
+    def text(self) -> str:
+        return json.dumps({"holder": self.holder, "beat": self.beat, "restore": self.restore})
+
+    def who(self) -> str:
+        """The holder without its token: host:pid, for messages."""
+        return shown(self.holder.rsplit(":", 1)[0])
+
+
+def parse(value: Any) -> dict[str, Any] | None:
+    """A claim read from ALMemory; None for no claim ("" or a value that is not one of ours)."""
+    if not isinstance(value, str) or not value:
+        return None
+    try:
+        found = json.loads(value)
+    except ValueError:
+        return None
+    if not isinstance(found, dict) or not isinstance(found.get("holder"), str):
+        return None
+    return found
+
+
+def is_alive(read: Any, found: dict[str, Any], stale_s: float, interrupt: threading.Event) -> bool:
+    """Whether the run behind ``found`` still beats: True as soon as its beat or holder changes, False
+    after ``stale_s`` with the claim unchanged. ``read`` returns the claim now (parsed)."""
+    deadline = time.monotonic() + stale_s
+    while time.monotonic() < deadline and not interrupt.is_set():
+        interrupt.wait(WATCH_POLL_S)
+        now = read()
+        if now is None:
+            return False  # given back meanwhile: free
+        if (now.get("holder"), now.get("beat")) != (found.get("holder"), found.get("beat")):
+            return True
+    return False
+
+
+LIFE_STATES = ("solitary", "interactive", "disabled", "safeguard")
+
+
+def saved_state(found: dict[str, Any]) -> dict[str, Any] | None:
+    """The state a holder found and saved to give back; None when the claim holds none that makes sense."""
+    restore = found.get("restore")
+    if not isinstance(restore, dict) or restore.get("life") not in LIFE_STATES:
+        return None
+    return {"life": restore["life"], "awareness": bool(restore.get("awareness", True))}
+
+
+def refusal(found: dict[str, Any]) -> str:
+    holder = Claim(found["holder"]).who()
+    return (f"the robot is held by another pepper-mj run ({holder}); wait for it to end, "
+            "or pass --take-over to take the robot from it")
