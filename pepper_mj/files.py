@@ -155,9 +155,19 @@ def staged_folder(out: Path, stale: Sequence[str] = (), last: Sequence[str] = ()
                 if old.name not in new and old.is_file():
                     old.unlink()
         for name in sorted(new, key=lambda n: n in last):
-            os.replace(staging / name, out / name)
+            _place(staging / name, out / name)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
+
+
+def _place(staged: Path, dest: Path) -> None:
+    """Move a staged file to ``dest`` as :func:`atomic_write_bytes` writes one: a new name is renamed
+    into place; an existing file keeps its mode, a symlink stays one (its target is written), a file
+    with other hard links is refused."""
+    if not dest.is_symlink() and not dest.exists():
+        os.replace(staged, dest)
+    else:
+        atomic_write_bytes(dest, staged.read_bytes())
 
 
 LOCK_NAME = ".lock"
@@ -212,7 +222,8 @@ def check_output(path: str | os.PathLike[str] | None, flag: str, folder: bool = 
     """Refuse an output path that cannot be written, before any work is done: a file where a folder
     is needed (or the reverse), a parent that is a file, a place this user cannot write, a symlink
     that loops, a name longer than the file system takes, a read-only file, a file with other hard
-    links, a FIFO nobody reads (one that is read is held open until it is written)."""
+    links (in a folder, a file of it with other hard links), a FIFO nobody reads (one that is read is held
+    open until it is written)."""
     if path is None:
         return
     target = Path(path)
@@ -238,6 +249,8 @@ def check_output(path: str | os.PathLike[str] | None, flag: str, folder: bool = 
         raise ValueError(f"{flag} {target}: cannot write in {ancestor}")
     if folder or not target.exists() or target.is_file():  # what is written beside it, then renamed into place
         _probe(ancestor if folder or not target.exists() else target.parent, target, flag)
+    if folder:
+        _check_linked_files(target, flag)
     if folder or not target.exists():
         return
     mode = target.stat()
@@ -253,6 +266,17 @@ def check_output(path: str | os.PathLike[str] | None, flag: str, folder: bool = 
             _HELD[str(target)] = _open_for_writing(target)
         except OSError as err:
             raise ValueError(f"{flag} {target}: {err.strerror}") from None
+
+
+def _check_linked_files(folder: Path, flag: str) -> None:
+    """A folder's files are replaced by a command's new set: one with other hard links would be split."""
+    if not folder.is_dir():
+        return
+    for entry in os.scandir(folder):
+        if entry.is_file(follow_symlinks=False) and not entry.name.startswith("."):
+            links = entry.stat(follow_symlinks=False).st_nlink
+            if links > 1:
+                raise ValueError(f"{flag} {folder}: {entry.name} {_LINKED.format(links)}")
 
 
 FULL_DEVICE = (1, 7)

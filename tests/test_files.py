@@ -229,3 +229,33 @@ def test_a_fifo_nobody_reads_is_found_before_the_work(tmp_path: Path) -> None:
     os.mkfifo(fifo)
     done = _evaluate_into(fifo)
     assert done.returncode == 2 and "no reader" in done.stderr and "Success" not in done.stdout, "before the work"
+
+
+def test_a_folders_new_set_keeps_modes_and_symlinks_as_a_single_file_does(tmp_path: Path) -> None:
+    from pepper_mj.files import staged_folder
+
+    out, elsewhere = tmp_path / "report", tmp_path / "elsewhere.md"
+    with staged_folder(out) as stage:
+        (stage / "hall.json").write_text("first")
+        (stage / "report.md").write_text("first")
+    (out / "hall.json").chmod(0o600)
+    (out / "report.md").rename(elsewhere)
+    os.symlink(elsewhere, out / "report.md")
+    with staged_folder(out, last=["report.md"]) as stage:
+        (stage / "hall.json").write_text("second")
+        (stage / "report.md").write_text("second")
+    assert (out / "hall.json").read_text() == "second" and stat.S_IMODE((out / "hall.json").stat().st_mode) == 0o600
+    assert (out / "report.md").is_symlink() and elsewhere.read_text() == "second"
+
+
+def test_a_hall_folder_holding_a_hard_linked_file_is_refused_before_any_work(tmp_path: Path) -> None:
+    pytest.importorskip("jupedsim")
+    out = tmp_path / "hall"
+    out.mkdir()
+    (out / "hall.json").write_text("kept")
+    os.link(out / "hall.json", tmp_path / "copy.json")
+    done = subprocess.run([sys.executable, "-m", "pepper_mj", "hall", "--hall", "shop", "--policy",
+                           "builtin:scripted", "--hours", "0.01", "--no-progress", "--out", str(out)],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+    assert "hall.json has 2 hard links" in done.stderr and (tmp_path / "copy.json").read_text() == "kept"
