@@ -45,16 +45,19 @@ def seed(text: str) -> int:
 
 MAX_SECONDS = 1e8  # three years: any longer run is a typing mistake (and past what a timer can hold)
 MAX_HOURS = 1000.0
+MIN_HOURS = 0.001
+"""3.6 simulated seconds: a hall run shorter than that holds no arrival and no figure."""
 
 
 def seconds(text: str) -> float:
-    """A duration in seconds: finite, not negative, at most ``MAX_SECONDS`` (0 is "never")."""
-    return _parsed(text, float, f"seconds in 0..{MAX_SECONDS:g}", low=0.0, high=MAX_SECONDS)
+    """A duration in seconds: above 0 (a run without an end leaves the flag out), at most ``MAX_SECONDS``."""
+    return _parsed(text, float, f"seconds above 0 and at most {MAX_SECONDS:g} (leave the flag out for no end)",
+                   above=0.0, high=MAX_SECONDS)
 
 
 def hours(text: str) -> float:
-    """Simulated hours of a hall: above 0, at most ``MAX_HOURS``."""
-    return _parsed(text, float, f"hours above 0 and at most {MAX_HOURS:g}", above=0.0, high=MAX_HOURS)
+    """Simulated hours of a hall: at least ``MIN_HOURS``, at most ``MAX_HOURS``."""
+    return _parsed(text, float, f"hours within {MIN_HOURS:g}..{MAX_HOURS:g}", low=MIN_HOURS, high=MAX_HOURS)
 
 
 def rate(text: str) -> float:

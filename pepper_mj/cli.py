@@ -25,6 +25,7 @@ from pepper_mj.arguments import (
     world,
     world_arguments,
 )
+from pepper_mj.checks import shown
 from pepper_mj.demo import run_demo
 from pepper_mj.engines import Ended
 from pepper_mj.evaluation import evaluate
@@ -183,7 +184,7 @@ def _evaluate(args: argparse.Namespace) -> int:
     print(table_v(result))
     if args.json is not None:
         atomic_write_text(args.json, json.dumps(result.to_json(), indent=2) + "\n")
-        print(f"wrote {args.json}")
+        print(f"wrote {shown(args.json)}")
     return 0
 
 
@@ -198,7 +199,7 @@ def _validate(args: argparse.Namespace) -> int:
         results = validate(policy, args.out, args.episodes_per_scenario, args.seed, rows, mujoco_world,
                            progress=not args.no_progress, engine=pool)
     print(f"panorama {100 * results['panorama']['total']['success_rate']:.1f} %, "
-          f"MuJoCo {100 * results['mujoco']['total']['success_rate']:.1f} %; wrote {args.out / 'report.md'}")
+          f"MuJoCo {100 * results['mujoco']['total']['success_rate']:.1f} %; wrote {shown(args.out / 'report.md')}")
     return 0
 
 
@@ -256,6 +257,6 @@ def main(argv: list[str] | None = None, held: Interrupts | None = None) -> int:
     except (ValueError, OSError) as exc:
         if os.environ.get("PEPPER_MJ_DEBUG"):
             raise
-        print(f"pepper-mj: error: {exc}", file=sys.stderr)
+        print(f"pepper-mj: error: {shown(exc)}", file=sys.stderr)
         return 2
 

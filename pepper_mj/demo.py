@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 from pepper_mj import __version__
+from pepper_mj.checks import shown
 from pepper_mj.evaluation import evaluate
 from pepper_mj.files import FolderLock, atomic_write_bytes
 from pepper_mj.policy import SHIPPED, load
@@ -50,7 +51,7 @@ def _run_demo(out: Path, episodes_per_scenario: int, seed: int, progress: bool) 
     for name, data in files.items():
         atomic_write_bytes(out / name, data)
     path = out / "report.md"
-    print(f"wrote {path}")
+    print(f"wrote {shown(path)}")
     return path
 
 

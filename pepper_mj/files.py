@@ -16,6 +16,8 @@ from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 
+from pepper_mj.checks import shown
+
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
     """Write ``data`` to ``path``: a regular file (or a new path) is written to a temporary file beside
@@ -315,14 +317,27 @@ def bundled_files(*folders: Path) -> dict[str, Path]:
     return {}
 
 
+def existing_file(path: str | os.PathLike[str], kind: str, error: type[ValueError] = ValueError) -> Path:
+    """``path`` if it is a regular file (or a link to one); otherwise ``error`` in one line saying what
+    it is instead (``kind``: what the file should be, as the message says it)."""
+    file = Path(path)
+    if file.is_file():
+        return file
+    if not file.exists():
+        raise error(f"{shown(file)}: no such {kind}")
+    what = "a folder" if file.is_dir() else "a FIFO" if file.is_fifo() else "a device" if (
+        file.is_char_device() or file.is_block_device()) else "not a regular file"
+    raise error(f"{shown(file)} is {what}, not a {kind}")
+
+
 def named_file(value: str | os.PathLike[str], bundled: dict[str, Path], error: type[ValueError], kind: str) -> Path:
     """``value`` as an existing file, or the name of a bundled one; otherwise ``error`` in one line
     (``kind``: what the file is, as the message says it)."""
     file = Path(value)
-    if file.is_file():
-        return file
+    if file.is_file() or file.exists():
+        return existing_file(file, kind, error)
     if file.suffix == "" and len(file.parts) == 1:
         if file.name in bundled:
             return bundled[file.name]
         raise error(f"unknown {kind} {str(value)!r}: give a path or one of {', '.join(bundled)}")
-    raise error(f"{file}: no such {kind}")
+    raise error(f"{shown(file)}: no such {kind}")

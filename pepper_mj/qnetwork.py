@@ -34,7 +34,7 @@ from torch import nn
 from pepper_mj import settings
 from pepper_mj.actions import N_ACTIONS, NO_ACTION, Action
 from pepper_mj.checks import SettingError
-from pepper_mj.files import atomic_write_bytes
+from pepper_mj.files import atomic_write_bytes, existing_file
 from pepper_mj.observation import FIELDS, VOICE_FIELDS
 from pepper_mj.task import TaskConfig
 
@@ -290,8 +290,7 @@ def save_checkpoint(path: str | os.PathLike[str], tensors: dict[str, Any], meta:
 def load_checkpoint(path: str | os.PathLike[str]) -> tuple[dict[str, Any], dict[str, Any]]:
     """Read a checkpoint written by :func:`save_checkpoint`; returns (tensors, meta)."""
     file = Path(path)
-    if not file.is_file():
-        raise CheckpointError(f"checkpoint {file} does not exist")
+    existing_file(file, "checkpoint", CheckpointError)
     if file.stat().st_size == 0:
         raise CheckpointError(f"checkpoint {file} is empty")
     try:

@@ -66,6 +66,19 @@ def test_an_injected_failure_refuses_the_start_over_qi(tmp_path: Path) -> None:
     assert summary["ended"] == "fault" and summary["gave_back"] is True
 
 
+def test_the_robots_own_error_text_reaches_the_terminal_escaped_commas_and_all(tmp_path: Path) -> None:
+    server, url = _serve("wakeUp=fail:motors, \x1b[31mtoo hot")
+    try:
+        done = subprocess.run([*PEPPER_MJ, "robot", "run", "--url", url, "--policy", "builtin:scripted"],
+                              capture_output=True, text=True, timeout=120)
+    finally:
+        server.terminate()
+        server.wait(timeout=30)
+        server.stdout.close()
+    assert done.returncode == 1 and done.stderr.count("\n") == 1, done.stderr
+    assert "motors, \\x1b[31mtoo hot" in done.stderr and "\x1b" not in done.stderr, done.stderr
+
+
 def test_an_injected_hang_of_the_memory_reads_is_a_stall_the_run_survives(tmp_path: Path) -> None:
     """Memory reads stall three seconds into serving, for five: the loop records the stall, reconnects
     when the link answers again, and runs on to --max-seconds."""

@@ -121,7 +121,7 @@ def test_truncated_or_empty_checkpoints_are_refused(tmp_path: Path) -> None:
     empty.write_bytes(b"")
     with pytest.raises(CheckpointError, match="empty"):
         load_checkpoint(empty)
-    with pytest.raises(CheckpointError, match="does not exist"):
+    with pytest.raises(CheckpointError, match="no such checkpoint"):
         load_checkpoint(tmp_path / "missing.pt")
 
 

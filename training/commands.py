@@ -6,11 +6,12 @@ import argparse
 from dataclasses import replace
 from pathlib import Path
 
-from pepper_mj_training.config import load_experiment
+from pepper_mj_training.config import load_experiment, run_name
 from pepper_mj_training.old_forms import convert_file
 from pepper_mj_training.sweep import run_sweep
 from pepper_mj_training.trainer import Trainer
 
+from pepper_mj.checks import shown
 from pepper_mj.engines import Engine
 from pepper_mj.files import check_output, check_unlocked
 from pepper_mj.policy import checkpoint_file
@@ -27,8 +28,10 @@ def train_command(args: argparse.Namespace) -> int:
         return 0
     check_output(args.out, "--out", folder=True)
     if args.resume is not None:
-        if args.config is not None or args.seed is not None:
-            raise ValueError("--resume continues a run as it was configured; drop --config and --seed")
+        given = [flag for flag, value in (("--config", args.config), ("--seed", args.seed), ("--init", args.init),
+                                          ("--hall", args.hall)) if value is not None]
+        if given:
+            raise ValueError(f"--resume continues a run as it was configured; drop {' and '.join(given)}")
         check_unlocked(args.resume)
         trainer = Trainer.resume(args.resume, episodes=args.episodes)
     else:
@@ -41,7 +44,7 @@ def train_command(args: argparse.Namespace) -> int:
             raise ValueError(f"{config} describes {len(runs)} runs ([grid]); use pepper-mj sweep")
         experiment = runs[0]
         if args.hall is not None:  # the trainer reads it, before anything runs
-            experiment = replace(experiment, name=f"{experiment.name}-{Path(args.hall).stem}")
+            experiment = replace(experiment, name=run_name(f"{experiment.name}-{Path(args.hall).stem}", "name"))
         given = {"algorithm.seed": args.seed, "algorithm.episodes": args.episodes, "init.policy": args.init,
                  "site.hall": args.hall}
         overrides = {path: value for path, value in given.items() if value is not None}
@@ -55,7 +58,7 @@ def train_command(args: argparse.Namespace) -> int:
             raise ValueError(f"{out} already holds a run; use --resume {out} or another --out")
         trainer = Trainer(experiment, out)
     policy = trainer.run(progress=not args.no_progress, tensorboard=not args.no_tensorboard)
-    print(f"wrote {policy} (use: pepper-mj evaluate --policy {policy})")
+    print(f"wrote {shown(policy)} (use: pepper-mj evaluate --policy {shown(policy)})")
     return 0
 
 

@@ -33,6 +33,7 @@ from pepper_mj_training.old_forms import MOVED, convert_old, moved
 
 from pepper_mj import settings
 from pepper_mj.checks import SettingError, in_file, join, read_toml
+from pepper_mj.files import existing_file
 from pepper_mj.qnetwork import NetworkConfig
 from pepper_mj.worlds.panorama import PanoramaConfig
 
@@ -189,11 +190,24 @@ def experiment_from_tables(data: dict[str, Any], where: str = "") -> Experiment:
     """An experiment from an experiment file's tables (``extends`` and ``[grid]`` already resolved); a
     mistake is a :class:`~pepper_mj.checks.SettingError` at its key path under ``where``."""
     _refuse_old(data, where)
-    name = data.get("name", "run")
-    if not isinstance(name, str) or not name:
-        raise SettingError(join(where, "name"), f"must be a non-empty string, got {name!r}")
+    name = run_name(data.get("name", "run"), join(where, "name"))
     tables = {table: settings.from_table(cls, data.get(table, {}), join(where, table)) for table, cls in TABLES.items()}
     return Experiment(name, **tables)
+
+
+MAX_NAME_CHARS = 120
+"""A run's folder is runs/NAME-seedN: a name stays well inside a file system's 255 bytes."""
+
+
+def run_name(name: Any, path: str) -> str:
+    """``name`` if it can name a run's folder inside ``runs/``: a printable string, no path of its own."""
+    if not isinstance(name, str) or not name:
+        raise SettingError(path, f"must be a non-empty string, got {name!r}")
+    if not name.isprintable() or len(name) > MAX_NAME_CHARS:
+        raise SettingError(path, f"must be printable and at most {MAX_NAME_CHARS} characters, got {name[:40]!r}")
+    if "/" in name or "\\" in name or name.startswith("."):
+        raise SettingError(path, f"names the run's folder inside runs/: no '/', '\\' or leading '.', got {name!r}")
+    return name
 
 
 def load_experiment(path: str | Path) -> list[Experiment]:
@@ -211,8 +225,7 @@ def load_experiment(path: str | Path) -> list[Experiment]:
 def _runs(data: dict[str, Any], stem: str) -> list[Experiment]:
     data.setdefault("name", stem)
     _refuse_old(data, "", allowed=("grid",))
-    if not isinstance(data["name"], str) or not data["name"]:
-        raise SettingError("name", f"must be a non-empty string, got {data['name']!r}")
+    run_name(data["name"], "name")
     grid = data.pop("grid", None)
     if grid is None:
         return [experiment_from_tables(data)]
@@ -228,8 +241,7 @@ def _runs(data: dict[str, Any], stem: str) -> list[Experiment]:
 
 def _read(file: Path, seen: tuple[Path, ...], sources: list[tuple[Path, str]]) -> dict[str, Any]:
     """A file's tables, on top of the file it ``extends``; each file's text goes into ``sources``."""
-    if not file.is_file():
-        raise ValueError(f"config file {file} does not exist")
+    existing_file(file, "config file")
     if file.resolve() in seen:
         raise ValueError(f"{file}: extends itself (through {' -> '.join(str(s) for s in seen)})")
     text, data = read_toml(file)

@@ -16,6 +16,7 @@ from typing import Any
 
 from pepper_mj import settings
 from pepper_mj.checks import read_toml
+from pepper_mj.files import existing_file
 from pepper_mj.scenes.paper import DEFAULT_SAMPLER
 
 MOVED = {"algorithm.eval_every": "run.eval_every",
@@ -134,8 +135,7 @@ def _flat_paths(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
 
 def convert_file(path: Path) -> str:
     """An experiment file of an old form, in the current tables, as TOML text (``pepper-mj train --convert``)."""
-    if not path.is_file():
-        raise ValueError(f"config file {path} does not exist")
+    existing_file(path, "config file")
     _, data = read_toml(path)
     tables = convert_old(data, str(path))
     grid = tables.pop("grid", None)

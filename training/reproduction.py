@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from pepper_mj import pepper
+from pepper_mj.checks import shown
 from pepper_mj.files import atomic_write_bytes, atomic_write_text
 
 T_975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262, 10: 2.228}
@@ -259,7 +260,7 @@ def build(sweeps: list[Path], out: Path) -> None:
     parts += ["## Table XI: activations at 150-75 neurons, 5 000 episodes (%)", "", table_xi(runs), ""]
     parts += ["## Sources", ""] + [f"- `{s}/*/evaluation.json`" for s in sweeps] + [""]
     atomic_write_text(out, "\n".join(parts))
-    print(f"wrote {out}")
+    print(f"wrote {shown(out)}")
 
 
 def main() -> None:

@@ -24,7 +24,7 @@ from pepper_mj_training.config import Experiment, experiment_from_meta, load_exp
 from pepper_mj_training.trainer import Trainer
 from tqdm.auto import tqdm
 
-from pepper_mj.checks import read_toml
+from pepper_mj.checks import read_toml, shown
 from pepper_mj.engines import Engine
 from pepper_mj.evaluation import evaluate
 from pepper_mj.files import FolderLock, atomic_write_text
@@ -135,5 +135,5 @@ def _run_sweep(configs: list[Path], seeds: list[int], engine: Engine, out: Path,
     rows.sort(key=lambda r: (r["name"], r["seed"]))
     summary = out / "summary.json"
     atomic_write_text(summary, json.dumps({"configs": [str(c) for c in configs], "runs": rows}, indent=2) + "\n")
-    print(f"wrote {summary}")
+    print(f"wrote {shown(summary)}")
     return summary

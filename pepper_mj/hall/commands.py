@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 from pepper_mj.arguments import engine, engine_arguments, hearing_arguments, hearing_world, hours, seed
+from pepper_mj.checks import shown
 from pepper_mj.files import FolderLock, atomic_write_text, check_output, check_unlocked, staged_folder
 from pepper_mj.hall.hall_files import bundled_halls
 from pepper_mj.hall.halls import load_hall
@@ -70,5 +71,5 @@ def hall_command(args: argparse.Namespace) -> int:
     s = result["summary"]
     greeted = "-" if s["greeted_wanted"] is None else f"{100 * s['greeted_wanted']:.1f} %"
     print(f"{result['hall']}, {s['hours']:g} h: {s['wanted']} wanted the robot, {greeted} greeted; "
-          f"wrote {args.out / 'report.md'}")
+          f"wrote {shown(args.out / 'report.md')}")
     return 0

@@ -68,7 +68,7 @@ def summary(visitors: list[dict[str, Any]], greetings: list[dict[str, Any]], hou
         "passers_by_greeted": sum(bool(v["greeted_s"]) for v in passers) / len(passers) if passers else None,
         "greetings": len(greetings),
         "greetings_of_nobody": sum(g["visitor"] is None for g in greetings),
-        "wrong_person": sum(g["wrong"] for g in greetings) / len(greetings) if greetings else 0.0,
+        "wrong_person": sum(g["wrong"] for g in greetings) / len(greetings) if greetings else None,
         "greeted_twice": sum(len(v["greeted_s"]) > 1 for v in visitors),
         "greeted_twice_in_a_row": _in_a_row(greetings),
     }
@@ -93,4 +93,4 @@ def combined(shards: list[dict[str, Any]]) -> dict[str, Any]:
     hours = round(sum(s["seconds"] for s in shards) / 3600.0, 4)
     return {**summary(visitors, greetings, hours),
             "greeted_twice_in_a_row": sum(_in_a_row(s["greetings"]) for s in shards),
-            "pool_overflow": float(np.mean([s["pool_overflow"] for s in shards])) if shards else 0.0}
+            "pool_overflow": float(np.mean([s["pool_overflow"] for s in shards])) if shards else None}

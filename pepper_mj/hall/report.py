@@ -105,7 +105,7 @@ def report_md(result: dict[str, Any], picture: str | None, film: str | None = No
         lines.append(f"| {h['hour']} | {h['wanted']} | {_cell(h['greeted_wanted'], '{:.1%}')} | "
                      f"{_cell(h['wait_p90_s'], '{:.1f}')} | {_cell(h['response_p90_s'], '{:.1f}')} | "
                      f"{_cell(h['passers_by_greeted'], '{:.1%}')} | "
-                     f"{h['wrong_person']:.1%} | {h['greeted_twice_in_a_row']} |")
+                     f"{_cell(h['wrong_person'], '{:.1%}')} | {h['greeted_twice_in_a_row']} |")
     if picture:
         lines += ["", f"![the busiest ten minutes]({picture})"]
     if film:

@@ -12,7 +12,17 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from pepper_mj.arguments import cases, hearing_arguments, hearing_world, rate, scene_arguments, seconds, seed
+from pepper_mj.arguments import (
+    cases,
+    episodes,
+    hearing_arguments,
+    hearing_world,
+    rate,
+    scene_arguments,
+    seconds,
+    seed,
+)
+from pepper_mj.checks import shown
 from pepper_mj.files import atomic_write_text, check_output
 from pepper_mj.hall.figures import combined
 from pepper_mj.hall.halls import load_hall
@@ -56,7 +66,7 @@ def add_robot_commands(sub: Any) -> None:
     hearing_arguments(rs)
     rs.add_argument("--time-factor", type=rate, default=1.0, metavar="X", help="robot seconds per second (default 1)")
     rs.add_argument("--seed", type=seed, default=0, help="scene seed (default 0)")
-    rs.add_argument("--episodes", type=int, default=0, metavar="N", help="stop after N judged scenes (default: never)")
+    rs.add_argument("--episodes", type=episodes, metavar="N", help="stop after N judged scenes (default: never)")
     rs.add_argument("--json", type=Path, metavar="FILE", help="write the scene records and success per scene here")
     rs.add_argument("--inject", action="append", metavar="SPEC",
                     help="faults to rehearse: CALL=KIND[@START][+FOR], comma-separated or repeated; KIND "
@@ -76,7 +86,7 @@ def add_robot_commands(sub: Any) -> None:
     )
     rr.add_argument("--url", required=True, metavar="URL", help="tcp://HOST:9559 (NAOqi 2.5) or tcps://HOST:9503 (2.9)")
     rr.add_argument("--policy", default="builtin:default", metavar="SPEC", help="default builtin:default")
-    rr.add_argument("--max-seconds", type=seconds, default=0.0, metavar="N",
+    rr.add_argument("--max-seconds", type=seconds, metavar="N",
                     help="end the run after N seconds, the start included (default: never)")
     rr.add_argument("--rate-hz", type=rate, default=5.0, metavar="HZ", help="decisions per second (default 5)")
     rr.add_argument("--json", type=Path, metavar="FILE", help="write the run summary here")
@@ -126,17 +136,15 @@ def _virtual_config(args: argparse.Namespace) -> Any:
     """The virtual Pepper the flags ask for: scenes in turn, or a hall for the whole run."""
     from pepper_mj.naoqi.virtual import VirtualConfig
 
-    if args.episodes < 0:
-        raise ValueError(f"--episodes must not be negative, got {args.episodes}")
     hall, base = None, None
     if args.hall is not None:
-        if args.scenes is not None or args.episodes:
+        if args.scenes is not None or args.episodes is not None:
             raise ValueError("--hall stands the robot in a hall for the whole run: it takes no --scenes or --episodes")
         from pepper_mj.hall.world import hall_world  # JuPedSim (the hall extra)
 
         hall = load_hall(args.hall)
         base = hall_world(hall).config
-    return VirtualConfig(seed=args.seed, time_factor=args.time_factor, episodes=args.episodes,
+    return VirtualConfig(seed=args.seed, time_factor=args.time_factor, episodes=args.episodes or 0,
                          world=hearing_world(args, base), hall=hall)
 
 
@@ -201,13 +209,13 @@ def run_command(args: argparse.Namespace) -> int:
     interrupts = adopted(args)
     stop, received = interrupts.event, interrupts.received
     check_output(args.json, "--json")  # before anything connects: the summary must have a place to go
-    loop_config = LoopConfig(rate_hz=args.rate_hz, max_seconds=args.max_seconds)
+    loop_config = LoopConfig(rate_hz=args.rate_hz, max_seconds=args.max_seconds or 0.0)
     config = QiRobotConfig(force=args.force, take_over=args.take_over)
     if args.greeting is not None:
         config = replace(config, greeting=args.greeting)
     quiet_qi_logs()
     # --max-seconds bounds the whole command, the start and any call in flight included
-    timer = threading.Timer(max(args.max_seconds - (time.monotonic() - started), 0.0), stop.set)
+    timer = threading.Timer(max((args.max_seconds or 0.0) - (time.monotonic() - started), 0.0), stop.set)
     summary: dict[str, Any] = {"steps": 0, "interactions": 0, "faults": []}
     error, robot, policy = None, None, None
     try:
@@ -252,14 +260,14 @@ def _end_summary(summary: dict[str, Any], args: argparse.Namespace, interrupts: 
     if args.json is not None:
         atomic_write_text(args.json, json.dumps(summary, indent=2))
     if error is not None:
-        _say(f"pepper-mj: robot: {error}", file=sys.stderr)
+        _say(f"pepper-mj: robot: {shown(error)}", file=sys.stderr)
     else:
         lat = summary["latency_ms"]
         p99 = "n/a" if lat["p99"] is None else f"{lat['p99']:.1f} ms"
         _say(f"{summary['steps']} steps, {summary['interactions']} interactions, latency p99 {p99}, "
              f"{len(summary['faults'])} fault entries; ended: {summary['ended']}")
     if given_back:
-        _say(f"pepper-mj: robot: could not give the robot back: {'; '.join(given_back)}", file=sys.stderr)
+        _say(f"pepper-mj: robot: could not give the robot back: {shown('; '.join(given_back))}", file=sys.stderr)
 
 
 ROBOT_COMMANDS = (serve_command, run_command)

@@ -29,20 +29,35 @@ PORT_HINT = "is this NAOqi's port? 9559 for NAOqi 2.5 (tcp://), 9503 for 2.9 (tc
 
 def check_url(url: str) -> str:
     """A qi URL without credentials in it: ``tcp://host:port`` or ``tcps://host:port``."""
-    parts = urlsplit(url)
+    if not url.isprintable() or url != url.strip():
+        raise RobotError(f"robot URL holds a control character or blank: {_masked(url)!r}")
+    try:
+        parts = urlsplit(url)
+    except ValueError as err:  # an unmatched bracket: urllib reads an IPv6 address
+        raise RobotError(f"robot URL {_masked(url)!r} cannot be read ({err})") from None
     if parts.scheme not in ("tcp", "tcps") or not parts.hostname:
-        raise RobotError(f"robot URL must look like tcp://HOST:9559 (NAOqi 2.5) or tcps://HOST:9503 (2.9), got {url!r}")
+        raise RobotError("robot URL must look like tcp://HOST:9559 (NAOqi 2.5) or tcps://HOST:9503 (2.9), "
+                         f"got {_masked(url)!r}")
     if parts.username or parts.password:
         raise RobotError("put no credentials in the robot URL: use PEPPER_USER and PEPPER_PASSWORD")
     if ":" in parts.hostname:
-        raise RobotError(f"IPv6 addresses are not supported (libqi takes IPv4 addresses and host names), got {url!r}")
+        raise RobotError("IPv6 addresses are not supported (libqi takes IPv4 addresses and host names), "
+                         f"got {_masked(url)!r}")
     try:
         port = parts.port
     except ValueError:
         port = None
     if port is None:
-        raise RobotError(f"robot URL needs a port (9559 for tcp, 9503 for tcps), got {url!r}")
+        raise RobotError(f"robot URL needs a port (9559 for tcp, 9503 for tcps), got {_masked(url)!r}")
     return url
+
+
+def _masked(url: str) -> str:
+    """``url`` as a message may show it: whatever stands before an ``@`` (credentials) is hidden."""
+    scheme, sep, rest = url.rpartition("://") if "://" in url else ("", "", url)
+    if "@" in rest:
+        rest = "***@" + rest.rsplit("@", 1)[1]
+    return f"{scheme}{sep}{rest}"
 
 
 def credentials(interrupt: threading.Event | None = None) -> tuple[str, str]:

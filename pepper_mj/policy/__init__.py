@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from pepper_mj.files import existing_file
 from pepper_mj.policy.base import OwnPose, Policy
 from pepper_mj.policy.baselines import BasicAwarenessPolicy, RandomPolicy
 from pepper_mj.policy.learned import DQNPolicy, load_checkpoint_policy
@@ -60,9 +61,15 @@ def checkpoint_file(policy_spec: str) -> Path:
         shipped = SHIPPED / f"{name}.pt"
         if name and "/" not in name and shipped.is_file():
             return shipped
+        trained = ", ".join(f"builtin:{p.stem}" for p in sorted(SHIPPED.glob("*.pt")))
+        if name in BUILTINS:  # written by hand: no weights to start from or to save
+            raise ValueError(f"{policy_spec} is written by hand and has no checkpoint: give a trained policy "
+                             f"(a checkpoint path or one of {trained})")
         known = ", ".join(builtin_names())
         raise ValueError(f"unknown policy {policy_spec!r}: use a checkpoint path or one of {known}")
     path = Path(policy_spec)
+    if path.exists():
+        return existing_file(path, "checkpoint file")
     if not path.is_file():
         raise ValueError(
             f"unknown policy {policy_spec!r}: no such checkpoint file; built-ins are {', '.join(builtin_names())}"

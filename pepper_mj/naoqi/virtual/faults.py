@@ -4,7 +4,8 @@ A spec is one or more comma-separated entries ``CALL=KIND[@START][+FOR]``:
 
 - ``CALL`` is a service call, ``ALMotion.wakeUp``, or a method name that only one
   service has (``wakeUp``);
-- ``KIND`` is ``fail`` (the call raises; ``fail:MESSAGE`` says what), ``hang``
+- ``KIND`` is ``fail`` (the call raises; ``fail:MESSAGE`` says what, commas
+  and all), ``hang``
   (the call does not return while the fault lasts), ``short`` (a list reply
   loses its last value) or ``nan`` (the first number of the reply is NaN);
 - ``@START`` and ``+FOR`` are seconds of wall time (``10``, ``10s``): from when
@@ -30,6 +31,9 @@ KINDS = ("fail", "hang", "short", "nan")
 ENTRY = re.compile(r"^(?P<call>[A-Za-z_][\w.]*)=(?P<kind>[a-z]+)(?::(?P<message>[^@+]*))?"
                    r"(?:@(?P<start>[0-9.]+)s?)?(?:\+(?P<last>[0-9.]+)s?)?$")
 
+NEXT_ENTRY = re.compile(r",\s*(?=[A-Za-z_][\w.]*=)")
+"""Entries are split at a comma that starts the next CALL=: a fail's MESSAGE may hold commas."""
+
 
 @dataclass(frozen=True)
 class Fault:
@@ -46,7 +50,7 @@ def parse_faults(spec: str, robot: VirtualPepper) -> list[Fault]:
     """The faults of ``--inject SPEC``; a ``ValueError`` naming the entry at fault otherwise."""
     methods = _methods(robot)
     faults = []
-    for entry in (part.strip() for part in spec.split(",")):
+    for entry in (part.strip() for part in NEXT_ENTRY.split(spec)):
         match = ENTRY.match(entry)
         if match is None:
             raise ValueError(f"--inject {entry!r}: write CALL=KIND[@START][+FOR], KIND one of {', '.join(KINDS)}, "
