@@ -16,7 +16,8 @@ qi = pytest.importorskip("qi")
 
 from qi_peers import PEPPER_MJ, virtual_pepper, wait_for  # noqa: E402
 
-from pepper_mj.naoqi.claim import HELD_KEY  # noqa: E402
+HELD_KEY = "PepperMJ/HeldBy"
+"""The claim's ALMemory key (docs/deployment.md): a contract other tools on the robot may read."""
 
 
 def _run(url: str, out: Path, *extra: str) -> subprocess.Popen:
@@ -93,3 +94,9 @@ def test_after_a_killed_run_the_next_gives_back_the_state_the_killed_one_found(t
         assert second.returncode == 0, second_err
         assert robot.life_state == "solitary" and robot.awareness, "not the 'disabled' it found"
     assert "no run holds" in second_err
+
+
+def test_the_claims_key_is_the_documented_one() -> None:
+    from pepper_mj.naoqi.claim import HELD_KEY as OWNED
+
+    assert OWNED == HELD_KEY and f"`{HELD_KEY}`" in (Path(__file__).parents[1] / "docs" / "deployment.md").read_text()
