@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import logging
 import socket
+import subprocess
 import sys
 import threading
 import time
@@ -39,6 +40,16 @@ def virtual_pepper(cases=None, **config):
     finally:
         robot.stop()
         close_session(session)
+
+
+def end_of(proc, timeout: float = 60.0) -> str:
+    """The process's end (killed if it hangs: a failed check must not leak it); its stderr."""
+    try:
+        _, stderr = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        _, stderr = proc.communicate(timeout=30)
+    return stderr
 
 
 def free_port() -> int:

@@ -15,20 +15,10 @@ import pytest
 
 qi = pytest.importorskip("qi")
 
-from qi_peers import PEPPER_MJ, free_port, virtual_pepper, wait_for  # noqa: E402
+from qi_peers import PEPPER_MJ, end_of, free_port, virtual_pepper, wait_for  # noqa: E402
 from terminals import on_a_terminal, read_until  # noqa: E402
 
 NO_PASSWORD = {k: v for k, v in os.environ.items() if k != "PEPPER_PASSWORD"}
-
-
-def _end(proc: subprocess.Popen, timeout: float = 60.0) -> str:
-    """The process's end (killed if it hangs: a failed check must not leak it); its stderr."""
-    try:
-        _, stderr = proc.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        _, stderr = proc.communicate(timeout=30)
-    return stderr
 
 
 def test_a_terminal_closed_at_the_password_prompt_ends_the_run_as_its_hangup(tmp_path: Path) -> None:
@@ -37,7 +27,7 @@ def test_a_terminal_closed_at_the_password_prompt_ends_the_run_as_its_hangup(tmp
                                   "--policy", "builtin:scripted"], NO_PASSWORD)
     assert b"password for" in read_until(master, b"password for")
     os.close(master)  # the terminal goes away: the kernel hangs it up
-    stderr = _end(proc)
+    stderr = end_of(proc)
     assert proc.returncode == 128 + signal.SIGHUP, stderr
     assert "termios" not in stderr and "Traceback" not in stderr, stderr
     summary = json.loads(out.read_text())
@@ -52,7 +42,7 @@ def test_a_terminal_that_closes_under_a_run_ends_it_as_its_hangup_with_the_summa
         assert b"connected" in read_until(master, b"connected")
         assert wait_for(lambda: len(robot.motion_log) >= 3, 60.0)
         os.close(master)
-        stderr = _end(proc)
+        stderr = end_of(proc)
         assert robot.life_state == "solitary" and robot.awareness, "the robot is given back"
     assert proc.returncode == 128 + signal.SIGHUP and "Input/output error" not in stderr, stderr
     summary = json.loads(out.read_text())
@@ -74,7 +64,7 @@ def test_a_hall_server_whose_terminal_closes_writes_its_records(tmp_path: Path) 
     assert b"listening" in read_until(master, b"listening")
     time.sleep(2.0)  # twenty robot seconds of the shop
     os.close(master)
-    stderr = _end(proc)
+    stderr = end_of(proc)
     assert proc.returncode == 128 + signal.SIGHUP, stderr
     served = json.loads(out.read_text())
     assert served["hall"] == "shop entrance" and served["seconds"] > 10 and "summary" in served
@@ -88,7 +78,7 @@ def test_a_second_signal_while_the_server_shuts_down_does_not_lose_its_records(t
     proc.send_signal(signal.SIGTERM)
     time.sleep(0.1)
     proc.send_signal(signal.SIGTERM)  # as `timeout` does to a process group, or an impatient user
-    stderr = _end(proc)
+    stderr = end_of(proc)
     assert proc.returncode == 128 + signal.SIGTERM, stderr
     assert json.loads(out.read_text())["hall"] == "shop entrance"
 
@@ -120,7 +110,7 @@ def test_nohup_keeps_a_run_going_through_a_hangup_and_a_signal_still_ends_it(tmp
         time.sleep(1.5)
         assert proc.poll() is None, "nohup's ignored hangup does not end the run"
         proc.send_signal(signal.SIGTERM)
-        stderr = _end(proc)
+        stderr = end_of(proc)
     assert proc.returncode == 128 + signal.SIGTERM, stderr
     assert json.loads(out.read_text())["signal"] == "SIGTERM"
 
@@ -132,7 +122,7 @@ def test_the_server_and_the_run_end_alike_on_a_signal(tmp_path: Path) -> None:
                             text=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     assert "listening" in proc.stdout.readline()
     proc.send_signal(signal.SIGHUP)
-    stderr = _end(proc)
+    stderr = end_of(proc)
     assert proc.returncode == 128 + signal.SIGHUP, stderr  # as robot run's: 128 + N after signal N
     assert "episodes" in json.loads(out.read_text())
 

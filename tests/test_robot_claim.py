@@ -14,7 +14,7 @@ import pytest
 
 qi = pytest.importorskip("qi")
 
-from qi_peers import PEPPER_MJ, virtual_pepper, wait_for  # noqa: E402
+from qi_peers import PEPPER_MJ, end_of, virtual_pepper, wait_for  # noqa: E402
 
 HELD_KEY = "PepperMJ/HeldBy"
 """The claim's ALMemory key (docs/deployment.md): a contract other tools on the robot may read."""
@@ -30,29 +30,20 @@ def _connected(proc: subprocess.Popen) -> None:
     assert "connected" in line, line + proc.stderr.read()
 
 
-def _end(proc: subprocess.Popen, timeout: float = 60.0) -> str:
-    try:
-        _, stderr = proc.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        _, stderr = proc.communicate(timeout=30)
-    return stderr
-
-
 def test_a_second_run_on_a_held_robot_is_refused_in_one_line_and_changes_nothing(tmp_path: Path) -> None:
     with virtual_pepper() as (robot, url):
         first = _run(url, tmp_path / "first.json", "--max-seconds", "20")
         _connected(first)
         assert wait_for(lambda: len(robot.motion_log) >= 3, 30.0)
         second = _run(url, tmp_path / "second.json", "--max-seconds", "20")
-        stderr = _end(second, timeout=40)
+        stderr = end_of(second, timeout=40)
         assert second.returncode == 1, stderr
         assert stderr.count("\n") == 1 and "held by another pepper-mj run" in stderr and "--take-over" in stderr
         time.sleep(1.5)
         assert first.poll() is None, "the first run goes on"
         assert robot.subscribers["ALSoundLocalization"], "the refused run unsubscribed nothing"
         first.send_signal(signal.SIGINT)
-        first_err = _end(first)
+        first_err = end_of(first)
         assert robot.life_state == "solitary" and robot.awareness, "the first run gave the robot back"
         assert robot.memory[HELD_KEY] == "", "and its claim"
     assert json.loads((tmp_path / "first.json").read_text())["gave_back"] is True, first_err
@@ -68,11 +59,11 @@ def test_a_run_that_takes_over_ends_the_holder_and_gives_back_what_the_first_fou
         assert wait_for(lambda: robot.life_state == "disabled", 30.0)
         second = _run(url, tmp_path / "second.json", "--take-over", "--max-seconds", "12")
         _connected(second)
-        first_err = _end(first, timeout=20)
+        first_err = end_of(first, timeout=20)
         assert first.returncode == 4, first_err  # taken over
         assert robot.life_state == "disabled" and not robot.awareness, "the holder ends touching nothing"
         assert robot.subscribers["ALSoundLocalization"], "the taker still hears"
-        second_err = _end(second)
+        second_err = end_of(second)
         assert second.returncode == 0, second_err
         assert robot.life_state == "interactive" and robot.awareness, "the state the first run found is back"
     first_summary = json.loads((tmp_path / "first.json").read_text())
@@ -90,7 +81,7 @@ def test_after_a_killed_run_the_next_gives_back_the_state_the_killed_one_found(t
         assert robot.life_state == "disabled" and robot.memory[HELD_KEY]
         second = _run(url, tmp_path / "second.json", "--max-seconds", "25")  # waits out the dead claim
         _connected(second)
-        second_err = _end(second)
+        second_err = end_of(second)
         assert second.returncode == 0, second_err
         assert robot.life_state == "solitary" and robot.awareness, "not the 'disabled' it found"
     assert "no run holds" in second_err
