@@ -38,7 +38,7 @@ import shapely.ops
 
 from pepper_mj import pepper
 from pepper_mj.hall.hall_files import Door, Hall, Point
-from pepper_mj.hall.visitors import COMING, KINDS, WANTING, Kind, State
+from pepper_mj.hall.visitors import ADULT_STATURE_M, CHILD_STATURE_M, COMING, KINDS, WANTING, Kind, State
 from pepper_mj.hall.walkable import RADIUS_M, clear_area, door_area, walkable_area
 from pepper_mj.scenes.people import Person
 
@@ -238,7 +238,7 @@ class Crowd:
         exits = away or list(range(len(self.hall.exits)))  # a passer-by goes on, not back out
         visitor = Visitor(
             id=self._ids, kind=kind, entered_s=now,
-            height_m=rng.uniform(1.0, 1.35) if child else rng.uniform(1.55, 1.90),
+            height_m=rng.uniform(*CHILD_STATURE_M) if child else rng.uniform(*ADULT_STATURE_M),
             build=rng.uniform(0.85, 1.15), patience_s=rng.uniform(*traffic.patience_s),
             exit=exits[int(rng.integers(len(exits)))])
         if kind == Kind.SEATED:

@@ -16,6 +16,9 @@ class Kind(StrEnum):
 
 
 KINDS = tuple(Kind)
+ADULT_STATURE_M = (1.55, 1.90)
+"""Adults' statures, drawn uniformly (the halls' visitors and the recordings' people)."""
+CHILD_STATURE_M = (1.0, 1.35)
 COMING = frozenset({Kind.VISITOR, Kind.CHILD, Kind.CALLER})
 """The kinds that come for the robot."""
 
