@@ -153,13 +153,14 @@ def test_an_empty_password_is_refused_from_the_environment_and_the_prompt_alike(
     assert returncode == 1 and "the password is empty" in stderr and stderr.count("\n") == 1, stderr
 
 
-@pytest.mark.parametrize("value", ["inf", "1e300", "nan", "-1"])
+@pytest.mark.parametrize("value", ["inf", "1e300", "nan", "-1", "0"])
 def test_max_seconds_out_of_range_is_one_error_line(value: str) -> None:
     done = subprocess.run([*PEPPER_MJ, "robot", "run", "--url", "tcp://127.0.0.1:9559", "--max-seconds", value],
                           capture_output=True, text=True, timeout=60)
     assert done.returncode == 2 and "Traceback" not in done.stderr
     assert [line for line in done.stderr.splitlines() if "error" in line] == [
-        f"pepper-mj robot run: error: argument --max-seconds: expected seconds in 0..1e+08, got '{value}'"]
+        "pepper-mj robot run: error: argument --max-seconds: expected seconds above 0 and at most 1e+08 (leave the "
+        f"flag out for no end), got '{value}'"]
 
 
 def test_every_extractor_is_unsubscribed_when_the_start_fails_half_way(tmp_path: Path) -> None:

@@ -53,7 +53,7 @@ from pepper_mj.naoqi.qi_link import QiLink
 from pepper_mj.naoqi.qi_session import error_reason
 from pepper_mj.naoqi.reach import POLL_S, check_peer, check_url, credentials
 from pepper_mj.observation import SOUND_HOLD_S, SoundHold, sensed_state
-from pepper_mj.service.robot import Disconnected, Interrupted, Reading, Robot, RobotError, Stalled, TakenOver
+from pepper_mj.service.robot import Disconnected, Reading, Robot, RobotError, Stalled
 
 log = logging.getLogger("pepper_mj.robot")
 knob = settings.knob
@@ -116,10 +116,9 @@ class QiRobot(Robot):
         self._credentials = credentials(self.interrupt) if self._secure else None
         self.link = QiLink(self.url, self._credentials, self.config, self.interrupt)
         self._restore: dict[str, Any] = {}
-        self._claim = claim.Claim()
-        self._claimed = False  # this run's claim was written: from then on it has something to give back
-        self._taken_over: str | None = None  # who took the robot from this run
-        self._next_beat = 0.0
+        self.hold = claim.Hold(self.link, self.config.motion_timeout_s + 2 * claim.BEAT_S, self.interrupt,
+                               self.config.take_over)
+        """Its claim on the robot; a beat may stand still for the longest blocking call."""
         self._halt_baseline: list[Any] = []
         self._head = {"HeadYaw": 0.0, "HeadPitch": 0.0}
         self._start_heading = 0.0  # degrees, odometry frame
@@ -140,7 +139,11 @@ class QiRobot(Robot):
         if not self.link.call("ALMotion", "getExternalCollisionProtectionEnabled", "All") and not self.config.force:
             self.link.drop()
             raise RobotError("external collision protection is off on the robot; turn it on, or pass --force")
-        self._hold()
+        try:
+            self._restore = self.hold.take(self._state_found, self._restore)
+        except RobotError:
+            self.link.drop()
+            raise
         self.link.call("ALAutonomousLife", "setState", "disabled")
         self._awareness(False)
         for name in keys.EXTRACTORS:
@@ -162,60 +165,9 @@ class QiRobot(Robot):
         self._forget_sound()
         log.info("connected to %s; Autonomous Life was %r", self.url, self._restore["life"])
 
-    def _hold(self) -> None:
-        """Claim the robot (:mod:`pepper_mj.naoqi.claim`) before changing anything on it: a live holder
-        is refused unless this run takes over; the state to give back is the one the first holder found
-        (on a reconnect, the one this run found)."""
-        found = self._read_claim()
-        if found is not None and found["holder"] != self._claim.holder:
-            if self._claimed:  # reconnecting: another run took the robot while the link was down
-                self._taken_over = claim.Claim(found["holder"]).who()
-                self.link.drop()
-                raise TakenOver(f"another pepper-mj run ({self._taken_over}) took the robot over; it gives it back")
-            alive = claim.is_alive(self._read_claim, found, self._stale_s(), self.interrupt)
-            if self.interrupt.is_set():
-                self.link.drop()
-                raise Interrupted("while another run's claim on the robot was watched")
-            if alive and not self.config.take_over:
-                self.link.drop()
-                raise claim.HeldElsewhere(claim.refusal(found))
-            restore = claim.saved_state(found)
-            if restore is not None:
-                self._restore = restore
-            log.warning("%s the robot from %s; on leaving, Autonomous Life goes back to %r",
-                        "took" if alive else "found a claim no run holds; took", claim.Claim(found["holder"]).who(),
-                        self._restore.get("life", "what is found now"))
-        if "life" not in self._restore:  # on a reconnect, keep what was there before we first came
-            self._restore["life"] = self.link.call("ALAutonomousLife", "getState")
-            self._restore["awareness"] = self._awareness(None)
-        self._claim.restore = self._restore
-        self.link.call("ALMemory", "insertData", claim.HELD_KEY, self._claim.text())
-        self._claimed = True
-        self._next_beat = time.monotonic() + claim.BEAT_S
-
-    def _read_claim(self) -> dict[str, Any] | None:
-        try:
-            return claim.parse(self.link.call("ALMemory", "getData", claim.HELD_KEY))
-        except RobotError as err:
-            if isinstance(err, Disconnected):
-                raise
-            return None  # no such key: nobody ever held this robot
-
-    def _stale_s(self) -> float:
-        """A holder's beat may stand still for its longest blocking call; longer, and it is gone."""
-        return self.config.motion_timeout_s + 2 * claim.BEAT_S
-
-    def _beat(self) -> None:
-        """Every BEAT_S: this run still holds the robot (or it was taken over: :class:`TakenOver`)."""
-        if time.monotonic() < self._next_beat:
-            return
-        found = self._read_claim()
-        if found is not None and found["holder"] != self._claim.holder:
-            self._taken_over = claim.Claim(found["holder"]).who()
-            raise TakenOver(f"another pepper-mj run ({self._taken_over}) took the robot over; it gives it back")
-        self._claim.beat += 1
-        self.link.call("ALMemory", "insertData", claim.HELD_KEY, self._claim.text())
-        self._next_beat = time.monotonic() + claim.BEAT_S
+    def _state_found(self) -> dict[str, Any]:
+        """What the robot is doing before this run quiets it: what is given back."""
+        return {"life": self.link.call("ALAutonomousLife", "getState"), "awareness": self._awareness(None)}
 
     def _awareness(self, enable: bool | None, timeout_s: float | None = None, interruptible: bool = True) -> Any:
         """Query (None) or set BasicAwareness, with NAOqi 2.9's or 2.5's method names."""
@@ -241,9 +193,9 @@ class QiRobot(Robot):
         most, so a call that hangs holds back none of the others. What did not answer, or failed, is
         in ``give_back_faults``. A session lost mid-run is opened once more to give the robot back."""
         self.give_back_faults = []
-        if not self._claimed or self._taken_over is not None:
-            if self._taken_over is not None:
-                self.give_back_faults.append(f"taken over by another run ({self._taken_over}), which gives it back")
+        if not self.hold.claimed or self.hold.taken_by is not None:
+            if self.hold.taken_by is not None:
+                self.give_back_faults.append(self.hold.given_to())
             self.link.drop()
             return  # nothing on the robot was changed, or it is another run's now
         step_s = self.config.close_step_s
@@ -255,8 +207,8 @@ class QiRobot(Robot):
                 self._give_back_failed("reaching the robot to give it back", err)
                 self.link.drop()
                 return
-        if self._claim_lost(step_s):
-            self.give_back_faults.append(f"taken over by another run ({self._taken_over}), which gives it back")
+        if self.hold.lost(step_s):
+            self.give_back_faults.append(self.hold.given_to())
             self.link.drop()
             return
         steps = [
@@ -270,7 +222,7 @@ class QiRobot(Robot):
                           (enable,)))
         if "life" in self._restore:
             steps.append(("ALAutonomousLife", "setState", (self._restore["life"],)))
-        steps.append(("ALMemory", "insertData", (claim.HELD_KEY, "")))  # the robot is nobody's again
+        steps.append(self.hold.release_step())
         budget = self.config.close_budget_s
         deadline = time.monotonic() + budget
         calls = [self._send_give_back(service, method, args) for service, method, args in steps]
@@ -286,17 +238,6 @@ class QiRobot(Robot):
             except RuntimeError as err:
                 self._give_back_failed(what, err)
         self.link.drop()
-
-    def _claim_lost(self, timeout_s: float) -> bool:
-        """Whether another run took the robot since this run's last beat (then nothing is given back)."""
-        try:
-            found = claim.parse(self.link.call("ALMemory", "getData", claim.HELD_KEY, timeout_s=timeout_s,
-                                               interruptible=False))
-        except RobotError:
-            return False  # no answer: give back what can be given
-        if found is not None and found["holder"] != self._claim.holder:
-            self._taken_over = claim.Claim(found["holder"]).who()
-        return self._taken_over is not None
 
     def _send_give_back(self, service: str, method: str | tuple[str, str], args: tuple) -> tuple[str, Any]:
         """Send one give-back call (a method NAOqi 2.9 names and 2.5 does not is sent by its 2.5 name);
@@ -336,7 +277,7 @@ class QiRobot(Robot):
         return pepper.deg(heading)
 
     def read(self) -> Reading:
-        self._beat()
+        self.hold.beat()
         reply = self.link.call("ALMemory", "getListData", list(READ_KEYS))
         if not isinstance(reply, (list, tuple)) or len(reply) != len(READ_KEYS):
             count = len(reply) if isinstance(reply, (list, tuple)) else type(reply).__name__
