@@ -113,3 +113,46 @@ def test_an_injected_failure_may_say_something_with_a_comma() -> None:
     faults = parse_faults("wakeUp=fail:motors, too hot,getListData=hang@10s+5s", VirtualPepper())
     assert [(f.call, f.kind, f.message) for f in faults] == [
         ("ALMotion.wakeUp", "fail", "motors, too hot"), ("ALMemory.getListData", "hang", "injected failure")]
+
+
+@pytest.mark.parametrize("line, said", [
+    ("share = 2", "site.share: must be within [0, 1]"), ("share = nan", "site.share: must be finite"),
+    ("share = -1", "site.share: must be within [0, 1]"), ("seconds = 1e12", "site.seconds: must be at most 86400"),
+])
+def test_a_site_table_is_checked_with_its_file_and_line(line: str, said: str, capsys, tmp_path: Path) -> None:
+    config = tmp_path / "site.toml"
+    config.write_text(f'name = "site"\n[site]\nhall = "shop"\n{line}\n')
+    assert f"site.toml:4: {said}" in _error(capsys, "train", "--config", str(config), "--episodes", "1")
+
+
+def test_a_room_for_the_panorama_or_nested_without_end_is_one_line(capsys) -> None:
+    room = "size_m = [12, 10, 3], rt60_s = 0.6"
+    line = _error(capsys, "evaluate", "--policy", "builtin:scripted", "--world", "panorama", "--hearing", "acoustic",
+                  "--room", room)
+    assert "--room" in line and "MuJoCo world" in line, line
+    deep = "size_m = " + "[" * 600 + "1" + "]" * 600
+    for argv in (["evaluate", "--policy", "builtin:scripted"], ["validate", "--policy", "builtin:scripted"],
+                 ["robot", "serve"]):
+        assert "--room" in _error(capsys, *argv, "--hearing", "acoustic", "--room", deep)
+
+
+@pytest.mark.parametrize("old, new, said", [
+    ("rt60_s = 0.6", "rt60_s = 4.0", "rt60_s: must be within [0, 3]"),
+    ('name = "shop entrance"', 'name = "' + "n" * 100_000 + '"', "name: must be printable"),
+])
+def test_a_halls_acoustics_and_name_are_checked_with_its_file_and_line(old: str, new: str, said: str, capsys,
+                                                                       tmp_path: Path) -> None:
+    from pepper_mj.hall.hall_files import bundled_halls
+
+    text = bundled_halls()["shop"].read_text()
+    at = text[:text.index(old)].count("\n") + 1
+    hall = tmp_path / "hall.toml"
+    hall.write_text(text.replace(old, new, 1))
+    line = _error(capsys, "hall", "--hall", str(hall), "--policy", "builtin:scripted", "--out", str(tmp_path / "o"))
+    assert line.startswith(f"pepper-mj: error: {hall}:{at}: {said}"), line[:200]
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_greeting_that_says_nothing_is_refused(capsys) -> None:
+    line = _error(capsys, "robot", "run", "--url", "tcp://127.0.0.1:9", "--greeting", " ")
+    assert line == "pepper-mj: error: --greeting: must say something: a greeting in silence greets nobody"

@@ -22,7 +22,7 @@ from pepper_mj.arguments import (
     seconds,
     seed,
 )
-from pepper_mj.checks import shown
+from pepper_mj.checks import SettingError, shown
 from pepper_mj.files import atomic_write_text, check_output
 from pepper_mj.hall.figures import combined
 from pepper_mj.hall.halls import load_hall
@@ -212,7 +212,10 @@ def run_command(args: argparse.Namespace) -> int:
     loop_config = LoopConfig(rate_hz=args.rate_hz, max_seconds=args.max_seconds or 0.0)
     config = QiRobotConfig(force=args.force, take_over=args.take_over)
     if args.greeting is not None:
-        config = replace(config, greeting=args.greeting)
+        try:
+            config = replace(config, greeting=args.greeting)
+        except SettingError as err:  # the flag the user typed, not the config's field
+            raise ValueError(f"--greeting: {err.reason}") from None
     quiet_qi_logs()
     # --max-seconds bounds the whole command, the start and any call in flight included
     timer = threading.Timer(max((args.max_seconds or 0.0) - (time.monotonic() - started), 0.0), stop.set)
