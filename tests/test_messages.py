@@ -156,3 +156,10 @@ def test_a_halls_acoustics_and_name_are_checked_with_its_file_and_line(old: str,
 def test_a_greeting_that_says_nothing_is_refused(capsys) -> None:
     line = _error(capsys, "robot", "run", "--url", "tcp://127.0.0.1:9", "--greeting", " ")
     assert line == "pepper-mj: error: --greeting: must say something: a greeting in silence greets nobody"
+
+
+@pytest.mark.parametrize("compare", [["builtin:scripted"], ["builtin:random", "builtin:random"]])
+def test_a_policy_named_twice_in_a_hall_is_refused_before_any_work(compare: list[str], capsys, tmp_path: Path) -> None:
+    line = _error(capsys, "hall", "--hall", "shop", "--policy", "builtin:scripted", "--compare", *compare,
+                  "--out", str(tmp_path / "o"))
+    assert f"{compare[-1]} is named twice" in line and not (tmp_path / "o").exists()
