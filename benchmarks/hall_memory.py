@@ -8,7 +8,7 @@ and its busiest ten minutes, not every hour's samples).
 
     .venv/bin/python benchmarks/hall_memory.py [--hours 100] [--smoke]
 
-``--smoke`` compares 0.02 against 0.01 hours (the tests run it); its figures mean nothing.
+``--smoke`` compares 0.005 against 0.002 hours on one worker (the tests run it); its figures mean nothing.
 """
 
 from __future__ import annotations
@@ -25,11 +25,11 @@ from common import machine
 PEPPER_MJ = [sys.executable, "-m", "pepper_mj"]
 
 
-def driver_peak_mb(hours: float, out: str) -> tuple[float, float]:
+def driver_peak_mb(hours: float, out: str, workers: int = 2) -> tuple[float, float]:
     """The peak resident memory of ``pepper-mj hall``'s driver (MB) for ``hours``, and its wall time."""
     started = time.perf_counter()
     proc = subprocess.Popen([*PEPPER_MJ, "hall", "--hall", "shop", "--policy", "builtin:scripted", "--hours",
-                             f"{hours:g}", "--engine", "local", "--workers", "2", "--out", out, "--no-progress"],
+                             f"{hours:g}", "--engine", "local", "--workers", str(workers), "--out", out, "--no-progress"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     _, status, usage = os.wait4(proc.pid, 0)
     proc.returncode = os.waitstatus_to_exitcode(status)
@@ -42,13 +42,15 @@ def driver_peak_mb(hours: float, out: str) -> tuple[float, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--hours", type=float, default=100.0)
-    parser.add_argument("--smoke", action="store_true", help="0.02 against 0.01 hours, to check the script runs")
+    parser.add_argument("--smoke", action="store_true",
+                        help="0.005 against 0.002 hours on one worker, to check the script runs")
     args = parser.parse_args()
-    long, short = (0.02, 0.01) if args.smoke else (args.hours, 1.0)
+    long, short = (0.005, 0.002) if args.smoke else (args.hours, 1.0)
+    workers = 1 if args.smoke else 2
     print(f"machine: {machine()}")
     with tempfile.TemporaryDirectory(prefix="hall_memory_") as folder:
-        peer_mb, peer_s = driver_peak_mb(short, os.path.join(folder, "short"))
-        mb, wall_s = driver_peak_mb(long, os.path.join(folder, "long"))
+        peer_mb, peer_s = driver_peak_mb(short, os.path.join(folder, "short"), workers)
+        mb, wall_s = driver_peak_mb(long, os.path.join(folder, "long"), workers)
     print(f"driver peak RSS: {long:g} h {mb:.1f} MB ({wall_s:.0f} s wall), "
           f"{short:g} h {peer_mb:.1f} MB ({peer_s:.0f} s)")
     verdict = "met" if mb < 1024 else "NOT met"

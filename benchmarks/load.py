@@ -46,6 +46,8 @@ def reading(pid: int) -> tuple[float, int, int] | None:
     except OSError:
         return None
     fields = {line.split(":")[0]: line.split(":")[1].split() for line in status if ":" in line}
+    if "VmRSS" not in fields:  # exiting: its memory is gone already
+        return None
     return int(fields["VmRSS"][0]) / 1024, fds, int(fields["Threads"][0])
 
 

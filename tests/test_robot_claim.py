@@ -71,6 +71,7 @@ def test_a_run_that_takes_over_ends_the_holder_and_gives_back_what_the_first_fou
     assert json.loads((tmp_path / "second.json").read_text())["gave_back"] is True
 
 
+@pytest.mark.slow  # it waits out the dead claim (12 s) between two runs
 def test_after_a_killed_run_the_next_gives_back_the_state_the_killed_one_found(tmp_path: Path) -> None:
     with virtual_pepper() as (robot, url):
         first = _run(url, tmp_path / "first.json")

@@ -68,7 +68,7 @@ def checkpoint_file(policy_spec: str) -> Path:
         known = ", ".join(builtin_names())
         raise ValueError(f"unknown policy {policy_spec!r}: use a checkpoint path or one of {known}")
     path = Path(policy_spec)
-    if path.exists():
+    if policy_spec and path.exists():
         return existing_file(path, "checkpoint file")
     if not path.is_file():
         raise ValueError(
