@@ -29,7 +29,8 @@ def driver_peak_mb(hours: float, out: str, workers: int = 2) -> tuple[float, flo
     """The peak resident memory of ``pepper-mj hall``'s driver (MB) for ``hours``, and its wall time."""
     started = time.perf_counter()
     proc = subprocess.Popen([*PEPPER_MJ, "hall", "--hall", "shop", "--policy", "builtin:scripted", "--hours",
-                             f"{hours:g}", "--engine", "local", "--workers", str(workers), "--out", out, "--no-progress"],
+                             f"{hours:g}", "--engine", "local", "--workers", str(workers), "--out", out,
+                             "--no-progress"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     _, status, usage = os.wait4(proc.pid, 0)
     proc.returncode = os.waitstatus_to_exitcode(status)
