@@ -142,6 +142,7 @@ def test_a_call_that_never_returns_ends_the_run_in_time_and_gives_the_robot_back
         life, awareness = robot.life_state, robot.awareness
         assert _served_after(robot, "ALMotion.stopMove", hung), "stopMove was sent"
         robot.hangs.clear()
+    assert out.exists(), (proc.returncode, stderr)
     summary = json.loads(out.read_text())
     # a hung moveTo holds back nothing else: the stopMove beside it (NAOqi's way to cut a motion short) is
     # answered, as on a Pepper, whose ALMotion takes calls side by side
