@@ -334,7 +334,7 @@ def named_file(value: str | os.PathLike[str], bundled: dict[str, Path], error: t
     """``value`` as an existing file, or the name of a bundled one; otherwise ``error`` in one line
     (``kind``: what the file is, as the message says it)."""
     file = Path(value)
-    if file.is_file() or file.exists():
+    if file.exists():
         return existing_file(file, kind, error)
     if file.suffix == "" and len(file.parts) == 1:
         if file.name in bundled:

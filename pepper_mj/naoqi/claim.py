@@ -5,7 +5,8 @@ A second run that started on a robot already held would find Life disabled, save
 give back, and leave the robot disabled for good; the first run's give-back would unsubscribe the
 extractors under the second. So the holder writes a claim under :data:`HELD_KEY`: who it is, the state
 it found (which whoever ends last gives back), and a beat it counts up every :data:`BEAT_S` while it
-runs. ALMemory has no compare-and-set; a claim is read back after it is written.
+runs. ALMemory has no compare-and-set: of two runs that write a claim within the same moment, the one
+overwritten learns it at its next beat and ends.
 
 A run that finds a claim watches its beat. A beat that moves is a live run: refused, unless the new run
 takes over knowingly (``--take-over``), adopting the state the holder saved; the holder sees a claim not
@@ -72,7 +73,8 @@ def parse(value: Any) -> dict[str, Any] | None:
     return found
 
 
-def is_alive(read: Any, found: dict[str, Any], stale_s: float, interrupt: threading.Event) -> bool:
+def is_alive(read: Callable[[], dict[str, Any] | None], found: dict[str, Any], stale_s: float,
+             interrupt: threading.Event) -> bool:
     """Whether the run behind ``found`` still beats: True as soon as its beat or holder changes, False
     after ``stale_s`` with the claim unchanged. ``read`` returns the claim now (parsed)."""
     deadline = time.monotonic() + stale_s
