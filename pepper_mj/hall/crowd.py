@@ -28,8 +28,6 @@ robot's start frame, as the MuJoCo scene places people.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Any
 
 import jupedsim as jps
 import numpy as np
@@ -38,8 +36,19 @@ import shapely.ops
 
 from pepper_mj import pepper
 from pepper_mj.hall.hall_files import Door, Hall, Point
-from pepper_mj.hall.visitors import ADULT_STATURE_M, CHILD_STATURE_M, COMING, KINDS, WANTING, Kind, State
-from pepper_mj.hall.walkable import RADIUS_M, clear_area, door_area, walkable_area
+from pepper_mj.hall.recorded import RecordedPeople
+from pepper_mj.hall.visitors import (
+    ADULT_STATURE_M,
+    BODY_RADIUS_M,
+    CHILD_STATURE_M,
+    COMING,
+    KINDS,
+    WANTING,
+    Kind,
+    State,
+    Visitor,
+)
+from pepper_mj.hall.walkable import clear_area, door_area, walkable_area
 from pepper_mj.scenes.people import Person
 
 DT_S = 0.01
@@ -62,58 +71,11 @@ LINE_DEG = 40.0
 """How far to either side of Pepper's front the line spreads."""
 
 
-@dataclass
-class Visitor:
-    """One person's stay in the hall, as the owner's figures need it (times in robot seconds)."""
-
-    id: int
-    kind: Kind
-    entered_s: float
-    height_m: float
-    build: float
-    patience_s: float
-    exit: int
-    state: State = State.WALKING
-    queued_s: float | None = None
-    """When they joined the line (None: they never waited their turn)."""
-    wanted_s: float | None = None
-    """When they started wanting the robot: stopped in front of it, or first called."""
-    greeted_s: list[float] = field(default_factory=list)
-    left_s: float | None = None
-    spot: Point | None = None
-    set_off_s: float = 0.0
-    """When they set off for their place (someone who cannot reach it gives up)."""
-    until_s: float = math.inf
-    """When a seated visitor gets up."""
-    position: Point = (0.0, 0.0)
-    """Where they stand on the floor, as of the last tick."""
-    speaking: bool = False
-    next_burst_s: float = 0.0
-    agent: int = -1
-    heading: float = 0.0
-    waited_s: float = 0.0
-    """How long they have waited for the robot while it was free (what their patience counts)."""
-    response_s: float = 0.0
-    """How long the robot, free, took to greet them: their waiting, calling and walking up while it
-    talked to nobody else."""
-    stay_s: float = 0.0
-    """How long a seated visitor sits, and which way they face."""
-    seat_heading: float = 0.0
-
-    def record(self, offset_s: float = 0.0) -> dict[str, Any]:
-        """Their stay, on a clock starting at ``offset_s``."""
-        def at(t: float | None) -> float | None:
-            return None if t is None else round(t + offset_s, 2)
-
-        return {"id": self.id, "kind": self.kind.value, "entered_s": at(self.entered_s), "queued_s": at(self.queued_s),
-                "wanted_s": at(self.wanted_s), "greeted_s": [at(t) for t in self.greeted_s],
-                "response_s": round(self.response_s, 2), "left_s": at(self.left_s)}
-
-
 class Crowd:
     """A hall's people over time, arriving by the hall's traffic from ``rng``."""
 
-    def __init__(self, hall: Hall, arrivals: np.random.Generator, rng: np.random.Generator) -> None:
+    def __init__(self, hall: Hall, arrivals: np.random.Generator, rng: np.random.Generator, start_s: float = 0.0
+                 ) -> None:
         self.hall, self.rng = hall, rng
         self.arrivals = arrivals
         """Who arrives when, who they are and where they go: its own stream, so that every policy in a
@@ -132,6 +94,8 @@ class Crowd:
         self.closed = False
         """No one comes in any more (the end of a shard, while those inside are served)."""
         self._ids = 0
+        self.recorded = None if hall.recording is None else RecordedPeople(hall, self.sim, self.walkable, start_s)
+        """The recording's people (``start_s``: the recording's time at the crowd's time 0)."""
 
     # -- time --------------------------------------------------------------------------------
     def tick(self, dt: float, gaze_deg: float, busy: bool = False) -> None:
@@ -143,10 +107,19 @@ class Crowd:
             while self._next_arrival[i] <= now and not self.closed:
                 self._arrive(door, now)
                 self._next_arrival[i] += self._gap(door)
-        self.sim.iterate(max(1, round(dt / DT_S)))
+        steps = max(1, round(dt / DT_S))
+        if self.recorded is not None:  # JuPedSim's first step without the twins, which then stand in for the second
+            self.recorded.remove_twins()
+            self.sim.iterate(1)
+            steps -= 1
+            for visitor in self.recorded.follow(now, dt, busy, self.closed, self._new_id, self._leave_hall):
+                self.visitors[visitor.id] = visitor
+        self.sim.iterate(steps)
         present = {agent.id: agent for agent in self.sim.agents()}
         line = busy or bool(self.in_line())
         for visitor in list(self.visitors.values()):
+            if visitor.following:
+                continue
             agent = present.get(visitor.agent)
             if agent is None:  # through an exit
                 self._leave_hall(visitor, now)
@@ -229,7 +202,7 @@ class Crowd:
 
     def _arrive(self, door: Door, now: float) -> None:
         start = self._inside_door(door)
-        if list(self.sim.agents_in_range(start, 2 * RADIUS_M + 0.1)):
+        if list(self.sim.agents_in_range(start, 2 * BODY_RADIUS_M + 0.1)):
             return  # the doorway is full: this arrival does not come in
         traffic, rng = self.hall.traffic, self.arrivals
         kind = Kind(str(rng.choice(KINDS, p=[traffic.shares[k] for k in KINDS])))
@@ -237,7 +210,7 @@ class Crowd:
         away = [i for i, e in enumerate(self.hall.exits) if math.dist(e.middle, door.middle) > 1.5]
         exits = away or list(range(len(self.hall.exits)))  # a passer-by goes on, not back out
         visitor = Visitor(
-            id=self._ids, kind=kind, entered_s=now,
+            id=self._new_id(), kind=kind, entered_s=now,
             height_m=rng.uniform(*CHILD_STATURE_M) if child else rng.uniform(*ADULT_STATURE_M),
             build=rng.uniform(0.85, 1.15), patience_s=rng.uniform(*traffic.patience_s),
             exit=exits[int(rng.integers(len(exits)))])
@@ -255,9 +228,13 @@ class Crowd:
         # journey there is gone before it could be sent elsewhere
         visitor.agent = self.sim.add_agent(jps.CollisionFreeSpeedModelAgentParameters(
             position=start, journey_id=journey, stage_id=stage, desired_speed=rng.uniform(0.9, 1.4),
-            radius=RADIUS_M))
-        self._ids += 1
+            radius=BODY_RADIUS_M))
         self.visitors[visitor.id] = visitor
+
+    def _new_id(self) -> int:
+        """The next newcomer's number (everyone's, recorded or not, in order of coming in)."""
+        self._ids += 1
+        return self._ids - 1
 
     def _inside_door(self, door: Door) -> Point:
         """A place just inside the doorway, where a person clears the walls."""
@@ -337,6 +314,13 @@ class Crowd:
             return False
         visitor.greeted_s.append(now)
         visitor.response_s = max(visitor.response_s - (self.time_s - now), 0.0)  # not the greeting's own time
+        if visitor.following:  # one who wants the robot answers and leaves the recording; anyone else was bothered
+            if visitor.state != State.WAITING:
+                visitor.bothered += 1
+                return False
+            if self.recorded is not None and self.recorded.take_over(visitor, self._hold):
+                visitor.state = State.TALKING
+            return True
         if visitor.kind in COMING and visitor.state != State.LEAVING:
             visitor.state, visitor.speaking = State.TALKING, False
             self._hold(visitor)
@@ -364,7 +348,7 @@ class Crowd:
         for visitor in self.visitors.values():
             x, y = self.hall.to_robot(visitor.position)
             azimuth = math.degrees(math.atan2(y, x))
-            if visitor.state in (State.WAITING, State.CALLING, State.TALKING, State.QUEUED):
+            if visitor.state in (State.WAITING, State.CALLING, State.TALKING, State.QUEUED) and not visitor.following:
                 facing = 0.0  # turned to the robot
             else:
                 heading = math.degrees(visitor.heading) - self.hall.facing_deg

@@ -10,7 +10,10 @@ talked to someone else while they stood in front of it or called. Who came
 while the robot was talking, or while others waited their turn, stood in line
 first (:mod:`pepper_mj.hall.crowd`); the wait with the line runs from joining
 it, the owner's whole wait. The response is the robot's own part of the wait,
-the time it was free.
+the time it was free. The recording's people (a hall with a ``[recording]``) are
+counted apart from JuPedSim's passers-by: ``recorded``, those who came within
+the camera's reach of the station, and ``recorded_greeted``, the share of them
+greeted while they did not want the robot.
 """
 
 from __future__ import annotations
@@ -20,7 +23,11 @@ from typing import Any
 
 import numpy as np
 
+from pepper_mj import pepper
 from pepper_mj.hall.visitors import COMING, Kind
+
+NEAR_M = pepper.PEOPLE_PERCEPTION_MAX_RANGE_M
+"""A recorded person who came this close to the station came within the robot's reach."""
 
 
 def wanted(visitor: dict[str, Any]) -> bool:
@@ -50,6 +57,7 @@ def summary(visitors: list[dict[str, Any]], greetings: list[dict[str, Any]], hou
     with_line = np.array([wait_with_line_s(v) for v in greeted])
     lined = [v for v in visitors if v["queued_s"] is not None]
     passers = [v for v in visitors if v["kind"] == Kind.PASSER_BY]
+    recorded = [v for v in visitors if v["kind"] == Kind.RECORDED and v["closest_m"] <= NEAR_M]
     return {
         "hours": hours,
         "visitors": len(visitors),
@@ -66,6 +74,8 @@ def summary(visitors: list[dict[str, Any]], greetings: list[dict[str, Any]], hou
         "left_ungreeted": len(want) - len(greeted),
         "passers_by": len(passers),
         "passers_by_greeted": sum(bool(v["greeted_s"]) for v in passers) / len(passers) if passers else None,
+        "recorded": len(recorded),
+        "recorded_greeted": sum(v["bothered"] > 0 for v in recorded) / len(recorded) if recorded else None,
         "greetings": len(greetings),
         "greetings_of_nobody": sum(g["visitor"] is None for g in greetings),
         "wrong_person": sum(g["wrong"] for g in greetings) / len(greetings) if greetings else None,

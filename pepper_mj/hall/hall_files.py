@@ -16,14 +16,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from pepper_mj.checks import SettingError, in_file, number, read_toml
+import numpy as np
+
+from pepper_mj.checks import SettingError, in_file, number, read_toml, shown
 from pepper_mj.files import bundled_files
-from pepper_mj.hall.visitors import KINDS
+from pepper_mj.hall.recordings import FIXED_FRAME_RATE, FORMATS, RecordingError, read_recording
+from pepper_mj.hall.replay import Replay
+from pepper_mj.hall.visitors import BODY_RADIUS_M, KINDS, Point
 from pepper_mj.hearing.room import Room
 from pepper_mj.settings import refusal
-
-Point = tuple[float, float]
-
 
 PEPPER_CLEARANCE_M = 0.35
 """Pepper's base radius: the station must have this much floor around it."""
@@ -96,6 +97,8 @@ class Hall:
     rt60_s: float = 0.0
     noise_db: float = 40.0
     source: str = ""
+    recording: Replay | None = None
+    """Recorded people who walk the floor as they were recorded (a ``[recording]`` table)."""
 
     def to_robot(self, point: Point) -> Point:
         """A floor point in the robot's start frame (x ahead of Pepper's station, y to its left)."""
@@ -129,11 +132,17 @@ class Hall:
 # -- geometry ---------------------------------------------------------------------------------
 def inside(polygon: tuple[Point, ...], point: Point) -> bool:
     """Whether ``point`` is inside a closed polygon (even-odd rule)."""
-    x, y = point
-    hit = False
+    return bool(inside_all(polygon, np.array([point[0]]), np.array([point[1]]))[0])
+
+
+def inside_all(polygon: tuple[Point, ...], x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Which of the points (``x``, ``y``) are inside a closed polygon (even-odd rule)."""
+    hit = np.zeros(x.shape, dtype=bool)
     for (x0, y0), (x1, y1) in zip(polygon, polygon[1:], strict=False):
-        if (y0 > y) != (y1 > y) and x < x0 + (y - y0) * (x1 - x0) / (y1 - y0):
-            hit = not hit
+        if y0 == y1:
+            continue
+        crosses = (y0 > y) != (y1 > y)
+        hit ^= crosses & (x < x0 + (y - y0) * (x1 - x0) / (y1 - y0))
     return hit
 
 
@@ -178,7 +187,9 @@ def read_hall(file: Path) -> Hall:
 class _Reader:
     """Checks a hall file's tables; a mistake is a :class:`~pepper_mj.checks.SettingError` at its key path."""
 
-    TOP = {"name", "floor", "height_m", "rt60_s", "noise_db", "pepper", "entrance", "exit", "furniture", "traffic"}
+    TOP = {"name", "floor", "height_m", "rt60_s", "noise_db", "pepper", "entrance", "exit", "furniture", "traffic",
+           "recording"}
+    RECORDING = {"file", "format", "frames_per_s", "origin", "rotation_deg", "loop"}
 
     def __init__(self, file: Path) -> None:
         self.file = file
@@ -213,6 +224,7 @@ class _Reader:
             rt60_s=float(number(data.get("rt60_s", 0.0), "rt60_s")),
             noise_db=float(number(data.get("noise_db", 40.0), "noise_db")),
             source=str(self.file),
+            recording=self.recording(data["recording"], floor, pepper, furniture) if "recording" in data else None,
         )
         try:  # the acoustic room's own bounds (reverberation, background), checked where the hall names them
             _ = hall.room
@@ -222,6 +234,60 @@ class _Reader:
             why = f"the acoustic room ({key}) {refused.reason}" if key in ROOM_KEYS else refused.reason
             raise SettingError(ROOM_KEYS.get(key, key), why) from None
         return hall
+
+    def recording(self, table: Any, floor: tuple[Point, ...], pepper: Point, furniture: tuple[Furniture, ...]
+                  ) -> Replay:
+        """The recorded people, read and placed on the floor; they must walk on it, round the furniture and
+        not through Pepper."""
+        if not isinstance(table, dict):
+            raise SettingError("recording", "must be a table")
+        for key in table:
+            if key not in self.RECORDING:
+                raise SettingError(f"recording.{key}", f"unknown key (use {', '.join(sorted(self.RECORDING))})")
+        file = Path(self.text(table.get("file"), "recording.file"))
+        file = file if file.is_absolute() else self.file.parent / file
+        format = table.get("format")
+        if format not in FORMATS:
+            raise SettingError("recording.format", f"must be one of {', '.join(FORMATS)}, got {format!r}")
+        rate = table.get("frames_per_s")
+        if format in FIXED_FRAME_RATE and rate is not None:
+            raise SettingError("recording.frames_per_s", f"the {format} format fixes its frame rate "
+                               f"({FIXED_FRAME_RATE[format]:g} frames/s): leave it out")
+        if format not in FIXED_FRAME_RATE:
+            rate = float(number(rate, "recording.frames_per_s", above=0.0, high=1000.0))
+        loop = table.get("loop", False)
+        if not isinstance(loop, bool):
+            raise SettingError("recording.loop", "must be true or false")
+        origin = self.point(table.get("origin", [0.0, 0.0]), "recording.origin")
+        rotation = float(number(table.get("rotation_deg", 0.0), "recording.rotation_deg", -360.0, 360.0))
+        if not file.is_file():
+            raise SettingError("recording.file", f"no recording at {shown(file)} (docs/hall-files.md says where to "
+                               "get the published ones)")
+        try:
+            recorded = read_recording(file, format, rate)
+        except RecordingError as err:
+            raise HallFileError(str(err)) from None
+        replay = Replay.place(recorded, origin, rotation, loop)
+        self.check_fit(replay, floor, pepper, furniture)
+        return replay
+
+    def check_fit(self, replay: Replay, floor: tuple[Point, ...], pepper: Point, furniture: tuple[Furniture, ...]
+                  ) -> None:
+        """Every recorded point on the floor, outside the furniture, clear of Pepper's base."""
+        x, y = replay.x, replay.y
+        near = PEPPER_CLEARANCE_M + BODY_RADIUS_M
+        checks = [(~inside_all(floor, x, y), "is off the floor"),
+                  (np.hypot(x - pepper[0], y - pepper[1]) < near,
+                   f"walks through Pepper's station (within {near:g} m of it): choose a station where nobody walked")]
+        checks += [((x > f.low[0]) & (x < f.high[0]) & (y > f.low[1]) & (y < f.high[1]), f"walks through the {f.name}")
+                   for f in furniture]
+        for out, why in checks:
+            if out.any():
+                i = int(np.flatnonzero(out)[0])
+                track = int(replay.tracks[replay.track_of(np.array([i]))[0]])
+                raise SettingError("recording", f"the recording does not fit the hall: person {track} at "
+                                   f"{replay.t[i]:.1f} s, at [{x[i]:.2f}, {y[i]:.2f}] on the floor, {why} (move it "
+                                   "with origin and rotation_deg, or the hall's floor)")
 
     # -- tables and values ----------------------------------------------------------------------
     def table(self, data: dict[str, Any], key: str) -> dict[str, Any]:

@@ -79,7 +79,7 @@ class StandIn(SimulatedRobot):
 
     def __init__(self, hall: Hall, seed: int, frames: int) -> None:
         arrivals, behaviour, self.rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3))
-        self.crowd = Crowd(hall, arrivals, behaviour)
+        self.crowd = Crowd(replace(hall, recording=None), arrivals, behaviour)  # never the recorded: they check
         self.conversation_s = hall.traffic.conversation_s
         self.clock = SimClock(lambda: self.crowd.time_s, lambda seconds: None)
         self.length = frames

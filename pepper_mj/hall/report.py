@@ -17,7 +17,7 @@ VIDEO_S = 120.0
 """The video shows the busiest two minutes, four times faster than they were."""
 VIDEO_SPEEDUP = 4.0
 KIND_COLOURS = {Kind.PASSER_BY: "0.6", Kind.VISITOR: "tab:blue", Kind.CHILD: "tab:cyan", Kind.CALLER: "tab:red",
-                Kind.SEATED: "tab:green"}
+                Kind.SEATED: "tab:green", Kind.RECORDED: "tab:purple"}
 ROWS = (
     ("wanted", "wanted the robot", "{:d}"),
     ("greeted_wanted", "of them greeted", "{:.1%}"),
@@ -32,6 +32,8 @@ ROWS = (
     ("left_ungreeted", "left ungreeted", "{:d}"),
     ("passers_by", "passers-by", "{:d}"),
     ("passers_by_greeted", "passers-by greeted", "{:.1%}"),
+    ("recorded", "recorded people within 3.5 m", "{:d}"),
+    ("recorded_greeted", "of them greeted, not wanting it", "{:.1%}"),
     ("wrong_person", "wrong-person greetings", "{:.1%}"),
     ("greetings_of_nobody", "greetings of nobody", "{:d}"),
     ("greeted_twice", "greeted twice", "{:d}"),

@@ -31,12 +31,13 @@ DRAIN_S = 300.0
 class HallRobot(SimulatedRobot):
     """One robot in ``hall``'s ``world`` (a MuJoCo world spec, :func:`~pepper_mj.hall.world.hall_world`),
     from an empty hall at time 0, open for ``seconds`` and then, the doors closed, until nobody who came
-    in that time waits for it (or their turn) any more, at most ``drain_s`` longer."""
+    in that time waits for it (or their turn) any more, at most ``drain_s`` longer; ``start_s``: where in
+    the hall's recording (if it has one) its time 0 falls."""
 
     def __init__(self, hall: Hall, world: WorldSpec, seed: int | tuple[int, ...], seconds: float,
-                 drain_s: float = DRAIN_S, timeline: bool = False) -> None:
+                 drain_s: float = DRAIN_S, timeline: bool = False, start_s: float = 0.0) -> None:
         self.config = world.world_config()
-        self.world = HallWorld(hall, seed, self.config, timeline)
+        self.world = HallWorld(hall, seed, self.config, timeline, start_s)
         self.sim, self.crowd = self.world.sim, self.world.crowd
         self.clock = SimClock(lambda: self.sim.time, self.sim.run)
         self.seconds, self.drain_s = seconds, drain_s

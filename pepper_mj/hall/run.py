@@ -46,12 +46,13 @@ class Shard:
 def serve_hour(hall: Hall, world: WorldSpec, policy: Policy, seed: int, hour: int, seconds: float = 3600.0,
                timeline: bool = False) -> dict[str, Any]:
     """One hour of service (an independent shard, from an empty hall), its clock from ``hour`` * 1 h;
-    with ``timeline``, the samples of who was where and what the robot did, for the report."""
-    robot = HallRobot(hall, world.for_policy(policy), (seed, hour), seconds, timeline=timeline)
+    with ``timeline``, the samples of who was where and what the robot did, for the report. A hall's
+    recording plays on from the hour's start (looped, if the hall says so)."""
+    offset = hour * 3600.0
+    robot = HallRobot(hall, world.for_policy(policy), (seed, hour), seconds, timeline=timeline, start_s=offset)
     summary = run_loop(robot, policy, SIMULATED, clock=robot.clock, until=robot.day_over, watch=robot.note)
     if summary["halted"] is not None:
         raise RuntimeError(summary["halted"])
-    offset = hour * 3600.0
     result = {"hour": hour, **robot.world.records(offset), "seconds": seconds}
     if timeline:  # the hour's busiest ten minutes: what the report may show of it
         result["timeline"] = busiest(robot.world.timeline, robot.actions, offset)

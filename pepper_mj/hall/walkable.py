@@ -18,10 +18,9 @@ import shapely.validation
 
 from pepper_mj.checks import SettingError
 from pepper_mj.hall.hall_files import PEPPER_CLEARANCE_M, Door, Hall
+from pepper_mj.hall.visitors import BODY_RADIUS_M
 
-RADIUS_M = 0.2
-"""A walker's radius in JuPedSim."""
-CLEAR_M = RADIUS_M + 0.05
+CLEAR_M = BODY_RADIUS_M + 0.05
 """How far from walls and furniture a walker's centre keeps."""
 DOOR_DEPTH_M = 0.4
 """How deep a door's area reaches into the hall (where an exit takes people)."""
@@ -61,7 +60,7 @@ def check_walkable(hall: Hall) -> None:
     walkable = walkable_area(hall)
     clear = clear_area(walkable)
     if clear.geom_type != "Polygon" or clear.is_empty:
-        raise SettingError("floor", f"a walker ({2 * RADIUS_M:g} m across) cannot pass everywhere on this floor: "
+        raise SettingError("floor", f"a walker ({2 * BODY_RADIUS_M:g} m across) cannot pass everywhere on this floor: "
                            "a part of it is too narrow between walls, furniture and Pepper")
     simulation = jps.Simulation(model=jps.CollisionFreeSpeedModel(), geometry=walkable)
     for kind, doors in (("entrance", hall.entrances), ("exit", hall.exits)):
@@ -74,9 +73,9 @@ def _check_door(hall: Hall, door: Door, at: str, walkable: shapely.Polygon, clea
                 simulation: jps.Simulation) -> None:
     line = shapely.LineString([door.start, door.end])
     gap = line.distance(shapely.Point(hall.pepper)) - PEPPER_CLEARANCE_M
-    if gap < DOOR_DEPTH_M + 2 * RADIUS_M:
+    if gap < DOOR_DEPTH_M + 2 * BODY_RADIUS_M:
         raise SettingError(f"{at}.from", f"Pepper stands in the doorway of {door.name!r} ({max(gap, 0):.2f} m from "
-                           f"it): people need {DOOR_DEPTH_M + 2 * RADIUS_M:g} m to pass")
+                           f"it): people need {DOOR_DEPTH_M + 2 * BODY_RADIUS_M:g} m to pass")
     blocked = shapely.union_all([shapely.box(*f.low, *f.high) for f in hall.furniture])
     free = line.difference(blocked)
     widest = max((part.length for part in getattr(free, "geoms", [free])), default=0.0)

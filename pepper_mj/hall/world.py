@@ -69,16 +69,17 @@ def hall_world(hall: Hall, base: MujocoConfig | None = None) -> WorldSpec:
 class HallWorld:
     """One hall around one simulated robot, from an empty hall at time 0; ``seed`` seeds the arrivals,
     the crowd's other draws, the robot's sensors and the conversations, apart. ``timeline``: sample who
-    was where for the report (a server that runs for days does not)."""
+    was where for the report (a server that runs for days does not); ``start_s``: where in the hall's
+    recording (if it has one) its time 0 falls."""
 
-    def __init__(self, hall: Hall, seed: int | tuple[int, ...], config: MujocoConfig, timeline: bool = False
-                 ) -> None:
+    def __init__(self, hall: Hall, seed: int | tuple[int, ...], config: MujocoConfig, timeline: bool = False,
+                 start_s: float = 0.0) -> None:
         self.hall, self.config, self.sampling = hall, config, timeline
         arrivals, behaviour, sensors, self.rng = (np.random.default_rng(s) for s in
                                                   np.random.SeedSequence(seed).spawn(4))
         self.sim = PepperSim(config.sim)
         self.sim.stage(Scene(), sensors)
-        self.crowd = Crowd(hall, arrivals, behaviour)
+        self.crowd = Crowd(hall, arrivals, behaviour, start_s)
         self.greetings: list[Greeting] = []
         self.timeline: list[tuple[float, float, list[tuple[int, str, str, float, float]]]] = []
         self.shown: list[int] = []
