@@ -31,6 +31,7 @@ from pepper_mj.engines import Ended
 from pepper_mj.evaluation import evaluate
 from pepper_mj.files import atomic_write_text, check_output, check_unlocked
 from pepper_mj.hall.commands import add_hall_command
+from pepper_mj.hall.traffic_command import add_traffic_command
 from pepper_mj.interrupts import Interrupts
 from pepper_mj.naoqi.commands import ROBOT_COMMANDS, add_robot_commands
 from pepper_mj.policy import load
@@ -63,6 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_train(sub)
     _add_sweep(sub)
     add_hall_command(sub)
+    add_traffic_command(sub)
     add_robot_commands(sub)
     return parser
 

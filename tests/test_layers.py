@@ -14,7 +14,7 @@ LAZY = ("ray", "grpc", "qi", "mujoco", "stable_baselines3", "torch", "matplotlib
         "pedpy", "pandas",
         "pepper_mj_training", "pepper_mj.worlds.mujoco", "pepper_mj.naoqi.virtual", "pepper_mj.qnetwork",
         "pepper_mj.mlp", "pepper_mj.cli", "jupedsim", "pepper_mj.hall.run",
-        "pepper_mj.hall.moments", "pepper_mj.hall.world", "pepper_mj.hall.walkable")
+        "pepper_mj.hall.moments", "pepper_mj.hall.world", "pepper_mj.hall.walkable", "pepper_mj.hall.traffic")
 """What may be imported inside a function: a heavy or optional dependency (the extras), or the project
 module that imports one as it loads, so that what does not need it does not pay for it; and the
 program itself, which the command's entry loads once it holds the ending signals."""
