@@ -93,6 +93,26 @@ def test_passers_by_cross_to_the_other_door_and_never_stop(tmp_path: Path) -> No
         assert visitor.left_s - visitor.entered_s > (10.0 - 0.25 - 0.4) / 1.4
 
 
+def test_a_passer_by_who_pauses_stands_a_while_away_from_the_robot_then_walks_on(tmp_path: Path) -> None:
+    text = _only("passer_by", tmp_path).read_text().replace(
+        "patience_s", "pause_share = 1.0\npause_s = [6, 6]\nwalking_mps = [1.2, 1.2]\npatience_s")
+    hall = load_hall(_hall(tmp_path, text, "pausing.toml"))
+    crowd = Crowd(hall, np.random.default_rng(5), np.random.default_rng(6))
+    paused: dict[int, list[float]] = {}
+    for _ in range(int(90 / 0.05)):
+        crowd.tick(0.05, 0.0)
+        for visitor in crowd.visitors.values():
+            if visitor.state == "paused":
+                paused.setdefault(visitor.id, []).append(crowd.time_s)
+                assert math.dist(visitor.position, hall.pepper) >= 2.5 - 0.1  # beyond the robot's reach
+                assert crowd.sim.agent(visitor.agent).model.desired_speed == 1.2
+    gone = [v for v in crowd.gone if v.id in paused]
+    assert len(gone) >= 3 and all(v.wanted_s is None and not v.greeted_s for v in gone)
+    for visitor in gone:  # 6 s, sampled every tick, then on to the shelves
+        assert max(paused[visitor.id]) - min(paused[visitor.id]) == pytest.approx(6.0, abs=0.06)
+        assert hall.exits[visitor.exit].name == "to the shelves"
+
+
 def test_a_visitor_stops_in_front_of_pepper_facing_it_then_leaves_when_patience_ends(tmp_path: Path) -> None:
     hall = load_hall(_only("visitor", tmp_path, rate=30))
     crowd = Crowd(hall, np.random.default_rng(3), np.random.default_rng(4))

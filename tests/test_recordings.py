@@ -43,6 +43,19 @@ def test_trajnet_velocities_are_central_differences_over_time(tmp_path: Path) ->
     assert person["vx"] == pytest.approx([2.5, 3.75, 5.0]) and person["vy"] == pytest.approx([0, 0, 0])
 
 
+def test_trajnets_tracklets_of_one_person_are_joined(tmp_path: Path) -> None:
+    file = tmp_path / "trajnet.txt"
+    # person 1 walks +x 0.5 m a frame; tracklet 2 begins the next frame where 1 was heading (x = 1.5), so
+    # continues it; tracklet 3 begins that frame too, 2 m off, and tracklet 4 later: other people
+    file.write_text("0 1 0.0 0.0\n10 1 0.5 0.0\n20 1 1.0 0.0\n30 2 1.5 0.0\n40 2 2.0 0.0\n"
+                    "30 3 1.5 2.0\n40 3 1.5 2.5\n60 4 2.5 0.0\n70 4 3.0 0.0\n")
+    recording = read_recording(file, "trajnet", frames_per_s=25)
+    assert (recording.people, recording.joined) == (3, 1)
+    one = _person(recording, 1)
+    assert one["x"].tolist() == [0.0, 0.5, 1.0, 1.5, 2.0] and one["vx"] == pytest.approx([1.25] * 5)
+    assert _person(recording, 3)["y"].tolist() == [2.0, 2.5] and _person(recording, 4)["x"].tolist() == [2.5, 3.0]
+
+
 def test_the_forums_pixels_are_metres_at_its_scale_and_a_repeated_frame_keeps_the_first(tmp_path: Path) -> None:
     file = tmp_path / "tracks.txt"
     file.write_text("% Total number of trajectories in file are  1\n\nProperties.R1=[3 5 7 1.0 2.0];\n"

@@ -57,8 +57,9 @@ def test_the_command_writes_each_sources_figures_and_a_plot(tmp_path: Path) -> N
     assert done.returncode == 0, done.stderr
     result = json.loads((out / "traffic.json").read_text())
     assert result["hall"] == "lab corridor" and result["hours"] == 0.05 and result["beside"] == []
-    assert result["recorded"] == {"people": 0}
-    simulated = result["simulated"]
+    assert result["sources"]["recorded"] == {"people": 0}
+    simulated, passers_by = result["sources"]["simulated"], result["sources"]["passers_by"]
+    assert 0 < passers_by["people"] <= simulated["people"]
     assert simulated["people"] >= 3 and 0.8 <= simulated["speed_mps"]["p50"] <= 1.5
     assert simulated["arrivals_per_hour"] == pytest.approx(simulated["people"] / 0.05)
     assert (out / "traffic.png").stat().st_size > 10_000

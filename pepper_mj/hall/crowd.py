@@ -35,7 +35,7 @@ import shapely
 import shapely.ops
 
 from pepper_mj import pepper
-from pepper_mj.hall.hall_files import Door, Hall, Point
+from pepper_mj.hall.hall_files import PAUSE_CLEAR_M, Door, Hall, Point
 from pepper_mj.hall.recorded import RecordedPeople
 from pepper_mj.hall.visitors import (
     ADULT_STATURE_M,
@@ -67,6 +67,8 @@ GIVE_UP_WALKING_S = 90.0
 LINE_M = (1.8, 2.8)
 """Where people wait their turn: beyond the 1.2 m of the conversation they would interrupt, within the
 social distance at which people stand near a group they mean to join (Hall 1966: 1.2-3.6 m)."""
+PAUSE_SPREAD_M = 1.0
+"""How far from the straight way a passer-by pauses (a normal spread)."""
 LINE_DEG = 40.0
 """How far to either side of Pepper's front the line spreads."""
 
@@ -160,7 +162,7 @@ class Crowd:
             if abs(pepper.wrap_deg(bearing - gaze_deg)) < FACED_DEG:
                 visitor.speaking = False
                 self._walk_to(visitor, self._front_spot(0.7, 1.0, bearing, self.rng), State.APPROACHING, now)
-        elif state == State.SEATED and now >= visitor.until_s:
+        elif state in (State.SEATED, State.PAUSED) and now >= visitor.until_s:
             self._go(visitor)
         elif state == State.LEAVING and now - visitor.set_off_s > GIVE_UP_LEAVING_S:
             self.sim.mark_agent_for_removal(visitor.agent)
@@ -175,6 +177,8 @@ class Crowd:
             visitor.state, visitor.wanted_s, visitor.next_burst_s = State.CALLING, now, now
         elif visitor.kind == Kind.SEATED:
             visitor.state, visitor.until_s, visitor.heading = State.SEATED, now + visitor.stay_s, visitor.seat_heading
+        elif visitor.kind == Kind.PASSER_BY:
+            visitor.state, visitor.until_s = State.PAUSED, now + visitor.stay_s
         else:  # a visitor, a child, or a caller who walked up
             visitor.state = State.WAITING
             if visitor.wanted_s is None:
@@ -216,8 +220,13 @@ class Crowd:
             exit=exits[int(rng.integers(len(exits)))])
         if kind == Kind.SEATED:
             visitor.stay_s, visitor.seat_heading = rng.uniform(*traffic.seated_s), rng.uniform(-math.pi, math.pi)
+        pauses = kind == Kind.PASSER_BY and traffic.pause_share > 0 and rng.random() < traffic.pause_share
+        if pauses:
+            visitor.stay_s = rng.uniform(*traffic.pause_s)
         place = {Kind.VISITOR: self._standing_spot, Kind.CHILD: self._standing_spot, Kind.CALLER: self._calling_spot,
                  Kind.SEATED: self._seat}.get(kind, lambda: None)()
+        if pauses:
+            place = self._pause_spot(door.middle, self.hall.exits[visitor.exit].middle)
         if place is None:  # a passer-by, or nowhere to stand: on to the exit
             journey, stage = self._exit_journeys[visitor.exit]
             visitor.state, visitor.set_off_s = State.LEAVING, now
@@ -227,7 +236,7 @@ class Crowd:
         # added on its own journey at once: a doorway is an exit too, and an agent added on an exit's
         # journey there is gone before it could be sent elsewhere
         visitor.agent = self.sim.add_agent(jps.CollisionFreeSpeedModelAgentParameters(
-            position=start, journey_id=journey, stage_id=stage, desired_speed=rng.uniform(0.9, 1.4),
+            position=start, journey_id=journey, stage_id=stage, desired_speed=rng.uniform(*traffic.walking_mps),
             radius=BODY_RADIUS_M))
         self.visitors[visitor.id] = visitor
 
@@ -262,6 +271,17 @@ class Crowd:
 
     def _calling_spot(self) -> Point | None:
         return self._somewhere(lambda: (self.arrivals.uniform(2.0, 4.0), self.arrivals.uniform(-180.0, 180.0)))
+
+    def _pause_spot(self, start: Point, end: Point) -> Point | None:
+        """Somewhere near the way from ``start`` to ``end``, clear of the robot's station."""
+        rng = self.arrivals
+        for _ in range(30):
+            t = rng.uniform(0.2, 0.8)
+            point = (start[0] + t * (end[0] - start[0]) + rng.normal(0.0, PAUSE_SPREAD_M),
+                     start[1] + t * (end[1] - start[1]) + rng.normal(0.0, PAUSE_SPREAD_M))
+            if math.dist(point, self.hall.pepper) >= PAUSE_CLEAR_M and self._clear.contains(shapely.Point(point)):
+                return point
+        return None
 
     def _seat(self) -> Point | None:
         benches = [f for f in self.hall.furniture if f.seats]

@@ -12,7 +12,7 @@ mistake is one line naming the file, the line and the key.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +27,9 @@ from pepper_mj.hall.visitors import BODY_RADIUS_M, KINDS, Point
 from pepper_mj.hearing.room import Room
 from pepper_mj.settings import refusal
 
+PAUSE_CLEAR_M = 2.5
+"""A passer-by pauses at least this far from Pepper's station: beyond where its rule would make them a
+visitor (1.5 m of sonar range, within 25° of its front, is at most 1.8 m from its axis)."""
 PEPPER_CLEARANCE_M = 0.35
 """Pepper's base radius: the station must have this much floor around it."""
 DOOR_TOLERANCE_M = 0.05
@@ -80,6 +83,13 @@ class Traffic:
     """How long a conversation after a greeting holds the robot."""
     seated_s: tuple[float, float] = (120.0, 600.0)
     """How long a seated visitor stays."""
+    walking_mps: tuple[float, float] = (0.9, 1.4)
+    """How fast people mean to walk (JuPedSim's desired speed), drawn per person."""
+    pause_share: float = 0.0
+    """The share of passers-by who stand a while on their way (never where the robot would take them
+    for a visitor: at least :data:`PAUSE_CLEAR_M` from its station)."""
+    pause_s: tuple[float, float] = (3.0, 10.0)
+    """How long a passer-by who pauses stands."""
 
 
 @dataclass(frozen=True)
@@ -357,22 +367,29 @@ class _Reader:
         return Furniture(name, low, high, height, seats)
 
     def traffic(self, table: dict[str, Any]) -> Traffic:
-        allowed = set(KINDS) | {"patience_s", "conversation_s", "seated_s"}
+        knobs = [f.name for f in fields(Traffic) if f.name != "shares"]
+        allowed = set(KINDS) | set(knobs)
         for key in table:
             if key not in allowed:
                 raise SettingError(f"traffic.{key}", f"unknown key (use {', '.join(sorted(allowed))})")
         shares = {k: float(number(table.get(k, 0.0), f"traffic.{k}", 0.0, 1.0)) for k in KINDS}
         if abs(sum(shares.values()) - 1.0) > 1e-6:
             raise SettingError("traffic", f"the shares of {', '.join(KINDS)} sum to {sum(shares.values()):g}, not 1")
-        spans = {key: self.span(table.get(key, default), f"traffic.{key}")
-                 for key, default in (("patience_s", [20.0, 60.0]), ("conversation_s", [15.0, 40.0]),
-                                      ("seated_s", [120.0, 600.0]))}
-        return Traffic(shares, **spans)
+        given: dict[str, Any] = {}
+        for key in (k for k in knobs if k in table):
+            if key == "pause_share":
+                given[key] = float(number(table[key], f"traffic.{key}", 0.0, 1.0))
+            elif key == "walking_mps":
+                given[key] = self.span(table[key], f"traffic.{key}", "m/s", 3.0)
+            else:
+                given[key] = self.span(table[key], f"traffic.{key}")
+        return Traffic(shares, **given)
 
-    def span(self, value: Any, key: str) -> tuple[float, float]:
+    def span(self, value: Any, key: str, unit: str = "seconds", most: float = 86400.0) -> tuple[float, float]:
+        wrong = f"must be a range [low, high] of {unit}, 0 < low <= high <= {most:g}, got {value!r}"
         if not isinstance(value, list) or len(value) != 2:
-            raise SettingError(key, f"must be a range [low, high] of seconds, 0 < low <= high, got {value!r}")
-        low, high = (float(number(v, f"{key}[{i}]", above=0.0, high=86400.0)) for i, v in enumerate(value))
+            raise SettingError(key, wrong)
+        low, high = (float(number(v, f"{key}[{i}]", above=0.0, high=most)) for i, v in enumerate(value))
         if not low <= high:
-            raise SettingError(key, f"must be a range [low, high] of seconds, 0 < low <= high, got {value!r}")
+            raise SettingError(key, wrong)
         return (low, high)

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -34,6 +34,8 @@ FORUM_MM_PER_PIXEL = 24.7
 FORUM_FRAMES_PER_S = 9.0
 FIXED_FRAME_RATE = {"edinburgh-forum": FORUM_FRAMES_PER_S}
 """The formats whose frame rate the format fixes; the others need the recording's own (``frames_per_s``)."""
+JOIN_M = 0.1
+"""How near a TrajNet tracklet must begin to where the one before it was heading to continue it."""
 STANDING_MPS = 0.2
 """Below this speed a person stands (the data sets' README and PedPy's usual threshold)."""
 _TRACK = re.compile(r"^\s*TRACK\.R(?P<id>\d+)\s*=\s*\[(?P<points>.*)\]\s*;?\s*$")
@@ -57,6 +59,8 @@ class Recording:
     stature_m: dict[int, float]
     repeated: int = 0
     """Points dropped because their person was already in that frame (the file's first is kept)."""
+    joined: int = 0
+    """TrajNet tracklets joined to the one before them (one person, cut into 20-frame pieces)."""
 
     @property
     def people(self) -> int:
@@ -92,8 +96,11 @@ def read_recording(file: str | Path, format: str, frames_per_s: float | None = N
     ids, frames, xs, ys, velocity = parse(path, text, format)
     if not ids:
         raise RecordingError(f"{shown(path)}: holds nobody (no {format} lines)")
-    return _recording(path, format, rate, np.array(ids), np.array(frames), np.array(xs), np.array(ys), velocity,
-                      seed)
+    people, frames, xs, ys = np.array(ids), np.array(frames), np.array(xs, dtype=float), np.array(ys, dtype=float)
+    joined = 0
+    if format == "trajnet":
+        people, joined = _joined(people, frames, xs, ys)
+    return replace(_recording(path, format, rate, people, frames, xs, ys, velocity, seed), joined=joined)
 
 
 def _read_table(path: Path, text: str, format: str) -> tuple[list, list, list, list, np.ndarray | None]:
@@ -137,6 +144,36 @@ def _read_forum(path: Path, text: str, _format: str) -> tuple[list, list, list, 
             xs.append(x * scale)
             ys.append(y * scale)
     return ids, frames, xs, ys, None
+
+
+def _joined(ids: np.ndarray, frames: np.ndarray, xs: np.ndarray, ys: np.ndarray) -> tuple[np.ndarray, int]:
+    """TrajNet cuts each person's track into tracklets of 20 frames under new ids: a tracklet that begins
+    the frame after another ended, where that one's last step leads (within :data:`JOIN_M`, and no other
+    tracklet near it), is the same person, and takes the first one's id. Returns the ids and the joins."""
+    tracks = {}
+    for person in np.unique(ids):
+        rows = np.flatnonzero(ids == person)
+        rows = rows[np.argsort(frames[rows], kind="stable")]
+        step = int(np.median(np.diff(frames[rows]))) if len(rows) > 1 else 0
+        ahead = (2 * xs[rows[-1]] - xs[rows[-2]], 2 * ys[rows[-1]] - ys[rows[-2]]) if len(rows) > 1 else None
+        tracks[int(person)] = (rows, step, ahead)
+    starting: dict[int, list[int]] = {}
+    for person, (rows, _, _) in tracks.items():
+        starting.setdefault(int(frames[rows[0]]), []).append(person)
+    first_of = {person: person for person in tracks}
+    joins = 0
+    for person, (rows, step, ahead) in sorted(tracks.items(), key=lambda t: frames[t[1][0][-1]]):
+        if ahead is None or step <= 0:
+            continue
+        near = sorted((math.dist(ahead, (xs[tracks[q][0][0]], ys[tracks[q][0][0]])), q)
+                      for q in starting.get(int(frames[rows[-1]]) + step, []) if first_of[q] == q)
+        if near and near[0][0] <= JOIN_M and (len(near) == 1 or near[1][0] > 3 * JOIN_M):
+            first_of[near[0][1]] = first_of[person]
+            joins += 1
+    joined = ids.copy()
+    for person, (rows, _, _) in tracks.items():
+        joined[rows] = first_of[person]
+    return joined, joins
 
 
 def _numbers(path: Path, number: int, parts: list[str], fields: int) -> list[float]:

@@ -5,7 +5,10 @@ The crowd walks the hall with the robot standing still at its station, looking a
 greeted: the traffic as the hall brings it), each hour an independent shard seeded as
 ``pepper-mj hall`` seeds it, so the simulated people are those a hall run meets. Everyone's position
 is sampled every :data:`FRAME_S` into PedPy's ``TrajectoryData``, one per source, and PedPy gives each
-person's speed over :data:`SPEED_WINDOW_S`. The figures per source:
+person's speed over :data:`SPEED_WINDOW_S`. The sources: ``recorded`` (a recording's people), ``simulated``
+(JuPedSim's, every kind) and ``passers_by`` (JuPedSim's passers-by alone: like everyone recorded, they
+did not come for a robot, so these two are what to compare when calibrating a hall's walkers). The
+figures per source:
 
 - ``speed_mps``: p10, p50 and p90 over people of each person's walking speed (the median of their
   speed while they move, at or above :data:`~pepper_mj.hall.recordings.STANDING_MPS`);
@@ -36,7 +39,7 @@ STOOD_S = 2.0
 """Standing this long at once is standing (the shared recordings' README counts the same)."""
 NEAR_M = (1.5, 3.5)
 """The station's two ranges: interaction, and where Pepper's people perception reaches."""
-SOURCES = ("recorded", "simulated")
+SOURCES = ("recorded", "simulated", "passers_by")
 
 
 def walk_hour(hall: Hall, seed: int, hour: int, seconds: float = 3600.0) -> dict[str, np.ndarray]:
@@ -48,8 +51,10 @@ def walk_hour(hall: Hall, seed: int, hour: int, seconds: float = 3600.0) -> dict
     for frame in range(round(seconds / FRAME_S)):
         crowd.tick(FRAME_S, 0.0)
         for visitor in crowd.visitors.values():
-            source = "recorded" if visitor.kind == Kind.RECORDED else "simulated"
-            rows[source].append((visitor.id, frame, *hall.to_robot(visitor.position)))
+            row = (visitor.id, frame, *hall.to_robot(visitor.position))
+            rows["recorded" if visitor.kind == Kind.RECORDED else "simulated"].append(row)
+            if visitor.kind == Kind.PASSER_BY:
+                rows["passers_by"].append(row)
     return {source: np.array(r, dtype=float).reshape(-1, 4) for source, r in rows.items()}
 
 
@@ -62,7 +67,7 @@ def traffic(hall: Hall, hours: float, seed: int, progress: Callable[[float], Non
         for source, rows in walk_hour(hall, seed, hour, seconds).items():
             figures[source].append(_people(rows))
         progress(seconds / 3600.0)
-    return {source: _summary(per_hour, hours) for source, per_hour in figures.items()}
+    return {"sources": {source: _summary(per_hour, hours) for source, per_hour in figures.items()}}
 
 
 def _people(rows: np.ndarray) -> dict[str, np.ndarray]:

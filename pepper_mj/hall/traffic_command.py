@@ -59,11 +59,10 @@ def traffic_command(args: argparse.Namespace) -> int:
 
 def _line(hall: dict[str, Any]) -> str:
     parts = []
-    for source in ("recorded", "simulated"):
-        figures = hall[source]
+    for source, figures in hall["sources"].items():
         if figures["people"]:
             speed = figures["speed_mps"]["p50"] if figures["speed_mps"] else float("nan")
-            parts.append(f"{source} {figures['people']} people, median {speed:.2f} m/s, "
+            parts.append(f"{source.replace('_', '-')} {figures['people']} people, median {speed:.2f} m/s, "
                          f"{100 * figures['stood_share']:.0f} % stood")
     return "; ".join(parts) or "nobody came"
 
@@ -75,12 +74,12 @@ def traffic_png(measured: list[dict[str, Any]], out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows = [(f"{hall['hall']}\n{source}", hall[source]) for hall in measured for source in ("recorded", "simulated")
-            if hall[source]["people"]]
+    rows = [(f"{hall['hall']}\n{source.replace('_', '-')}", source, figures) for hall in measured
+            for source, figures in hall["sources"].items() if figures["people"]]
     fig, axes = plt.subplots(1, 4, figsize=(15, 1.2 + 0.55 * len(rows)), sharey=True)
-    colours = {"recorded": "tab:purple", "simulated": "tab:green"}
-    for y, (label, figures) in enumerate(rows):
-        colour = colours[label.rsplit("\n", 1)[1]]
+    colours = {"recorded": "tab:purple", "simulated": "tab:green", "passers_by": "tab:olive"}
+    for y, (_, source, figures) in enumerate(rows):
+        colour = colours[source]
         for ax, key in ((axes[0], "speed_mps"), (axes[3], "closest_m")):
             spread = figures[key]
             if spread:
@@ -90,7 +89,7 @@ def traffic_png(measured: list[dict[str, Any]], out: Path) -> None:
         near = list(figures["near_s_per_hour"].values())
         axes[2].barh(y - 0.15, near[1] / 60, height=0.3, color=colour, alpha=0.45)
         axes[2].barh(y + 0.15, near[0] / 60, height=0.3, color=colour)
-    axes[0].set_yticks(range(len(rows)), [label for label, _ in rows], fontsize=8)
+    axes[0].set_yticks(range(len(rows)), [label for label, _, _ in rows], fontsize=8)
     axes[0].invert_yaxis()
     axes[0].set_xlabel("walking speed (m/s): p10, p50, p90")
     axes[1].set_xlabel("stood 2 s or more (% of people)")

@@ -51,6 +51,8 @@ class State(StrEnum):
     TALKING = "talking"
     """Greeted, in conversation with the robot."""
     SEATED = "seated"
+    PAUSED = "paused"
+    """A passer-by standing a while on their way, away from the robot."""
     LEAVING = "leaving"
     """On their way to an exit."""
     GONE = "gone"
