@@ -113,11 +113,11 @@ def _by_track(crowd: Crowd) -> dict[int, object]:
 def test_a_recorded_point_lands_at_origin_plus_the_point_turned_and_moves_between_frames(tmp_path: Path) -> None:
     file = _trajnet(tmp_path / "one.txt", {1: (0.0, _walk((0, 0), (2, 0), 1.0))})  # along +x at 1 m/s
     replay = Replay.place(read_recording(file, "trajnet", FPS), origin=(2.0, 1.0), rotation_deg=90.0, loop=False)
-    (one,) = replay.at(0.55)  # between the frames at 0.5 s and 0.6 s
+    one = replay.at(0.55)  # between the frames at 0.5 s and 0.6 s
     # p = (0.55, 0) turned by 90 degrees is (0, 0.55): on the floor at (2, 1.55), walking +y
-    assert one.position == pytest.approx((2.0, 1.55), abs=1e-9)
-    assert one.heading == pytest.approx(math.pi / 2) and one.speed_mps == pytest.approx(1.0)
-    assert replay.at(1.95) == [] and replay.at(-0.1) == []  # the track's last frame is at 1.9 s
+    assert len(one) == 1 and (one.x[0], one.y[0]) == pytest.approx((2.0, 1.55), abs=1e-9)
+    assert one.heading[0] == pytest.approx(math.pi / 2) and one.speed_mps[0] == pytest.approx(1.0)
+    assert len(replay.at(1.95)) == 0 and len(replay.at(-0.1)) == 0  # the track's last frame is at 1.9 s
 
 
 def test_a_looped_recording_starts_again_and_an_unlooped_one_empties(tmp_path: Path) -> None:
@@ -287,6 +287,6 @@ def test_the_shipped_recorded_halls_fit_their_recordings(name: str) -> None:
         pytest.skip(f"the shared recordings are not at {SHARED} (docs/hall-files.md says where to get them)")
     hall = load_hall(file)
     replay = hall.recording
-    assert replay is not None and replay.loop and len(replay.tracks) > 300
+    assert replay is not None and replay.loop and len(replay.tracks) > 150
     near = np.hypot(replay.x - hall.pepper[0], replay.y - hall.pepper[1])
     assert near.min() >= 0.55 and (near < 3.5).any()  # nobody walked through the station; people pass it

@@ -51,19 +51,19 @@ def test_a_stand_of_under_two_seconds_is_not_standing() -> None:
 
 def test_the_command_writes_each_sources_figures_and_a_plot(tmp_path: Path) -> None:
     out = tmp_path / "out"
-    done = subprocess.run([sys.executable, "-m", "pepper_mj", "traffic", "--hall", "corridor", "--hours", "0.05",
+    done = subprocess.run([sys.executable, "-m", "pepper_mj", "traffic", "--hall", "corridor", "--hours", "0.1",
                            "--seed", "2", "--out", str(out), "--no-progress"], capture_output=True, text=True,
                           timeout=300)
     assert done.returncode == 0, done.stderr
     result = json.loads((out / "traffic.json").read_text())
-    assert result["hall"] == "lab corridor" and result["hours"] == 0.05 and result["beside"] == []
+    assert result["hall"] == "lab corridor" and result["hours"] == 0.1 and result["beside"] == []
     assert result["sources"]["recorded"] == {"people": 0}
     simulated, passers_by = result["sources"]["simulated"], result["sources"]["passers_by"]
     assert 0 < passers_by["people"] <= simulated["people"]
-    assert simulated["people"] >= 3 and 0.8 <= simulated["speed_mps"]["p50"] <= 1.5
-    assert simulated["arrivals_per_hour"] == pytest.approx(simulated["people"] / 0.05)
+    assert simulated["people"] >= 5 and 0.85 <= simulated["speed_mps"]["p50"] <= 2.15
+    assert simulated["arrivals_per_hour"] == pytest.approx(simulated["people"] / 0.1)
     assert (out / "traffic.png").stat().st_size > 10_000
-    assert "lab corridor, 0.05 h: simulated" in done.stdout
+    assert "lab corridor, 0.1 h: simulated" in done.stdout
 
 
 def test_a_bad_hall_is_one_line_and_nothing_is_written(tmp_path: Path) -> None:

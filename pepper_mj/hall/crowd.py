@@ -364,11 +364,14 @@ class Crowd:
 
     def people(self) -> list[tuple[Visitor, Person]]:
         """Everyone in the hall as the MuJoCo scene places them (robot start frame), nearest first."""
-        shown = []
+        shown, recorded = [], []
         for visitor in self.visitors.values():
+            if visitor.following:
+                recorded.append(visitor)
+                continue
             x, y = self.hall.to_robot(visitor.position)
             azimuth = math.degrees(math.atan2(y, x))
-            if visitor.state in (State.WAITING, State.CALLING, State.TALKING, State.QUEUED) and not visitor.following:
+            if visitor.state in (State.WAITING, State.CALLING, State.TALKING, State.QUEUED):
                 facing = 0.0  # turned to the robot
             else:
                 heading = math.degrees(visitor.heading) - self.hall.facing_deg
@@ -376,4 +379,11 @@ class Crowd:
             seated = visitor.state == State.SEATED
             shown.append((visitor, Person(azimuth, math.hypot(x, y), 0.72 * visitor.height_m if seated
                                           else visitor.height_m, visitor.speaking, visitor.build, facing)))
+        if recorded:  # many at once: their places in one go, each facing the way they walk
+            x, y = self.hall.to_robot(tuple(np.array([v.position for v in recorded]).T))
+            azimuth, distance = np.degrees(np.arctan2(y, x)), np.hypot(x, y)
+            heading = np.degrees([v.heading for v in recorded]) - self.hall.facing_deg
+            facing = (heading - azimuth - 180.0 + 180.0) % 360.0 - 180.0
+            shown += [(v, Person(float(a), float(d), v.height_m, False, v.build, float(f)))
+                      for v, a, d, f in zip(recorded, azimuth, distance, facing, strict=True)]
         return sorted(shown, key=lambda pair: pair[1].distance_m)

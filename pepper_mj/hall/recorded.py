@@ -32,7 +32,7 @@ import shapely
 from pepper_mj import pepper
 from pepper_mj.hall.hall_files import Hall
 from pepper_mj.hall.recordings import STANDING_MPS
-from pepper_mj.hall.replay import Passing, Replay
+from pepper_mj.hall.replay import Replay
 from pepper_mj.hall.visitors import BODY_RADIUS_M, Kind, Point, State, Visitor
 from pepper_mj.hall.walkable import STANDING
 from pepper_mj.scenes.people import axis_distance_m
@@ -89,23 +89,33 @@ class RecordedPeople:
         """Move the recorded people to where the recording has them at the crowd's ``now`` and place their
         twins; returns who came in (``closed``: nobody new comes). ``leave`` sees off whoever's track ended."""
         time = self.replay.time_in_recording(self.start_s + now)
-        passing = {} if time is None else {p.track: p for p in self.replay.at(time)}
-        for track in [t for t in self.following if t not in passing]:
+        passing = self.replay.at(time) if time is not None else None
+        tracks = [] if passing is None else passing.track.tolist()
+        present = set(tracks)
+        for track in [t for t in self.following if t not in present]:
             leave(self.following.pop(track), now)
-        self._answered &= passing.keys()
+        self._answered &= present
         came = []
-        for track, where in passing.items():
-            if track in self._answered:
-                continue
-            visitor = self.following.get(track)
-            if visitor is None:
-                if closed:
+        if passing is not None:
+            x, y = self.hall.to_robot((passing.x, passing.y))
+            distance = np.hypot(x, y)
+            wants = self._wanting[passing.before] & self._wanting[passing.after]
+            for n, track in enumerate(tracks):
+                if track in self._answered:
                     continue
-                visitor = Visitor(id=new_id(), kind=Kind.RECORDED, entered_s=now, height_m=where.stature_m,
-                                  build=1.0, patience_s=math.inf, exit=0, track=track, following=True)
-                self.following[track], visitor.set_off_s = visitor, now
-                came.append(visitor)
-            self._move(visitor, where, dt, busy, now)
+                visitor = self.following.get(track)
+                if visitor is None:
+                    if closed:
+                        continue
+                    visitor = Visitor(id=new_id(), kind=Kind.RECORDED, entered_s=now,
+                                      height_m=float(passing.stature_m[n]), build=1.0, patience_s=math.inf, exit=0,
+                                      track=track, following=True)
+                    self.following[track], visitor.set_off_s = visitor, now
+                    came.append(visitor)
+                visitor.position = (float(passing.x[n]), float(passing.y[n]))
+                visitor.heading = float(passing.heading[n])
+                visitor.closest_m = min(visitor.closest_m, float(distance[n]))
+                self._judge(visitor, bool(wants[n]), dt, busy, now)
         bodies = _Bodies(self.sim)
         if bodies.count and self.following:
             near = [v for v in self.following.values() if bodies.clearance(v.position) <= TWIN_RANGE_M]
@@ -113,10 +123,9 @@ class RecordedPeople:
                 visitor.agent = self._twin(visitor.position, bodies)
         return came
 
-    def _move(self, visitor: Visitor, where: Passing, dt: float, busy: bool, now: float) -> None:
-        visitor.position, visitor.heading = where.position, where.heading
-        visitor.closest_m = min(visitor.closest_m, math.hypot(*self.hall.to_robot(where.position)))
-        wants = bool(self._wanting[where.rows[0]] and self._wanting[where.rows[1]])
+    @staticmethod
+    def _judge(visitor: Visitor, wants: bool, dt: float, busy: bool, now: float) -> None:
+        """Waiting while their stop lasts (the robot's response counted while it is free), else walking."""
         if wants and visitor.state != State.WAITING:
             visitor.state = State.WAITING
             visitor.wanted_s = now if visitor.wanted_s is None else visitor.wanted_s

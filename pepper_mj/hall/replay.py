@@ -12,6 +12,7 @@ is in the hall after its last frame.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,16 +25,21 @@ from pepper_mj.hall.visitors import Point
 
 @dataclass(frozen=True)
 class Passing:
-    """A recorded person at one instant, on the hall's floor."""
+    """Everyone recorded at one instant, on the hall's floor: one entry each, in the recording's order."""
 
-    track: int
-    position: Point
-    heading: float
+    track: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    heading: np.ndarray
     """Radians on the floor (0 = +x): their walking direction, held while they stand."""
-    speed_mps: float
-    stature_m: float
-    rows: tuple[int, int]
-    """The recording's points it lies between (:class:`Replay`'s arrays), the earlier first."""
+    speed_mps: np.ndarray
+    stature_m: np.ndarray
+    before: np.ndarray
+    after: np.ndarray
+    """The recording's points each lies between (:class:`Replay`'s arrays)."""
+
+    def __len__(self) -> int:
+        return len(self.track)
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,13 +97,13 @@ class Replay:
             return time_s % self.period_s
         return time_s if time_s < self.period_s else None
 
-    def at(self, time_s: float) -> list[Passing]:
+    def at(self, time_s: float) -> Passing:
         """Everyone recorded whose track spans the recording's ``time_s``."""
         lo, hi = self.bounds[:-1], self.bounds[1:]
         present = np.flatnonzero((self.t[lo] <= time_s) & (self.t[hi - 1] >= time_s))
         lo, hi = lo[present], hi[present]
-        after = [np.searchsorted(self.t[a:b], time_s, side="right") for a, b in zip(lo, hi, strict=True)]
-        k = np.minimum(lo + np.array(after, dtype=np.int64), hi - 1)
+        # one search for all: each track's times shifted by its index times the whole recording's span
+        k = np.minimum(np.searchsorted(self._key, present * self._span + time_s, side="right"), hi - 1)
         j = np.maximum(k - 1, lo)
         span = self.t[k] - self.t[j]
         w = np.clip(np.divide(time_s - self.t[j], span, out=np.zeros(len(k)), where=span > 0), 0.0, 1.0)
@@ -105,7 +111,14 @@ class Replay:
         def lerp(values: np.ndarray) -> np.ndarray:
             return values[j] + w * (values[k] - values[j])
 
-        x, y, speed = lerp(self.x), lerp(self.y), lerp(self.speed)
-        heading = np.arctan2(lerp(self.sin), lerp(self.cos))
-        return [Passing(int(self.tracks[i]), (float(x[n]), float(y[n])), float(heading[n]), float(speed[n]),
-                        float(self.stature_m[i]), (int(j[n]), int(k[n]))) for n, i in enumerate(present)]
+        return Passing(self.tracks[present], lerp(self.x), lerp(self.y), np.arctan2(lerp(self.sin), lerp(self.cos)),
+                       lerp(self.speed), self.stature_m[present], j, k)
+
+    @property
+    def _span(self) -> float:
+        return float(self.t.max() - self.t.min()) + 1.0
+
+    @functools.cached_property
+    def _key(self) -> np.ndarray:
+        """Every point's time, shifted by its track's index times :attr:`_span`: sorted, track after track."""
+        return self.t + self.track_of(np.arange(len(self.t))) * self._span
