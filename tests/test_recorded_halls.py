@@ -290,3 +290,23 @@ def test_the_shipped_recorded_halls_fit_their_recordings(name: str) -> None:
     assert replay is not None and replay.loop and len(replay.tracks) > 150
     near = np.hypot(replay.x - hall.pepper[0], replay.y - hall.pepper[1])
     assert near.min() >= 0.55 and (near < 3.5).any()  # nobody walked through the station; people pass it
+
+
+@pytest.mark.slow
+def test_two_hours_of_a_recorded_hall_give_the_same_json_on_every_engine(tmp_path: Path) -> None:
+    """ETH's entrance, looped, as `pepper-mj hall` runs it on serial, local and Ray (two one-hour shards)."""
+    pytest.importorskip("ray")
+    if not SHARED.is_dir():
+        pytest.skip(f"the shared recordings are not at {SHARED} (docs/hall-files.md says where to get them)")
+    texts = []
+    for engine in ("serial", "local", "ray"):
+        out = tmp_path / engine
+        done = subprocess.run([sys.executable, "-m", "pepper_mj", "hall", "--hall", str(ROOT / "halls" / "recorded" /
+                               "eth.toml"), "--policy", "builtin:default", "--hours", "2", "--seed", "21", "--engine",
+                               engine, "--out", str(out), "--no-progress"], capture_output=True, text=True,
+                              timeout=1800)
+        assert done.returncode == 0, done.stderr
+        texts.append((out / "hall.json").read_text())
+    assert texts[0] == texts[1] == texts[2]
+    summary = json.loads(texts[0])["summary"]
+    assert summary["hours"] == 2 and summary["recorded"] > 1000  # the 13-minute recording nine times over
