@@ -335,12 +335,14 @@ class Crowd:
         visitor.greeted_s.append(now)
         visitor.response_s = max(visitor.response_s - (self.time_s - now), 0.0)  # not the greeting's own time
         if visitor.following:  # one who wants the robot answers and leaves the recording; anyone else was bothered
+            assert self.recorded is not None
             if visitor.state != State.WAITING:
                 visitor.bothered += 1
                 return False
-            if self.recorded is not None and self.recorded.take_over(visitor, self._hold):
+            answered = self.recorded.take_over(visitor, self._hold)
+            if answered:
                 visitor.state = State.TALKING
-            return True
+            return answered
         if visitor.kind in COMING and visitor.state != State.LEAVING:
             visitor.state, visitor.speaking = State.TALKING, False
             self._hold(visitor)
@@ -383,7 +385,7 @@ class Crowd:
             x, y = self.hall.to_robot(tuple(np.array([v.position for v in recorded]).T))
             azimuth, distance = np.degrees(np.arctan2(y, x)), np.hypot(x, y)
             heading = np.degrees([v.heading for v in recorded]) - self.hall.facing_deg
-            facing = (heading - azimuth - 180.0 + 180.0) % 360.0 - 180.0
+            facing = pepper.wrap_deg(heading - azimuth - 180.0)
             shown += [(v, Person(float(a), float(d), v.height_m, False, v.build, float(f)))
                       for v, a, d, f in zip(recorded, azimuth, distance, facing, strict=True)]
         return sorted(shown, key=lambda pair: pair[1].distance_m)

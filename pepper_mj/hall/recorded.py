@@ -142,7 +142,7 @@ class RecordedPeople:
         x, y = hall.to_robot((replay.x, replay.y))
         bearing = np.degrees(np.arctan2(y, x))
         heading = np.degrees(np.arctan2(replay.sin, replay.cos)) - hall.facing_deg
-        facing = (heading - bearing - 180.0 + 180.0) % 360.0 - 180.0
+        facing = pepper.wrap_deg(heading - bearing - 180.0)
         track = replay.track_of(np.arange(len(replay.t)))
         reach = axis_distance_m(INTERACTION_M, replay.stature_m[track])
         there = ((replay.speed < STANDING_MPS) & (np.abs(bearing) <= FRONT_DEG) & (np.hypot(x, y) <= reach)
@@ -186,6 +186,7 @@ class RecordedPeople:
         self.sim.agent(visitor.agent).model.desired_speed = TALK_SPEED_MPS
         hold(visitor)
         return True
+
 
 class _Bodies:
     """JuPedSim's agents where they are now, and the twins placed since (its own neighbour search

@@ -72,11 +72,11 @@ def traffic(hall: Hall, hours: float, seed: int, progress: Callable[[float], Non
 
 def _people(rows: np.ndarray) -> dict[str, np.ndarray]:
     """Each person's walking speed, whether they stood, their closest approach and their time near."""
+    import pandas as pd
     import pedpy
 
     if not len(rows):
         return {k: np.empty(0) for k in ("speed", "stood", "closest", "near_1", "near_2")}
-    import pandas as pd
 
     data = pd.DataFrame({"id": rows[:, 0].astype(int), "frame": rows[:, 1].astype(int), "x": rows[:, 2],
                          "y": rows[:, 3]})
