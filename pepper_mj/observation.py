@@ -19,12 +19,22 @@ the held sound is a voice (someone calling), 0 for a noise or no sound. The 6-D
 state cannot tell a caller from a door bang (docs/paper-interpretation.md, row
 39); a policy that reads 7 values asks its world for the cue
 (``TaskConfig.voice_cue``), and the paper-faithful ones never see it.
+
+An eighth value, the motion cue ``m``, says whether the person the state holds
+is walking: their ground speed over the last second over 1.5 m/s, clipped to
+[0, 1] (:class:`BodyMotion`). The 7-D state cannot tell someone passing close in
+front from someone who stopped there; Pepper's people perception reports each
+person's position in the world several times a second, so the robot computes
+the cue as the worlds do (``TaskConfig.motion_cue``, which needs the voice cue:
+the states nest, 6, 7, 8).
 """
 
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from collections import deque
+from collections.abc import Callable
+from typing import Any, NamedTuple
 
 import numpy as np
 from gymnasium import spaces
@@ -35,26 +45,46 @@ NOT_SEEN = -1.0
 NO_SOUND = -2.0
 OFFSET_LIMIT = 0.5
 
-LOW = np.array([NOT_SEEN, NOT_SEEN, NOT_SEEN, NOT_SEEN, NO_SOUND, 0.0, 0.0], dtype=np.float32)
-HIGH = np.array([OFFSET_LIMIT, OFFSET_LIMIT, OFFSET_LIMIT, OFFSET_LIMIT, 1.0, 1.0, 1.0], dtype=np.float32)
+LOW = np.array([NOT_SEEN, NOT_SEEN, NOT_SEEN, NOT_SEEN, NO_SOUND, 0.0, 0.0, 0.0], dtype=np.float32)
+HIGH = np.array([OFFSET_LIMIT, OFFSET_LIMIT, OFFSET_LIMIT, OFFSET_LIMIT, 1.0, 1.0, 1.0, 1.0], dtype=np.float32)
 FIELDS = ("fx", "fy", "bx", "by", "theta", "d")
 """The paper's state."""
 VOICE_FIELDS = (*FIELDS, "v")
 """The paper's state and the voice cue."""
+MOTION_FIELDS = (*VOICE_FIELDS, "m")
+"""The paper's state, the voice cue and the motion cue."""
+STATES = (FIELDS, VOICE_FIELDS, MOTION_FIELDS)
+"""Every state a policy may read, each the one before with one cue more."""
+CUE_OPTIONS = {"v": "voice_cue", "m": "motion_cue"}
+"""The world option (``WorldOptions``, ``TaskConfig``) that gives each cue."""
 
 
-def state_size(voice_cue: bool) -> int:
-    return len(VOICE_FIELDS if voice_cue else FIELDS)
+def state_fields(voice_cue: bool = False, motion_cue: bool = False) -> tuple[str, ...]:
+    """The state a task with these cues gives (the motion cue comes only with the voice cue)."""
+    return MOTION_FIELDS if motion_cue else VOICE_FIELDS if voice_cue else FIELDS
 
 
-def observation_space(voice_cue: bool = False) -> spaces.Box:
-    """The Box every world declares as its observation space (6-D, or 7-D with the voice cue)."""
-    n = state_size(voice_cue)
+def state_of_size(n: int) -> tuple[str, ...]:
+    """The state of ``n`` values (6, 7 or 8)."""
+    for fields in STATES:
+        if len(fields) == n:
+            return fields
+    raise ValueError(f"a state has 6 values {FIELDS}, 7 with the voice cue or 8 with the motion cue, not {n!r}")
+
+
+def cue_options(fields: tuple[str, ...]) -> dict[str, bool]:
+    """The world options that give a policy reading ``fields`` its state."""
+    return {CUE_OPTIONS[f]: True for f in fields if f in CUE_OPTIONS}
+
+
+def observation_space(fields: tuple[str, ...] = FIELDS) -> spaces.Box:
+    """The Box every world declares as its observation space (6, 7 or 8 values)."""
+    n = len(fields)
     return spaces.Box(LOW[:n], HIGH[:n], dtype=np.float32)
 
 
 class Observation(NamedTuple):
-    """One state with names; ``to_array`` gives the policy's input (6 values, 7 with the voice cue)."""
+    """One state with names; ``to_array(fields)`` gives the policy's input (6, 7 or 8 values)."""
 
     fx: float = NOT_SEEN
     fy: float = NOT_SEEN
@@ -64,6 +94,9 @@ class Observation(NamedTuple):
     d: float = 1.0
     v: float = 0.0
     """1 when the held sound is a voice; a 6-D state reads as 0."""
+    m: float = 0.0
+    """The held person's ground speed over the last second / 1.5 m/s (:class:`BodyMotion`): 0 standing
+    (or nobody held), 1 walking briskly or just come into view."""
 
     @property
     def face_seen(self) -> bool:
@@ -81,14 +114,16 @@ class Observation(NamedTuple):
     def voice_heard(self) -> bool:
         return self.sound_heard and self.v >= 0.5
 
-    def to_array(self, voice_cue: bool = False) -> np.ndarray:
-        return np.array(self[: state_size(voice_cue)], dtype=np.float32)
+    def to_array(self, fields: tuple[str, ...] = FIELDS) -> np.ndarray:
+        """The values a policy reading ``fields`` (one of ``STATES``) takes, in order."""
+        return np.array(self[: len(fields)], dtype=np.float32)
 
     @classmethod
     def from_array(cls, array: np.ndarray) -> Observation:
         values = np.asarray(array, dtype=np.float64).reshape(-1)
-        if values.shape not in ((len(FIELDS),), (len(VOICE_FIELDS),)):
-            raise ValueError(f"a state has 6 values {FIELDS} (7 with the voice cue), got shape {np.shape(array)}")
+        if values.ndim != 1 or len(values) not in {len(f) for f in STATES}:
+            raise ValueError(f"a state has 6 values {FIELDS}, 7 with the voice cue or 8 with the motion cue, got "
+                             f"shape {np.shape(array)}")
         if not np.all(np.isfinite(values)):
             raise ValueError(f"a state must be finite, got {values.tolist()}")
         return cls(*(float(v) for v in values))
@@ -208,12 +243,80 @@ Angles = tuple[float, float]
 
 def sensed_state(
     face: Angles | None, body: Angles | None, sound_bearing_deg: float | None, sonar_m: float | None,
-    voice: bool = False,
+    voice: bool = False, motion: float = 0.0,
 ) -> Observation:
     """The state from what the sensors report: face and body camera angles (deg, NAOqi signs),
-    the body-relative sound bearing (deg), the sonar range (m) and whether the sound is a voice;
-    None for anything absent. The MuJoCo world and the robot bridge both build their state here."""
+    the body-relative sound bearing (deg), the sonar range (m), whether the sound is a voice and the
+    held person's motion cue (:class:`BodyMotion`); None for anything absent. The MuJoCo world and the
+    robot bridge both build their state here."""
     fx, fy = image_offsets(*face) if face is not None else (NOT_SEEN, NOT_SEEN)
     bx, by = image_offsets(*body) if body is not None else (NOT_SEEN, NOT_SEEN)
     theta = sound_state(sound_bearing_deg)
-    return Observation(fx, fy, bx, by, theta, sonar_state(sonar_m), float(voice and theta != NO_SOUND))
+    held = face is not None or body is not None
+    return Observation(fx, fy, bx, by, theta, sonar_state(sonar_m), float(voice and theta != NO_SOUND),
+                       motion if held else 0.0)
+
+
+MOTION_WINDOW_S = 1.0
+"""The motion cue is the held person's speed over this long: a stride (about 1 s for two steps)
+averages out the body's sway, and a second is how long someone who stopped has stood."""
+MOTION_FULL_MPS = 1.5
+"""The speed that reads m = 1 (a brisk walk; recorded pedestrians walk 1.1-1.5 m/s)."""
+MOTION_JUMP_MPS = 4.0
+"""Between two reports nobody moves faster: a jump this fast is another person under the same label
+(a world re-filling a person slot, a tracker swapping identities), whose motion starts afresh."""
+STILL_MPS = 0.25
+"""A person moving slower than this over the window stands (m <= STILL_MPS / MOTION_FULL_MPS): the
+recorded halls' stop is below 0.2 m/s, and a real tracker's position jitters by a few centimetres."""
+STILL_M = STILL_MPS / MOTION_FULL_MPS
+
+
+class BodyMotion:
+    """The motion cue m of the person the state holds, from their positions in a frame fixed to the
+    world (MuJoCo's world, a hall's floor, NAOqi's FRAME_WORLD; the robot's own turns do not move it).
+
+    ``update(time_s, who, xy)`` takes each report: ``who`` labels the person (a scene's or a hall
+    slot's index, NAOqi's person ID; None when the state holds nobody) and ``xy`` their floor position.
+    m is the distance from the oldest report within ``MOTION_WINDOW_S`` to the newest over the time
+    between them, over ``MOTION_FULL_MPS``, clipped to [0, 1]. A person seen only once (just come into
+    view, or a label that jumped) reads 1: nobody has seen them stand yet. Nobody held reads 0.
+    """
+
+    def __init__(self, window_s: float = MOTION_WINDOW_S) -> None:
+        self.window_s = window_s
+        self.clear()
+
+    def clear(self) -> None:
+        self._who: object = None
+        self._reports: deque[tuple[float, float, float]] = deque()
+
+    def forget(self, gone: Callable[[Any], bool]) -> None:
+        """Start afresh if the label held now is ``gone`` (a slot re-filled with someone else)."""
+        if self._who is not None and gone(self._who):
+            self.clear()
+
+    def update(self, time_s: float, who: object, xy: tuple[float, float] | np.ndarray | None) -> float:
+        if who is None or xy is None:
+            self.clear()
+            return 0.0
+        x, y = float(xy[0]), float(xy[1])
+        reports = self._reports
+        if who != self._who or not (math.isfinite(x) and math.isfinite(y)):
+            reports.clear()
+        elif reports:
+            t1, x1, y1 = reports[-1]
+            if time_s <= t1:  # the same moment reported again
+                reports.pop()
+            elif math.hypot(x - x1, y - y1) > MOTION_JUMP_MPS * (time_s - t1):
+                reports.clear()
+        self._who = who
+        if not (math.isfinite(x) and math.isfinite(y)):
+            return 1.0
+        reports.append((time_s, x, y))
+        while len(reports) > 2 and reports[1][0] <= time_s - self.window_s + 1e-6:
+            reports.popleft()
+        if len(reports) < 2:
+            return 1.0
+        t0, x0, y0 = reports[0]
+        speed = math.hypot(x - x0, y - y0) / (time_s - t0)
+        return min(speed / MOTION_FULL_MPS, 1.0)

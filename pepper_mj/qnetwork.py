@@ -35,9 +35,10 @@ from pepper_mj import settings
 from pepper_mj.actions import N_ACTIONS, NO_ACTION, Action
 from pepper_mj.checks import SettingError
 from pepper_mj.files import atomic_write_bytes, existing_file
-from pepper_mj.observation import FIELDS, VOICE_FIELDS
+from pepper_mj.observation import FIELDS, STATES
 from pepper_mj.task import TaskConfig
 
+STATE_SIZES = tuple(len(fields) for fields in STATES)
 D_INDEX = FIELDS.index("d")
 FX_INDEX, FY_INDEX = FIELDS.index("fx"), FIELDS.index("fy")
 
@@ -107,8 +108,9 @@ class QNetwork(nn.Module):
         super().__init__()
         if last_move and not last_action:
             raise ValueError("last_move says what the last-action input remembers: it needs last_action")
-        if inputs not in (len(FIELDS), len(VOICE_FIELDS)):
-            raise ValueError(f"a Q-network reads the 6-D state, or 7 values with the voice cue, not {inputs!r}")
+        if inputs not in STATE_SIZES:
+            raise ValueError(f"a Q-network reads the 6-D state, 7 values with the voice cue or 8 with the motion cue, "
+                             f"not {inputs!r}")
         if activation not in ACTIVATIONS:
             raise ValueError(f"unknown activation {activation!r}: use one of {', '.join(ACTIVATIONS)}")
         if len(hidden) != 2 or min(hidden) < 1:
@@ -177,14 +179,9 @@ class QNetwork(nn.Module):
         itself, or with ``last_move`` what was there when ``action`` is WAIT."""
         return last if self.last_move and action == Action.WAIT else int(action)
 
-    @property
-    def voice_cue(self) -> bool:
-        """The network reads the voice cue (7 inputs)."""
-        return self.inputs == len(VOICE_FIELDS)
-
     def architecture(self) -> dict[str, Any]:
         arch = {"hidden": list(self.hidden), "activation": self.activation, "dueling": self.dueling}
-        if self.voice_cue:  # a 6-input network's description stays what earlier checkpoints hold
+        if self.inputs != len(FIELDS):  # a 6-input network's description stays what earlier checkpoints hold
             arch["inputs"] = self.inputs
         if self.range_input is not None:
             arch["range_input"] = self.range_input
@@ -207,7 +204,7 @@ class QNetwork(nn.Module):
             or not all(type(n) is int and 1 <= n <= MAX_LAYER for n in hidden)
             or arch.get("activation") not in ACTIVATIONS
             or not isinstance(arch.get("dueling", False), bool)
-            or arch.get("inputs", len(FIELDS)) not in (len(FIELDS), len(VOICE_FIELDS))
+            or arch.get("inputs", len(FIELDS)) not in STATE_SIZES
             or type(arch.get("inputs", len(FIELDS))) is not int
             or not _threshold_ok(arch.get("range_input"))
             or not _threshold_ok(arch.get("centred_input"))

@@ -29,6 +29,7 @@ from pepper_mj.task import (
     face_centred,
     face_distance,
     out_of_bounds,
+    standing,
     voice_attended,
 )
 
@@ -75,7 +76,8 @@ def who_to_greet(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig, a
       INTERACT or RESET there are wrong; the caller's own face up to ``CALLER_ERROR_DEG`` from the
       held voice counts as attending it (the localiser errs by 20-50 deg);
     - INTERACT and WAIT complete only at the scene's target: greeting anyone else ends the episode
-      as wrong, watching them completes nothing;
+      as wrong, watching them completes nothing; with the motion cue, waiting while someone else
+      walks by pays as waiting does (letting a passer-by pass is right, turning away from them is not);
     - with the target out of view, returning from a sound is wrong (the caller is elsewhere), and a
       wait completes and pays nothing (a child close below the view is there, the sonar says so; a
       walker lost from view is looked for).
@@ -84,6 +86,8 @@ def who_to_greet(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig, a
     caller_in_view = at_target and voice_attended(prev, CALLER_ERROR_DEG)
     if obs.voice_heard and not (voice_faced or caller_in_view or voice_attended(prev)):
         return _turn_to_sound(prev, action, cur, cfg, "voice")  # someone calls from elsewhere: them first
+    if not at_target and action is Action.WAIT and (obs.face_seen or obs.body_seen) and not standing(obs, cfg):
+        return StepResult(cfg.waiting_reward, False, Outcome.NONE, "face" if obs.face_seen else "body")  # let them pass
     if obs.face_seen:
         if not at_target and action in (Action.INTERACT, Action.WAIT):
             return _wrong_terminal(action, "face", cfg) or StepResult(cfg.step_penalty, False, Outcome.NONE, "face")
@@ -107,11 +111,12 @@ def _wrong_terminal(action: Action, mode: str, cfg: TaskConfig) -> StepResult | 
 
 
 def _face_search(prev: Percept, action: Action, cur: Percept, cfg: TaskConfig) -> StepResult:
-    """Eq. 6-7: centre the face, then interact if close or keep watching if far."""
+    """Eq. 6-7: centre the face, then interact if close or keep watching if far; with the motion cue,
+    interact only with someone who stands (a face walking past is no visitor: greeting it is wrong)."""
     if action is Action.INTERACT or action is Action.WAIT:
         if face_centred(prev, cfg):
             close = prev.obs.d <= cfg.interaction_distance
-            if action is Action.INTERACT and close:
+            if action is Action.INTERACT and close and standing(prev.obs, cfg):
                 return StepResult(cfg.completion_reward, True, Outcome.INTERACTED, "face")
             if action is Action.WAIT and not close:
                 return StepResult(_wait_reward(cfg), cfg.wait_ends_episode, Outcome.WATCHING, "face")

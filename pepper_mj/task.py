@@ -18,7 +18,7 @@ from typing import Any, NamedTuple
 from pepper_mj import pepper, settings
 from pepper_mj.actions import BODY_STEP_DEG
 from pepper_mj.checks import SettingError
-from pepper_mj.observation import Observation, offset_angles, theta_bearing_deg
+from pepper_mj.observation import STILL_M, Observation, offset_angles, state_fields, theta_bearing_deg
 
 
 class Outcome(StrEnum):
@@ -118,6 +118,10 @@ class TaskConfig:
     voice_cue: bool = False
     """Beyond the paper: the state carries a seventh value, 1 when the held sound is a voice
     (``observation.VOICE_FIELDS``); the paper's 6-D state cannot tell a caller from a noise."""
+    motion_cue: bool = False
+    """Beyond the paper: the state carries an eighth value, the held person's motion
+    (``observation.MOTION_FIELDS``, with the voice cue), and INTERACT greets only someone who stands
+    (:func:`standing`): the 7-D state cannot tell a passer-by close in front from a visitor."""
     wait_ends_episode: bool = True
     """The WAIT completions (Eq. 7's watching a far face, Eq. 8's nothing there) end the episode,
     as in the paper's static scenes; where something may still come (people walking in, sounds
@@ -140,6 +144,14 @@ class TaskConfig:
         settings.check(self)
         if self.rewards not in REWARD_SETS:
             raise SettingError("TaskConfig.rewards", f"must be one of {', '.join(REWARD_SETS)}, got {self.rewards!r}")
+        if self.motion_cue and not self.voice_cue:
+            raise SettingError("TaskConfig.motion_cue", "the motion cue is the eighth value, after the voice cue: "
+                               "set voice_cue too")
+
+    @property
+    def state(self) -> tuple[str, ...]:
+        """The values this task's state holds (``observation.STATES``)."""
+        return state_fields(self.voice_cue, self.motion_cue)
 
 
 DEFAULT_TASK = TaskConfig()
@@ -189,6 +201,12 @@ def body_watched(percept: Percept, cfg: TaskConfig = DEFAULT_TASK) -> bool:
         return False
     bearing = percept.pose.head_yaw + offset_angles(obs.bx, obs.by)[0]
     return abs(bearing) <= cfg.facing_limit_deg
+
+
+def standing(obs: Observation, cfg: TaskConfig = DEFAULT_TASK) -> bool:
+    """The person the state holds stands (their motion cue at most ``observation.STILL_M``), or the
+    task reads no motion: whom INTERACT may greet."""
+    return not cfg.motion_cue or obs.m <= STILL_M
 
 
 def out_of_bounds(pose: Pose, cfg: TaskConfig = DEFAULT_TASK) -> bool:

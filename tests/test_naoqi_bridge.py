@@ -388,3 +388,4 @@ def test_a_callers_voice_and_a_noise_reach_the_bridge_as_the_voice_cue(scenario,
             assert wait_for(lambda: readings.append(client.read().obs) or readings[-1].sound_heard, 30.0)
             assert readings[-1].v == voice
         assert robot.subscribers["ALSpeechRecognition"] == set(), "unsubscribed on close"
+

@@ -174,7 +174,7 @@ def test_a_seven_input_network_round_trips_and_other_input_counts_are_refused(tm
     assert QNetwork.from_architecture(net.architecture()).inputs == 7
     policy = DQNPolicy(net, "seven")
     assert policy.state == VOICE_FIELDS and policy.q_values(np.zeros(7)).shape == (1, 9)
-    for inputs in (5, 8, True, 7.0):
+    for inputs in (5, 9, True, 7.0):
         with pytest.raises(CheckpointError):
             QNetwork.from_architecture({**net.architecture(), "inputs": inputs})
     path = tmp_path / "seven.pt"

@@ -40,10 +40,10 @@ from pepper_mj.evaluation import evaluate
 from pepper_mj.files import FolderLock, atomic_write_text
 from pepper_mj.hall.hall_files import Hall
 from pepper_mj.hall.halls import load_hall
-from pepper_mj.observation import state_size
 from pepper_mj.policy import DQNPolicy, checkpoint_file
 from pepper_mj.qnetwork import all_finite, load_checkpoint, networks_from_checkpoint, save_checkpoint
 from pepper_mj.scenes.cases import Case, crowd_case, paper_cases
+from pepper_mj.scenes.crowds import KINDS
 from pepper_mj.threads import single_thread
 from pepper_mj.worlds import WorldSpec
 
@@ -127,7 +127,7 @@ class Trainer:
         self.out = Path(out)
         torch.manual_seed(cfg.seed)
         task = experiment.world.task
-        inputs = state_size(task.voice_cue)
+        inputs = len(task.state)
         self.q, self.target = experiment.network.build(inputs, task), experiment.network.build(inputs, task)
         if experiment.init.policy:
             self.q.load_state_dict(_initial_weights(experiment.init.policy, experiment.init.member,
@@ -270,9 +270,8 @@ class Trainer:
         """The periodic evaluation's rows beyond the paper's scenarios: the random scenes trained on, and
         the site's moments."""
         sampler = self.experiment.world.sampler
-        shares = {"crowd": sampler.crowd_probability, "walker": sampler.walker_probability,
-                  "close": sampler.close_probability}
-        rows = [crowd_case(sampler, kind) for kind, share in shares.items() if share]
+        shares = sampler.kind_shares()
+        rows = [crowd_case(sampler, kind) for kind in KINDS if shares[kind]]
         return rows + ([Case("site", SITE_CASE_SEED, self._eval_moments)] if self._eval_moments else [])
 
     def _open_csv(self):

@@ -13,7 +13,9 @@ Inputs are the raw values of ``ALMemory.getData`` (documented formats in
   sizeY], ExtraInfo]``; camera angles in radians, alpha positive left, beta
   positive down; ``[]`` when no face.
 * ``PeoplePerception/PeopleDetected``: ``[[sec, usec], [[Id, Distance,
-  PitchAngleInImage, YawAngleInImage]...], ...]``.
+  PitchAngleInImage, YawAngleInImage]...], ...]``; per person
+  ``PeoplePerception/Person/<Id>/PositionInWorldFrame``: ``[x, y, z]`` in metres in
+  FRAME_WORLD (the motion cue's input: the robot's own turns do not move it).
 * the front sonar value in metres.
 
 Anything malformed, non-finite or out of range counts as absent: the state
@@ -75,13 +77,39 @@ def face_angles(face_detected: Any) -> tuple[float, float] | None:
 def body_angles(people_detected: Any) -> tuple[float, float] | None:
     """(yaw, pitch) image angles in degrees of the nearest person (PeopleDetected's distance; of
     equal ones the nearest the centre), or None."""
+    nearest = nearest_body(people_detected)
+    return None if nearest is None else nearest[0]
+
+
+def nearest_body(people_detected: Any) -> tuple[tuple[float, float], int | None] | None:
+    """The nearest person's (yaw, pitch) image angles (as :func:`body_angles`) and PeopleDetected's Id
+    of them (None when it is no whole number), or None when nobody is detected."""
     try:
-        people = people_detected[1]
-        candidates = [(_angles(p[3], p[2]), _number(p[1]) or math.inf) for p in people
-                      if isinstance(p, (list, tuple))]
+        people = [p for p in people_detected[1] if isinstance(p, (list, tuple))]
+        candidates = [(_angles(p[3], p[2]), _number(p[1]) or math.inf) for p in people]
     except (TypeError, IndexError, KeyError):
         return None
-    return _nearest(candidates, far_first=True)
+    angles = _nearest(candidates, far_first=True)
+    if angles is None:
+        return None
+    who = _number(people[[c[0] for c in candidates].index(angles)][0])
+    return angles, int(who) if who is not None and who == int(who) else None
+
+
+def person_position_key(person_id: int) -> str:
+    """The memory key of a tracked person's position in FRAME_WORLD."""
+    return f"PeoplePerception/Person/{person_id}/PositionInWorldFrame"
+
+
+def floor_position(position_in_world: Any) -> tuple[float, float] | None:
+    """(x, y) in metres of a ``PositionInWorldFrame`` value, or None when it is not three finite numbers."""
+    try:
+        xyz = [_number(v) for v in position_in_world]
+    except TypeError:
+        return None
+    if len(xyz) != 3 or any(v is None or abs(v) > 1e4 for v in xyz):
+        return None
+    return xyz[0], xyz[1]  # type: ignore[return-value]
 
 
 def sound_bearing_deg(sound_located: Any) -> float | None:
@@ -187,10 +215,17 @@ def face_detected_value(stamp: Stamp, face_deg: tuple[float, float] | None, came
     return [stamp, faces, camera, camera, 0]
 
 
-def people_detected_value(stamp: Stamp, body_deg: tuple[float, float] | None, camera: Pose6D) -> list:
-    """PeoplePerception/PeopleDetected for one person at image angles (yaw, pitch) in degrees."""
-    people = [] if body_deg is None else [[1, PERSON_DISTANCE_M, pepper.rad(body_deg[1]), pepper.rad(body_deg[0])]]
+def people_detected_value(stamp: Stamp, body_deg: tuple[float, float] | None, camera: Pose6D,
+                          person_id: int = 1) -> list:
+    """PeoplePerception/PeopleDetected for one person (``person_id``) at image angles (yaw, pitch) in degrees."""
+    people = [] if body_deg is None else [[person_id, PERSON_DISTANCE_M, pepper.rad(body_deg[1]),
+                                           pepper.rad(body_deg[0])]]
     return [stamp, people, camera, camera, 0]
+
+
+def person_position_value(xyz: Any) -> list[float]:
+    """A person's ``PositionInWorldFrame``: [x, y, z] in metres."""
+    return [float(v) for v in xyz]
 
 
 def sound_located_value(stamp: Stamp, azimuth_deg: float, head: Pose6D, elevation_deg: float = 0.0,

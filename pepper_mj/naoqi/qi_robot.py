@@ -40,10 +40,12 @@ from pepper_mj.actions import Action, joint_step
 from pepper_mj.checks import SettingError
 from pepper_mj.naoqi import claim, keys
 from pepper_mj.naoqi.percepts import (
-    body_angles,
     face_angles,
+    floor_position,
     malformed_keys,
+    nearest_body,
     own_body_sound,
+    person_position_key,
     sonar_m,
     sound_bearing_deg,
     speech_detected,
@@ -52,8 +54,8 @@ from pepper_mj.naoqi.percepts import (
 from pepper_mj.naoqi.qi_link import QiLink
 from pepper_mj.naoqi.qi_session import error_reason
 from pepper_mj.naoqi.reach import POLL_S, check_peer, check_url, credentials
-from pepper_mj.observation import SOUND_HOLD_S, SoundHold, sensed_state
-from pepper_mj.service.robot import Disconnected, Reading, Robot, RobotError, Stalled
+from pepper_mj.observation import SOUND_HOLD_S, BodyMotion, SoundHold, sensed_state
+from pepper_mj.service.robot import Disconnected, Interrupted, Reading, Robot, RobotError, Stalled, TakenOver
 
 log = logging.getLogger("pepper_mj.robot")
 knob = settings.knob
@@ -124,6 +126,8 @@ class QiRobot(Robot):
         self._start_heading = 0.0  # degrees, odometry frame
         self._heading = 0.0
         self._sound = SoundHold()
+        self._motion = BodyMotion()
+        self._tracked: int | None = None
         self._sound_floor = -math.inf
         self._last_sound_stamp: float | None = None
         self._newest_stamp: float | None = None
@@ -290,17 +294,37 @@ class QiRobot(Robot):
         stamps = [timestamp_s(values[k]) for k in (keys.SOUND_LOCATED, keys.FACE_DETECTED, keys.PEOPLE_DETECTED)]
         self._newest_stamp = max((s for s in (*stamps, self._newest_stamp) if s is not None), default=None)
         self._hold_sound(values[keys.SOUND_LOCATED], stamps[0], bool(speech_detected(values[keys.SPEECH_DETECTED])))
+        face, body = face_angles(values[keys.FACE_DETECTED]), nearest_body(values[keys.PEOPLE_DETECTED])
+        # whom the motion cue follows: the nearest body, or while only a face is seen, whom it followed
+        self._tracked = body[1] if body is not None else self._tracked if face is not None else None
         obs = sensed_state(
-            face_angles(values[keys.FACE_DETECTED]),
-            body_angles(values[keys.PEOPLE_DETECTED]),
+            face,
+            None if body is None else body[0],
             self._sound.body_bearing_deg(self._heading),
             sonar_m(values[keys.SONAR_FRONT]),
             self._sound.voice,
+            self._body_motion(self._tracked, stamps[2] if body is not None else self._newest_stamp),
         )
         changed = [(k, values[k]) for k, before in zip(keys.HALT_KEYS, self._halt_baseline, strict=True)
                    if values[k] != before]
         halt = f"{changed[0][0]} changed to {changed[0][1]!r}" if changed else None
         return Reading(obs, self._newest_stamp, [f"malformed {k}" for k in faults], halt)
+
+    def _body_motion(self, person_id: int | None, stamp: float | None) -> float:
+        """The motion cue of the person followed (PeopleDetected's Id) from their PositionInWorldFrame
+        (its own deadline); one without a position (keys gone) is not seen to stand; nobody reads 0."""
+        if person_id is None or stamp is None:
+            return self._motion.update(0.0, None, None)
+        try:
+            value = self.link.call("ALMemory", "getData", person_position_key(person_id))
+        except (Disconnected, Interrupted, TakenOver):
+            raise
+        except RobotError:  # the person left between the two reads: NAOqi removed their keys
+            value = None
+        floor = floor_position(value)
+        if floor is None:
+            self._tracked = None
+        return self._motion.update(stamp, person_id, floor or (math.nan, math.nan))
 
     def _hold_sound(self, value: Any, stamp: float | None, voice: bool) -> None:
         """A new SoundLocated reading joins the held sound; it is a voice when SpeechDetected says so."""

@@ -8,7 +8,7 @@ import numpy as np
 
 from pepper_mj import pepper
 from pepper_mj.actions import HEAD_PITCH_STEP_DEG, HEAD_YAW_STEP_DEG, Action
-from pepper_mj.observation import FIELDS, VOICE_FIELDS
+from pepper_mj.observation import FIELDS, cue_options
 
 
 class Policy:
@@ -16,10 +16,10 @@ class Policy:
 
     ``spec`` is what :func:`load` resolves to this policy (a policy made in code has a label there
     that ``load`` does not know, and is evaluated in this process only). ``state`` names the values
-    it reads: :data:`~pepper_mj.observation.FIELDS`, or
-    :data:`~pepper_mj.observation.VOICE_FIELDS` with the voice cue, which a world gives when made
-    with ``**policy.world_options``. A policy with ``memory`` is asked one state at a time and
-    ``reset`` at every episode start; one without takes a (N, len(state)) batch in ``act_batch``.
+    it reads: one of :data:`~pepper_mj.observation.STATES` (the paper's, with the voice cue, with the
+    motion cue too), which a world gives when made with ``**policy.world_options``. A policy with
+    ``memory`` is asked one state at a time and ``reset`` at every episode start; one without takes a
+    (N, len(state)) batch in ``act_batch``.
     """
 
     spec: str = ""
@@ -29,7 +29,7 @@ class Policy:
     @property
     def world_options(self) -> dict[str, Any]:
         """The world options that give this policy its state (``WorldOptions`` fields)."""
-        return {"voice_cue": True} if self.state == VOICE_FIELDS else {}
+        return cue_options(self.state)
 
     def reset(self, seed: int | None = None) -> None:
         return None

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from pepper_mj.actions import NO_ACTION
-from pepper_mj.observation import FIELDS, VOICE_FIELDS
+from pepper_mj.observation import state_of_size
 from pepper_mj.policy.base import Policy
 from pepper_mj.threads import single_thread
 
@@ -33,7 +33,7 @@ class DQNPolicy(Policy):
         if len({(net.inputs, net.last_action, net.last_move) for net in self.nets}) != 1:
             raise ValueError("an ensemble's members must read the same state (and all or none the last action, "
                              "remembered alike)")
-        self.state = VOICE_FIELDS if self.nets[0].voice_cue else FIELDS
+        self.state = state_of_size(self.nets[0].inputs)
         self.memory = self.nets[0].last_action
         """The policy reads its own last action, so it is asked one state at a time."""
         self._inputs = self.nets[0].inputs
@@ -49,7 +49,7 @@ class DQNPolicy(Policy):
         self._last = NO_ACTION
 
     def q_values(self, obs: np.ndarray, last_actions: np.ndarray | None = None) -> np.ndarray:
-        """Q(s, .) for a (N, 6) batch, (N, 7) with the voice cue (averaged over an ensemble's members);
+        """Q(s, .) for a (N, 6) batch, (N, 7) or (N, 8) with the cues (averaged over an ensemble's members);
         a policy with memory also takes each row's previous action (-1: none yet)."""
         x = np.asarray(obs, dtype=np.float32).reshape(-1, self._inputs)
         inputs = {key: network_input(x, last_actions) for key, network_input in self._inputs_of.items()}

@@ -5,14 +5,16 @@ robot (adults, seated adults, children; any build; some turned away), at most
 one of them calling, or a noise with nobody at it, each drawn afresh. The
 who-to-greet rule (:func:`pepper_mj.scenes.scene.who_to_greet`) names the target
 and the outcome. Walkers (:func:`sample_walker`) are the moving part: someone
-who comes up to the robot from anywhere; :func:`sample_at_the_tablet` puts
-someone close in front, where the view may hold none of them. The
+who comes up to the robot from anywhere, and passers-by (:func:`sample_passer`)
+who walk by close without stopping; :func:`sample_at_the_tablet` puts someone
+close in front, where the view may hold none of them. The
 families of ``scenarios/lobby.toml`` are not drawn here: they stay a test the
 training never saw.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -21,6 +23,8 @@ from pepper_mj import pepper
 from pepper_mj.scenes.paper import DEFAULT_SAMPLER, SamplerConfig, sample_person
 from pepper_mj.scenes.people import Person, Sound, axis_distance_m
 from pepper_mj.scenes.scene import Scene, expected_outcome, in_view_at_start, who_to_greet
+from pepper_mj.scenes.walking import bearing_point
+from pepper_mj.task import Outcome
 
 CROWD_SIZES = (0.1, 0.3, 0.3, 0.2, 0.1)
 """Probabilities of 0, 1, 2, 3 and 4 people."""
@@ -175,5 +179,43 @@ def _apart(a: Person, b: Person) -> bool:
     return bearing >= APART_DEG or abs(a.distance_m - b.distance_m) >= APART_M
 
 
-KINDS = {"crowd": sample_crowd, "walker": sample_walker, "close": sample_at_the_tablet}
+PASSER_CLOSEST_M = (0.6, 2.0)
+"""How close a passer-by's line passes the robot's axis (a narrow passage's 0.6 m to a hall's 2 m)."""
+PASSER_FRONT = 0.7
+PASSER_FRONT_DEG = 50.0
+"""Most pass in front (their closest point within this bearing), where the robot looks; the rest anywhere."""
+PASSER_FROM_M, PASSER_TO_M = 3.0, 4.0
+"""They come from at least 3 m away and walk on to at least 4 m, out of people perception's 3.5 m."""
+VISITOR_WITH_PASSER = 0.4
+"""The chance that someone also stands in front, silent and facing the robot: the one to greet."""
+
+
+def sample_passer(rng: np.random.Generator, cfg: SamplerConfig = DEFAULT_SAMPLER) -> Scene:
+    """Someone walking past close by on a straight line, without stopping (at ``cfg.passer_speed_mps``),
+    and sometimes a visitor standing in front. The passer-by is no one to greet: the robot waits while
+    they pass (``keep_waiting``), and greets the visitor if there is one, else nobody (IDLE)."""
+    closest = float(rng.uniform(*PASSER_CLOSEST_M))
+    spread = PASSER_FRONT_DEG if rng.random() < PASSER_FRONT else 180.0
+    at = bearing_point(float(rng.uniform(-spread, spread)), closest)
+    way = np.array([-at[1], at[0]]) / closest * float(rng.choice((-1.0, 1.0)))
+    start = at - way * (math.sqrt(max(PASSER_FROM_M**2 - closest**2, 0.0)) + float(rng.uniform(0.0, 0.5)))
+    end = at + way * (math.sqrt(PASSER_TO_M**2 - closest**2) + float(rng.uniform(0.0, 0.5)))
+    height = float(rng.uniform(*_stature(rng, WALKER_STATURES)))
+    passer = Person(azimuth_deg=_azimuth(start), distance_m=float(np.hypot(*start)), height_m=height,
+                    build=float(rng.uniform(*BUILD)), facing_deg=180.0,  # at the end they walk on, back turned
+                    waypoints=((_azimuth(end), float(np.hypot(*end))),),
+                    speed_mps=float(rng.uniform(*cfg.passer_speed_mps)))
+    if rng.random() < VISITOR_WITH_PASSER:
+        visitor = sample_person(rng, float(rng.uniform(-STOP_BEARING_DEG, STOP_BEARING_DEG)),
+                                replace(cfg, near_probability=1.0), speaking=False)
+        visitor = replace(visitor, build=float(rng.uniform(*BUILD)))
+        return Scene(people=(passer, visitor), expected=expected_outcome(visitor), target=1, keep_waiting=True)
+    return Scene(people=(passer,), expected=Outcome.IDLE, target=None, keep_waiting=True)
+
+
+def _azimuth(point: np.ndarray) -> float:
+    return pepper.deg(math.atan2(point[1], point[0]))
+
+
+KINDS = {"crowd": sample_crowd, "walker": sample_walker, "close": sample_at_the_tablet, "passer": sample_passer}
 """The random scene generators, by the name of their evaluation row."""

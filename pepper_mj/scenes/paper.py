@@ -52,7 +52,13 @@ class SamplerConfig:
     (:func:`pepper_mj.scenes.crowds.sample_at_the_tablet`), drawn after walkers."""
     crowd_probability: float = knob(0.0, low=0.0, high=1.0)
     """Beyond the paper: likewise, a random crowd (:func:`pepper_mj.scenes.crowds.sample_crowd`),
-    drawn after people at the tablet; the rest are the paper's five scenarios."""
+    drawn after people at the tablet."""
+    passer_probability: float = knob(0.0, low=0.0, high=1.0)
+    """Beyond the paper: likewise, someone walking past close by without stopping, not to be greeted
+    (:func:`pepper_mj.scenes.crowds.sample_passer`), drawn after crowds; the rest are the paper's
+    five scenarios."""
+    passer_speed_mps: tuple[float, float] = knob((0.5, 1.55), above=0.0, high=3.0, ordered=True)
+    """How fast passers-by walk: from a stroll to the calibrated halls' walkers."""
     literal_probability: float = knob(0.0, low=0.0, high=1.0)
     """Beyond the project's own figures: the share of paper scenarios (drawn, or asked for by
     ``{"scenario": k}``) whose people are drawn by the paper's rules taken literally and
@@ -60,6 +66,12 @@ class SamplerConfig:
     so only the panorama draws them."""
     literal_d: tuple[float, float] = knob((0.0, 1.0), low=0.0, high=1.0, ordered=True)
     """The paper-literal sampler's range of d (the paper: uniform over [0, 1])."""
+
+    def kind_shares(self) -> dict[str, float]:
+        """The random scenes' kinds (``pepper_mj.scenes.crowds.KINDS``) and their shares, in the order
+        they are drawn."""
+        return {"walker": self.walker_probability, "close": self.close_probability,
+                "crowd": self.crowd_probability, "passer": self.passer_probability}
 
     def __post_init__(self) -> None:
         settings.check(self)

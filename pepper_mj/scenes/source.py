@@ -20,7 +20,7 @@ RESET_OPTIONS = ("scenario", "scene")
 def scene_from_options(options: dict | None, rng: np.random.Generator, cfg: SamplerConfig = DEFAULT_SAMPLER) -> Scene:
     """The scene a world's ``reset(options=...)`` asks for: ``{"scenario": k}`` (paper scenario k,
     sampled), ``{"scene": Scene | dict}`` (explicit; a dict takes the keys of a scene file), or
-    nothing (walkers, people at the tablet and crowds in their shares, else a paper scenario drawn
+    nothing (walkers, people at the tablet, crowds and passers-by in their shares, else a paper scenario drawn
     uniformly, as in the paper's training)."""
     options = dict(options or {})
     unknown = set(options) - set(RESET_OPTIONS)
@@ -36,8 +36,7 @@ def scene_from_options(options: dict | None, rng: np.random.Generator, cfg: Samp
         return family_from_table(scene, 0, where="scene", named=False).sample(rng)
     scenario = options.get("scenario")
     if scenario is None:
-        for kind, share in (("walker", cfg.walker_probability), ("close", cfg.close_probability),
-                            ("crowd", cfg.crowd_probability)):
+        for kind, share in cfg.kind_shares().items():
             if share and rng.random() < share:
                 return KINDS[kind](rng, cfg)
         scenario = int(rng.choice(SCENARIOS))

@@ -41,7 +41,6 @@ from pepper_mj.policy import Policy
 from pepper_mj.post import IdleWatch
 from pepper_mj.service.clock import WallClock
 from pepper_mj.service.robot import Disconnected, Interrupted, Reading, Robot, RobotError, TakenOver
-from pepper_mj.worlds.options import WorldOptions
 
 log = logging.getLogger("pepper_mj.robot")
 knob = settings.knob
@@ -157,7 +156,7 @@ class _Run:
                  until: Callable[[], bool] | None, watch: Callable[[str], None] | None) -> None:
         self.robot, self.policy, self.cfg, self.stop, self.clock = robot, policy, cfg, stop, clock
         self.until, self.watch = until, watch
-        self.voice = WorldOptions(**policy.world_options).voice_cue
+        self.state = policy.state
         self.start = clock.now()
         self.faults = _Faults(clock)
         self.actions: Counter[str] = Counter()
@@ -260,7 +259,7 @@ class _Run:
 
     def decide(self, reading: Reading) -> tuple[Action, str | None]:
         """The policy's action, or a RESET counted as RETURN when the idle watch sends the robot back."""
-        action = Action(int(self.policy.act(reading.obs.to_array(self.voice))))
+        action = Action(int(self.policy.act(reading.obs.to_array(self.state))))
         # on the robot's clock (its percepts' stamps), which a virtual Pepper may run faster
         now = reading.stamp if reading.stamp is not None else self.clock.now()
         if self.idle.step(now, reading.obs, action):

@@ -104,7 +104,7 @@ class MujocoEnv(gym.Env):
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.config = WorldOptions(**options).apply(config or MujocoConfig())
         self.render_mode = render_mode
-        self.observation_space = observation_space(self.config.task.voice_cue)
+        self.observation_space = observation_space(self.config.task.state)
         self.action_space = gym.spaces.Discrete(N_ACTIONS)
         self.sim = PepperSim(self.config.sim)
         self.episode: Episode | None = None
@@ -143,8 +143,8 @@ class MujocoEnv(gym.Env):
         self._percept, self._seen = sensed.percept(), sensed.person
 
     def _state(self) -> np.ndarray:
-        """The policy's input: the 6-D state, with the voice cue when the task asks for it."""
-        return self._percept.obs.to_array(self.config.task.voice_cue)
+        """The policy's input: the 6-D state, with the cues the task asks for."""
+        return self._percept.obs.to_array(self.config.task.state)
 
     def step(self, action: Any):
         episode = self.episode

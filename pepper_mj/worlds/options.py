@@ -20,6 +20,7 @@ SAMPLERS = ("project", "paper-literal")
 @dataclass(frozen=True)
 class WorldOptions:
     """``voice_cue``: the state carries the seventh value (``TaskConfig.voice_cue``).
+    ``motion_cue``: and the eighth, the held person's motion (``TaskConfig.motion_cue``).
     ``keep_waiting``: a rightful WAIT never ends the episode, as on the robot
     (``TaskConfig.wait_ends_episode`` off). ``sampler = "paper-literal"``: every paper scenario's
     people are drawn by the paper's rules taken literally (``SamplerConfig.literal_probability``
@@ -29,6 +30,7 @@ class WorldOptions:
     paper (``camera_range`` off: the MuJoCo world's v0)."""
 
     voice_cue: bool = False
+    motion_cue: bool = False
     keep_waiting: bool = False
     sampler: str = "project"
     hearing: str = "model"
@@ -44,8 +46,9 @@ class WorldOptions:
     def apply(self, config: Any) -> Any:
         """``config`` (a world's) with these options set; options left at their defaults change nothing."""
         task = config.task
-        if self.voice_cue:
-            task = replace(task, voice_cue=True)
+        if self.voice_cue or self.motion_cue:
+            task = replace(task, voice_cue=self.voice_cue or task.voice_cue,
+                           motion_cue=self.motion_cue or task.motion_cue)
         if self.keep_waiting:
             task = replace(task, wait_ends_episode=False)
         sampler = config.sampler

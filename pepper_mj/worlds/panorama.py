@@ -40,6 +40,7 @@ from pepper_mj.hearing.calibration import check_room, draw_error_deg
 from pepper_mj.observation import (
     NO_SOUND,
     NOT_SEEN,
+    BodyMotion,
     Observation,
     image_offsets,
     observation_space,
@@ -176,12 +177,16 @@ class PanoramaEnv(gym.Env):
             for a in Action
         }
         self.render_mode = render_mode
-        self.observation_space = observation_space(self.config.task.voice_cue)
+        self.observation_space = observation_space(self.config.task.state)
         self.action_space = gym.spaces.Discrete(N_ACTIONS)
         self.scene = Scene()
         self._targets: tuple[Target, ...] = ()
         self._walkers: dict[int, tuple[np.ndarray, int]] = {}
         """Person index -> (floor position, next waypoint) of everyone walking."""
+        self._floor: list[np.ndarray] = []
+        """Every person's floor position now (the motion cue's input)."""
+        self._motion = BodyMotion()
+        self._time_s = 0.0
         self._sound_azimuth: float | None = None
         self._pose = Pose()
         self._percept = Percept(Observation(), self._pose)
@@ -202,8 +207,8 @@ class PanoramaEnv(gym.Env):
         return self._state(), {"scenario": scene.scenario, "expected": scene.expected.value}
 
     def _state(self) -> np.ndarray:
-        """The policy's input: the 6-D state, with the voice cue when the task asks for it."""
-        return self._percept.obs.to_array(self.config.task.voice_cue)
+        """The policy's input: the 6-D state, with the cues the task asks for."""
+        return self._percept.obs.to_array(self.config.task.state)
 
     def step(self, action: Any):
         episode = self.episode
@@ -218,6 +223,7 @@ class PanoramaEnv(gym.Env):
             new_pose = Pose(pose.body_yaw + body, pose.head_yaw + head, pose.view_y + up)
         prev, prev_seen = self._percept, self._seen
         self._pose = new_pose
+        self._time_s += self.config.action_s
         self._walk(self.config.action_s)
         obs, self._seen = self._observe(new_pose)
         self._percept = Percept(obs, new_pose)
@@ -282,9 +288,12 @@ class PanoramaEnv(gym.Env):
         points = scene.points or (None,) * len(scene.people)
         camera = self.config.camera_range
         self._targets = tuple(Target.of(p, q, camera) for p, q in zip(scene.people, points, strict=True))
+        self._floor = [bearing_point(p.azimuth_deg, p.distance_m) for p in scene.people]
         self._walkers = {} if scene.points is not None else {
-            i: (bearing_point(p.azimuth_deg, p.distance_m), 0) for i, p in enumerate(scene.people) if p.waypoints
+            i: (self._floor[i], 0) for i, p in enumerate(scene.people) if p.waypoints
         }
+        self._motion.clear()
+        self._time_s = 0.0
         self._sound_azimuth = scene.sound_azimuth_deg
         if self._sound_azimuth is not None:
             self._sound_azimuth += self._sound_error_deg(self._sound_azimuth)
@@ -306,6 +315,7 @@ class PanoramaEnv(gym.Env):
             person = self.scene.people[i]
             position, progress, heading = walk(person, position, progress, seconds)
             self._walkers[i] = (position, progress)
+            self._floor[i] = position
             targets[i] = Target.of(standing_at(person, position, heading), camera_range=self.config.camera_range)
         self._targets = tuple(targets)
 
@@ -352,4 +362,5 @@ class PanoramaEnv(gym.Env):
         sound = NO_SOUND if self._sound_azimuth is None else sound_state(self._sound_azimuth - pose.body_yaw)
         d = sonar_state(sonar_reading_m(sonar_range if sonar_range < math.inf else None))
         voice = float(sound != NO_SOUND and self.scene.sound_is_voice)
-        return Observation(face[0], face[1], body[0], body[1], sound, d, voice), seen
+        motion = self._motion.update(self._time_s, seen, None if seen is None else self._floor[seen])
+        return Observation(face[0], face[1], body[0], body[1], sound, d, voice, motion), seen

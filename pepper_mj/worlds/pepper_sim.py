@@ -27,7 +27,7 @@ import numpy as np
 
 from pepper_mj import pepper
 from pepper_mj.hearing import AcousticLocalizer
-from pepper_mj.observation import Angles, sensed_state
+from pepper_mj.observation import Angles, BodyMotion, sensed_state
 from pepper_mj.scenes.people import Person
 from pepper_mj.scenes.scene import Scene
 from pepper_mj.sensors import (
@@ -78,9 +78,11 @@ class Sensed(NamedTuple):
     """Index of the person whose face or body is reported."""
     voice: bool = False
     """Whether the held sound is a voice (a speaking person's), not a noise."""
+    motion: float = 0.0
+    """The motion cue of ``person`` (:class:`~pepper_mj.observation.BodyMotion`)."""
 
     def percept(self) -> Percept:
-        obs = sensed_state(self.face, self.body, self.sound_bearing_deg, self.sonar_m, self.voice)
+        obs = sensed_state(self.face, self.body, self.sound_bearing_deg, self.sonar_m, self.voice, self.motion)
         return Percept(obs, self.pose)
 
 
@@ -119,6 +121,8 @@ class PepperSim:
         else:
             self.localizer = SoundLocalizer(self.config.sound, np.random.default_rng(0))
         self.scene = Scene()
+        self.motion = BodyMotion()
+        """The motion cue of the person sensed, from their body's place on the floor at each sensing."""
         self._target = np.zeros(3)
         self._waypoint_progress: list[int] = []
         self._fault: str | None = None
@@ -142,6 +146,7 @@ class PepperSim:
         self._target = self.data.qpos[self._qpos].copy()
         self._waypoint_progress = [0] * len(scene.people)
         self._fault = None
+        self.motion.clear()
         self.localizer.reset(rng, scene.sound or self.config.sound, room)
         self._listen()
 
@@ -150,6 +155,7 @@ class PepperSim:
         hearing going on as they are; ``reshaped`` as :meth:`SceneSlots.show` takes it."""
         self.scene = replace(self.scene, people=people)
         self.slots.show(people, self.data, reshaped)
+        self.motion.forget(lambda slot: slot >= len(people) or reshaped[slot])  # someone else in that slot now
         self._waypoint_progress = [0] * len(people)
 
     def wrap_base(self) -> None:
@@ -317,7 +323,12 @@ class PepperSim:
         face, body, person = self.detections()
         sonar = self.sonar_m()
         bearing = self.localizer.theta_bearing_deg(pose.body_yaw)
-        return Sensed(face, body, sonar, bearing, pose, person, self.localizer.hold.voice)
+        motion = self.motion.update(self.time, person, None if person is None else self.body_point(person)[:2])
+        return Sensed(face, body, sonar, bearing, pose, person, self.localizer.hold.voice, motion)
+
+    def body_point(self, person: int) -> np.ndarray:
+        """Where person ``person``'s body centre is in the world frame (what people perception tracks)."""
+        return self.data.site_xpos[self.slots.people[person].body_site].copy()
 
     # -- for drawings ---------------------------------------------------------------------
     def camera_height_m(self) -> float:

@@ -25,6 +25,8 @@ from pepper_mj.naoqi.percepts import (
     Pose6D,
     face_detected_value,
     people_detected_value,
+    person_position_key,
+    person_position_value,
     sonar_value,
     sound_located_value,
     speech_detected_value,
@@ -204,7 +206,10 @@ class VirtualPepper:
         if self.subscribers["ALFaceDetection"]:
             self._write(keys.FACE_DETECTED, face_detected_value(stamp, sensed.face, camera))
         if self.subscribers["ALPeoplePerception"]:
-            self._write(keys.PEOPLE_DETECTED, people_detected_value(stamp, sensed.body, camera))
+            person_id = 1 if sensed.person is None else sensed.person + 1  # a scene's (or hall slot's) person
+            self._write(keys.PEOPLE_DETECTED, people_detected_value(stamp, sensed.body, camera, person_id))
+            if sensed.person is not None:  # tracked, and its keys updated, while its face or body is seen
+                self._write(person_position_key(person_id), person_position_value(sim.body_point(sensed.person)))
         self._write(keys.SONAR_FRONT, sonar_value(sensed.sonar_m))
 
     def _sound_located(self, capture: Capture) -> list:
