@@ -84,12 +84,16 @@ def test_an_evaluation_sharded_over_two_ray_workers_equals_the_serial_json(ray_e
     assert sharded.to_json() == serial.to_json()
 
 
+CUES = {"voice_cue": True, "motion_cue": True}
+"""The world options of the shipped default (it reads both cues)."""
+
+
 @pytest.mark.parametrize("flags, options, config", [
-    (["--keep-waiting"], {"voice_cue": True, "keep_waiting": True}, {}),
-    (["--sampler", "paper-literal", "--literal-d", "0.45", "0.55"], {"voice_cue": True, "sampler": "paper-literal"},
+    (["--keep-waiting"], {**CUES, "keep_waiting": True}, {}),
+    (["--sampler", "paper-literal", "--literal-d", "0.45", "0.55"], {**CUES, "sampler": "paper-literal"},
      {"sampler": {"literal_d": [0.45, 0.55]}}),
     (["--world", "mujoco", "--scenes", "lobby", "--family", "caller-behind-a-near-silent-one", "--family",
-      "door-bangs"], {"voice_cue": True}, {}),
+      "door-bangs"], CUES, {}),
 ], ids=["keep-waiting", "paper-literal", "scenes-and-families"])
 def test_every_option_of_evaluate_gives_the_same_json_on_every_engine(ray_engine, tmp_path: Path, flags: list,
                                                                        options: dict, config: dict) -> None:

@@ -68,7 +68,7 @@ def test_every_engine_worker_reads_a_policy_once_and_no_hall_file(tmp_path: Path
     watched = ((default, "policy"), (os.path.realpath(file), "hall"))
     works = [Counted(Shard(hall, world, spec, 0, hour, 2.0, False), watched)
              for spec in ("builtin:default", "builtin:scripted") for hour in range(4)]
-    voiced = WorldSpec("panorama").with_options(voice_cue=True)  # as evaluate makes it for the default
+    voiced = WorldSpec("panorama").with_options(voice_cue=True, motion_cue=True)  # as evaluate makes it for the default
     works += [Counted(Block(voiced, "builtin:default", case, 0, 0, 3, 3), watched) for case in paper_cases()]
     with LocalEngine(2) as engine:
         results = list(engine.map_unordered(run_work, works))
