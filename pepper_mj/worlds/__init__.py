@@ -1,6 +1,6 @@
 """The worlds the same policy runs in, and the one way a world is named: a :class:`WorldSpec`.
 
-A world spec is the world's name, its config and its options (the voice cue,
+A world spec is the world's name, its config and its options (the voice and motion cues,
 waiting judged as on the robot, the paper-literal sampler). Every engine of an
 evaluation, ``validate``, ``demo``, training and the virtual robot build their
 worlds from one, and the evaluation JSON records it, so two evaluations that
@@ -68,7 +68,7 @@ class WorldSpec:
         return dataclasses.replace(self, options=dataclasses.replace(self.options, **options))
 
     def for_policy(self, policy: Any) -> WorldSpec:
-        """This world as ``policy`` needs it: with its ``world_options`` (the voice cue of a 7-D policy)."""
+        """This world as ``policy`` needs it: with its ``world_options`` (the cues its state holds)."""
         return self.with_options(**policy.world_options)
 
     def to_json(self) -> dict[str, Any]:
