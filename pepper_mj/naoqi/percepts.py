@@ -53,13 +53,13 @@ def _angles(alpha: Any, beta: Any) -> tuple[float, float] | None:
     return pepper.deg(a), pepper.deg(b)
 
 
-def _nearest(candidates: list[tuple[tuple[float, float] | None, float]], far_first: bool) -> tuple[float, float] | None:
-    """The angles of the nearest candidate: candidates are (angles, key), the key a distance
+def _nearest(candidates: list[tuple[tuple[float, float] | None, float]], far_first: bool) -> int | None:
+    """The index of the nearest candidate with angles: candidates are (angles, key), the key a distance
     (``far_first``: smallest wins) or an apparent size (largest wins); ties go to the centre."""
-    seen = [(angles, key) for angles, key in candidates if angles is not None]
+    seen = [(i, angles, key) for i, (angles, key) in enumerate(candidates) if angles is not None]
     if not seen:
         return None
-    return min(seen, key=lambda c: (c[1] if far_first else -c[1], abs(c[0][0])))[0]
+    return min(seen, key=lambda c: (c[2] if far_first else -c[2], abs(c[1][0])))[0]
 
 
 def face_angles(face_detected: Any) -> tuple[float, float] | None:
@@ -71,7 +71,8 @@ def face_angles(face_detected: Any) -> tuple[float, float] | None:
                       if isinstance(f, (list, tuple))]
     except (TypeError, IndexError, KeyError):
         return None
-    return _nearest(candidates, far_first=False)
+    nearest = _nearest(candidates, far_first=False)
+    return None if nearest is None else candidates[nearest][0]
 
 
 def body_angles(people_detected: Any) -> tuple[float, float] | None:
@@ -89,11 +90,11 @@ def nearest_body(people_detected: Any) -> tuple[tuple[float, float], int | None]
         candidates = [(_angles(p[3], p[2]), _number(p[1]) or math.inf) for p in people]
     except (TypeError, IndexError, KeyError):
         return None
-    angles = _nearest(candidates, far_first=True)
-    if angles is None:
+    nearest = _nearest(candidates, far_first=True)
+    if nearest is None:
         return None
-    who = _number(people[[c[0] for c in candidates].index(angles)][0])
-    return angles, int(who) if who is not None and who == int(who) else None
+    who = _number(people[nearest][0])
+    return candidates[nearest][0], int(who) if who is not None and who == int(who) else None  # type: ignore[return-value]
 
 
 def person_position_key(person_id: int) -> str:

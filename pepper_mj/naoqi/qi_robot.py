@@ -295,36 +295,36 @@ class QiRobot(Robot):
         self._newest_stamp = max((s for s in (*stamps, self._newest_stamp) if s is not None), default=None)
         self._hold_sound(values[keys.SOUND_LOCATED], stamps[0], bool(speech_detected(values[keys.SPEECH_DETECTED])))
         face, body = face_angles(values[keys.FACE_DETECTED]), nearest_body(values[keys.PEOPLE_DETECTED])
-        # whom the motion cue follows: the nearest body, or while only a face is seen, whom it followed
-        self._tracked = body[1] if body is not None else self._tracked if face is not None else None
         obs = sensed_state(
             face,
             None if body is None else body[0],
             self._sound.body_bearing_deg(self._heading),
             sonar_m(values[keys.SONAR_FRONT]),
             self._sound.voice,
-            self._body_motion(self._tracked, stamps[2] if body is not None else self._newest_stamp),
+            self._body_motion(face is not None, body, stamps[2]),
         )
         changed = [(k, values[k]) for k, before in zip(keys.HALT_KEYS, self._halt_baseline, strict=True)
                    if values[k] != before]
         halt = f"{changed[0][0]} changed to {changed[0][1]!r}" if changed else None
         return Reading(obs, self._newest_stamp, [f"malformed {k}" for k in faults], halt)
 
-    def _body_motion(self, person_id: int | None, stamp: float | None) -> float:
-        """The motion cue of the person followed (PeopleDetected's Id) from their PositionInWorldFrame
-        (its own deadline); one without a position (keys gone) is not seen to stand; nobody reads 0."""
-        if person_id is None or stamp is None:
+    def _body_motion(self, face_seen: bool, body: tuple[Any, int | None] | None, stamp: float | None) -> float:
+        """The motion cue of the nearest body's Id (while only a face is seen, whom it followed) from its
+        PositionInWorldFrame (own deadline); keys gone: not seen to stand; nobody followed reads 0."""
+        self._tracked = body[1] if body is not None else self._tracked if face_seen else None
+        stamp = stamp if body is not None else self._newest_stamp
+        if self._tracked is None or stamp is None:
             return self._motion.update(0.0, None, None)
         try:
-            value = self.link.call("ALMemory", "getData", person_position_key(person_id))
+            value = self.link.call("ALMemory", "getData", person_position_key(self._tracked))
         except (Disconnected, Interrupted, TakenOver):
             raise
         except RobotError:  # the person left between the two reads: NAOqi removed their keys
             value = None
-        floor = floor_position(value)
+        floor, who = floor_position(value), self._tracked
         if floor is None:
             self._tracked = None
-        return self._motion.update(stamp, person_id, floor or (math.nan, math.nan))
+        return self._motion.update(stamp, who, floor or (math.nan, math.nan))
 
     def _hold_sound(self, value: Any, stamp: float | None, voice: bool) -> None:
         """A new SoundLocated reading joins the held sound; it is a voice when SpeechDetected says so."""

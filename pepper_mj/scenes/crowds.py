@@ -23,7 +23,7 @@ from pepper_mj import pepper
 from pepper_mj.scenes.paper import DEFAULT_SAMPLER, SamplerConfig, sample_person
 from pepper_mj.scenes.people import Person, Sound, axis_distance_m
 from pepper_mj.scenes.scene import Scene, expected_outcome, in_view_at_start, who_to_greet
-from pepper_mj.scenes.walking import bearing_point
+from pepper_mj.scenes.walking import bearing_point, point_bearing
 from pepper_mj.task import Outcome
 
 CROWD_SIZES = (0.1, 0.3, 0.3, 0.2, 0.1)
@@ -201,9 +201,10 @@ def sample_passer(rng: np.random.Generator, cfg: SamplerConfig = DEFAULT_SAMPLER
     start = at - way * (math.sqrt(max(PASSER_FROM_M**2 - closest**2, 0.0)) + float(rng.uniform(0.0, 0.5)))
     end = at + way * (math.sqrt(PASSER_TO_M**2 - closest**2) + float(rng.uniform(0.0, 0.5)))
     height = float(rng.uniform(*_stature(rng, WALKER_STATURES)))
-    passer = Person(azimuth_deg=_azimuth(start), distance_m=float(np.hypot(*start)), height_m=height,
+    azimuth, distance = point_bearing(start)
+    passer = Person(azimuth_deg=azimuth, distance_m=distance, height_m=height,
                     build=float(rng.uniform(*BUILD)), facing_deg=180.0,  # at the end they walk on, back turned
-                    waypoints=((_azimuth(end), float(np.hypot(*end))),),
+                    waypoints=(point_bearing(end),),
                     speed_mps=float(rng.uniform(*cfg.passer_speed_mps)))
     if rng.random() < VISITOR_WITH_PASSER:
         visitor = sample_person(rng, float(rng.uniform(-STOP_BEARING_DEG, STOP_BEARING_DEG)),
@@ -211,10 +212,6 @@ def sample_passer(rng: np.random.Generator, cfg: SamplerConfig = DEFAULT_SAMPLER
         visitor = replace(visitor, build=float(rng.uniform(*BUILD)))
         return Scene(people=(passer, visitor), expected=expected_outcome(visitor), target=1, keep_waiting=True)
     return Scene(people=(passer,), expected=Outcome.IDLE, target=None, keep_waiting=True)
-
-
-def _azimuth(point: np.ndarray) -> float:
-    return pepper.deg(math.atan2(point[1], point[0]))
 
 
 KINDS = {"crowd": sample_crowd, "walker": sample_walker, "close": sample_at_the_tablet, "passer": sample_passer}

@@ -17,6 +17,11 @@ def bearing_point(azimuth_deg: float, distance_m: float) -> np.ndarray:
     return np.array([distance_m * math.cos(az), distance_m * math.sin(az)])
 
 
+def point_bearing(point: np.ndarray) -> tuple[float, float]:
+    """The inverse of :func:`bearing_point`: a floor point's bearing (deg, left +) and distance."""
+    return pepper.deg(math.atan2(point[1], point[0])), float(np.hypot(point[0], point[1]))
+
+
 def walk(person: Person, position: np.ndarray, progress: int, dt: float) -> tuple[np.ndarray, int, float | None]:
     """``dt`` seconds of ``person`` walking their waypoints from ``position`` (a floor point of the
     start frame), ``progress`` being the next waypoint's index. Returns the new position, progress
@@ -42,6 +47,6 @@ def walk(person: Person, position: np.ndarray, progress: int, dt: float) -> tupl
 
 def standing_at(person: Person, position: np.ndarray, heading: float | None) -> Person:
     """``person`` as they stand at ``position`` with yaw ``heading`` (None: as they face now)."""
-    azimuth = pepper.deg(math.atan2(position[1], position[0]))
+    azimuth, distance = point_bearing(position)
     facing = person.facing_deg if heading is None else pepper.wrap_deg(pepper.deg(heading) - azimuth - 180.0)
-    return replace(person, azimuth_deg=azimuth, distance_m=float(np.hypot(*position)), facing_deg=facing)
+    return replace(person, azimuth_deg=azimuth, distance_m=distance, facing_deg=facing)
