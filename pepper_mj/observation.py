@@ -21,7 +21,7 @@ state cannot tell a caller from a door bang (docs/paper-interpretation.md, row
 (``TaskConfig.voice_cue``), and the paper-faithful ones never see it.
 
 An eighth value, the motion cue ``m``, says whether the person the state holds
-is walking: their ground speed over the last second over 1.5 m/s, clipped to
+is walking: their ground speed over the last half second over 1.5 m/s, clipped to
 [0, 1] (:class:`BodyMotion`). The 7-D state cannot tell someone passing close in
 front from someone who stopped there; Pepper's people perception reports each
 person's position in the world several times a second, so the robot computes
@@ -95,7 +95,7 @@ class Observation(NamedTuple):
     v: float = 0.0
     """1 when the held sound is a voice; a 6-D state reads as 0."""
     m: float = 0.0
-    """The held person's ground speed over the last second / 1.5 m/s (:class:`BodyMotion`): 0 standing
+    """The held person's ground speed over the last half second / 1.5 m/s (:class:`BodyMotion`): 0 standing
     (or nobody held), 1 walking briskly or just come into view."""
 
     @property
@@ -257,9 +257,11 @@ def sensed_state(
                        motion if held else 0.0)
 
 
-MOTION_WINDOW_S = 1.0
-"""The motion cue is the held person's speed over this long: a stride (about 1 s for two steps)
-averages out the body's sway, and a second is how long someone who stopped has stood."""
+MOTION_WINDOW_S = 0.5
+"""The motion cue is the held person's speed over this long: a step (about 0.5 s) is how long someone
+who stopped has stood before the robot may greet them (each second of the window adds most of a second
+to every wait: someone walking at 1.2 m/s reads as standing 0.8 windows after they stopped), and over
+half a second a tracker's jitter of a few centimetres stays below ``STILL_MPS``."""
 MOTION_FULL_MPS = 1.5
 """The speed that reads m = 1 (a brisk walk; recorded pedestrians walk 1.1-1.5 m/s)."""
 MOTION_JUMP_MPS = 4.0

@@ -2,7 +2,9 @@
 
 Beyond the paper a network may read inputs it computes itself from the state: whether the
 sonar's d is within the interaction range (``range_input``, docs/paper-interpretation.md) and
-whether the face is centred (``centred_input``), Eq. 7's two tests as exact steps; and the action
+whether the face is centred (``centred_input``), Eq. 7's two tests as exact steps, and whether a
+body is centred with no face in view (``body_centred_input``), the watching of a person too far for
+the face detector as an exact step too; and the action
 it took last (``last_action``, a one-hot of nine), a step of memory the paper's state has not: a
 robot that faces a wrong sound bearing with nobody in view can then sweep. With ``last_move`` the
 memory is the last move: WAIT leaves it as it was, so in a world that does not change a WAIT is
@@ -35,12 +37,12 @@ from pepper_mj import settings
 from pepper_mj.actions import N_ACTIONS, NO_ACTION, Action
 from pepper_mj.checks import SettingError
 from pepper_mj.files import atomic_write_bytes, existing_file
-from pepper_mj.observation import FIELDS, STATES
+from pepper_mj.observation import FIELDS, NOT_SEEN, STATES
 from pepper_mj.task import TaskConfig
 
 STATE_SIZES = tuple(len(fields) for fields in STATES)
 D_INDEX = FIELDS.index("d")
-FX_INDEX, FY_INDEX = FIELDS.index("fx"), FIELDS.index("fy")
+FX_INDEX, FY_INDEX, BX_INDEX = FIELDS.index("fx"), FIELDS.index("fy"), FIELDS.index("bx")
 
 FORMAT = "pepper_mj.checkpoint/1"
 ACTIVATIONS = {"sigmoid": nn.Sigmoid, "relu": nn.ReLU, "leaky_relu": nn.LeakyReLU}
@@ -69,6 +71,11 @@ class NetworkConfig:
     state, so Eq. 7's step at d = 0.5 is exact (``QNetwork.range_input``)."""
     centred_input: bool = False
     """Beyond the paper: also read whether the face is centred (l_f below Eq. 7's threshold)."""
+    body_centred_input: bool = False
+    """Beyond the paper: also read whether, with no face in view, the body is centred across it (|bx|
+    below Eq. 7's threshold, ``task.body_watched``): where the camera resolves faces only so far, WAIT
+    watches such a far person, and a smooth network blurs that step at |bx| = 0.25 as it blurs the
+    face's."""
     last_action: bool = False
     """Beyond the paper: also read the previous action, one step of memory (the policy is then asked
     one state at a time): facing a wrong sound bearing with nobody in view, it can keep sweeping the
@@ -91,6 +98,7 @@ class NetworkConfig:
         return QNetwork(self.hidden, self.activation, self.dueling, inputs,
                         range_input=task.interaction_distance if self.range_input else None,
                         centred_input=task.centred_threshold if self.centred_input else None,
+                        body_centred_input=task.centred_threshold if self.body_centred_input else None,
                         last_action=self.last_action, last_move=self.last_move)
 
 
@@ -104,7 +112,8 @@ class QNetwork(nn.Module):
 
     def __init__(self, hidden: tuple[int, int] = (200, 100), activation: str = "sigmoid", dueling: bool = False,
                  inputs: int = len(FIELDS), range_input: float | None = None, last_action: bool = False,
-                 centred_input: float | None = None, last_move: bool = False):
+                 centred_input: float | None = None, last_move: bool = False,
+                 body_centred_input: float | None = None):
         super().__init__()
         if last_move and not last_action:
             raise ValueError("last_move says what the last-action input remembers: it needs last_action")
@@ -119,6 +128,8 @@ class QNetwork(nn.Module):
             raise ValueError(f"range_input is the interaction range on d's 0..1 scale, got {range_input!r}")
         if centred_input is not None and not 0.0 < centred_input < 1.0:
             raise ValueError(f"centred_input is Eq. 7's centring threshold on l_f, got {centred_input!r}")
+        if body_centred_input is not None and not 0.0 < body_centred_input < 1.0:
+            raise ValueError(f"body_centred_input is Eq. 7's centring threshold on |bx|, got {body_centred_input!r}")
         act = ACTIVATIONS[activation]
         self.hidden = (int(hidden[0]), int(hidden[1]))
         self.activation = activation
@@ -126,10 +137,12 @@ class QNetwork(nn.Module):
         self.inputs = inputs
         self.range_input = None if range_input is None else float(range_input)
         self.centred_input = None if centred_input is None else float(centred_input)
+        self.body_centred_input = None if body_centred_input is None else float(body_centred_input)
         self.last_action = bool(last_action)
         self.last_move = bool(last_move)
-        flags = (self.range_input is not None) + (self.centred_input is not None)
-        self.features = inputs + flags + (N_ACTIONS if self.last_action else 0)
+        self.flags = (self.range_input, self.centred_input, self.body_centred_input)
+        """The thresholds of the flags it computes (None: not read); networks alike here read alike."""
+        self.features = inputs + sum(f is not None for f in self.flags) + (N_ACTIONS if self.last_action else 0)
         """Width of the first layer: the state, the in-range and centred flags asked for, and the
         one-hot last action when ``last_action``."""
         self.body = nn.Sequential(nn.Linear(self.features, self.hidden[0]), act(), nn.Linear(*self.hidden), act())
@@ -141,7 +154,9 @@ class QNetwork(nn.Module):
         beyond (a smooth network blurs the step of Eq. 7 at the range edge into a band where neither
         INTERACT nor WAIT wins and the robot dithers; the flag makes that step exact), with
         ``centred_input`` +1 where the face's l_f = hypot(fx, fy) < centred_input (Eq. 7's
-        "centred", the same blur at the circle's edge) and -1 elsewhere, then with ``last_action``
+        "centred", the same blur at the circle's edge) and -1 elsewhere, with ``body_centred_input``
+        +1 where no face is seen and the body's |bx| < body_centred_input and -1 elsewhere, then with
+        ``last_action``
         the one-hot of each row's previous action (``NO_ACTION``, an episode's first step, is all
         zeros)."""
         x = np.asarray(states, dtype=np.float32).reshape(-1, self.inputs)
@@ -150,6 +165,9 @@ class QNetwork(nn.Module):
             columns.append(_flag(x[:, D_INDEX] <= np.float32(self.range_input)))
         if self.centred_input is not None:
             columns.append(_flag(np.hypot(x[:, FX_INDEX], x[:, FY_INDEX]) < np.float32(self.centred_input)))
+        if self.body_centred_input is not None:
+            no_face = (x[:, FX_INDEX] == NOT_SEEN) & (x[:, FY_INDEX] == NOT_SEEN)
+            columns.append(_flag(no_face & (np.abs(x[:, BX_INDEX]) < np.float32(self.body_centred_input))))
         if self.last_action:
             columns.append(one_hot_actions(_last_actions(last_actions, len(x))))
         return columns[0] if len(columns) == 1 else np.concatenate(columns, axis=1)
@@ -163,6 +181,10 @@ class QNetwork(nn.Module):
         if self.centred_input is not None:
             l_f = torch.hypot(obs[..., FX_INDEX: FX_INDEX + 1], obs[..., FY_INDEX: FY_INDEX + 1])
             columns.append(torch.where(l_f < self.centred_input, 1.0, -1.0).to(obs.dtype))
+        if self.body_centred_input is not None:
+            no_face = (obs[..., FX_INDEX: FX_INDEX + 1] == NOT_SEEN) & (obs[..., FY_INDEX: FY_INDEX + 1] == NOT_SEEN)
+            centred = no_face & (obs[..., BX_INDEX: BX_INDEX + 1].abs() < self.body_centred_input)
+            columns.append(torch.where(centred, 1.0, -1.0).to(obs.dtype))
         if self.last_action:
             if last_actions is None:
                 raise ValueError("this network reads the last action too: pass last_actions")
@@ -187,6 +209,8 @@ class QNetwork(nn.Module):
             arch["range_input"] = self.range_input
         if self.centred_input is not None:
             arch["centred_input"] = self.centred_input
+        if self.body_centred_input is not None:
+            arch["body_centred_input"] = self.body_centred_input
         if self.last_action:
             arch["last_action"] = True
         if self.last_move:
@@ -208,17 +232,18 @@ class QNetwork(nn.Module):
             or type(arch.get("inputs", len(FIELDS))) is not int
             or not _threshold_ok(arch.get("range_input"))
             or not _threshold_ok(arch.get("centred_input"))
+            or not _threshold_ok(arch.get("body_centred_input"))
             or not isinstance(arch.get("last_action", False), bool)
             or not isinstance(arch.get("last_move", False), bool)
             or (arch.get("last_move", False) and not arch.get("last_action", False))
         ):
             raise CheckpointError(f"checkpoint architecture is malformed: {arch!r} (two layer sizes 1..{MAX_LAYER}, "
-                                  f"an activation of {', '.join(ACTIVATIONS)}, 6 or 7 inputs, a range_input and "
-                                  "a centred_input within (0, 1), last_action true or false, last_move only with "
-                                  "last_action)")
+                                  f"an activation of {', '.join(ACTIVATIONS)}, 6, 7 or 8 inputs, a range_input, "
+                                  "a centred_input and a body_centred_input within (0, 1), last_action true or "
+                                  "false, last_move only with last_action)")
         return cls(tuple(hidden), arch["activation"], arch.get("dueling", False), arch.get("inputs", len(FIELDS)),
                    arch.get("range_input"), arch.get("last_action", False), arch.get("centred_input"),
-                   arch.get("last_move", False))
+                   arch.get("last_move", False), arch.get("body_centred_input"))
 
 
 def one_hot_actions(actions: np.ndarray) -> np.ndarray:

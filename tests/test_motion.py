@@ -1,4 +1,4 @@
-"""The motion cue: a held person's ground speed over the last second, the same in every world and
+"""The motion cue: a held person's ground speed over the last half second, the same in every world and
 over qi from the virtual Pepper's people perception.
 
 Speeds here are hand-computed from straight walks (distance over time), not
@@ -61,15 +61,18 @@ def test_a_steady_walk_reads_its_speed_over_the_full_speed() -> None:
     assert m == 1.0  # clipped
 
 
-def test_someone_who_stops_reads_still_a_second_later() -> None:
-    """Walking at 1.5 m/s for 2 s, then standing: 0.4 s after the stop the window (1 s back) still
-    holds 0.6 s of walking, 0.9 m over 1 s: m = 0.6; a second after the stop, 0."""
+def test_someone_who_stops_reads_still_soon_after() -> None:
+    """Walking at 1.5 m/s for 2 s, reported every 0.2 s, then standing. The window reaches back to
+    the newest report at least 0.5 s old: 0.2 s after the stop that is 0.4 s before it (0.6 m over
+    0.6 s, m = 1.0 / 1.5), 0.4 s after it 0.2 s before (0.3 m over 0.6 s, m = 0.5 / 1.5), and from
+    0.6 s after the stop the stop itself: 0."""
     motion = BodyMotion()
     _, t = walk_reports(motion, 1.5, 2.0)
     stop = (1.5 * 2.0, 0.0)
     m = [motion.update(t + dt, "a", stop) for dt in (0.2, 0.4, 0.6, 0.8, 1.0)]
-    assert m[1] == pytest.approx(0.9 / 1.0 / MOTION_FULL_MPS)
-    assert m[-1] == 0.0
+    assert m[0] == pytest.approx(1.0 / MOTION_FULL_MPS)
+    assert m[1] == pytest.approx(0.5 / MOTION_FULL_MPS)
+    assert m[2:] == [0.0, 0.0, 0.0]
 
 
 def test_another_person_or_a_jump_starts_afresh() -> None:
@@ -169,7 +172,8 @@ class _OneScene:
 @pytest.mark.parametrize("speed", [0.0, 0.6])
 def test_a_walkers_speed_reaches_the_bridge_from_people_perception(speed):
     """The virtual Pepper writes the held person's PositionInWorldFrame as ALPeoplePerception does; the
-    bridge follows that person by PeopleDetected's Id and reads the motion cue the worlds compute:
+    bridge follows that person by PeopleDetected's Id (and tells the loop whom it sees by it) and reads
+    the motion cue the worlds compute:
     someone crossing at 0.6 m/s reads 0.6 / 1.5 once followed for a second, someone standing 0."""
     pytest.importorskip("qi")
     from qi_peers import virtual_pepper, wait_for
@@ -181,14 +185,17 @@ def test_a_walkers_speed_reaches_the_bridge_from_people_perception(speed):
         client = QiRobot(url)
         with client:
             cues: list[tuple[float, float]] = []
+            labels: set[object] = set()
 
             def followed_a_second() -> bool:
                 reading = client.read()
                 if reading.obs.body_seen:
                     cues.append((reading.stamp, reading.obs.m))
+                    labels.add(reading.person)
                 time.sleep(0.05)
                 return len(cues) > 1 and cues[-1][0] - cues[0][0] >= 1.3
 
             assert wait_for(followed_a_second, 30.0)
         assert cues[0][1] == 1.0, "just seen: nobody has seen them stand"
+        assert len(labels) == 1 and isinstance(labels.pop(), int), "the loop is told whom it sees by their Id"
         assert cues[-1][1] == pytest.approx(speed / 1.5, abs=0.05)

@@ -1,4 +1,4 @@
-"""Inputs a Q-network computes for itself (the range and centred flags, its last action or move),
+"""Inputs a Q-network computes for itself (the range, centred and body-centred flags, its last action or move),
 in torch, in the numpy policy, in the trainer's replay and in checkpoints."""
 
 from __future__ import annotations
@@ -63,6 +63,34 @@ def test_the_centred_input_flags_a_face_within_eq7s_circle(tmp_path: Path) -> No
     rows = trainer.replay.obs[: trainer.replay.size]
     np.testing.assert_array_equal(rows[:, 8], np.where(np.hypot(rows[:, 0], rows[:, 1]) < 0.25, 1.0, -1.0))
     assert load(str(tmp_path / "policy.pt")).nets[0].centred_input == 0.25
+
+
+def test_the_body_centred_input_flags_a_body_across_the_middle_with_no_face(tmp_path: Path) -> None:
+    """The watching step of a world whose camera resolves faces only so far (``task.body_watched``):
+    +1 where no face is seen and |bx| < 0.25, -1 at or beyond it, with a face in view and for no body;
+    torch and the numpy policy agree, and the trainer stores it after the range and centred flags."""
+    from pepper_mj.policy import DQNPolicy
+    from pepper_mj.qnetwork import QNetwork
+
+    net = QNetwork((16, 8), inputs=8, range_input=0.5, centred_input=0.25, body_centred_input=0.25)
+    states = np.zeros((5, 8), dtype=np.float32)
+    states[:, :4] = [(-1, -1, 0.24, 0.3), (-1, -1, -0.25, 0.0), (-1, -1, -0.1, -0.4), (0.0, 0.1, 0.0, 0.2),
+                     (-1, -1, -1, -1)]  # body 0.24 off, 0.25 off, 0.1 off; a face in view; nobody
+    states[:, 5] = 0.7
+    np.testing.assert_array_equal(net.network_input(states)[:, 10], [1, -1, 1, -1, -1])
+    assert net.features == 11
+    with torch.no_grad():
+        expected = net(torch.from_numpy(states)).numpy()
+    np.testing.assert_allclose(DQNPolicy(net).q_values(states), expected, rtol=1e-5, atol=1e-5)
+    assert net.architecture()["body_centred_input"] == 0.25 and "body_centred_input" not in QNetwork().architecture()
+    trainer = Trainer(tiny(world__task__voice_cue=True, world__task__motion_cue=True, network__range_input=True,
+                           network__centred_input=True, network__body_centred_input=True, algorithm__episodes=20),
+                      tmp_path)
+    trainer.run(progress=False, tensorboard=False)
+    rows = trainer.replay.obs[: trainer.replay.size]
+    no_face = (rows[:, 0] == -1) & (rows[:, 1] == -1)
+    np.testing.assert_array_equal(rows[:, 10], np.where(no_face & (np.abs(rows[:, 2]) < 0.25), 1.0, -1.0))
+    assert load(str(tmp_path / "policy.pt")).nets[0].body_centred_input == 0.25
 
 
 def test_the_last_action_input_is_a_one_hot_the_policy_and_the_trainer_keep(tmp_path: Path) -> None:
@@ -168,7 +196,7 @@ def test_a_malformed_last_move_in_a_checkpoint_is_refused(tmp_path: Path, bad: d
         load(str(path))
 
 
-@pytest.mark.parametrize("key", ["range_input", "centred_input"])
+@pytest.mark.parametrize("key", ["range_input", "centred_input", "body_centred_input"])
 @pytest.mark.parametrize("bad", [True, 0.0, 1.0, 1.5, "0.5"])
 def test_a_malformed_threshold_input_in_a_checkpoint_is_refused(tmp_path: Path, bad: object, key: str) -> None:
     from pepper_mj.qnetwork import QNetwork

@@ -68,7 +68,7 @@ class HallRobot(SimulatedRobot):
         sim.localizer.hold.expire(sim.time)
         sensed = sim.sense()
         self._percept, self._person, self._shown = sensed.percept(), sensed.person, list(self.world.shown)
-        return Reading(self._percept.obs, sim.time)
+        return Reading(self._percept.obs, sim.time, person=self.world.visitor_in_slot(self._person, self._shown))
 
     def execute(self, action: Action) -> None:
         sim, world = self.sim, self.world

@@ -306,7 +306,7 @@ class QiRobot(Robot):
         changed = [(k, values[k]) for k, before in zip(keys.HALT_KEYS, self._halt_baseline, strict=True)
                    if values[k] != before]
         halt = f"{changed[0][0]} changed to {changed[0][1]!r}" if changed else None
-        return Reading(obs, self._newest_stamp, [f"malformed {k}" for k in faults], halt)
+        return Reading(obs, self._newest_stamp, [f"malformed {k}" for k in faults], halt, self._tracked)
 
     def _body_motion(self, face_seen: bool, body: tuple[Any, int | None] | None, stamp: float | None) -> float:
         """The motion cue of the nearest body's Id (while only a face is seen, whom it followed) from its

@@ -40,8 +40,8 @@ class DQNPolicy(Policy):
         # members that read the state alike share one input per call (an ensemble's usually do)
         self._inputs_of = {}
         for net in self.nets:
-            self._inputs_of.setdefault((net.range_input, net.centred_input), net.network_input)
-        self._members = [(numpy_params(n), n.activation, n.dueling, (n.range_input, n.centred_input))
+            self._inputs_of.setdefault(net.flags, net.network_input)
+        self._members = [(numpy_params(n), n.activation, n.dueling, n.flags)
                          for n in self.nets]
         self._last = NO_ACTION
 

@@ -4,7 +4,10 @@ Each period: read the robot (the 6-D state built by the functions every
 world uses), and unless the watchdog objects, ask the policy and send its
 action. After INTERACT or RESET the policy is reset and the loop goes on with
 the next stimulus; a robot away from its post with nothing in its state for a
-while goes back to it (:mod:`pepper_mj.post`: a RESET, counted as a return).
+while, or watching someone out of reach, goes back to it (:mod:`pepper_mj.post`:
+a RESET, counted as a return). An INTERACT at the person greeted last is held
+back (:mod:`pepper_mj.service.greeted`: a WAIT at the post, a return away from
+it; counted as ``not_again``).
 The watchdog holds the robot (``stop`` once, then WAIT) while the newest
 percept timestamp has not advanced for ``stale_after_s``, while a read takes
 longer than ``max_read_s`` (its percept is too old to act on), and for a step
@@ -40,6 +43,7 @@ from pepper_mj.actions import Action
 from pepper_mj.policy import Policy
 from pepper_mj.post import IdleWatch
 from pepper_mj.service.clock import WallClock
+from pepper_mj.service.greeted import LastGreeted
 from pepper_mj.service.robot import Disconnected, Interrupted, Reading, Robot, RobotError, TakenOver
 
 log = logging.getLogger("pepper_mj.robot")
@@ -166,6 +170,7 @@ class _Run:
         self.last_stamp: float | None = None
         self.last_fresh = self.start
         self.idle = IdleWatch()
+        self.last_greeted = LastGreeted()
         self.halted: str | None = None
         self.ended: str | None = None
 
@@ -227,7 +232,9 @@ class _Run:
             if self.watch is not None:
                 self.watch(name or action.name)
             sent = self.robot.execute(action) or self.clock.now()
-            if action in TERMINAL:
+            if action is Action.INTERACT:
+                self.last_greeted.greeted(reading.person)
+            if action in TERMINAL or name == "NOT_AGAIN":  # at the post: the policy starts afresh
                 self.interactions += action is Action.INTERACT
                 self.policy.reset()
                 self.idle.at_post()
@@ -258,10 +265,15 @@ class _Run:
         return False
 
     def decide(self, reading: Reading) -> tuple[Action, str | None]:
-        """The policy's action, or a RESET counted as RETURN when the idle watch sends the robot back."""
+        """The policy's action; a RESET counted as RETURN when the idle watch sends the robot back; for
+        an INTERACT at the person greeted last, NOT_AGAIN: a WAIT at the post, a RESET away from it."""
         action = Action(int(self.policy.act(reading.obs.to_array(self.state))))
         # on the robot's clock (its percepts' stamps), which a virtual Pepper may run faster
         now = reading.stamp if reading.stamp is not None else self.clock.now()
+        if self.last_greeted.again(action, reading.person):
+            away = self.idle.away
+            self.idle.step(now, reading.obs, Action.WAIT)
+            return (Action.RESET if away else Action.WAIT), "NOT_AGAIN"
         if self.idle.step(now, reading.obs, action):
             return Action.RESET, "RETURN"
         return action, None
@@ -312,6 +324,7 @@ class _Run:
             "interactions": self.interactions,
             "actions": {a.name: self.actions.get(a.name, 0) for a in Action},
             "returns": self.actions.get("RETURN", 0),
+            "not_again": self.actions.get("NOT_AGAIN", 0),
             "latency_ms": overall,
             "latency_ms_by_minute": list(self.latencies.by_minute),
             "faults": self.faults.entries,

@@ -11,7 +11,7 @@ or a hall's world (:class:`pepper_mj.hall.robot.HallRobot`).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 from pepper_mj.actions import Action
 from pepper_mj.observation import Observation
@@ -48,6 +48,9 @@ class Reading:
     """Malformed or non-finite values, treated as absent."""
     halt: str | None = None
     """Set when the robot reports a fall or a failed move: the loop must stop."""
+    person: Any = None
+    """Whom the state holds, by a label that stays theirs while they are tracked (NAOqi's person Id, a
+    hall's visitor); None for nobody, or a robot that cannot tell people apart."""
 
 
 class Robot(Protocol):

@@ -45,6 +45,12 @@ class HallStager:
         self._phases: list[tuple[float, Phase]] = []
         """The conversation's phases still to end, each with the robot time it ends at."""
 
+    def person_id(self, slot: int) -> int:
+        """The people-perception Id of whoever fills figure slot ``slot``: their visitor's, so a slot
+        filled by someone else is someone else to the bridge."""
+        visitor = self.world.visitor_in_slot(slot)
+        return (-1 if visitor is None else visitor) + 2
+
     def stage_next(self, clock: float) -> None:
         self.serial += 1
         self._on_stage()

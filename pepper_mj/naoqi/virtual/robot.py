@@ -206,7 +206,7 @@ class VirtualPepper:
         if self.subscribers["ALFaceDetection"]:
             self._write(keys.FACE_DETECTED, face_detected_value(stamp, sensed.face, camera))
         if self.subscribers["ALPeoplePerception"]:
-            person_id = 1 if sensed.person is None else sensed.person + 1  # a scene's (or hall slot's) person
+            person_id = 1 if sensed.person is None else self.stager.person_id(sensed.person)
             self._write(keys.PEOPLE_DETECTED, people_detected_value(stamp, sensed.body, camera, person_id))
             if sensed.person is not None:  # tracked, and its keys updated, while its face or body is seen
                 self._write(person_position_key(person_id), person_position_value(sim.body_point(sensed.person)))

@@ -60,6 +60,10 @@ class VirtualConfig:
         settings.check(self)
 
 
+PEOPLE_PER_STAGING = 1000
+"""Room for a scene's people between the Ids of two stagings."""
+
+
 class Stager:
     """The staged scene, its simulator, and the record of every judged scene.
 
@@ -101,6 +105,11 @@ class Stager:
     @property
     def scene_start(self) -> float:
         return self._scene_start
+
+    def person_id(self, person: int) -> int:
+        """The people-perception Id of the staged scene's person ``person``: a new one for every staging,
+        as NAOqi gives everyone it starts tracking a new Id."""
+        return PEOPLE_PER_STAGING * self.serial + person + 1
 
     def _stage(self, seed: int, options: dict[str, Any], clock: float) -> None:
         """Stage the scene ``options`` asks for, drawn and then heard with one generator seeded
