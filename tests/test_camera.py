@@ -67,6 +67,24 @@ def test_a_body_beyond_the_person_detectors_35_metres_is_not_seen(mujoco_env) ->
     assert _first_percept(PanoramaEnv(), 3.8).body_seen
 
 
+def test_a_share_of_the_panoramas_episodes_may_see_with_the_papers_camera() -> None:
+    """``paper_camera_probability``: in that share of the episodes the face 2.8 m away (beyond the 2.24 m
+    Pepper's camera resolves) is seen and watching is judged by the face; in the rest it is not, and
+    the body is watched. One draw an episode, where the share is neither 0 nor absent."""
+    always = PanoramaEnv(PanoramaConfig(camera_range=True, paper_camera_probability=1.0))
+    assert _first_percept(always, 2.8).face_seen and not always.episode.task.body_watching
+    never = PanoramaEnv(PanoramaConfig(camera_range=True, paper_camera_probability=0.0))
+    assert not _first_percept(never, 2.8).face_seen and never.episode.task.body_watching
+    half = PanoramaEnv(PanoramaConfig(camera_range=True, paper_camera_probability=0.5))
+    seen = []
+    for seed in range(200):
+        half.reset(seed=seed, options={"scene": _alone_at(2.8)})
+        seen.append(half.percept.obs.face_seen)
+        assert half.episode.task.body_watching is not seen[-1]
+    assert 0.4 < sum(seen) / len(seen) < 0.6
+    assert _first_percept(PanoramaEnv(PanoramaConfig(paper_camera_probability=1.0)), 3.8).body_seen  # the paper's
+
+
 def test_mujoco_v1_has_the_cameras_range_and_v0_the_papers_camera() -> None:
     assert gym.make("pepper_mj/Mujoco-v1").unwrapped.config.sim.camera_range
     with warnings.catch_warnings():

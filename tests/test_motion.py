@@ -199,3 +199,16 @@ def test_a_walkers_speed_reaches_the_bridge_from_people_perception(speed):
         assert cues[0][1] == 1.0, "just seen: nobody has seen them stand"
         assert len(labels) == 1 and isinstance(labels.pop(), int), "the loop is told whom it sees by their Id"
         assert cues[-1][1] == pytest.approx(speed / 1.5, abs=0.05)
+
+
+def test_the_virtual_pepper_gives_every_staging_its_own_person_ids() -> None:
+    """NAOqi gives everyone it starts tracking a new Id; the loop's nobody-twice-in-a-row rule relies on
+    it, so a scene's first person is not the last scene's first person to the bridge."""
+    from pepper_mj.naoqi.virtual.staging import Stager, VirtualConfig
+    from pepper_mj.scenes.cases import paper_cases
+
+    stager = Stager(paper_cases([1]), VirtualConfig(), lambda: None, lambda records: None)
+    stager.stage_next(0.0)
+    first = (stager.person_id(0), stager.person_id(1))
+    stager.stage_next(1.0)
+    assert first[0] != first[1] and not {stager.person_id(0), stager.person_id(1)} & set(first)

@@ -71,7 +71,7 @@ def timeline_png(timeline: dict[str, Any], out: Path) -> tuple[float, float]:
     top.set_ylabel("distance from Pepper (m)")
     top.legend(loc="upper right", ncol=5, fontsize=8)
     names = ["WAIT", "BODY_LEFT", "BODY_RIGHT", "HEAD_LEFT", "HEAD_RIGHT", "LOOK_UP", "LOOK_DOWN", "RESET", "RETURN",
-             "INTERACT"]
+             "NOT_AGAIN", "INTERACT"]
     for t, name in actions:
         if start <= t <= end and name != "WAIT":
             bottom.plot((t - start) / 60.0, names.index(name) if name in names else 0, "|",

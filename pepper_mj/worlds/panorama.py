@@ -18,7 +18,7 @@ person in it. Rewards, termination and success come from :mod:`pepper_mj.task`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import gymnasium as gym
@@ -108,6 +108,10 @@ class PanoramaConfig:
     bodies within ALPeoplePerception's range (:func:`pepper_mj.sensors.face_resolved`,
     :func:`pepper_mj.sensors.body_in_range`), and watching judged by the body beyond
     (``TaskConfig.body_watching``, which follows this)."""
+    paper_camera_probability: float = knob(0.0, low=0.0, high=1.0)
+    """Beyond the paper, with ``camera_range``: this share of the episodes sees with the paper's camera
+    instead (faces at any distance, watching judged by the face), so a policy trained for Pepper's
+    camera also meets the far faces of the paper's own world."""
     task: TaskConfig = DEFAULT_TASK
     sampler: SamplerConfig = DEFAULT_SAMPLER
 
@@ -186,6 +190,8 @@ class PanoramaEnv(gym.Env):
         self._floor: list[np.ndarray] = []
         """Every person's floor position now (the motion cue's input)."""
         self._motion = BodyMotion()
+        self._camera_range = self.config.camera_range
+        """The episode's camera (``paper_camera_probability`` may draw the paper's)."""
         self._time_s = 0.0
         self._sound_azimuth: float | None = None
         self._pose = Pose()
@@ -283,10 +289,14 @@ class PanoramaEnv(gym.Env):
     def _load(self, scene: Scene) -> None:
         """Stage ``scene``: its people where their figures (or the paper-literal sampler's points) put
         them on the panorama."""
+        cfg = self.config
         self.scene = scene
-        self.episode = Episode(scene, self.config.task, self.config.max_episode_steps)
+        self._camera_range = cfg.camera_range and not (
+            cfg.paper_camera_probability > 0 and self.np_random.random() < cfg.paper_camera_probability)
+        camera = self._camera_range
+        task = cfg.task if camera == cfg.camera_range else replace(cfg.task, body_watching=camera)
+        self.episode = Episode(scene, task, cfg.max_episode_steps)
         points = scene.points or (None,) * len(scene.people)
-        camera = self.config.camera_range
         self._targets = tuple(Target.of(p, q, camera) for p, q in zip(scene.people, points, strict=True))
         self._floor = [bearing_point(p.azimuth_deg, p.distance_m) for p in scene.people]
         self._walkers = {} if scene.points is not None else {
@@ -316,7 +326,7 @@ class PanoramaEnv(gym.Env):
             position, progress, heading = walk(person, position, progress, seconds)
             self._walkers[i] = (position, progress)
             self._floor[i] = position
-            targets[i] = Target.of(standing_at(person, position, heading), camera_range=self.config.camera_range)
+            targets[i] = Target.of(standing_at(person, position, heading), camera_range=self._camera_range)
         self._targets = tuple(targets)
 
     def _offsets(self, alpha: float, beta: float) -> tuple[float, float]:
