@@ -172,10 +172,11 @@ def test_a_checkpoint_of_the_flat_form_is_read_as_the_same_experiment() -> None:
 
 
 def test_the_shipped_default_is_trained_by_the_recipe_in_the_tree() -> None:
-    """Each member's config, as shipped beside ``default.pt``, is ``default.toml`` and
-    ``default_2.toml`` (its ``extends``), setting for setting; only the run's name differs."""
+    """Each member's config, as shipped beside ``default.pt``, is ``default.toml`` or
+    ``default_2.toml`` (its ``extends``), setting for setting; only the run's name differs (members 1
+    and 2 are the runs' best checkpoints, 3 and 4 their last)."""
     shipped = ROOT / "pepper_mj" / "policies"
-    for member, recipe in ((1, "default.toml"), (2, "default_2.toml")):
+    for member, recipe in ((1, "default.toml"), (2, "default_2.toml"), (3, "default.toml"), (4, "default_2.toml")):
         (trained,) = load_experiment(shipped / f"default-{member}.toml")
         (tree,) = load_experiment(CONFIGS / recipe)
         assert trained.with_settings(name=tree.name) == tree

@@ -67,12 +67,7 @@ def test_scripted_greets_a_child_at_the_tablet_below_the_view_in_mujoco() -> Non
     env.close()
 
 
-@pytest.mark.parametrize("spec", [
-    pytest.param("builtin:default", marks=pytest.mark.xfail(strict=True, reason=(
-        "a known failure (docs/default-policy.md, Where it fails): with the paper's camera the tenth default "
-        "dithers at a far face above the view in 2 of these 30 scenario-2 episodes"))),
-    "builtin:scripted",
-])
+@pytest.mark.parametrize("spec", ["builtin:default", "builtin:scripted"])
 def test_waiting_that_goes_on_is_kept_up_as_on_the_robot(spec: str) -> None:
     """On the robot watching is WAIT after WAIT (the virtual Pepper judges it after 3 s without a
     move). Judged so in the panorama (``evaluate --keep-waiting``), the shipped default and the oracle
