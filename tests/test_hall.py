@@ -41,6 +41,17 @@ def test_the_bundled_halls_load_and_the_format_page_shows_a_valid_one(tmp_path: 
     assert load_hall(_hall(tmp_path, block)).name == "shop entrance"
 
 
+def test_shares_written_to_six_decimals_are_drawn_from_as_they_are(tmp_path: Path) -> None:
+    """Shares that sum to 1 within the file's 1e-6 (0.476723 + 0.404097 + 0.119181 + ...) are drawn from
+    without numpy refusing them: they are normalised once read."""
+    text = GOOD.replace("passer_by = 0.70\nvisitor = 0.15\ncaller = 0.10\nchild = 0.05",
+                        "passer_by = 0.476723\nvisitor = 0.404097\ncaller = 0.119181\nchild = 0.0")
+    hall = load_hall(_hall(tmp_path, text))
+    assert abs(sum(hall.traffic.shares.values()) - 1.0) < 1e-12
+    kinds = list(hall.traffic.shares)
+    np.random.default_rng(0).choice(kinds, p=[hall.traffic.shares[k] for k in kinds])
+
+
 @pytest.mark.parametrize("change, line, message", [
     (("[10, 8], [0, 8], [0, 0]]", "[10, 8], [0, 8]]"), 4, "floor: the polygon is not closed"),
     (("from = [0, 2]\nto = [0, 4]\nrate", "from = [-1, 2]\nto = [0, 4]\nrate"), 15,

@@ -373,8 +373,10 @@ class _Reader:
             if key not in allowed:
                 raise SettingError(f"traffic.{key}", f"unknown key (use {', '.join(sorted(allowed))})")
         shares = {k: float(number(table.get(k, 0.0), f"traffic.{k}", 0.0, 1.0)) for k in KINDS}
-        if abs(sum(shares.values()) - 1.0) > 1e-6:
-            raise SettingError("traffic", f"the shares of {', '.join(KINDS)} sum to {sum(shares.values()):g}, not 1")
+        total = sum(shares.values())
+        if abs(total - 1.0) > 1e-6:
+            raise SettingError("traffic", f"the shares of {', '.join(KINDS)} sum to {total:g}, not 1")
+        shares = {k: v / total for k, v in shares.items()}  # six written decimals: exactly 1 for the draws
         given: dict[str, Any] = {}
         for key in (k for k in knobs if k in table):
             if key == "pause_share":
