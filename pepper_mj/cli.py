@@ -261,4 +261,8 @@ def main(argv: list[str] | None = None, held: Interrupts | None = None) -> int:
             raise
         print(f"pepper-mj: error: {shown(exc)}", file=sys.stderr)
         return 2
+    finally:  # a robot command that returns (a mistake refused before it ran) leaves no handler behind
+        adopted = getattr(args, "interrupts", None)
+        if adopted is not None:
+            adopted.restore()
 

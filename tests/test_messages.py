@@ -5,6 +5,7 @@ for what it is. In process through the CLI's entry point, as a user types it."""
 from __future__ import annotations
 
 import os
+import signal
 from pathlib import Path
 
 import pytest
@@ -154,8 +155,11 @@ def test_a_halls_acoustics_and_name_are_checked_with_its_file_and_line(old: str,
 
 
 def test_a_greeting_that_says_nothing_is_refused(capsys) -> None:
+    before = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
     line = _error(capsys, "robot", "run", "--url", "tcp://127.0.0.1:9", "--greeting", " ")
     assert line == "pepper-mj: error: --greeting: must say something: a greeting in silence greets nobody"
+    after = {sig: signal.getsignal(sig) for sig in before}
+    assert after == before, "a robot command refused in process leaves the signal handlers as they were"
 
 
 @pytest.mark.parametrize("compare", [["builtin:scripted"], ["builtin:random", "builtin:random"]])

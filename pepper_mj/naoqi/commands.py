@@ -197,8 +197,10 @@ def _exit_now(code: int) -> None:
 
 
 def adopted(args: argparse.Namespace) -> Interrupts:
-    """The ending signals, caught from now on (and those the command held while it loaded)."""
-    return (getattr(args, "interrupts", None) or Interrupts()).install()
+    """The ending signals, caught from now on (and those the command held while it loaded); kept on
+    ``args`` so that the entry point puts the handlers back should the command return or raise."""
+    args.interrupts = (getattr(args, "interrupts", None) or Interrupts()).install()
+    return args.interrupts
 
 
 def run_command(args: argparse.Namespace) -> int:
