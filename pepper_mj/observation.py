@@ -281,7 +281,9 @@ class BodyMotion:
     slot's index, NAOqi's person ID; None when the state holds nobody) and ``xy`` their floor position.
     m is the distance from the oldest report within ``MOTION_WINDOW_S`` to the newest over the time
     between them, over ``MOTION_FULL_MPS``, clipped to [0, 1]. A person seen only once (just come into
-    view, or a label that jumped) reads 1: nobody has seen them stand yet. Nobody held reads 0.
+    view, or a label that jumped) reads 1: nobody has seen them stand yet. Nobody held reads 0, and
+    whom it held is kept a window long: the same label back within it is the same person, whose
+    reports go on (a one-report loss at the edge of the view does not make a stander new again).
     """
 
     def __init__(self, window_s: float = MOTION_WINDOW_S) -> None:
@@ -299,7 +301,6 @@ class BodyMotion:
 
     def update(self, time_s: float, who: object, xy: tuple[float, float] | np.ndarray | None) -> float:
         if who is None or xy is None:
-            self.clear()
             return 0.0
         x, y = float(xy[0]), float(xy[1])
         reports = self._reports
@@ -309,6 +310,8 @@ class BodyMotion:
             t1, x1, y1 = reports[-1]
             if time_s <= t1:  # the same moment reported again
                 reports.pop()
+            elif time_s - t1 > self.window_s + 1e-6:  # out of sight longer than the window: anew
+                reports.clear()
             elif math.hypot(x - x1, y - y1) > MOTION_JUMP_MPS * (time_s - t1):
                 reports.clear()
         self._who = who

@@ -85,6 +85,21 @@ def test_another_person_or_a_jump_starts_afresh() -> None:
     assert motion.update(2.4, "a", (3.0, 0.0)) == 0.0
 
 
+def test_a_stander_lost_for_a_moment_still_reads_still_and_one_lost_longer_anew() -> None:
+    """Standing, reported every 0.2 s; then one report with nobody held (the edge of the view): back
+    0.4 s after their last report, within the 0.5 s window, they still read still; lost for 0.6 s,
+    beyond it, they read as someone just come into view. Someone else is never taken for them."""
+    motion = BodyMotion()
+    for t in (0.0, 0.2, 0.4):
+        motion.update(t, "a", (1.0, 0.5))
+    assert motion.update(0.6, None, None) == 0.0
+    assert motion.update(0.8, "a", (1.0, 0.5)) == 0.0
+    assert motion.update(1.0, None, None) == motion.update(1.2, None, None) == 0.0
+    assert motion.update(1.4, "a", (1.0, 0.5)) == 1.0
+    assert motion.update(1.6, None, None) == 0.0
+    assert motion.update(1.8, "b", (1.0, 0.5)) == 1.0
+
+
 def test_the_eighth_value_and_its_options() -> None:
     assert state_of_size(8) == MOTION_FIELDS and cue_options(MOTION_FIELDS) == {"voice_cue": True, "motion_cue": True}
     obs = Observation(0.1, 0.0, 0.1, 0.2, -2.0, 0.3, 0.0, 0.6)
