@@ -17,9 +17,10 @@ pytest.importorskip("jupedsim")
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-from pepper_mj.hall.hall_files import HallFileError  # noqa: E402
+from pepper_mj.hall.crowd import GIVE_UP_LEAVING_S  # noqa: E402
+from pepper_mj.hall.hall_files import HallFileError, Traffic  # noqa: E402
 from pepper_mj.hall.halls import load_hall  # noqa: E402
-from pepper_mj.hall.moments import StandIn, StandInPolicy  # noqa: E402
+from pepper_mj.hall.moments import FRAME_S, StandIn, StandInPolicy  # noqa: E402
 from pepper_mj.scenes.dicts import scene_from_dict  # noqa: E402
 from pepper_mj.service.loop import SIMULATED, run_loop  # noqa: E402
 
@@ -132,6 +133,16 @@ def hall_files(draw) -> str:
             f"\n{doors}{furniture}[traffic]\n{traffic}\npatience_s = [20, 40]\nconversation_s = [5, 10]\n")
 
 
+OPEN_FRAMES = round(120.0 / FRAME_S)
+"""The doors are open for the first two minutes."""
+
+
+def served_frames(traffic: Traffic) -> int:
+    """Then long enough for the last to come to sit as long as anyone there sits, to be held on their
+    way out as long as the crowd lets anyone be before they leave by another way, and to walk out."""
+    return OPEN_FRAMES + round((max(traffic.seated_s) + GIVE_UP_LEAVING_S + 120.0) / FRAME_S)
+
+
 def _served_or_refused(tmp_path: Path, text: str) -> None:
     file = tmp_path / "drawn.toml"
     file.write_text(text)
@@ -140,11 +151,11 @@ def _served_or_refused(tmp_path: Path, text: str) -> None:
     except HallFileError as refused:
         assert str(refused).startswith(f"{file}:") and "\n" not in str(refused)
         return
-    stand_in = StandIn(hall, 0, frames=1440)  # two minutes of the hall beside the robot's stand-in, then ten
-    crowd = stand_in.crowd                      # with the doors closed, for everyone inside to be served and leave
+    stand_in = StandIn(hall, 0, frames=served_frames(hall.traffic))  # two minutes beside the robot's stand-in,
+    crowd = stand_in.crowd                                            # then the doors closed: all leave
 
     def over() -> bool:
-        crowd.closed = len(stand_in.frames) >= 240
+        crowd.closed = len(stand_in.frames) >= OPEN_FRAMES
         return (crowd.closed and not crowd.visitors) or stand_in.done()
 
     run_loop(stand_in, StandInPolicy(stand_in.rng, stand_in.clock.now), SIMULATED, clock=stand_in.clock, until=over)
