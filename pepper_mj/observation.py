@@ -308,9 +308,9 @@ class BodyMotion:
             reports.clear()
         elif reports:
             t1, x1, y1 = reports[-1]
-            if time_s <= t1:  # the same moment reported again
-                reports.pop()
-            elif time_s - t1 > self.window_s + 1e-6:  # out of sight longer than the window: anew
+            if time_s <= t1:  # the same moment reported again (its position read later): the first stands
+                return self._cue(t1)
+            if time_s - t1 > self.window_s + 1e-6:  # out of sight longer than the window: anew
                 reports.clear()
             elif math.hypot(x - x1, y - y1) > MOTION_JUMP_MPS * (time_s - t1):
                 reports.clear()
@@ -320,8 +320,12 @@ class BodyMotion:
         reports.append((time_s, x, y))
         while len(reports) > 2 and reports[1][0] <= time_s - self.window_s + 1e-6:
             reports.popleft()
+        return self._cue(time_s)
+
+    def _cue(self, time_s: float) -> float:
+        """m from the oldest report kept to the newest, at ``time_s``."""
+        reports = self._reports
         if len(reports) < 2:
             return 1.0
-        t0, x0, y0 = reports[0]
-        speed = math.hypot(x - x0, y - y0) / (time_s - t0)
-        return min(speed / MOTION_FULL_MPS, 1.0)
+        (t0, x0, y0), (_, x, y) = reports[0], reports[-1]
+        return min(math.hypot(x - x0, y - y0) / (time_s - t0) / MOTION_FULL_MPS, 1.0)

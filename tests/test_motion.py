@@ -100,6 +100,18 @@ def test_a_stander_lost_for_a_moment_still_reads_still_and_one_lost_longer_anew(
     assert motion.update(1.8, "b", (1.0, 0.5)) == 1.0
 
 
+def test_the_same_moment_reported_again_keeps_its_first_position() -> None:
+    """Over qi the moment is PeopleDetected's stamp and the position is read after it: a stamp seen
+    again with a position read later is not a position at that moment (taken as one, a walk at
+    1.2 m/s reported every 0.1 s, its stamp 0.5 s seen again with the position read 0.06 s later,
+    would read 0.672 m in 0.5 s, 1.34 m/s)."""
+    motion = BodyMotion()
+    for k in range(6):
+        motion.update(0.1 * k, "a", (0.12 * k, 0.0))
+    assert motion.update(0.5, "a", (0.672, 0.0)) == pytest.approx(1.2 / MOTION_FULL_MPS)
+    assert motion.update(0.6, "a", (0.72, 0.0)) == pytest.approx(1.2 / MOTION_FULL_MPS)
+
+
 def test_the_eighth_value_and_its_options() -> None:
     assert state_of_size(8) == MOTION_FIELDS and cue_options(MOTION_FIELDS) == {"voice_cue": True, "motion_cue": True}
     obs = Observation(0.1, 0.0, 0.1, 0.2, -2.0, 0.3, 0.0, 0.6)
