@@ -137,10 +137,15 @@ OPEN_FRAMES = round(120.0 / FRAME_S)
 """The doors are open for the first two minutes."""
 
 
+WALK_OUT_S = 120.0
+"""Time enough to walk out of any drawn hall; well within the crowd's GIVE_UP_LEAVING_S, after which
+it sends someone held on their way out by another way: a person trapped would then still leave."""
+assert WALK_OUT_S < GIVE_UP_LEAVING_S
+
+
 def served_frames(traffic: Traffic) -> int:
-    """Then long enough for the last to come to sit as long as anyone there sits, to be held on their
-    way out as long as the crowd lets anyone be before they leave by another way, and to walk out."""
-    return OPEN_FRAMES + round((max(traffic.seated_s) + GIVE_UP_LEAVING_S + 120.0) / FRAME_S)
+    """Then long enough for the last to come to sit as long as anyone there sits and to walk out."""
+    return OPEN_FRAMES + round((max(traffic.seated_s) + WALK_OUT_S) / FRAME_S)
 
 
 def _served_or_refused(tmp_path: Path, text: str) -> None:
