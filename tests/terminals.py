@@ -2,26 +2,25 @@
 
 from __future__ import annotations
 
-import fcntl
 import os
 import pty
 import select
 import subprocess
-import termios
+import sys
 import time
+
+TAKE_THE_TERMINAL = ("import fcntl, os, sys, termios; os.setsid(); fcntl.ioctl(0, termios.TIOCSCTTY, 0); "
+                     "os.execv(sys.argv[1], sys.argv[1:])")
 
 
 def on_a_terminal(args: list[str], env: dict, output: bool = False) -> tuple[subprocess.Popen, int]:
     """The command with a pseudo-terminal as its controlling terminal (its stdin too, and with ``output``
     its stdout); returns the process and the terminal's master side."""
     master, slave = pty.openpty()
-
-    def take_the_terminal() -> None:
-        os.setsid()
-        fcntl.ioctl(0, termios.TIOCSCTTY, 0)
-
-    proc = subprocess.Popen(args, stdin=slave, stdout=slave if output else subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, env=env, preexec_fn=take_the_terminal)
+    # A fresh interpreter takes the terminal, then becomes the command: no preexec_fn, which runs Python in
+    # the forked child and can hang there on a lock another of the suite's threads held at the fork.
+    proc = subprocess.Popen([sys.executable, "-c", TAKE_THE_TERMINAL, *args], stdin=slave,
+                            stdout=slave if output else subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     os.close(slave)
     return proc, master
 

@@ -14,13 +14,17 @@ import pytest
 
 pytest.importorskip("jupedsim")
 
+import jupedsim as jps  # noqa: E402
+import shapely  # noqa: E402
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-from pepper_mj.hall.crowd import GIVE_UP_LEAVING_S  # noqa: E402
+from pepper_mj.hall.crowd import DT_S, GIVE_UP_LEAVING_S  # noqa: E402
 from pepper_mj.hall.hall_files import HallFileError, Traffic  # noqa: E402
 from pepper_mj.hall.halls import load_hall  # noqa: E402
 from pepper_mj.hall.moments import FRAME_S, StandIn, StandInPolicy  # noqa: E402
+from pepper_mj.hall.visitors import BODY_RADIUS_M  # noqa: E402
+from pepper_mj.hall.walkable import door_area, walkable_area  # noqa: E402
 from pepper_mj.scenes.dicts import scene_from_dict  # noqa: E402
 from pepper_mj.service.loop import SIMULATED, run_loop  # noqa: E402
 
@@ -69,6 +73,49 @@ def test_furniture_flush_against_a_wall_is_furniture_and_the_cli_refuses_before_
                               timeout=120)
         assert done.returncode == 2 and done.stderr.count("\n") == 1 and "selfx.toml:4: floor:" in done.stderr
         assert not (tmp_path / "out").exists() and not (tmp_path / "run").exists()
+
+
+GAP = (6.0, 6.5, 2.41, 2.59)
+"""A gap of 0.18 m between two pieces of furniture, across the straight way from the street door to the shelves."""
+
+
+@pytest.mark.parametrize("walkable", ["ours", "floor less furniture"])
+def test_a_walker_goes_round_a_gap_narrower_than_a_walker(tmp_path: Path, walkable: str) -> None:
+    x0, x1, y0, y1 = GAP
+    file = tmp_path / "gap.toml"
+    file.write_text(SHOP + f"""
+[[furniture]]
+from = [{x0}, 0]
+to = [{x1}, {y0}]
+
+[[furniture]]
+from = [{x0}, {y1}]
+to = [{x1}, 5]
+""")
+    hall = load_hall(file)
+    area = walkable_area(hall)
+    if walkable != "ours":  # what JuPedSim was given before: it routes into the gap and the walker stands there
+        area = shapely.Polygon(hall.floor).difference(shapely.union_all(
+            [shapely.box(*f.low, *f.high) for f in hall.furniture] + [shapely.Point(hall.pepper).buffer(0.35)]))
+    sim = jps.Simulation(model=jps.CollisionFreeSpeedModel(), geometry=area, dt=DT_S)
+    exit_stage = sim.add_exit_stage(door_area(hall.exits[1], area))
+    journey = sim.add_journey(jps.JourneyDescription([exit_stage]))
+    sim.add_agent(jps.CollisionFreeSpeedModelAgentParameters(position=(1.0, 2.5), journey_id=journey,
+                                                             stage_id=exit_stage, desired_speed=1.2,
+                                                             radius=BODY_RADIUS_M))
+    closest = math.inf
+    for _ in range(round(60.0 / DT_S)):
+        sim.iterate()
+        if not sim.agent_count():
+            break
+        x, y = next(iter(sim.agents())).position
+        if x0 - 0.3 <= x <= x1 + 0.3:
+            closest = min(closest, abs(y - 0.5 * (y0 + y1)))
+    if walkable == "ours":
+        assert not sim.agent_count(), "the walker never reached the shelves"
+        assert closest > BODY_RADIUS_M + (y1 - y0) / 2, f"the walker passed {closest:.2f} m from the gap's middle"
+    else:
+        assert sim.agent_count(), "JuPedSim no longer routes into a gap narrower than a walker: drop the opening"
 
 
 @pytest.mark.parametrize("obstacle, message", [

@@ -31,7 +31,9 @@ LEAST_STANDING_M2 = 0.05
 
 
 def walkable_area(hall: Hall) -> shapely.Polygon:
-    """The floor less the furniture and Pepper's base: one piece people can walk all of."""
+    """The floor less the furniture and Pepper's base, and less every gap narrower than a walker: one
+    piece people can walk all of. JuPedSim routes through any gap its geometry holds, however narrow,
+    and a walker sent into one stands there; closed, it routes them round."""
     floor = shapely.Polygon(hall.floor)
     if not floor.is_valid:
         raise SettingError("floor", f"the floor's outline crosses or touches itself "
@@ -43,7 +45,11 @@ def walkable_area(hall: Hall) -> shapely.Polygon:
         parts = len(getattr(area, "geoms", ()))
         raise SettingError("furniture", f"the furniture (and Pepper) cut the floor into {parts} parts: nobody can "
                            "walk from one to another")
-    return area
+    clear = clear_area(area)
+    if clear.geom_type != "Polygon" or clear.is_empty:
+        raise SettingError("floor", f"a walker ({2 * BODY_RADIUS_M:g} m across) cannot pass everywhere on this floor: "
+                           "a part of it is too narrow between walls, furniture and Pepper")
+    return clear.buffer(CLEAR_M)  # the opening: what a walker's body sweeps, no gap narrower than its width
 
 
 def clear_area(walkable: shapely.Polygon) -> shapely.Geometry:
@@ -59,9 +65,6 @@ def check_walkable(hall: Hall) -> None:
     """Refuse a hall people cannot walk as the crowd will walk it."""
     walkable = walkable_area(hall)
     clear = clear_area(walkable)
-    if clear.geom_type != "Polygon" or clear.is_empty:
-        raise SettingError("floor", f"a walker ({2 * BODY_RADIUS_M:g} m across) cannot pass everywhere on this floor: "
-                           "a part of it is too narrow between walls, furniture and Pepper")
     simulation = jps.Simulation(model=jps.CollisionFreeSpeedModel(), geometry=walkable)
     for kind, doors in (("entrance", hall.entrances), ("exit", hall.exits)):
         for i, door in enumerate(doors):
