@@ -32,6 +32,7 @@ from pepper_mj.evaluation import evaluate
 from pepper_mj.files import atomic_write_text, check_output, check_unlocked
 from pepper_mj.hall.commands import add_hall_command
 from pepper_mj.hall.traffic_command import add_traffic_command
+from pepper_mj.hearing_report import add_hearing_command
 from pepper_mj.interrupts import Interrupts
 from pepper_mj.naoqi.commands import ROBOT_COMMANDS, add_robot_commands
 from pepper_mj.policy import load
@@ -65,6 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_sweep(sub)
     add_hall_command(sub)
     add_traffic_command(sub)
+    add_hearing_command(sub)
     add_robot_commands(sub)
     return parser
 

@@ -3,22 +3,27 @@ rooms, the pinhole camera, and the protocol a real Pepper's readings arrive in."
 
 from __future__ import annotations
 
+import json
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import mujoco
 import numpy as np
 import pyroomacoustics as pra
 import pytest
 
-from pepper_mj.hearing import AcousticLocalizer, Room
+from pepper_mj.hearing import AcousticLocalizer, AcousticModel, Room
+from pepper_mj.hearing.head import RigidSphere
+from pepper_mj.hearing.localizer import sphere_through
 from pepper_mj.hearing.room import SPEED_OF_SOUND_M_S
 from pepper_mj.hearing.srp import SrpPhat
+from pepper_mj.hearing.voices import VoiceError, a_weighting, active_rms, read_wav
 from pepper_mj.naoqi.percepts import malformed_keys, own_body_sound, sound_bearing_deg, sound_located_value
 from pepper_mj.observation import from_own_body
-from pepper_mj.sensors import camera_angles, face_width_px
-from pepper_mj.worlds.pepper_sim import PepperSim
+from pepper_mj.sensors import SoundModel, camera_angles, face_width_px
+from pepper_mj.worlds.pepper_sim import MICROPHONES, PepperSim
 from pepper_mj.worlds.sim_config import SimConfig
 
 PEPPER_MJ = [sys.executable, "-m", "pepper_mj"]
@@ -26,8 +31,10 @@ PEPPER_MJ = [sys.executable, "-m", "pepper_mj"]
 
 @pytest.fixture(scope="module")
 def sim() -> PepperSim:
-    """Pepper at its home pose, hearing through its microphones."""
-    sim = PepperSim(SimConfig(hearing="acoustic"))
+    """Pepper at its home pose, hearing a steady caller in a raised voice through matched microphones (the
+    array's geometry under test: every buffer sounds)."""
+    ideal = AcousticModel(speech="speech-shaped", voice_db=(68.0, 68.0), mic_gain_sd_db=0.0, mic_phase_sd_deg=0.0)
+    sim = PepperSim(SimConfig(hearing="acoustic", acoustic=ideal))
     mujoco.mj_forward(sim.model, sim.data)
     return sim
 
@@ -57,6 +64,108 @@ def test_an_anechoic_source_is_located_within_5_degrees_of_its_bearing_all_aroun
     assert max(errors) < 5.0, max(errors)
 
 
+def test_a_weighting_is_iec_61672s_at_its_tabulated_frequencies() -> None:
+    gains_db = 20.0 * np.log10(a_weighting(np.array([100.0, 1000.0, 4000.0, 10000.0])))
+    assert gains_db == pytest.approx([-19.1, 0.0, 1.0, -2.5], abs=0.1)  # IEC 61672-1, table 3
+
+
+def test_the_active_level_of_a_tone_burst_between_silences_is_the_bursts_rms() -> None:
+    fs = 16000
+    burst = 0.3 * np.sin(2 * np.pi * 1000.0 * np.arange(fs // 2) / fs)
+    x = np.concatenate([np.zeros(fs // 2), burst, np.zeros(fs)])
+    assert active_rms(x, fs) == pytest.approx(0.3 / math.sqrt(2.0), rel=0.02)
+
+
+def test_a_wav_file_that_cannot_be_spoken_is_refused_in_one_line_naming_it(tmp_path) -> None:
+    bad = tmp_path / "call.wav"
+    bad.write_bytes(b"RIFF not really")
+    with pytest.raises(VoiceError, match=r"call\.wav: not a WAV file") as refused:
+        read_wav(bad, 16000.0)
+    assert "\n" not in str(refused.value)
+
+
+@pytest.fixture(scope="module")
+def speaking() -> PepperSim:
+    """Pepper hearing callers who say recorded and synthetic speech (the system packages')."""
+    if not Path("/usr/share/pocketsphinx/test/data/librivox").is_dir():
+        pytest.skip("Debian's pocketsphinx-testdata is not installed (scripts/system-packages.sh)")
+    sim = PepperSim(SimConfig(hearing="acoustic"))
+    mujoco.mj_forward(sim.model, sim.data)
+    return sim
+
+
+def test_callers_say_recorded_and_synthetic_speech_heard_in_its_words_and_not_in_its_pauses(speaking) -> None:
+    localizer = _localizer(speaking, Room())
+    stream, size = localizer.voices, localizer.size
+    assert {name.split("/")[0] for name in stream.sources} >= {"librivox", "cards", "alsa", "espeak-ng", "flite"}
+    lead = int(round(localizer.sound.period_s * localizer.fs))  # listen(0.0) hears the buffer before 0 s
+    sounding = np.convolve(stream.samples != 0.0, np.ones(size), "valid")
+    pause = int(np.flatnonzero(sounding == 0)[0])
+    power = np.convolve(stream.samples**2, np.ones(size), "valid") / size
+    words = np.flatnonzero(power >= 1.0)[::500][:12]  # buffers at least as loud as speech's active level
+    assert len(words) == 12
+    for k, start in enumerate(words):
+        source = np.array([1.5 * math.cos(0.5 * k), 1.5 * math.sin(0.5 * k), 1.6])
+        localizer.reset(np.random.default_rng(k))
+        localizer.voice_at = int(start) + lead
+        ears = speaking.ears(source)
+        reading = localizer.listen(0.0, ears._replace(fan=None))  # the speech alone over the room's background
+        centre = ears.mics.mean(axis=0)
+        truth = math.degrees(math.atan2(source[1] - centre[1], source[0] - centre[0]))
+        assert reading is not None and abs((reading.azimuth_deg - truth + 180.0) % 360.0 - 180.0) < 5.0
+        localizer.voice_at = pause + lead
+        assert localizer.listen(0.0, speaking.ears(source)) is None  # a pause: nothing above the floor
+
+
+def test_the_rigid_sphere_is_transparent_when_small_doubles_the_pressure_facing_and_delays_as_kuhn_and_woodworth(
+        ) -> None:
+    """Duda & Martens' sphere against the classical limits: H -> 1 as ka -> 0; facing the wave at high
+    frequency, pressure doubling (+6 dB); between two points at +-90 deg (ears) a plane wave from phi
+    arrives 3 a sin(phi) / c apart at low frequency (Kuhn 1977) and a (phi + sin(phi)) / c at high
+    (Woodworth's, group delay)."""
+    a, c, fs, size = 0.09, SPEED_OF_SOUND_M_S, 16000.0, 2744
+    sphere = RigidSphere(a, fs, size, c)
+    f = np.fft.rfftfreq(size, 1.0 / fs)
+    omega = 2.0 * np.pi * f
+    low, high = np.argmin(np.abs(f - 60.0)), (f >= 4000.0) & (f <= 7000.0)
+    assert np.abs(sphere.response(np.cos(np.radians(np.arange(0, 181, 15))))[:, low]) == pytest.approx(1.0, abs=0.01)
+    assert 20.0 * np.log10(np.abs(sphere.response(np.array(1.0))[f >= 7000.0])) == pytest.approx(6.0, abs=0.5)
+    for phi in (30.0, 60.0, 90.0):
+        near, far = sphere.response(np.cos(np.radians(90.0 - phi))), sphere.response(np.cos(np.radians(90.0 + phi)))
+        phase = np.unwrap(np.angle(near / far))  # numpy's convention: an earlier arrival leads in phase
+        k = np.argmin(np.abs(f - 200.0))
+        assert phase[k] / omega[k] == pytest.approx(3.0 * a * math.sin(math.radians(phi)) / c, rel=0.05)
+        group = np.polyfit(omega[high], phase[high], 1)[0]
+        assert group == pytest.approx(a * (math.radians(phi) + math.sin(math.radians(phi))) / c, rel=0.05)
+
+
+def test_the_sphere_through_the_microphones_holds_all_four_and_moves_with_them() -> None:
+    sim = PepperSim(SimConfig())
+    mujoco.mj_forward(sim.model, sim.data)
+    mics = sim.ears(None).mics
+    weights, radius = sphere_through(mics)
+    centre = weights @ mics
+    assert np.linalg.norm(mics - centre, axis=1) == pytest.approx([radius] * 4, abs=1e-9)
+    turn = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    moved = mics @ turn.T + np.array([1.0, 2.0, 0.5])
+    assert weights @ moved == pytest.approx(turn @ centre + np.array([1.0, 2.0, 0.5]), abs=1e-12)
+
+
+def test_each_robots_microphones_are_off_their_nominal_its_own_way() -> None:
+    model = PepperSim(SimConfig()).model
+    head_mics = model.site_pos[[model.site(name).id for name in MICROPHONES]]
+
+    def mismatch(**keys) -> np.ndarray:
+        return AcousticLocalizer(AcousticModel(speech="speech-shaped", **keys), SoundModel(), Room(), head_mics,
+                                 np.random.default_rng(0)).mismatch
+    assert mismatch(robot=3) == pytest.approx(mismatch(robot=3))
+    assert not np.allclose(mismatch(robot=3), mismatch(robot=4))
+    assert mismatch(mic_gain_sd_db=0.0, mic_phase_sd_deg=0.0) == pytest.approx(np.ones(4))
+    drawn = np.concatenate([mismatch(robot=r) for r in range(100)])
+    assert np.std(20.0 * np.log10(np.abs(drawn))) == pytest.approx(1.0, rel=0.15)
+    assert np.std(np.degrees(np.angle(drawn))) == pytest.approx(3.0, rel=0.15)
+
+
 def test_a_microphone_pairs_time_difference_is_d_cos_theta_over_c() -> None:
     """Two microphones 0.1 m apart in pyroomacoustics' free field, a far source at theta: the pair's
     GCC-PHAT peaks at d cos(theta) / c."""
@@ -76,6 +185,39 @@ def test_a_microphone_pairs_time_difference_is_d_cos_theta_over_c() -> None:
         lag_s = srp._lags[int(np.argmax(gcc))]
         # mic 0 (at +x) hears a source at theta earlier by d cos(theta) / c
         assert lag_s == pytest.approx(-d * math.cos(math.radians(theta)) / SPEED_OF_SOUND_M_S, abs=2e-5), theta
+
+
+def test_bins_a_stationary_interferer_fills_do_not_steer_once_its_floor_is_known() -> None:
+    """Two microphones 0.1 m apart in pyroomacoustics' free field: a talker at 30 deg sounding only at
+    1-2 kHz, a steady noise at 150 deg over the whole band. Plain PHAT weights every bin alike and
+    follows the noise, which fills more bins; weighted by each bin's rise above the noise's own power
+    (which pyroomacoustics' noise alone gives), the pair follows the talker."""
+    fs, size, d = 16000, 4096, 0.1
+    mics = np.array([[d / 2, 0.0, 0.0], [-d / 2, 0.0, 0.0]])
+    srp = SrpPhat(mics, fs, size, SPEED_OF_SOUND_M_S)
+    rng = np.random.default_rng(2)
+    centre = np.array([50.0, 50.0, 1.5])
+    f = np.fft.rfftfreq(8 * fs, 1.0 / fs)
+    talk = np.fft.irfft(np.fft.rfft(rng.standard_normal(8 * fs)) * ((f >= 1000) & (f <= 2000)), 8 * fs)
+
+    def heard(theta: float, signal: np.ndarray) -> np.ndarray:
+        room = pra.AnechoicRoom(dim=3, fs=fs, sigma2_awgn=1e-12)
+        a = math.radians(theta)
+        room.add_source(centre + 40.0 * np.array([math.cos(a), math.sin(a), 0.0]), signal=signal)
+        room.add_microphone_array((mics + centre).T)
+        room.simulate()
+        return room.mic_array.signals[:, 4000:4000 + 16 * size]
+
+    noise = heard(150.0, 0.3 * rng.standard_normal(8 * fs))
+    both = heard(30.0, talk)[:, :noise.shape[1]] + noise
+    frames = lambda x: np.fft.rfft(x.reshape(2, -1, size), axis=2)  # noqa: E731
+    floor = np.mean(np.abs(frames(noise)) ** 2, axis=1)
+    spectra = frames(both)[:, 0]
+    expected = {theta: -d * math.cos(math.radians(theta)) / SPEED_OF_SOUND_M_S for theta in (30.0, 150.0)}
+    plain = srp._lags[int(np.argmax(srp.correlations(spectra)[0]))]
+    weighted = srp._lags[int(np.argmax(srp.correlations(spectra, floor)[0]))]
+    assert plain == pytest.approx(expected[150.0], abs=2e-5)
+    assert weighted == pytest.approx(expected[30.0], abs=2e-5)
 
 
 def test_the_rooms_sabine_absorption_is_pyroomacoustics_and_its_reverberant_energy_matches_a_full_image_model() -> None:
@@ -203,3 +345,38 @@ def test_a_world_room_that_does_not_hold_a_scene_files_people_is_refused_before_
     done = subprocess.run([*PEPPER_MJ, "evaluate", "--policy", "builtin:scripted", "--room", "noise_db = 50"],
                           capture_output=True, text=True, timeout=60)
     assert done.returncode == 2 and "give --hearing acoustic too" in done.stderr
+
+
+def test_the_hearing_report_tabulates_each_bin_and_summarises_front_and_back(tmp_path) -> None:
+    out = tmp_path / "json"
+    done = subprocess.run([*PEPPER_MJ, "hearing", "--room", "size_m = [12, 10, 3], rt60_s = 0.6, noise_db = 45",
+                           "--callers", "2", "--json", str(out), "--out", str(tmp_path / "plots"), "--no-progress"],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    result = json.loads(out.read_text())
+    bins = result["bins"]
+    assert [b["from_deg"] for b in bins] == list(range(-180, 180, 30))
+    assert all(b["buffers"] == 2 * result["buffers_per_call"] for b in bins)
+    s = result["summary"]
+    assert set(s) == {"mean_error_front_deg", "mean_error_back_deg", "front_back_confusions", "dropouts", "sources"}
+    readings = sum(b["readings"] for b in bins)
+    assert s["dropouts"] == pytest.approx(1.0 - readings / sum(b["buffers"] for b in bins))
+    front = [b for b in bins if -120 <= b["from_deg"] and b["to_deg"] <= 120 and b["readings"]]
+    assert s["mean_error_front_deg"] == pytest.approx(
+        sum(b["mean_error_deg"] * b["readings"] for b in front) / sum(b["readings"] for b in front))
+    assert any(name.startswith("librivox/") for name in s["sources"])
+    assert {p.name for p in (tmp_path / "plots").iterdir()} == {"error_by_bearing.png", "rates.png"}
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--room", "size_m = [2, 2, 3], rt60_s = 0.6"], "--room: holds no caller 1-4 m away"),
+    (["--room", "rt60_s = 0.6"], "the free field does not reverberate"),
+    (["--room", "noise_db = 45", "--callers", "0"], "--callers: expected a whole number of at least 1"),
+])
+def test_a_bad_hearing_report_is_one_line_and_writes_nothing(tmp_path, args: list, message: str) -> None:
+    out = tmp_path / "h.json"
+    done = subprocess.run([*PEPPER_MJ, "hearing", *args, "--json", str(out), "--no-progress"], capture_output=True,
+                          text=True, timeout=300)
+    last = done.stderr.strip().splitlines()[-1]  # argparse's usage may stand above it
+    assert done.returncode == 2 and message in last and last.startswith("pepper-mj"), done.stderr
+    assert "Traceback" not in done.stderr and not out.exists()

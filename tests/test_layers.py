@@ -11,7 +11,7 @@ ROOT = Path(__file__).resolve().parent.parent
 SOURCES = ("pepper_mj", "training", "benchmarks", "scripts", "tests")
 MAX_LINES = 400
 LAZY = ("ray", "grpc", "qi", "mujoco", "stable_baselines3", "torch", "matplotlib", "imageio", "pyroomacoustics",
-        "pedpy", "pandas",
+        "pedpy", "pandas", "scipy",
         "pepper_mj_training", "pepper_mj.worlds.mujoco", "pepper_mj.naoqi.virtual", "pepper_mj.qnetwork",
         "pepper_mj.mlp", "pepper_mj.cli", "jupedsim", "pepper_mj.hall.run",
         "pepper_mj.hall.moments", "pepper_mj.hall.world", "pepper_mj.hall.walkable", "pepper_mj.hall.traffic")

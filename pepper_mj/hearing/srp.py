@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -42,16 +43,20 @@ class SrpPhat:
     """SRP-PHAT for one rigid array (``mics``: positions in the head frame, one per row) on spectra of
     ``size``-sample frames at ``fs``."""
 
-    def __init__(self, mics: np.ndarray, fs: float, size: int, speed_m_s: float) -> None:
+    def __init__(self, mics: np.ndarray, fs: float, size: int, speed_m_s: float,
+                 arrival: Callable[[np.ndarray], np.ndarray] | None = None) -> None:
         self.mics = np.asarray(mics, dtype=float)
         self.fs, self.size, self.speed = fs, size, speed_m_s
+        self.arrival = arrival or (lambda units: -(units @ self.mics.T) / speed_m_s)
+        """When a plane wave from each direction (unit vectors) reaches each microphone, relative to the
+        array's origin (s; free field by default; a head's, :mod:`pepper_mj.hearing.head`)."""
         self.pairs = np.array(list(itertools.combinations(range(len(self.mics)), 2)))
-        self._baselines = self.mics[self.pairs[:, 0]] - self.mics[self.pairs[:, 1]]
         f = np.fft.rfftfreq(size, 1.0 / fs)
         band = np.flatnonzero((f >= BAND_HZ[0]) & (f <= BAND_HZ[1]))
         self._band = slice(band[0], band[0] + len(band) // SMOOTHING_BINS * SMOOTHING_BINS)  # bins in a row
         centres = f[self._band].reshape(-1, SMOOTHING_BINS).mean(axis=1)
-        reach = np.linalg.norm(self._baselines, axis=1).max() / speed_m_s
+        az, el = np.meshgrid(np.arange(-180.0, 180.0, 1.0), np.arange(-90.0, 90.1, 1.0), indexing="ij")
+        reach = np.abs(self._pair_lags(np.stack([az.ravel(), el.ravel()], 1))).max()
         self._lags = np.arange(-math.ceil(reach / LAG_STEP_S) - 2, math.ceil(reach / LAG_STEP_S) + 3) * LAG_STEP_S
         self._steer = np.exp(2j * np.pi * centres[:, None] * self._lags[None, :])  # bands x lags
         az, el = np.meshgrid(np.arange(-180.0, 180.0, COARSE[0]), np.arange(-80.0, 80.1, COARSE[1]), indexing="ij")
@@ -68,22 +73,35 @@ class SrpPhat:
 
     def _taps(self, angles_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Where each direction's time differences fall in the pairs' correlations, flattened (pair x
-        lag), as the lower and upper neighbours and the weight of the upper one. Arrival at mic m from direction u
-        leads by m.u / c, so pair (i, j) correlates at t_i - t_j = -(m_i - m_j).u / c."""
-        lags_s = -(_unit(angles_deg[:, 0], angles_deg[:, 1]) @ self._baselines.T) / self.speed
+        lag), as the lower and upper neighbours and the weight of the upper one. In free field arrival at mic m
+        from direction u leads by m.u / c, so pair (i, j) correlates at t_i - t_j = -(m_i - m_j).u / c."""
+        lags_s = self._pair_lags(angles_deg)
         index = (lags_s - self._lags[0]) / LAG_STEP_S
         low = np.clip(np.floor(index).astype(int), 0, len(self._lags) - 2)
         flat = low + np.arange(len(self.pairs))[None, :] * len(self._lags)
         return flat, flat + 1, index - low
 
-    def correlations(self, spectra: np.ndarray) -> np.ndarray:
-        """Each pair's GCC-PHAT on the lag grid (pairs x lags), about 1 at the lag of one clean source."""
+    def _pair_lags(self, angles_deg: np.ndarray) -> np.ndarray:
+        """Each direction's t_i - t_j for every pair (directions x pairs)."""
+        arrivals = self.arrival(_unit(angles_deg[:, 0], angles_deg[:, 1]))
+        return arrivals[:, self.pairs[:, 0]] - arrivals[:, self.pairs[:, 1]]
+
+    def correlations(self, spectra: np.ndarray, floor: np.ndarray | None = None) -> np.ndarray:
+        """Each pair's GCC-PHAT on the lag grid (pairs x lags), about 1 at the lag of one clean source.
+        ``floor``: the stationary noise's power at each microphone and bin (as ``spectra``); each band is
+        then weighted by how far it rises above it, xi / (1 + xi) per microphone for the band's
+        a posteriori SNR xi (Valin et al. 2004, ManyEars): bands a fan fills do not steer."""
         band = spectra[:, self._band]
         cross = band[self.pairs[:, 0]] * np.conj(band[self.pairs[:, 1]])
         cross *= 1.0 / np.maximum(np.abs(cross), 1e-30)  # the phase transform
         smoothed = cross.reshape(len(self.pairs), -1, SMOOTHING_BINS).sum(axis=2)
-        smoothed.view(float)[...] /= SMOOTHING_BINS  # the bands' means
-        return (smoothed @ self._steer).real / smoothed.shape[1]
+        if floor is None:
+            return (smoothed @ self._steer).real / cross.shape[1]
+        bands = lambda x: x.reshape(x.shape[0], -1, SMOOTHING_BINS).mean(axis=2)  # noqa: E731
+        xi = np.maximum(bands(np.abs(band) ** 2) / np.maximum(bands(floor[:, self._band]), 1e-30) - 1.0, 0.0)
+        zeta = xi / (1.0 + xi)
+        w = zeta[self.pairs[:, 0]] * zeta[self.pairs[:, 1]]
+        return ((smoothed * w) @ self._steer).real / np.maximum(SMOOTHING_BINS * w.sum(axis=1, keepdims=True), 1e-12)
 
     @staticmethod
     def _power(gcc: np.ndarray, taps: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
@@ -91,10 +109,11 @@ class SrpPhat:
         below = gcc.take(low)
         return (below + frac * (gcc.take(high) - below)).sum(axis=-1)
 
-    def locate_spectra(self, spectra: np.ndarray) -> tuple[float, float, float]:
+    def locate_spectra(self, spectra: np.ndarray, floor: np.ndarray | None = None) -> tuple[float, float, float]:
         """(azimuth deg, elevation deg, confidence 0..1) from the microphones' spectra (one rfft of
-        ``size`` samples per row); the confidence is the mean PHAT correlation of the pairs there."""
-        gcc = self.correlations(spectra).ravel()
+        ``size`` samples per row; ``floor`` as :meth:`correlations`); the confidence is the mean PHAT
+        correlation of the pairs there."""
+        gcc = self.correlations(spectra, floor).ravel()
         best = int(np.argmax(self._power(gcc, self._coarse_taps)))
         rows = slice(best * self._fine.shape[1], (best + 1) * self._fine.shape[1])
         power = self._power(gcc, tuple(taps[rows] for taps in self._fine_taps))
