@@ -22,7 +22,7 @@ from tqdm import tqdm
 from pepper_mj import pepper
 from pepper_mj.arguments import room, seed
 from pepper_mj.checks import shown
-from pepper_mj.files import atomic_write_text, check_output
+from pepper_mj.files import FolderLock, atomic_write_text, check_output, check_unlocked, staged_folder
 from pepper_mj.hearing import AcousticModel, Room
 from pepper_mj.observation import from_own_body
 from pepper_mj.worlds.sim_config import SimConfig
@@ -76,14 +76,15 @@ def hearing_command(args: argparse.Namespace) -> int:
     check_output(args.json, "--json")
     if args.out is not None:
         check_output(args.out, "--out", folder=True)
+        check_unlocked(args.out)
     if not 0.0 < args.call_s <= 10.0:
         raise ValueError(f"--call-s: expected a call of more than 0 and at most 10 s, got {args.call_s:g}")
     result = measure(args.room, args.callers, args.call_s, args.seed, progress=not args.no_progress)
     result["command"] = (f"pepper-mj hearing --room '{result['room']}' --callers {args.callers} "
                          f"--call-s {args.call_s:g} --seed {args.seed}")
     if args.out is not None:
-        args.out.mkdir(parents=True, exist_ok=True)
-        plots(result, args.out)
+        with FolderLock(args.out), staged_folder(args.out) as folder:
+            plots(result, folder)
     atomic_write_text(args.json, json.dumps(result, indent=1) + "\n")
     s = result["summary"]
     print(f"mean error {s['mean_error_front_deg']:.1f} deg within {FRONT_DEG:g} deg of the front, "

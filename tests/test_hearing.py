@@ -365,7 +365,7 @@ def test_the_hearing_report_tabulates_each_bin_and_summarises_front_and_back(tmp
     assert s["mean_error_front_deg"] == pytest.approx(
         sum(b["mean_error_deg"] * b["readings"] for b in front) / sum(b["readings"] for b in front))
     assert any(name.startswith("librivox/") for name in s["sources"])
-    assert {p.name for p in (tmp_path / "plots").iterdir()} == {"error_by_bearing.png", "rates.png"}
+    assert {p.name for p in (tmp_path / "plots").iterdir()} - {".lock"} == {"error_by_bearing.png", "rates.png"}
 
 
 @pytest.mark.parametrize("args, message", [
