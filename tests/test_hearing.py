@@ -329,7 +329,9 @@ def test_the_panorama_draws_held_errors_from_the_acoustic_calibration_table() ->
     for seed in range(200):
         env.reset(seed=seed, options={"scenario": 1})
         errors.append((env._sound_azimuth - env.scene.sound_azimuth_deg + 180.0) % 360.0 - 180.0)
-    assert 0.0 < np.std(errors) < 5.0  # errs as the room does: neither exact nor the model's 10 deg
+    # errs as the room does: neither exact nor the model's 10 deg Gaussian (whose median |error| is 6.7 deg);
+    # the median, not the spread, since the room's table has the tails of readings that flip
+    assert 0.0 < np.median(np.abs(errors)) < 4.0
     with pytest.raises(ValueError, match="unknown sound error table 'loud'"):
         PanoramaConfig(sound_error_table="loud")
     with pytest.raises(ValueError, match="leave sound_noise_deg"):
