@@ -183,6 +183,8 @@ class AcousticLocalizer:
             end = self._next_capture_s
             self._next_capture_s += self.sound.period_s
             reading = self.listen(end, ears, self._head_moved, self._base_moved)
+            if reading is None and end <= 0.0:
+                reading = self._first_heard(end, ears)
             self._head_moved, self._base_moved = ears.head_moving, ears.base_moving
             if reading is None:
                 continue
@@ -190,6 +192,20 @@ class AcousticLocalizer:
             self.readings += 1
             if not from_own_body(reading.elevation_deg):
                 self.hold.add(end, pepper.wrap_deg(reading.azimuth_deg + ears.head_world_yaw_deg), ears.voice)
+
+    def _first_heard(self, end_s: float, ears: Ears) -> Capture | None:
+        """A scene starts when its caller is first heard, as the model hearing's first reading says: where
+        the buffer their utterance begins with is too quiet to report (a soft first syllable, a far
+        caller), the caller is taken on a buffer at a time, for up to a second of their speech."""
+        if self.voices is None or not ears.voice or ears.source is None:
+            return None
+        step = int(round(self.sound.period_s * self.fs))
+        for _ in range(int(1.0 / self.sound.period_s)):
+            self.voice_at += step
+            reading = self.listen(end_s, ears)
+            if reading is not None:
+                return reading
+        return None
 
     def theta_bearing_deg(self, body_yaw_deg: float) -> float | None:
         return self.hold.body_bearing_deg(body_yaw_deg)
@@ -233,13 +249,13 @@ class AcousticLocalizer:
     def _floor_power(self, ears: Ears) -> np.ndarray:
         """The stationary floor's power at each microphone and bin (the background, the fan and the
         microphones' own noise, through their mismatch), as a localiser that has listened to it alone
-        estimates it: the mean over the banks' realisations."""
-        fan = None if ears.fan is None else self._path(ears.fan, ears.mics, self.model.fan_db)
-        key = (self.room.noise_db, None if fan is None else fan[0])
+        estimates it: the mean over the banks' realisations. The fan and the microphones are on the
+        same link, so it holds while the room does."""
+        key = (self.room.noise_db, ears.fan is None)
         if self._floor_key != key:
             floor = signals.pressure_pa(self.room.noise_db) * self._diffuse  # realisations x mics x bins
-            if fan is not None:
-                floor = floor + fan[1][None] * self._noise[:, None, :]
+            if ears.fan is not None:
+                floor = floor + self._path(ears.fan, ears.mics, self.model.fan_db)[1][None] * self._noise[:, None, :]
             floor = floor * self.mismatch[:, None]
             own = signals.pressure_pa(self.model.self_noise_db) ** 2 * np.mean(np.abs(self._noise) ** 2, axis=0)
             self._floor_key, self._floor = key, np.mean(np.abs(floor) ** 2, axis=0) + own[None, :]
