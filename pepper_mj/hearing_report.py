@@ -20,7 +20,7 @@ import numpy as np
 from tqdm import tqdm
 
 from pepper_mj import pepper
-from pepper_mj.arguments import room, seed
+from pepper_mj.arguments import positive_int, room, seed
 from pepper_mj.checks import shown
 from pepper_mj.files import FolderLock, atomic_write_text, check_output, check_unlocked, staged_folder
 from pepper_mj.hearing import AcousticModel, Room
@@ -55,21 +55,11 @@ def add_hearing_command(sub) -> None:
                          "'size_m = [12, 10, 3], rt60_s = 0.6, noise_db = 45' (the free field: 'noise_db = 45')")
     command.add_argument("--json", type=Path, required=True, metavar="FILE", help="where the figures go")
     command.add_argument("--out", type=Path, metavar="DIR", help="a folder for the plots")
-    command.add_argument("--callers", type=_positive, default=60, metavar="N", help="callers per bin (default 60)")
+    command.add_argument("--callers", type=positive_int, default=60, metavar="N", help="callers per bin (default 60)")
     command.add_argument("--call-s", type=float, default=1.0, metavar="S", help="how long each calls (default 1 s)")
     command.add_argument("--seed", type=seed, default=0, help="default 0")
     command.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     command.set_defaults(func=hearing_command)
-
-
-def _positive(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a whole number of at least 1, got {text!r}")
-    return value
 
 
 def hearing_command(args: argparse.Namespace) -> int:

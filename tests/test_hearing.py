@@ -318,7 +318,7 @@ def test_the_hearing_report_tabulates_each_bin_and_summarises_front_and_back(tmp
 @pytest.mark.parametrize("args, message", [
     (["--room", "size_m = [2, 2, 3], rt60_s = 0.6"], "--room: holds no caller 1-4 m away"),
     (["--room", "rt60_s = 0.6"], "the free field does not reverberate"),
-    (["--room", "noise_db = 45", "--callers", "0"], "--callers: expected a whole number of at least 1"),
+    (["--room", "noise_db = 45", "--callers", "0"], "--callers: expected a positive integer"),
 ])
 def test_a_bad_hearing_report_is_one_line_and_writes_nothing(tmp_path, args: list, message: str) -> None:
     out = tmp_path / "h.json"
