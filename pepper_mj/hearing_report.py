@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from pepper_mj import pepper
+from pepper_mj import pepper, settings
 from pepper_mj.arguments import positive_int, room, seed
 from pepper_mj.checks import shown
 from pepper_mj.files import FolderLock, atomic_write_text, check_output, check_unlocked, staged_folder
@@ -85,11 +85,8 @@ def hearing_command(args: argparse.Namespace) -> int:
 
 
 def _room_keys(r: Room) -> str:
-    keys = [f"size_m = {list(r.size_m)}"] if r.size_m is not None else []
-    keys += [f"rt60_s = {r.rt60_s:g}"] if r.size_m is not None else []
-    keys += [f"noise_db = {r.noise_db:g}"]
-    keys += [f"robot_m = {list(r.robot_m)}"] if r.robot_m is not None else []
-    return ", ".join(keys)
+    """The room as ``--room`` takes it."""
+    return ", ".join(f"{k} = {json.dumps(v)}" for k, v in settings.to_table(r).items() if v is not None)
 
 
 def measure(where: Room, callers: int, call_s: float, seed: int, progress: bool = False,
@@ -133,7 +130,8 @@ def measure(where: Room, callers: int, call_s: float, seed: int, progress: bool 
 
 
 def _caller(rng: np.random.Generator, low_deg: float, where: Room) -> np.ndarray:
-    """A mouth within the bin, 1-4 m away, inside the room (head frame at the home pose: x ahead, y left)."""
+    """A mouth within the bin, 1-4 m from the robot's axis, inside the room (the robot's frame at its home
+    pose: x ahead, y left, z up from the floor)."""
     for _ in range(1000):
         bearing, distance = rng.uniform(low_deg, low_deg + 30.0), rng.uniform(*DISTANCE_M)
         if where.holds(bearing, distance):

@@ -95,11 +95,16 @@ def rigid_sphere(radius_m: float, fs: float, size: int) -> RigidSphere:
     return RigidSphere(radius_m, fs, size, SPEED_OF_SOUND_M_S)
 
 
+def on_head(centre_weights: np.ndarray, mics: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The head's centre and each microphone's outward normal on it, wherever the head is."""
+    centre = centre_weights @ mics
+    return centre, (mics - centre) / np.linalg.norm(mics - centre, axis=1, keepdims=True)
+
+
 def head_arrival(head: RigidSphere, mics: np.ndarray, centre_weights: np.ndarray):
     """When a plane wave from each direction reaches each microphone on ``head`` (the steering's model):
     at the centre, less each one's group advance over the speech band."""
-    centre = centre_weights @ mics
-    normals = (mics - centre) / np.linalg.norm(mics - centre, axis=1, keepdims=True)
+    centre, normals = on_head(centre_weights, mics)
     return lambda units: -(units @ centre)[:, None] / SPEED_OF_SOUND_M_S - head.advance_s(units @ normals.T)
 
 
@@ -273,13 +278,11 @@ class AcousticLocalizer:
         key = (level_db, *np.round(distances * 2000.0).astype(int).tolist())
         path = self._paths.get(key)
         if path is None:
-            centre = self._centre_weights @ mics
-            outside = self.head is not None and np.linalg.norm(position - centre) > self.head.radius_m
-            if outside:  # round the head (the neck and wheel motors below it), as a plane wave from there
-                normals = (mics - centre) / np.linalg.norm(mics - centre, axis=1, keepdims=True)
-                u = (position - centre) / np.linalg.norm(position - centre)
-                path = self.head.response(normals @ u) * np.exp(
-                    -self._omega * np.linalg.norm(position - centre) / SPEED_OF_SOUND_M_S)[None, :]
+            centre, normals = on_head(self._centre_weights, mics)
+            reach = float(np.linalg.norm(position - centre))
+            if self.head is not None and reach > self.head.radius_m:  # round the head (the motors below it)
+                path = self.head.response(normals @ ((position - centre) / reach)) * np.exp(
+                    -self._omega * reach / SPEED_OF_SOUND_M_S)[None, :]
             else:  # in free air (or inside the head, as its fan)
                 path = (1.0 / distances)[:, None] * np.exp(
                     -self._omega[None, :] * (distances / SPEED_OF_SOUND_M_S)[:, None])
@@ -316,11 +319,9 @@ class AcousticLocalizer:
             paths = np.exp(-self._omega[None, None, :] * (distances / SPEED_OF_SOUND_M_S)[..., None])
             gains = reflection[:, None] / (4.0 * np.pi * distances)
             return (gains[..., None] * paths).sum(axis=0), float(distances[0].min())
-        centre = self._centre_weights @ ears.mics
+        centre, normals = on_head(self._centre_weights, ears.mics)
         offsets = images - centre
         distances = np.linalg.norm(offsets, axis=1)
-        normals = ears.mics - centre
-        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
         shaped = self.head.response((offsets / distances[:, None]) @ normals.T)  # paths x mics x bins
         delays = np.exp(-self._omega[None, :] * (distances / SPEED_OF_SOUND_M_S)[:, None])
         gains = reflection / (4.0 * np.pi * distances)

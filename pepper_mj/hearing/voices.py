@@ -111,18 +111,20 @@ def recorded(fs: float, folders: tuple[str, ...] = RECORDED) -> list[Utterance]:
 def synthesised(fs: float) -> list[Utterance]:
     """The calls said by espeak-ng's and flite's voices (each voice one call, in turn); none where
     the program is missing."""
-    jobs = []
+    jobs = []  # (name, the command that says a call into a WAV file)
     if shutil.which("espeak-ng"):
-        jobs += [(f"espeak-ng/{v} {rate} {pitch}", ["espeak-ng", "-v", v, "-s", str(rate), "-p", str(pitch), "-w"])
+        jobs += [(f"espeak-ng/{v} {rate} {pitch}",
+                  lambda wav, call, v=v, rate=rate, pitch=pitch: ["espeak-ng", "-v", v, "-s", str(rate), "-p",
+                                                                  str(pitch), "-w", wav, call])
                  for v, rate, pitch in ESPEAK_VOICES]
     if shutil.which("flite"):
-        jobs += [(f"flite/{v}", ["flite", "-voice", v, "-o"]) for v in FLITE_VOICES]
+        jobs += [(f"flite/{v}", lambda wav, call, v=v: ["flite", "-voice", v, "-o", wav, "-t", call])
+                 for v in FLITE_VOICES]
     out = []
     with tempfile.TemporaryDirectory() as tmp:
         for i, (name, command) in enumerate(jobs):
-            call, wav = CALLS[i % len(CALLS)], Path(tmp) / f"{i}.wav"
-            args = [*command, str(wav), call] if command[0] == "espeak-ng" else [*command, str(wav), "-t", call]
-            done = subprocess.run(args, capture_output=True, timeout=30)
+            wav = Path(tmp) / f"{i}.wav"
+            done = subprocess.run(command(str(wav), CALLS[i % len(CALLS)]), capture_output=True, timeout=30)
             if done.returncode == 0 and wav.exists():
                 x = read_wav(wav, fs)
                 out.append(Utterance(name, x / active_rms(x, fs)))
